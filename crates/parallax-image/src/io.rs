@@ -1,0 +1,207 @@
+//! Loading images as grey (luminance) and the 16-bit KITTI disparity PNG.
+
+use std::path::Path;
+
+use image::{DynamicImage, ImageBuffer, Luma, Rgb};
+
+use crate::{GrayImage, Image, ImageError};
+
+/// An interleaved 8-bit RGB image (for overlays and colour maps).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RgbImage {
+    pub width: usize,
+    pub height: usize,
+    /// `width * height * 3` bytes, row-major, RGB.
+    pub data: Vec<u8>,
+}
+
+impl RgbImage {
+    pub fn new(width: usize, height: usize, fill: [u8; 3]) -> Self {
+        let mut data = Vec::with_capacity(width * height * 3);
+        for _ in 0..width * height {
+            data.extend_from_slice(&fill);
+        }
+        Self {
+            width,
+            height,
+            data,
+        }
+    }
+    pub fn put(&mut self, x: usize, y: usize, rgb: [u8; 3]) {
+        if x < self.width && y < self.height {
+            let i = (y * self.width + x) * 3;
+            self.data[i..i + 3].copy_from_slice(&rgb);
+        }
+    }
+    pub fn get(&self, x: usize, y: usize) -> [u8; 3] {
+        let i = (y * self.width + x) * 3;
+        [self.data[i], self.data[i + 1], self.data[i + 2]]
+    }
+}
+
+fn open(path: &Path) -> Result<DynamicImage, ImageError> {
+    if !path.exists() {
+        return Err(ImageError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "file not found"),
+        });
+    }
+    image::ImageReader::open(path)
+        .map_err(|e| ImageError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        })?
+        .with_guessed_format()
+        .map_err(|e| ImageError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        })?
+        .decode()
+        .map_err(|e| ImageError::Decode {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
+}
+
+/// Loads any supported image (PNG, PGM/PPM, JPEG; 8 or 16 bit; grey or colour) as
+/// 8-bit grey. Colour becomes luminance (Rec. 601, as OpenCV's `cvtColor`); 16-bit
+/// grey keeps its top 8 bits.
+pub fn load_gray(path: impl AsRef<Path>) -> Result<GrayImage, ImageError> {
+    let path = path.as_ref();
+    let luma = open(path)?.into_luma8();
+    let (w, h) = (luma.width() as usize, luma.height() as usize);
+    Image::from_vec(w, h, luma.into_raw())
+}
+
+/// Loads an image as 16-bit grey (8-bit sources are scaled by 257).
+pub fn load_gray_u16(path: impl AsRef<Path>) -> Result<Image<u16>, ImageError> {
+    let path = path.as_ref();
+    let luma = open(path)?.into_luma16();
+    let (w, h) = (luma.width() as usize, luma.height() as usize);
+    Image::from_vec(w, h, luma.into_raw())
+}
+
+/// Loads an image as 8-bit RGB (grey sources are replicated).
+pub fn load_rgb(path: impl AsRef<Path>) -> Result<RgbImage, ImageError> {
+    let rgb = open(path.as_ref())?.into_rgb8();
+    Ok(RgbImage {
+        width: rgb.width() as usize,
+        height: rgb.height() as usize,
+        data: rgb.into_raw(),
+    })
+}
+
+fn encode_err(path: &Path, e: impl std::fmt::Display) -> ImageError {
+    ImageError::Encode {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Saves an 8-bit grey PNG.
+pub fn save_gray_png(path: impl AsRef<Path>, image: &GrayImage) -> Result<(), ImageError> {
+    let path = path.as_ref();
+    let buf: ImageBuffer<Luma<u8>, Vec<u8>> =
+        ImageBuffer::from_raw(image.width() as u32, image.height() as u32, image.data().to_vec())
+            .ok_or_else(|| encode_err(path, "buffer size mismatch"))?;
+    buf.save_with_format(path, image::ImageFormat::Png)
+        .map_err(|e| encode_err(path, e))
+}
+
+/// Saves an 8-bit RGB PNG.
+pub fn save_rgb_png(path: impl AsRef<Path>, image: &RgbImage) -> Result<(), ImageError> {
+    let path = path.as_ref();
+    let buf: ImageBuffer<Rgb<u8>, Vec<u8>> =
+        ImageBuffer::from_raw(image.width as u32, image.height as u32, image.data.clone())
+            .ok_or_else(|| encode_err(path, "buffer size mismatch"))?;
+    buf.save_with_format(path, image::ImageFormat::Png)
+        .map_err(|e| encode_err(path, e))
+}
+
+/// Writes a disparity map as a KITTI 16-bit PNG: value = round(d * 256), 0 = no value.
+/// Disparities that are invalid, negative or beyond 255.99 px are written as 0.
+pub fn write_disparity_png16(path: impl AsRef<Path>, disparity: &Image<f32>) -> Result<(), ImageError> {
+    let path = path.as_ref();
+    let raw: Vec<u16> = disparity
+        .data()
+        .iter()
+        .map(|&d| {
+            if d.is_finite() && d > 0.0 {
+                (d * 256.0).round().clamp(1.0, 65535.0) as u16
+            } else {
+                0
+            }
+        })
+        .collect();
+    let buf: ImageBuffer<Luma<u16>, Vec<u16>> =
+        ImageBuffer::from_raw(disparity.width() as u32, disparity.height() as u32, raw)
+            .ok_or_else(|| encode_err(path, "buffer size mismatch"))?;
+    buf.save_with_format(path, image::ImageFormat::Png)
+        .map_err(|e| encode_err(path, e))
+}
+
+/// Reads a KITTI 16-bit disparity PNG (d = value / 256; 0 becomes invalid).
+pub fn read_disparity_png16(path: impl AsRef<Path>) -> Result<Image<f32>, ImageError> {
+    let path = path.as_ref();
+    let img = open(path)?;
+    let found = format!("{:?}", img.color());
+    let DynamicImage::ImageLuma16(buf) = img else {
+        return Err(ImageError::NotPng16 {
+            path: path.to_path_buf(),
+            found,
+        });
+    };
+    let (w, h) = (buf.width() as usize, buf.height() as usize);
+    let data = buf
+        .into_raw()
+        .into_iter()
+        .map(|v| if v == 0 { f32::INFINITY } else { f32::from(v) / 256.0 })
+        .collect();
+    Image::from_vec(w, h, data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn png16_round_trip_is_exact_for_1_256_steps() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("d.png");
+        let img = Image::from_fn(7, 4, |x, y| {
+            if (x + y) % 3 == 0 {
+                f32::INFINITY
+            } else {
+                (x * 37 + y * 11) as f32 / 256.0 + 1.0
+            }
+        });
+        write_disparity_png16(&path, &img).unwrap();
+        let back = read_disparity_png16(&path).unwrap();
+        for (a, b) in img.data().iter().zip(back.data()) {
+            assert_eq!(a.to_bits(), b.to_bits());
+        }
+    }
+
+    #[test]
+    fn missing_and_truncated_files_are_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("nope.png");
+        let e = load_gray(&missing).unwrap_err().to_string();
+        assert!(e.contains("nope.png"), "{e}");
+        let p = dir.path().join("t.png");
+        let img = GrayImage::new(16, 16, 7);
+        save_gray_png(&p, &img).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
+        assert!(load_gray(&p).is_err());
+    }
+
+    #[test]
+    fn grey_png_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("g.png");
+        let img = Image::from_fn(9, 5, |x, y| (x * 20 + y) as u8);
+        save_gray_png(&p, &img).unwrap();
+        assert_eq!(load_gray(&p).unwrap(), img);
+    }
+}

@@ -1,0 +1,31 @@
+//! `parallax-image` owns the one image type of Parallax and its file formats:
+//! 8/16-bit grey loading (luminance), PFM float maps (Middlebury 2014), 16-bit
+//! KITTI-style disparity PNGs, and decimation.
+//!
+//! Disparity convention everywhere in Parallax: an `Image<f32>` in pixels,
+//! `d = x_left - x_right`, and a non-finite value (`f32::INFINITY`, see
+//! [`INVALID_DISPARITY`]) means "no value" — never zero.
+
+mod decimate;
+mod error;
+mod image;
+mod io;
+mod pfm;
+pub mod testdata;
+
+pub use decimate::{decimate_gray, decimate_mean_f32};
+pub use error::ImageError;
+pub use image::Image;
+pub use io::{
+    load_gray, load_gray_u16, load_rgb, read_disparity_png16, save_gray_png, save_rgb_png,
+    write_disparity_png16, RgbImage,
+};
+pub use pfm::{read_pfm, write_pfm};
+
+/// Grey 8-bit image, row-major, `width * height` bytes.
+pub type GrayImage = Image<u8>;
+/// Float image (disparity, height, goodness layers).
+pub type FloatImage = Image<f32>;
+
+/// Marker for "no disparity" in float maps; any non-finite value is treated as invalid.
+pub const INVALID_DISPARITY: f32 = f32::INFINITY;
