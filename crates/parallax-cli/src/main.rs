@@ -11,7 +11,12 @@ mod cmd;
 /// stereo engine (rectify → disparity at 1/8 pixel → point cloud), map terrain, distribute
 /// stereo over hosts on Zenoh, and measure all of it.
 #[derive(Parser)]
-#[command(name = "parallax", version, propagate_version = true, max_term_width = 100)]
+#[command(
+    name = "parallax",
+    version,
+    propagate_version = true,
+    max_term_width = 100
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -1,1 +1,26 @@
-//! placeholder
+//! `parallax-stereo` owns the stereo engine around the matcher: calibration files,
+//! image-pair sources, Bouguet rectification with remap tables, disparity → point
+//! clouds (camera and ground frames, PLY), and the instrumented [`StereoEngine`]
+//! (rectify → disparity → point cloud, each stage timed).
+
+pub mod calib;
+pub mod cloud;
+pub mod distortion;
+pub mod engine;
+mod error;
+pub mod instrument;
+pub mod ply;
+pub mod rectify;
+pub mod source;
+
+pub use calib::{
+    load_calibration, CalibFormat, CameraIntrinsics, Distortion, DistortionModel, Extrinsics,
+    ImageSize, Rectification, RectifiedGeometry, StereoCalibration,
+};
+pub use cloud::{disparity_to_points_camera, disparity_to_points_ground, GroundPose, PointCloud};
+pub use engine::{EngineConfig, Frame, StereoEngine};
+pub use error::{CalibError, StereoError};
+pub use instrument::{Instrument, StageTiming};
+pub use ply::{read_ply, write_ply, PlyFormat};
+pub use rectify::{RectifiedPair, Rectifier, RemapTable};
+pub use source::{DatasetSource, FilePairSource, StereoPair, StereoSource};

@@ -1,1 +1,35 @@
-//! placeholder
+//! `parallax-terrain` owns the Stereo Mapper (paper Section 7.2): ground-frame points →
+//! a 2.5-D grid map with named float layers (count, min/max/mean height, variance,
+//! slope, roughness, step, goodness) and a class per cell (safe, somewhat safe, unsafe,
+//! unknown), plus its renderings (top-down PNG, overlay) and files (PFM, `map.json`).
+//!
+//! Independent of the stereo engine: the input is `&[[f32; 3]]` in the ground frame
+//! (x right, y forward, z up, origin on the ground below the left camera; see
+//! [`GroundFromCamera`] for the camera → ground convention). Fast by construction: one
+//! binning pass into flat arrays, patch moments from summed-area tables and the step from
+//! van Herk / Gil-Werman sliding max/min, so no per-cell cost grows with the patch.
+
+mod binning;
+mod error;
+mod frame;
+mod geometry;
+mod goodness;
+mod ground_fit;
+mod integral;
+mod map;
+mod mapper;
+mod output;
+mod params;
+mod render;
+mod sliding;
+
+pub use error::TerrainError;
+pub use frame::GroundFromCamera;
+pub use geometry::{GridGeometry, MAX_CELLS};
+pub use goodness::{goodness, hazard, PlaneFit, MIN_PLANE_POINTS, PLANE_DEGENERACY};
+pub use ground_fit::{fit_ground_plane, GroundFitParams, MIN_GROUND_POINTS};
+pub use map::{CellClass, ClassCounts, Layer, TerrainMap};
+pub use mapper::TerrainMapper;
+pub use output::{map_json, write_map_files, MapFiles};
+pub use params::*;
+pub use render::{overlay_classes, render_top_down, RenderOptions, DEFAULT_PX_PER_CELL};

@@ -1,1 +1,23 @@
-//! placeholder
+//! `parallax-transport` owns distributed stereo over Zenoh (the paper's Figure 1) and the
+//! network benchmark (its Figure 4): sessions with explicit endpoints ([`session`]), the
+//! versioned, checksummed message format ([`wire`]), host 1 ([`host`]) and the workers
+//! ([`worker`]), row bands and the built-in pair ([`bands`]), and ping-pong latency over
+//! Zenoh and raw TCP ([`bench`]).
+
+pub mod bands;
+pub mod bench;
+pub mod error;
+pub mod host;
+pub mod keys;
+pub mod session;
+pub mod wire;
+pub mod worker;
+
+pub use bands::{builtin_pair, finish_merged, split_rows};
+pub use error::TransportError;
+pub use host::{BandReport, FrameOutcome, Host, HostOptions};
+pub use keys::Keys;
+pub use session::{close, Mode, SessionOptions};
+pub use worker::{ServeOutcome, Worker, WorkerFault, WorkerOptions, WorkerStats};
+/// The session type (re-exported so that users need not depend on `zenoh`).
+pub use zenoh::Session;

@@ -1,9 +1,326 @@
-//! `parallax bench net` (not implemented yet).
+//! `parallax bench net`: ping-pong message latency (round trip / 2) against message size
+//! over Zenoh or raw TCP, as the paper measured IPC (Figure 4), with bandwidth efficiency
+//! when the link rate is known and a log-log plot.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{bail, Context};
+use parallax_transport::bench::{
+    self, BenchOptions, BenchTransport, SizeResult, CONNECT_TIMEOUT, PAPER_SIZES_BYTES,
+};
+use parallax_transport::session::socket_addr_of;
+use serde::Serialize;
+
+use super::distributed::{free_loopback_port, Children, SessionArgs};
 
 /// Arguments of `parallax bench net`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Transport(s) to measure: zenoh, tcp (raw std::net with TCP_NODELAY, the baseline), or
+    /// both as zenoh,tcp (only without explicit endpoints).
+    #[arg(long, value_delimiter = ',', default_value = "zenoh")]
+    pub transport: Vec<BenchTransport>,
+    /// Message sizes, bytes.
+    #[arg(long, value_delimiter = ',', default_values_t = PAPER_SIZES_BYTES)]
+    pub sizes: Vec<usize>,
+    /// Round trips per size (a size stops early after --max-seconds-per-size).
+    #[arg(long, default_value_t = 20)]
+    pub runs: usize,
+    /// Round trips discarded before measuring each size.
+    #[arg(long, default_value_t = 2)]
+    pub warmup: usize,
+    /// Time budget per size, s (at least 3 round trips are always made).
+    #[arg(long, default_value_t = 30.0)]
+    pub max_seconds_per_size: f64,
+    /// Link rate, Mbit/s: adds efficiency = payload bits / (latency x rate).
+    #[arg(long)]
+    pub link_mbit: Option<f64>,
+    #[command(flatten)]
+    pub session: SessionArgs,
+    /// Be the echo side (with --listen or --connect) instead of measuring.
+    #[arg(long)]
+    pub echo: bool,
+    /// Write the results as JSON (one object, or a list with several transports).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write a log-log PNG plot of latency against size (Figure 4 style).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Title of the plot.
+    #[arg(long, default_value = "one-way latency (round trip / 2)")]
+    pub title: String,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`parallax bench net` is not implemented yet")
+#[derive(Serialize)]
+struct TransportResults {
+    transport: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    link_mbit: Option<f64>,
+    results: Vec<SizeResult>,
+}
+
+fn endpoint_given(s: &SessionArgs) -> bool {
+    !s.listen.is_empty() || !s.connect.is_empty()
+}
+
+/// The echo side: serves until the measuring side goes away (TCP) or it is killed (Zenoh).
+fn run_echo(args: &Args) -> anyhow::Result<()> {
+    let [transport] = args.transport[..] else {
+        bail!("--echo serves one transport; got {:?}", args.transport);
+    };
+    match transport {
+        BenchTransport::Tcp => {
+            let stream = match (args.session.listen.first(), args.session.connect.first()) {
+                (Some(l), _) => bench::tcp_accept(&socket_addr_of(l)?, CONNECT_TIMEOUT * 30)?,
+                (None, Some(c)) => bench::tcp_connect(&socket_addr_of(c)?, CONNECT_TIMEOUT)?,
+                (None, None) => bail!("--echo needs --listen or --connect"),
+            };
+            bench::tcp_echo(stream)?;
+        }
+        BenchTransport::Zenoh => {
+            if !endpoint_given(&args.session) {
+                bail!("--echo needs --listen or --connect");
+            }
+            let session = args.session.options()?.open()?;
+            let stop = Arc::new(AtomicBool::new(false));
+            bench::zenoh_echo(&session, &args.session.keys(), || {
+                stop.load(Ordering::Relaxed)
+            })?;
+        }
+    }
+    Ok(())
+}
+
+fn spawn_echo(
+    transport: BenchTransport,
+    session: &SessionArgs,
+    connect: &str,
+) -> anyhow::Result<Children> {
+    let exe = std::env::current_exe().context("locating the parallax executable")?;
+    let child = Command::new(exe)
+        .args(["bench", "net", "--echo", "--transport", transport.as_str()])
+        .args(session.child_flags(connect))
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .context("starting the echo process")?;
+    Ok(Children(vec![child]))
+}
+
+fn measure(
+    transport: BenchTransport,
+    args: &Args,
+    options: &BenchOptions,
+) -> anyhow::Result<Vec<SizeResult>> {
+    let own_echo = !endpoint_given(&args.session);
+    let mut session_args = args.session.clone();
+    let local = format!("tcp/127.0.0.1:{}", free_loopback_port()?);
+    if own_echo {
+        session_args.listen.push(local.clone());
+    }
+    match transport {
+        BenchTransport::Tcp => {
+            let (stream, _echo) = match (session_args.listen.first(), session_args.connect.first())
+            {
+                (Some(l), _) => {
+                    let echo = if own_echo {
+                        Some(spawn_echo(transport, &args.session, &local)?)
+                    } else {
+                        None
+                    };
+                    (
+                        bench::tcp_accept(&socket_addr_of(l)?, CONNECT_TIMEOUT * 30)?,
+                        echo,
+                    )
+                }
+                (None, Some(c)) => (
+                    bench::tcp_connect(&socket_addr_of(c)?, CONNECT_TIMEOUT)?,
+                    None,
+                ),
+                (None, None) => unreachable_endpoints()?,
+            };
+            Ok(bench::tcp_ping(stream, options)?)
+        }
+        BenchTransport::Zenoh => {
+            let session = session_args.options()?.open()?;
+            let _echo = if own_echo {
+                Some(spawn_echo(transport, &args.session, &local)?)
+            } else {
+                None
+            };
+            let results = bench::zenoh_ping(&session, &args.session.keys(), options)?;
+            parallax_transport::close(session)?;
+            Ok(results)
+        }
+    }
+}
+
+fn unreachable_endpoints<T>() -> anyhow::Result<T> {
+    bail!("no endpoint: give --listen or --connect, or neither to start a local echo")
+}
+
+/// DejaVu Sans (the design crate's copy; Bitstream Vera licence beside it).
+static FONT_TTF: &[u8] = include_bytes!("../../../parallax-design/assets/DejaVuSans.ttf");
+/// Plot size, px.
+const PLOT_SIZE_PX: (u32, u32) = (900, 600);
+
+fn register_font() -> anyhow::Result<()> {
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT_TTF)
+            .is_ok()
+    });
+    if !ok {
+        bail!("the embedded DejaVu font is invalid");
+    }
+    Ok(())
+}
+
+/// Figure 4 style: log-log one-way latency against message size, one line per transport,
+/// and the link's 100 % line when its rate is known.
+fn plot(
+    path: &Path,
+    title: &str,
+    runs: &[TransportResults],
+    link_mbit: Option<f64>,
+) -> anyhow::Result<()> {
+    use plotters::prelude::*;
+    use plotters::style::full_palette::{BLUE_700, GREY_500, ORANGE_700, RED_700};
+    register_font()?;
+    let colours = [BLUE_700, RED_700, ORANGE_700];
+    let points = |r: &TransportResults| {
+        r.results
+            .iter()
+            .map(|s| (s.bytes as f64, s.median_us))
+            .collect::<Vec<_>>()
+    };
+    let all: Vec<(f64, f64)> = runs.iter().flat_map(points).collect();
+    let x0 = all.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+    let x1 = all.iter().map(|p| p.0).fold(0.0, f64::max);
+    let mut y0 = all.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let mut y1 = all.iter().map(|p| p.1).fold(0.0, f64::max);
+    if let Some(m) = link_mbit {
+        y0 = y0.min(x0 * 8.0 / m);
+        y1 = y1.max(x1 * 8.0 / m);
+    }
+    if !(x0 > 0.0 && x1 > x0 && y0 > 0.0 && y1 > y0) {
+        bail!("--plot: need at least two sizes with positive latencies");
+    }
+    let err = |e: &dyn std::fmt::Display| anyhow::anyhow!("drawing {}: {e}", path.display());
+    let root = BitMapBackend::new(path, PLOT_SIZE_PX).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(72)
+        .build_cartesian_2d(
+            (x0 / 1.5..x1 * 1.5).log_scale(),
+            (y0 / 1.5..y1 * 1.5).log_scale(),
+        )
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("message size (bytes)")
+        .y_desc("one-way latency (µs)")
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(|e| err(&e))?;
+    for (i, r) in runs.iter().enumerate() {
+        let c = colours[i % colours.len()];
+        let p = points(r);
+        chart
+            .draw_series(LineSeries::new(p.clone(), c.stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label(format!("{} (median)", r.transport))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart
+            .draw_series(p.into_iter().map(|xy| Circle::new(xy, 4, c.filled())))
+            .map_err(|e| err(&e))?;
+    }
+    if let Some(m) = link_mbit {
+        chart
+            .draw_series(LineSeries::new(
+                vec![(x0, x0 * 8.0 / m), (x1, x1 * 8.0 / m)],
+                GREY_500.stroke_width(1),
+            ))
+            .map_err(|e| err(&e))?
+            .label(format!("{m} Mbit/s at 100 %"))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], GREY_500.stroke_width(1))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.echo {
+        return run_echo(&args);
+    }
+    if args.transport.is_empty() {
+        bail!("--transport: give zenoh, tcp or zenoh,tcp");
+    }
+    if args.transport.len() > 1 && endpoint_given(&args.session) {
+        bail!("several transports can only be measured with local echoes (no --listen/--connect)");
+    }
+    if args.sizes.is_empty() {
+        bail!("--sizes: give at least one size");
+    }
+    let options = BenchOptions {
+        sizes_bytes: args.sizes.clone(),
+        runs: args.runs,
+        warmup: args.warmup,
+        max_seconds_per_size: args.max_seconds_per_size,
+        link_mbit_s: args.link_mbit,
+    };
+    let mut all = Vec::new();
+    for &t in &args.transport {
+        let results =
+            measure(t, &args, &options).with_context(|| format!("measuring {}", t.as_str()))?;
+        println!("{} one-way latency (round trip / 2):", t.as_str());
+        println!(
+            "{:>10} {:>6} {:>12} {:>12} {:>12} {:>11}",
+            "bytes", "runs", "min µs", "median µs", "max µs", "efficiency"
+        );
+        for r in &results {
+            let eff = r
+                .efficiency
+                .map_or("-".to_string(), |e| format!("{:.1} %", e * 100.0));
+            println!(
+                "{:>10} {:>6} {:>12.1} {:>12.1} {:>12.1} {:>11}",
+                r.bytes, r.runs, r.min_us, r.median_us, r.max_us, eff
+            );
+        }
+        all.push(TransportResults {
+            transport: t.as_str(),
+            link_mbit: args.link_mbit,
+            results,
+        });
+    }
+    if let Some(path) = &args.json {
+        let text = match &all[..] {
+            [one] => serde_json::to_string_pretty(one)?,
+            many => serde_json::to_string_pretty(many)?,
+        };
+        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = &args.plot {
+        plot(path, &args.title, &all, args.link_mbit)?;
+    }
+    Ok(())
 }

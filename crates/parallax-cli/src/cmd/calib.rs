@@ -1,4 +1,10 @@
-//! `parallax calib …` (not implemented yet).
+//! `parallax calib show FILE... [--json]`: what a calibration says (focal length,
+//! baseline, principal points, size, distortion, rectified or not).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use parallax_stereo::{load_calibration, StereoCalibration};
 
 #[derive(clap::Subcommand)]
 pub enum CalibCommand {
@@ -6,9 +12,93 @@ pub enum CalibCommand {
     Show(ShowArgs),
 }
 
+/// Arguments of `parallax calib show`.
 #[derive(clap::Args)]
-pub struct ShowArgs {}
+pub struct ShowArgs {
+    /// One stereo calibration (OpenCV YAML, Middlebury/ETH3D calib.txt, KITTI calib or
+    /// calib_cam_to_cam.txt, Parallax TOML), or two ROS camera_info YAML files (left, right).
+    #[arg(required = true, num_args = 1..=2)]
+    pub files: Vec<PathBuf>,
+    /// Print JSON (keys fx_px, fy_px, cx_px, cy_px, baseline_m, width, height, rectified, …).
+    #[arg(long)]
+    pub json: bool,
+}
 
-pub fn run(_command: CalibCommand) -> anyhow::Result<()> {
-    anyhow::bail!("`parallax calib show` is not implemented yet")
+pub fn run(command: CalibCommand) -> anyhow::Result<()> {
+    match command {
+        CalibCommand::Show(args) => show(args),
+    }
+}
+
+/// The JSON description of a calibration (`calib show --json`).
+pub fn calibration_json(c: &StereoCalibration) -> serde_json::Value {
+    let size = c.image_size;
+    serde_json::json!({
+        "source": c.source,
+        "format": c.format,
+        "fx_px": c.left.fx_px(),
+        "fy_px": c.left.fy_px(),
+        "cx_px": c.left.cx_px(),
+        "cy_px": c.left.cy_px(),
+        "right_fx_px": c.right.fx_px(),
+        "right_fy_px": c.right.fy_px(),
+        "right_cx_px": c.right.cx_px(),
+        "right_cy_px": c.right.cy_px(),
+        "baseline_m": c.baseline_m,
+        "width": size.map(|s| s.width),
+        "height": size.map(|s| s.height),
+        "rectified": c.rectified,
+        "distortion_model": c.left.distortion.model.ros_name(),
+        "right_distortion_model": c.right.distortion.model.ros_name(),
+        "distortion_left": c.left.distortion.coeffs,
+        "distortion_right": c.right.distortion.coeffs,
+        "has_extrinsics": c.extrinsics.is_some(),
+        "has_file_rectification": c.rectification.is_some(),
+        "rectified_geometry": c.geometry(),
+        "notes": c.notes,
+    })
+}
+
+fn show(args: ShowArgs) -> anyhow::Result<()> {
+    let c = load_calibration(&args.files).context("cannot load calibration")?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&calibration_json(&c))?);
+        return Ok(());
+    }
+    let size = c
+        .image_size
+        .map(|s| format!("{}x{}", s.width, s.height))
+        .unwrap_or_else(|| "unknown (not in the file)".into());
+    println!("calibration      {} ({:?})", c.source, c.format);
+    println!("image size       {size}");
+    println!(
+        "rectified        {}",
+        if c.rectified {
+            "yes (no remap needed)"
+        } else {
+            "no"
+        }
+    );
+    println!("baseline         {:.4} m", c.baseline_m);
+    for (name, cam) in [("left ", &c.left), ("right", &c.right)] {
+        println!(
+            "{name} camera     fx {:.3} px  fy {:.3} px  cx {:.3} px  cy {:.3} px  distortion {} {:?}",
+            cam.fx_px(),
+            cam.fy_px(),
+            cam.cx_px(),
+            cam.cy_px(),
+            cam.distortion.model.ros_name(),
+            cam.distortion.coeffs
+        );
+    }
+    if let Some(g) = c.geometry() {
+        println!(
+            "rectified pair   f {:.3} px  cx {:.3} px  cy {:.3} px  doffs {:.3} px  baseline {:.4} m",
+            g.f_px, g.cx_px, g.cy_px, g.doffs_px, g.baseline_m
+        );
+    }
+    for n in &c.notes {
+        println!("note             {n}");
+    }
+    Ok(())
 }

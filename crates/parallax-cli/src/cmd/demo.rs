@@ -1,9 +1,235 @@
-//! `parallax demo` (not implemented yet).
+//! `parallax demo`: the whole story on a built-in rendered scene, end to end.
+//!
+//! 1. the paper's Hyperion design report (configuration equations, eq. 1-18);
+//! 2. a synthetic rock field rendered with exact ground truth (written to disk in the
+//!    Middlebury 2014 layout, then read back as any dataset would be);
+//! 3. the instrumented stereo engine: rectify → disparity (1/8 px) → point cloud, scored
+//!    against the ground-truth disparity;
+//! 4. the Stereo Mapper: a 2.5-D terrain map with goodness, drawn green/yellow/red;
+//! 5. the stage timings on this machine (best of N, as the paper's Table 2);
+//! 6. the design report again, with this machine's measured coefficients.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+
+use anyhow::Context;
+use parallax_design::{evaluate, format_report, RobotLoader};
+use parallax_image::Image;
+use parallax_stereo::{
+    load_calibration, source::load_pair, EngineConfig, GroundPose, StereoEngine,
+};
+use parallax_terrain::{write_map_files, RenderOptions, TerrainMapper, TerrainParams};
+
+use parallax_bench::{table2, BenchReport, Harness, ImageSize, MachineInfo, STAGE_TERRAIN};
+
+use super::bench_stereo::run_once;
+use super::matcher_args::MatcherArgs;
+
+/// The paper's operating width (Table 2: 320x240).
+const DEMO_WIDTH: usize = 320;
 
 /// Arguments of `parallax demo`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Where the scene, disparity, cloud and terrain map are written.
+    #[arg(long, default_value = "out/demo")]
+    pub out: PathBuf,
+    /// Timed repetitions of each stage (the minimum is reported, as the paper's "100-best").
+    #[arg(long, default_value_t = 20)]
+    pub runs: usize,
+    /// Rendered image width (height follows at 4:3, as eq. 7).
+    #[arg(long, default_value_t = DEMO_WIDTH)]
+    pub width: usize,
+    #[command(flatten)]
+    pub matcher: MatcherArgs,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`parallax demo` is not implemented yet")
+/// Share of ground-truth pixels whose estimate is within `tolerance_px` (missing = bad),
+/// and the density of estimates over those pixels, both in percent.
+fn score_against_gt(estimate: &Image<f32>, truth: &Image<f32>, tolerance_px: f32) -> (f64, f64) {
+    let (mut n_gt, mut good, mut estimated) = (0u64, 0u64, 0u64);
+    for (&d, &gt) in estimate.data().iter().zip(truth.data()) {
+        if !gt.is_finite() {
+            continue;
+        }
+        n_gt += 1;
+        if d.is_finite() {
+            estimated += 1;
+            if (d - gt).abs() <= tolerance_px {
+                good += 1;
+            }
+        }
+    }
+    let pct = |v: u64| 100.0 * v as f64 / n_gt.max(1) as f64;
+    (100.0 - pct(good), pct(estimated))
+}
+
+fn heading(title: &str) {
+    println!("\n== {title} ==");
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    anyhow::ensure!(args.runs >= 1, "--runs must be at least 1");
+    anyhow::ensure!(
+        (80..=1280).contains(&args.width) && args.width.is_multiple_of(4),
+        "--width must be a multiple of 4 between 80 and 1280, got {}",
+        args.width
+    );
+    let height = args.width * 3 / 4;
+
+    heading("1. Hyperion as the paper configured it (eq. 1-18)");
+    let hyperion = RobotLoader::from_preset("hyperion")?.build()?;
+    print!("{}", format_report(&hyperion, &evaluate(&hyperion)));
+
+    heading(&format!("2. A rendered rock field, {}x{height}", args.width));
+    let started = Instant::now();
+    let scene = parallax_scene::builtin_scene(args.width, height)?;
+    let scene_dir = args.out.join("scene");
+    parallax_scene::write_scene(&scene, &scene_dir)?;
+    let rocks = scene.rocks.as_ref().map_or(0, |r| r.len());
+    println!(
+        "rendered in {:.0} ms: {} rocks, written to {} (im0.png, im1.png, disp0GT.pfm, calib.txt, rocks.json)",
+        started.elapsed().as_secs_f64() * 1e3,
+        rocks,
+        scene_dir.display()
+    );
+
+    heading("3. Stereo engine: rectify -> disparity -> point cloud");
+    let calib = load_calibration(&[scene_dir.join(parallax_scene::CALIB_FILE)])?;
+    let pair = load_pair(
+        &scene_dir.join(parallax_scene::LEFT_FILE),
+        &scene_dir.join(parallax_scene::RIGHT_FILE),
+        Some(&calib),
+        1,
+    )?;
+    let pose = GroundPose {
+        camera_height_m: scene
+            .calib
+            .camera_height_m
+            .context("the built-in scene has no camera height")?,
+        tilt_deg: scene.calib.tilt_deg.context("the built-in scene has no tilt")?,
+    };
+    let mut engine = StereoEngine::new(EngineConfig {
+        matcher: args.matcher.params(),
+        ground: Some(pose),
+        ..Default::default()
+    })?;
+    let frame = engine.process(&pair)?;
+    let disparity_path = args.out.join("disparity.pfm");
+    parallax_image::write_pfm(&disparity_path, &frame.disparity)?;
+    if let Some(truth) = &scene.disparity_gt {
+        let (bad2, density) = score_against_gt(&frame.disparity, truth, 2.0);
+        let (bad1, _) = score_against_gt(&frame.disparity, truth, 1.0);
+        println!(
+            "disparity written to {}: density {density:.1} %, bad-1.0 {bad1:.1} %, bad-2.0 {bad2:.1} % of ground-truth pixels (a missing estimate counts as bad)",
+            disparity_path.display()
+        );
+    }
+    let cloud = frame
+        .cloud
+        .as_ref()
+        .context("the engine produced no point cloud")?;
+    let points: Vec<[f32; 3]> = cloud
+        .points
+        .iter()
+        .copied()
+        .filter(|p| p.iter().all(|v| v.is_finite()))
+        .collect();
+    println!(
+        "{} valid 3-D points in the ground frame (camera {:.2} m high, tilted {:.0} deg down)",
+        points.len(),
+        pose.camera_height_m,
+        pose.tilt_deg
+    );
+
+    heading("4. Stereo Mapper: 2.5-D terrain map with goodness");
+    let params = TerrainParams::default();
+    let mut mapper = TerrainMapper::new(params.clone())?;
+    let patch_cells = mapper.patch_radius_cells();
+    let map = mapper.map(&points);
+    let counts = map.class_counts();
+    let files = write_map_files(
+        &args.out.join("terrain"),
+        map,
+        &params,
+        patch_cells,
+        &RenderOptions::default(),
+    )?;
+    println!(
+        "{} cells of {:.3} m: {} safe, {} somewhat safe, {} unsafe, {} unknown; drawn to {}",
+        map.geometry().len(),
+        params.cell_m,
+        counts.safe,
+        counts.somewhat_safe,
+        counts.r#unsafe,
+        counts.unknown,
+        files.png.display()
+    );
+
+    heading(&format!(
+        "5. Stage timings on this machine, best of {} (paper Table 2 layout)",
+        args.runs
+    ));
+    let size = ImageSize::new(pair.left.width(), pair.left.height());
+    let mut harness = Harness::new();
+    for _ in 0..args.runs {
+        run_once(&mut engine, &mut mapper, &pair, size, Some(&mut harness))?;
+    }
+    let report = BenchReport {
+        machine: MachineInfo::detect(),
+        runs: args.runs,
+        threads: args.matcher.threads,
+        input: None,
+        results: harness.results(),
+    };
+    print!("{}", table2::render(&[&report]));
+    let min_ms = |stage: &str| {
+        report
+            .results
+            .iter()
+            .find(|r| r.stage == stage)
+            .map_or(0.0, |r| r.min_ms)
+    };
+    let stereo_ms = min_ms("rectify") + min_ms("disparity") + min_ms("point_cloud");
+    let terrain_ms = min_ms(STAGE_TERRAIN);
+    println!(
+        "(paper, 700 MHz Pentium III at 320x240: pre 5.0, disparity 45.9, point cloud 27.1, total 78.0 ms)"
+    );
+    let terrain_factor = (stereo_ms + terrain_ms) / stereo_ms.max(1e-9);
+    println!(
+        "measured terrain factor (stereo + terrain) / stereo = {terrain_factor:.2} (the paper assumed 3, eq. 18)"
+    );
+
+    heading("6. Hyperion's design with this machine's measured coefficients");
+    let machine = &report.machine;
+    let clock_mhz = machine.clock_mhz.unwrap_or(1000.0);
+    let clock_period_ns = 1000.0 / clock_mhz;
+    // One clock speed gives one point of eq. 5: take beta = 0, so alpha carries it all
+    // (`parallax fit` with two clocks separates them).
+    let alpha = stereo_ms / clock_period_ns;
+    let mut loader = RobotLoader::from_preset("hyperion")?;
+    loader.set(&format!("compute.clock_mhz={clock_mhz}"))?;
+    loader.set(&format!("compute.alpha_ms_per_ns={alpha}"))?;
+    loader.set("compute.beta_ms=0")?;
+    loader.set(&format!("compute.reference_columns={}", args.width))?;
+    loader.set(&format!("compute.terrain_factor={terrain_factor}"))?;
+    let measured = loader.build()?;
+    let report = evaluate(&measured);
+    println!(
+        "{} at {clock_mhz:.0} MHz ({}): alpha = {alpha:.2} ms/ns, beta = 0 (one clock speed), terrain factor {terrain_factor:.2}",
+        if machine.cpu_model.is_empty() { "this CPU" } else { machine.cpu_model.as_str() },
+        machine.clock_source
+    );
+    println!(
+        "T_stereo {:.1} ms -> T_response {:.1} ms -> D_response {:.2} cm at {} m/s (paper: 106.2 ms, 3.2 cm)",
+        report.t_stereo_ms,
+        report.t_response_ms,
+        report.d_response_m * 100.0,
+        measured.robot.velocity_m_s
+    );
+    println!(
+        "\nNext: `parallax design --help`, `parallax disparity --help`, `parallax terrain --help`, `parallax bench stereo`."
+    );
+    Ok(())
 }

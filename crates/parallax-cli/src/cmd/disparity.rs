@@ -1,9 +1,114 @@
-//! `parallax disparity` (not implemented yet).
+//! `parallax disparity`: rectify (when calibrated) and match a pair; writes PFM (float,
+//! `inf` = none) or 16-bit PNG (d·256, 0 = none); `--timings` prints the stage times.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use parallax_image::{write_disparity_png16, write_pfm};
+use parallax_stereo::{
+    load_calibration, source::load_pair, EngineConfig, StageTiming, StereoEngine,
+};
+
+use super::matcher_args::MatcherArgs;
 
 /// Arguments of `parallax disparity`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Left image.
+    #[arg(long)]
+    pub left: PathBuf,
+    /// Right image.
+    #[arg(long)]
+    pub right: PathBuf,
+    /// Calibration (one file, or LEFT.yaml,RIGHT.yaml); without it the pair is taken as rectified.
+    #[arg(long, value_delimiter = ',')]
+    pub calib: Vec<PathBuf>,
+    /// Decimate the images (and calibration) by 1, 2 or 4 before matching.
+    #[arg(long, default_value_t = 1)]
+    pub decimate: usize,
+    /// Rectification scaling (-1 OpenCV default, 0 valid pixels only, 1 all pixels).
+    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
+    pub alpha: f64,
+    #[command(flatten)]
+    pub matcher: MatcherArgs,
+    /// Output: FILE.pfm (float, inf = none) or FILE.png (16-bit, d*256, 0 = none).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Print each stage's wall time and CPU cycles.
+    #[arg(long)]
+    pub timings: bool,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`parallax disparity` is not implemented yet")
+/// Prints a stage table (ms and cycles).
+pub fn print_timings(timings: &[StageTiming]) {
+    println!("{:<12} {:>10} {:>14}", "stage", "ms", "cycles");
+    for t in timings {
+        let cycles = t
+            .cycles
+            .map(|c| c.to_string())
+            .unwrap_or_else(|| "-".into());
+        println!("{:<12} {:>10.3} {:>14}", t.stage, t.wall_ms(), cycles);
+    }
+    let total: u64 = timings.iter().map(|t| t.wall_ns).sum();
+    println!("{:<12} {:>10.3}", "total", total as f64 / 1e6);
+}
+
+enum OutFormat {
+    Pfm,
+    Png,
+}
+
+fn out_format(path: &Path) -> anyhow::Result<OutFormat> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("pfm") => Ok(OutFormat::Pfm),
+        Some("png") => Ok(OutFormat::Png),
+        _ => anyhow::bail!(
+            "--out {}: expected a .pfm or .png file name",
+            path.display()
+        ),
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let format = out_format(&args.out)?;
+    let calib = if args.calib.is_empty() {
+        None
+    } else {
+        Some(load_calibration(&args.calib).context("cannot load calibration")?)
+    };
+    let pair = load_pair(&args.left, &args.right, calib.as_ref(), args.decimate)?;
+    let config = EngineConfig {
+        matcher: args.matcher.params(),
+        alpha: args.alpha,
+        cloud: false,
+        ..EngineConfig::default()
+    };
+    let mut engine = StereoEngine::new(config)?;
+    let frame = engine.process(&pair)?;
+    match format {
+        OutFormat::Pfm => write_pfm(&args.out, &frame.disparity)?,
+        OutFormat::Png => write_disparity_png16(&args.out, &frame.disparity)?,
+    }
+    let valid = frame
+        .disparity
+        .data()
+        .iter()
+        .filter(|d| d.is_finite())
+        .count();
+    println!(
+        "disparity {}x{}: {:.1} % valid -> {}",
+        frame.disparity.width(),
+        frame.disparity.height(),
+        100.0 * valid as f64 / frame.disparity.len().max(1) as f64,
+        args.out.display()
+    );
+    if args.timings {
+        print_timings(&frame.timings);
+    }
+    Ok(())
 }

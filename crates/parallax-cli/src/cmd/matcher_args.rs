@@ -1,22 +1,89 @@
 //! Matcher flags shared by `disparity`, `bench stereo` and the distributed commands.
+//! Names follow ROS `stereo_image_proc`; defaults are those of
+//! `parallax_matcher::MatcherParams::default()`.
 
-use parallax_matcher::MatcherParams;
+use parallax_matcher::{MatcherParams, Prefilter, Subpixel};
+
+/// Prefilter choice on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PrefilterArg {
+    /// Laplacian of Gaussian (SVS): binomial 5x5 Gaussian (sigma 1 px) then a 4-neighbour Laplacian.
+    Log,
+    /// OpenCV normalised response: 3x3 centre cross minus the --prefilter-size box mean.
+    Normalized,
+    /// OpenCV x-Sobel (OpenCV's default): horizontal 3x3 Sobel derivative.
+    Xsobel,
+}
+
+/// Sub-pixel interpolation on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SubpixelArg {
+    /// Parabola through the minimum and its two neighbours.
+    Parabola,
+    /// Two lines of opposite slope (a V): fits SAD costs, least biased on our ground truth.
+    Equiangular,
+}
 
 /// Block-matcher options (ROS `stereo_image_proc` names).
 #[derive(clap::Args, Clone, Debug)]
 pub struct MatcherArgs {
-    /// Correlation window side, odd (alias of --correlation-window-size).
-    #[arg(long = "window", visible_alias = "correlation-window-size", default_value_t = 9)]
+    /// Correlation window side in pixels, odd, 5..=21. Larger windows match more
+    /// pixels in weak texture but blur depth edges. Speed does not depend on it.
+    #[arg(
+        long = "window",
+        visible_alias = "correlation-window-size",
+        default_value_t = 9
+    )]
     pub window: usize,
-    /// Smallest disparity searched, in pixels.
+    /// Smallest disparity searched, in pixels (may be negative).
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub min_disparity: i32,
-    /// Number of disparities searched (alias of --disparity-range).
-    #[arg(long = "num-disparities", visible_alias = "disparity-range", default_value_t = 64)]
+    /// Number of disparities searched: [min, min + N). Time grows linearly with N;
+    /// any N >= 1 works (multiples of 16 use the SIMD lanes fully).
+    #[arg(
+        long = "num-disparities",
+        visible_alias = "disparity-range",
+        default_value_t = 64
+    )]
     pub num_disparities: usize,
-    /// Worker threads for the matcher (0 = all cores).
+    /// Worker threads for the matcher (0 = all cores); rows are split into one band per thread.
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Prefilter applied to both images before matching; it removes brightness
+    /// offsets between the cameras and is what the SAD compares.
+    #[arg(long, value_enum, default_value_t = PrefilterArg::Xsobel)]
+    pub prefilter: PrefilterArg,
+    /// Window of the normalised-response prefilter (odd, 5..=255); unused by xsobel and log.
+    #[arg(long, default_value_t = 9)]
+    pub prefilter_size: usize,
+    /// Prefilter responses are clamped to [-cap, cap] (1..=63); a smaller cap limits
+    /// the weight of strong edges and saturated pixels.
+    #[arg(long, default_value_t = 31)]
+    pub prefilter_cap: u8,
+    /// Texture (confidence) filter: a pixel is invalid when the sum over its window
+    /// of |prefiltered - cap| is below this (0 = off). Flat or saturated areas fail it.
+    #[arg(long, default_value_t = 10)]
+    pub texture_threshold: u32,
+    /// Uniqueness ratio in percent: a pixel is invalid when some disparity other than
+    /// the winner and its two neighbours costs at most (1 + ratio/100) x the winner
+    /// (OpenCV semantics; 0 = only exact ties are rejected). Typical 5..=15.
+    #[arg(long, default_value_t = 15)]
+    pub uniqueness_ratio: u32,
+    /// Speckle filter: connected regions of similar disparity of at most this many
+    /// pixels become invalid (0 = off).
+    #[arg(long, default_value_t = 100)]
+    pub speckle_size: usize,
+    /// Speckle filter: neighbours whose disparities differ by at most this many
+    /// pixels belong to one region (pixels, not OpenCV's 1/16 units).
+    #[arg(long, default_value_t = 2.0)]
+    pub speckle_range: f32,
+    /// Left-right consistency: a pixel is invalid when the right image's best match
+    /// differs from it by more than this many whole pixels (negative = off).
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    pub lr_max_diff: i32,
+    /// Sub-pixel interpolation of the cost minimum (output in 1/8 px).
+    #[arg(long, value_enum, default_value_t = SubpixelArg::Equiangular)]
+    pub subpixel: SubpixelArg,
 }
 
 impl MatcherArgs {
@@ -26,6 +93,22 @@ impl MatcherArgs {
             min_disparity: self.min_disparity,
             disparity_range: self.num_disparities,
             threads: self.threads,
+            prefilter: match self.prefilter {
+                PrefilterArg::Log => Prefilter::Log,
+                PrefilterArg::Normalized => Prefilter::Normalized,
+                PrefilterArg::Xsobel => Prefilter::Xsobel,
+            },
+            prefilter_size: self.prefilter_size,
+            prefilter_cap: self.prefilter_cap,
+            texture_threshold: self.texture_threshold,
+            uniqueness_ratio: self.uniqueness_ratio,
+            speckle_size: self.speckle_size,
+            speckle_range_px: self.speckle_range,
+            lr_max_diff: self.lr_max_diff,
+            subpixel: match self.subpixel {
+                SubpixelArg::Parabola => Subpixel::Parabola,
+                SubpixelArg::Equiangular => Subpixel::Equiangular,
+            },
         }
     }
 }

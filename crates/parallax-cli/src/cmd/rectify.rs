@@ -1,9 +1,73 @@
-//! `parallax rectify` (not implemented yet).
+//! `parallax rectify`: rectifies a raw pair from its calibration and writes
+//! `DIR/left.png`, `DIR/right.png` and `DIR/calib.txt` (Middlebury 2014 format of the
+//! rectified pair); `--maps` also writes the remap tables as PFM.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use parallax_image::{save_gray_png, write_pfm};
+use parallax_stereo::calib::geometry_to_middlebury;
+use parallax_stereo::{load_calibration, source::load_pair, Rectifier};
 
 /// Arguments of `parallax rectify`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Left (raw) image.
+    #[arg(long)]
+    pub left: PathBuf,
+    /// Right (raw) image.
+    #[arg(long)]
+    pub right: PathBuf,
+    /// Calibration: one stereo file, or LEFT.yaml,RIGHT.yaml (ROS camera_info).
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub calib: Vec<PathBuf>,
+    /// Scaling: -1 OpenCV's default, 0 only valid pixels, 1 keep all source pixels.
+    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
+    pub alpha: f64,
+    /// Also write the remap tables (left_map_x.pfm, left_map_y.pfm, right_map_*.pfm:
+    /// raw-image coordinates sampled by each rectified pixel, inf = none).
+    #[arg(long)]
+    pub maps: bool,
+    /// Output directory (created).
+    #[arg(long)]
+    pub out: PathBuf,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`parallax rectify` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let calib = load_calibration(&args.calib).context("cannot load calibration")?;
+    let pair = load_pair(&args.left, &args.right, Some(&calib), 1)?;
+    let calib = pair.calibration.as_ref().unwrap_or(&calib);
+    let rectifier = Rectifier::new(calib, args.alpha)?;
+    let out = rectifier.rectify(&pair.left, &pair.right)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    save_gray_png(args.out.join("left.png"), &out.left)?;
+    save_gray_png(args.out.join("right.png"), &out.right)?;
+    let g = rectifier.geometry();
+    let calib_path = args.out.join("calib.txt");
+    std::fs::write(&calib_path, geometry_to_middlebury(&g))
+        .with_context(|| format!("cannot write {}", calib_path.display()))?;
+    if args.maps {
+        if let Some((l, r)) = rectifier.maps() {
+            for (name, map) in [
+                ("left_map_x", &l.map_x),
+                ("left_map_y", &l.map_y),
+                ("right_map_x", &r.map_x),
+                ("right_map_y", &r.map_y),
+            ] {
+                write_pfm(args.out.join(format!("{name}.pfm")), map)?;
+            }
+        }
+    }
+    println!(
+        "rectified {}x{}: f {:.3} px, cx {:.3} px, cy {:.3} px, baseline {:.4} m -> {}",
+        g.width,
+        g.height,
+        g.f_px,
+        g.cx_px,
+        g.cy_px,
+        g.baseline_m,
+        args.out.display()
+    );
+    Ok(())
 }

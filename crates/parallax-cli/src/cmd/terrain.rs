@@ -1,9 +1,367 @@
-//! `parallax terrain` (not implemented yet).
+//! `parallax terrain`: the Stereo Mapper (paper Section 7.2) on a PLY cloud or a calibrated
+//! stereo pair — a 2.5-D grid with goodness, written as `map.png`, `goodness.pfm`,
+//! `elevation.pfm`, `count.pfm` and `map.json` (see `crates/parallax-terrain/README.md`).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use parallax_image::{
+    load_rgb, read_disparity_png16, read_pfm, save_rgb_png, write_pfm, Image, RgbImage,
+};
+use parallax_stereo::cloud::CloudFrame;
+use parallax_stereo::{
+    disparity_to_points_camera, load_calibration, read_ply, source::load_pair, EngineConfig,
+    StereoEngine,
+};
+use parallax_terrain::{
+    fit_ground_plane, overlay_classes, write_map_files, GroundFitParams, GroundFromCamera, Layer,
+    RenderOptions, StepFrom, TerrainMapper, TerrainParams,
+};
+
+use super::matcher_args::MatcherArgs;
 
 /// Arguments of `parallax terrain`.
+///
+/// Input is either a PLY cloud (`--cloud`; in the ground frame, or in the camera frame
+/// with --camera-height-m/--tilt-deg) or a rectified/calibrated pair (`--left --right
+/// --calib --camera-height-m --tilt-deg`), matched by the stereo engine. `--disparity`
+/// replaces matching by a given disparity map (e.g. a dataset's ground truth).
+///
+/// Goodness per cell = 1 − max(slope/max-slope, roughness/max-roughness, step/max-step),
+/// each term clamped to [0, 1], from a plane fitted over a patch of --patch-m around the
+/// cell; cells with fewer than --min-points points are unknown.
 #[derive(clap::Args)]
-pub struct Args {}
+#[command(group(clap::ArgGroup::new("input").required(true).args(["cloud", "left"])))]
+pub struct Args {
+    /// PLY point cloud (from `parallax cloud`). Its `comment frame` line says the frame;
+    /// a camera-frame cloud needs --camera-height-m and --tilt-deg (or --fit-ground).
+    #[arg(long, conflicts_with_all = ["left", "right", "calib", "disparity"])]
+    pub cloud: Option<PathBuf>,
+    /// Left image of the pair.
+    #[arg(long, requires = "calib")]
+    pub left: Option<PathBuf>,
+    /// Right image of the pair (not needed with --disparity).
+    #[arg(long, requires = "left")]
+    pub right: Option<PathBuf>,
+    /// Calibration of the pair (one file, or LEFT.yaml,RIGHT.yaml).
+    #[arg(long, value_delimiter = ',', requires = "left")]
+    pub calib: Vec<PathBuf>,
+    /// Use this disparity map of the (already rectified) left image instead of matching:
+    /// PFM (px, inf = none) or 16-bit KITTI PNG (d·256, 0 = none).
+    #[arg(long, requires = "left")]
+    pub disparity: Option<PathBuf>,
+    /// Height of the left camera above the ground, metres.
+    #[arg(long)]
+    pub camera_height_m: Option<f32>,
+    /// Downward pitch of the camera, degrees (0 = level, positive looks down).
+    #[arg(long, allow_negative_numbers = true)]
+    pub tilt_deg: Option<f32>,
+    /// Find the ground plane in the cloud (RANSAC) instead of --camera-height-m and
+    /// --tilt-deg; also removes roll. For hand-held data with unknown mounting.
+    #[arg(long, conflicts_with_all = ["camera_height_m", "tilt_deg"])]
+    pub fit_ground: bool,
+    /// Cell side, metres (the paper used 0.125 and 0.25).
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_CELL_M)]
+    pub cell_m: f32,
+    /// Map extent WIDTHxDEPTH in metres: x from −W/2 to +W/2, y from 0 to DEPTH.
+    #[arg(long, default_value = "8x10", value_parser = parse_extent)]
+    pub extent_m: (f32, f32),
+    /// A cell with fewer points is unknown.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MIN_POINTS)]
+    pub min_points: u32,
+    /// Side of the robot-sized patch for the plane fit and the step, metres (rounded to
+    /// an odd number of cells).
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_PATCH_M)]
+    pub patch_m: f32,
+    /// Critical slope of the patch plane, degrees (slope hazard 1 there).
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_SLOPE_DEG)]
+    pub max_slope_deg: f32,
+    /// Critical step h_obs, metres: the largest height difference in the patch.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_STEP_M)]
+    pub max_step_m: f32,
+    /// Heights the step is measured over: `extremes` (highest − lowest point of the
+    /// patch) or `means` (highest − lowest cell mean; robust to noisy points).
+    #[arg(long, value_enum, default_value_t = StepFromArg::Extremes)]
+    pub step_from: StepFromArg,
+    /// Critical roughness (RMS residual of the patch plane), metres.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_ROUGHNESS_M)]
+    pub max_roughness_m: f32,
+    /// Ignore points higher than this above the ground, metres (overhangs the robot
+    /// passes under; default: keep all).
+    #[arg(long)]
+    pub max_height_m: Option<f32>,
+    /// Goodness at or above this is safe (green).
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_SAFE_ABOVE)]
+    pub safe_above: f32,
+    /// Goodness below this is unsafe (red); in between is somewhat safe (yellow).
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_UNSAFE_BELOW)]
+    pub unsafe_below: f32,
+    /// Pixels per cell side in map.png.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_PX_PER_CELL)]
+    pub px_per_cell: usize,
+    /// Also write DIR/overlay.png: the classes over the left image (pair input only).
+    #[arg(long)]
+    pub overlay: bool,
+    /// Also write every layer as DIR/layer-NAME.pfm (count, min, max, elevation,
+    /// variance, slope, roughness, step, goodness).
+    #[arg(long)]
+    pub all_layers: bool,
+    /// Decimate the pair by 1, 2 or 4 before matching.
+    #[arg(long, default_value_t = 1)]
+    pub decimate: usize,
+    /// Rectification scaling (-1 OpenCV default, 0 valid pixels only, 1 all pixels).
+    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
+    pub alpha: f64,
+    #[command(flatten)]
+    pub matcher: MatcherArgs,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`parallax terrain` is not implemented yet")
+/// `--step-from` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepFromArg {
+    /// Highest minus lowest point in the patch.
+    Extremes,
+    /// Highest minus lowest cell mean height in the patch.
+    Means,
+}
+
+/// Parses `WIDTHxDEPTH` (metres), e.g. `8x10`.
+fn parse_extent(s: &str) -> Result<(f32, f32), String> {
+    let (w, d) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}`: expected WIDTHxDEPTH in metres, e.g. 8x10"))?;
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f32>()
+            .ok()
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .ok_or_else(|| format!("`{s}`: `{t}` is not a positive length in metres"))
+    };
+    Ok((num(w)?, num(d)?))
+}
+
+/// A cloud in the camera frame with the image it was seen in (for the overlay).
+struct CameraCloud {
+    points: Vec<[f32; 3]>,
+    image: Option<RgbImage>,
+    stereo_ms: Option<f64>,
+}
+
+fn gray_to_rgb(gray: &Image<u8>) -> RgbImage {
+    let mut rgb = RgbImage::new(gray.width(), gray.height(), [0, 0, 0]);
+    for (dst, &g) in rgb.data.chunks_exact_mut(3).zip(gray.data()) {
+        dst.fill(g);
+    }
+    rgb
+}
+
+fn read_disparity(path: &Path) -> anyhow::Result<Image<f32>> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    Ok(match ext.as_deref() {
+        Some("pfm") => read_pfm(path)?,
+        Some("png") => read_disparity_png16(path)?,
+        _ => bail!(
+            "{}: expected a disparity map ending in .pfm or .png (16-bit KITTI)",
+            path.display()
+        ),
+    })
+}
+
+fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
+    let calib = load_calibration(&args.calib).context("cannot load calibration")?;
+    if let Some(disp_path) = &args.disparity {
+        if args.decimate != 1 {
+            bail!(
+                "--decimate is not supported with --disparity (give a disparity of the full image)"
+            );
+        }
+        let disparity = read_disparity(disp_path)?;
+        let geometry = calib.geometry().with_context(|| {
+            format!(
+                "{}: the calibration gives no rectified geometry",
+                args.calib[0].display()
+            )
+        })?;
+        let image = load_rgb(left)?;
+        if (image.width, image.height) != (disparity.width(), disparity.height()) {
+            bail!(
+                "{}: disparity is {}x{} but the left image {} is {}x{}",
+                disp_path.display(),
+                disparity.width(),
+                disparity.height(),
+                left.display(),
+                image.width,
+                image.height
+            );
+        }
+        let cloud = disparity_to_points_camera(&disparity, &geometry, None)?;
+        return Ok(CameraCloud {
+            points: cloud.points,
+            image: Some(image),
+            stereo_ms: None,
+        });
+    }
+    let right = args
+        .right
+        .as_ref()
+        .context("--right is required unless --disparity is given")?;
+    let pair = load_pair(left, right, Some(&calib), args.decimate)?;
+    let config = EngineConfig {
+        matcher: args.matcher.params(),
+        alpha: args.alpha,
+        cloud: true,
+        ground: None,
+        cloud_intensity: false,
+    };
+    let mut engine = StereoEngine::new(config)?;
+    let frame = engine.process(&pair)?;
+    let stereo_ms = frame.timings.iter().map(|t| t.wall_ms()).sum();
+    let cloud = frame
+        .cloud
+        .context("no point cloud was produced (the calibration has no rectified geometry)")?;
+    Ok(CameraCloud {
+        points: cloud.points,
+        image: Some(gray_to_rgb(&frame.rectified.left)),
+        stereo_ms: Some(stereo_ms),
+    })
+}
+
+fn camera_pose(args: &Args, points: &[[f32; 3]]) -> anyhow::Result<GroundFromCamera> {
+    if args.fit_ground {
+        let pose = fit_ground_plane(points, &GroundFitParams::default())
+            .context("cannot find the ground plane in the cloud")?;
+        println!(
+            "ground plane fitted: camera {:.3} m above it, tilted {:.2} deg down",
+            pose.height_m,
+            pose.tilt_deg()
+        );
+        return Ok(pose);
+    }
+    match (args.camera_height_m, args.tilt_deg) {
+        (Some(h), Some(t)) => Ok(GroundFromCamera::from_height_tilt(h, t)?),
+        _ => bail!(
+            "a camera-frame cloud needs --camera-height-m and --tilt-deg (or --fit-ground) to reach the ground frame"
+        ),
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let params = TerrainParams {
+        cell_m: args.cell_m,
+        width_m: args.extent_m.0,
+        depth_m: args.extent_m.1,
+        min_points: args.min_points,
+        patch_m: args.patch_m,
+        max_slope_deg: args.max_slope_deg,
+        max_step_m: args.max_step_m,
+        step_from: match args.step_from {
+            StepFromArg::Extremes => StepFrom::PointExtremes,
+            StepFromArg::Means => StepFrom::CellMeans,
+        },
+        max_roughness_m: args.max_roughness_m,
+        max_height_m: args.max_height_m.unwrap_or(f32::INFINITY),
+        safe_above: args.safe_above,
+        unsafe_below: args.unsafe_below,
+    };
+    let mut mapper = TerrainMapper::new(params.clone()).context("bad terrain options")?;
+    if args.px_per_cell == 0 || args.px_per_cell > 64 {
+        bail!("--px-per-cell {}: expected 1..=64", args.px_per_cell);
+    }
+    let (ground_points, image, stereo_ms) = match (&args.cloud, &args.left) {
+        (Some(path), _) => {
+            let cloud = read_ply(path)?;
+            let points = match cloud.frame {
+                CloudFrame::Ground => {
+                    if args.camera_height_m.is_some() || args.tilt_deg.is_some() || args.fit_ground
+                    {
+                        bail!("{}: the cloud is already in the ground frame; drop --camera-height-m/--tilt-deg/--fit-ground", path.display());
+                    }
+                    cloud.points
+                }
+                CloudFrame::CameraOptical => {
+                    let pose = camera_pose(&args, &cloud.points).with_context(|| {
+                        format!("{}: cloud in the camera optical frame", path.display())
+                    })?;
+                    let mut pts = cloud.points;
+                    pose.apply_in_place(&mut pts);
+                    pts
+                }
+            };
+            (points, None, None)
+        }
+        (None, Some(left)) => {
+            let cam = pair_cloud(&args, left)?;
+            let pose = camera_pose(&args, &cam.points)?;
+            let mut pts = cam.points;
+            pose.apply_in_place(&mut pts);
+            (pts, cam.image, cam.stereo_ms)
+        }
+        (None, None) => bail!("give --cloud or --left/--right/--calib"),
+    };
+    let patch_cells = 2 * mapper.patch_radius_cells() + 1;
+    let start = Instant::now();
+    let map = mapper.map(&ground_points);
+    let terrain_ms = start.elapsed().as_secs_f64() * 1e3;
+    let render = RenderOptions {
+        px_per_cell: args.px_per_cell,
+        ..RenderOptions::default()
+    };
+    let files = write_map_files(&args.out, map, &params, patch_cells, &render)?;
+    let g = map.geometry();
+    let c = map.class_counts();
+    let valid = ground_points
+        .iter()
+        .filter(|p| p.iter().all(|v| v.is_finite()))
+        .count();
+    println!(
+        "terrain map: {}x{} cells of {} m (x {:.2}..{:.2} m, y {:.2}..{:.2} m), patch {} cells",
+        g.cols,
+        g.rows,
+        g.cell_m,
+        g.x_min_m,
+        g.x_max_m(),
+        g.y_min_m,
+        g.y_max_m(),
+        patch_cells
+    );
+    println!(
+        "points:      {} in the map of {valid} valid",
+        map.points_binned()
+    );
+    println!(
+        "cells:       safe {}, somewhat safe {}, unsafe {}, unknown {}",
+        c.safe, c.somewhat_safe, c.r#unsafe, c.unknown
+    );
+    if let Some(ms) = stereo_ms {
+        println!("stereo:      {ms:.2} ms (rectify + disparity + point cloud)");
+    }
+    println!("terrain:     {terrain_ms:.2} ms (bin + goodness, one run)");
+    if args.all_layers {
+        for layer in Layer::ALL {
+            let path = args.out.join(format!("layer-{}.pfm", layer.name()));
+            write_pfm(&path, &map.layer_image(layer))?;
+        }
+        println!("wrote {}/layer-*.pfm", args.out.display());
+    }
+    if args.overlay {
+        let Some(image) = image else {
+            bail!("--overlay needs a stereo pair (the PLY cloud has no image)");
+        };
+        let overlay = overlay_classes(&image, &ground_points, map)?;
+        let path = args.out.join("overlay.png");
+        save_rgb_png(&path, &overlay)?;
+        println!("wrote {}", path.display());
+    }
+    println!(
+        "wrote {} (+ goodness.pfm, elevation.pfm, count.pfm, map.json)",
+        files.png.display()
+    );
+    Ok(())
 }

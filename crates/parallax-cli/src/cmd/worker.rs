@@ -1,9 +1,93 @@
-//! `parallax worker` (not implemented yet).
+//! `parallax worker`: host 2..N of distributed stereo (paper Figure 1). Waits for pairs on
+//! Zenoh, computes the rows host 1 assigned it and publishes its band.
+
+use anyhow::Context;
+use parallax_transport::{ServeOutcome, Worker, WorkerFault, WorkerOptions};
+
+use super::distributed::{flush_stdout, SessionArgs};
+
+/// What a worker does when its injected fault fires (tests of host 1's recovery).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FaultAction {
+    /// Exit at once (status 3), as a crashed process would.
+    Exit,
+    /// Stay connected but never answer again, as a hung process would.
+    Stall,
+}
+
+/// Exit status of a worker whose injected fault made it exit.
+const FAULT_EXIT_STATUS: i32 = 3;
 
 /// Arguments of `parallax worker`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[command(flatten)]
+    pub session: SessionArgs,
+    /// Matcher threads of this worker (0 = all cores). Results do not depend on it.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Worker id, unique among host 1's workers (default: from the process id and clock).
+    #[arg(long)]
+    pub id: Option<u64>,
+    /// Test hook: after serving this many frames, on the next assigned pair apply --fault-action.
+    #[arg(long, hide = true)]
+    pub fault_after_frames: Option<u64>,
+    /// Test hook: what the fault does.
+    #[arg(long, hide = true, value_enum, default_value_t = FaultAction::Exit)]
+    pub fault_action: FaultAction,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`parallax worker` is not implemented yet")
+fn default_id() -> u64 {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.subsec_nanos())
+        .unwrap_or(0);
+    (u64::from(std::process::id()) << 20) ^ u64::from(nanos >> 10)
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let options = args.session.options()?;
+    let session = options
+        .open()
+        .context("cannot open the worker's Zenoh session")?;
+    let id = args.id.unwrap_or_else(default_id);
+    let mut worker = Worker::start(
+        &session,
+        WorkerOptions {
+            id,
+            threads: args.threads,
+            keys: args.session.keys(),
+            fault: args.fault_after_frames.map(WorkerFault::StopAfterFrames),
+        },
+    )?;
+    println!(
+        "worker {id}: ready (mode {}, listen {:?}, connect {:?}, {} thread(s))",
+        options.mode.as_str(),
+        options.listen,
+        options.connect,
+        args.threads
+    );
+    flush_stdout();
+    match worker.serve(|| false)? {
+        ServeOutcome::Stopped => {}
+        ServeOutcome::Faulted { frame_id } => match args.fault_action {
+            FaultAction::Exit => {
+                println!("worker {id}: fault: exiting at frame {frame_id}");
+                flush_stdout();
+                std::process::exit(FAULT_EXIT_STATUS);
+            }
+            FaultAction::Stall => {
+                println!("worker {id}: fault: stalled at frame {frame_id}");
+                flush_stdout();
+                loop {
+                    std::thread::sleep(std::time::Duration::from_secs(3600));
+                }
+            }
+        },
+    }
+    let stats = worker.stats();
+    drop(worker);
+    parallax_transport::close(session)?;
+    println!("worker {id}: served {} frames", stats.frames_served);
+    Ok(())
 }

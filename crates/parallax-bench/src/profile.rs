@@ -1,0 +1,176 @@
+//! The `[compute]` profile `parallax design --profile FILE` merges over a robot:
+//! `alpha_ms_per_ns`, `beta_ms`, `reference_columns` and (when terrain was measured) the
+//! measured `terrain_factor`. `[fit]` and `[machine]` record where the numbers came from;
+//! the design tool ignores them.
+
+use crate::{
+    choose_reference, BenchError, FitReport, ImageSize, MachineInfo, STAGE_STEREO, STAGE_TOTAL,
+};
+
+/// Decimals kept in the profile: far finer than what 100-best timings resolve.
+const COEFFICIENT_DECIMALS: i32 = 4;
+const FACTOR_DECIMALS: i32 = 3;
+
+fn rounded(x: f64, decimals: i32) -> f64 {
+    let scale = 10f64.powi(decimals);
+    (x * scale).round() / scale
+}
+
+/// The measured compute coefficients for one reference size.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComputeProfile {
+    pub alpha_ms_per_ns: f64,
+    pub beta_ms: f64,
+    pub reference_size: ImageSize,
+    /// (stereo + terrain) / stereo; `None` when terrain was not measured.
+    pub terrain_factor: Option<f64>,
+    /// Which fitted row gave α and β (`stereo`, or `total` when only stereo stages exist).
+    pub stage: String,
+    pub residual_ms: f64,
+    /// β was assumed 0 (one clock speed) rather than fitted.
+    pub beta_assumed_zero: bool,
+    pub clocks_mhz: Vec<f64>,
+    pub files: Vec<String>,
+    pub scaling: Vec<(String, f64, bool)>,
+    pub machine: Option<MachineInfo>,
+}
+
+impl ComputeProfile {
+    /// Picks the T_stereo fit at the reference size (see [`choose_reference`]).
+    pub fn from_fit(
+        fit: &FitReport,
+        reference: Option<ImageSize>,
+        machine: Option<MachineInfo>,
+    ) -> Result<Self, BenchError> {
+        let mut sizes: Vec<ImageSize> = Vec::new();
+        for f in &fit.fits {
+            let s = ImageSize::new(f.columns, f.rows);
+            if !sizes.contains(&s) {
+                sizes.push(s);
+            }
+        }
+        if sizes.is_empty() {
+            return Err(BenchError::Fit(
+                "a profile needs α and β, which need results at two or more clock speeds".into(),
+            ));
+        }
+        let reference_size = choose_reference(&sizes, reference)?;
+        let at = |stage: &str| {
+            fit.fits
+                .iter()
+                .find(|f| f.stage == stage && ImageSize::new(f.columns, f.rows) == reference_size)
+        };
+        let row = at(STAGE_STEREO)
+            .or_else(|| at(STAGE_TOTAL))
+            .ok_or_else(|| {
+                BenchError::Fit(format!("no stereo or total fit at {reference_size}"))
+            })?;
+        Ok(Self {
+            alpha_ms_per_ns: row.alpha_ms_per_ns,
+            beta_ms: row.beta_ms,
+            reference_size,
+            terrain_factor: fit
+                .terrain_factor
+                .as_ref()
+                .filter(|t| t.size == reference_size.to_string())
+                .map(|t| t.factor),
+            stage: row.stage.clone(),
+            residual_ms: row.residual_ms,
+            beta_assumed_zero: fit.beta_assumed_zero,
+            clocks_mhz: fit.inputs.iter().map(|i| i.clock_mhz).collect(),
+            files: fit.inputs.iter().map(|i| i.file.clone()).collect(),
+            scaling: fit
+                .scaling
+                .iter()
+                .map(|s| (s.stage.clone(), s.exponent, s.holds_eq8))
+                .collect(),
+            machine,
+        })
+    }
+
+    /// The profile as TOML text.
+    pub fn to_toml(&self) -> Result<String, BenchError> {
+        use toml::{Table, Value};
+        let mut compute = Table::new();
+        compute.insert(
+            "alpha_ms_per_ns".into(),
+            Value::Float(rounded(self.alpha_ms_per_ns, COEFFICIENT_DECIMALS)),
+        );
+        compute.insert(
+            "beta_ms".into(),
+            Value::Float(rounded(self.beta_ms, COEFFICIENT_DECIMALS)),
+        );
+        compute.insert(
+            "reference_columns".into(),
+            Value::Integer(i64::try_from(self.reference_size.columns).unwrap_or(i64::MAX)),
+        );
+        if let Some(t) = self.terrain_factor {
+            compute.insert(
+                "terrain_factor".into(),
+                Value::Float(rounded(t, FACTOR_DECIMALS)),
+            );
+        }
+        let mut fit = Table::new();
+        fit.insert("stage".into(), Value::String(self.stage.clone()));
+        fit.insert(
+            "reference_size".into(),
+            Value::String(self.reference_size.to_string()),
+        );
+        fit.insert(
+            "residual_ms".into(),
+            Value::Float(rounded(self.residual_ms, COEFFICIENT_DECIMALS)),
+        );
+        let method = if self.beta_assumed_zero {
+            "beta assumed 0 (one clock speed measured): alpha = T / T_clk"
+        } else {
+            "least squares over clock speeds (eq. 5)"
+        };
+        fit.insert("method".into(), Value::String(method.into()));
+        fit.insert(
+            "clocks_mhz".into(),
+            Value::Array(self.clocks_mhz.iter().map(|&c| Value::Float(c)).collect()),
+        );
+        fit.insert(
+            "files".into(),
+            Value::Array(self.files.iter().cloned().map(Value::String).collect()),
+        );
+        if !self.scaling.is_empty() {
+            let mut k = Table::new();
+            let mut holds = Table::new();
+            for (stage, exponent, ok) in &self.scaling {
+                k.insert(
+                    stage.clone(),
+                    Value::Float(rounded(*exponent, FACTOR_DECIMALS)),
+                );
+                holds.insert(stage.clone(), Value::Boolean(*ok));
+            }
+            fit.insert("scaling_exponent".into(), Value::Table(k));
+            fit.insert("holds_eq8".into(), Value::Table(holds));
+        }
+        let mut root = Table::new();
+        root.insert("compute".into(), Value::Table(compute));
+        root.insert("fit".into(), Value::Table(fit));
+        if let Some(m) = &self.machine {
+            let value = Value::try_from(m).map_err(|e| BenchError::Encode {
+                what: "machine section",
+                message: e.to_string(),
+            })?;
+            root.insert("machine".into(), value);
+        }
+        let body = toml::to_string(&root).map_err(|e| BenchError::Encode {
+            what: "profile",
+            message: e.to_string(),
+        })?;
+        let terrain_note = if self.terrain_factor.is_some() {
+            "terrain_factor = (stereo + terrain) / stereo, measured (replaces eq. 18's 3)"
+        } else {
+            "terrain was not measured: terrain_factor is left to the robot file"
+        };
+        Ok(format!(
+            "# Parallax compute profile, written by `parallax fit` (eq. 5: T_stereo = alpha * T_clk + beta,\n\
+             # at {} columns; eq. 8 scales it to other sizes). {terrain_note}.\n\
+             # Use it with: parallax design --profile THIS.toml\n\n{body}",
+            self.reference_size.columns
+        ))
+    }
+}

@@ -1,0 +1,208 @@
+//! Benchmark result JSON: `machine`, `runs`, `threads`, `results` (one object per size
+//! and stage with min / median / max ms and min cycles). Reading validates and names the file.
+
+use std::path::{Path, PathBuf};
+
+use crate::{BenchError, ImageSize, MachineInfo};
+
+/// The paper's three instrumented engine stages, then the terrain mapper.
+pub const STAGE_RECTIFY: &str = "rectify";
+pub const STAGE_DISPARITY: &str = "disparity";
+pub const STAGE_POINT_CLOUD: &str = "point_cloud";
+pub const STAGE_TERRAIN: &str = "terrain";
+/// The stages whose sum is the paper's T_stereo.
+pub const STEREO_STAGES: [&str; 3] = [STAGE_RECTIFY, STAGE_DISPARITY, STAGE_POINT_CLOUD];
+/// Derived row: the sum of the stereo stages (the paper's T_stereo).
+pub const STAGE_STEREO: &str = "stereo";
+/// Derived row: the sum of every measured stage.
+pub const STAGE_TOTAL: &str = "total";
+
+/// One size and stage of a benchmark: the 100-best minimum and the spread.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StageResult {
+    /// `COLUMNSxROWS`, e.g. `"320x240"`.
+    pub size: String,
+    pub columns: usize,
+    pub rows: usize,
+    /// `rectify`, `disparity`, `point_cloud` or `terrain`.
+    pub stage: String,
+    pub min_ms: f64,
+    pub median_ms: f64,
+    pub max_ms: f64,
+    /// Fewest CPU time-stamp-counter cycles over the runs (`null` without a TSC).
+    pub min_cycles: Option<u64>,
+}
+
+impl StageResult {
+    pub fn image_size(&self) -> ImageSize {
+        ImageSize::new(self.columns, self.rows)
+    }
+}
+
+/// A whole benchmark run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BenchReport {
+    pub machine: MachineInfo,
+    /// Runs per size and stage (the paper: 100).
+    pub runs: usize,
+    /// Matcher worker threads.
+    pub threads: usize,
+    /// What was measured (input pair or built-in scene, matcher settings); informative.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input: Option<serde_json::Value>,
+    pub results: Vec<StageResult>,
+}
+
+impl BenchReport {
+    /// Reads and validates a result file.
+    pub fn load(path: &Path) -> Result<Self, BenchError> {
+        let text = std::fs::read_to_string(path).map_err(|source| BenchError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_json(&text, path)
+    }
+
+    /// Parses and validates result JSON; `path` names the source in errors.
+    pub fn from_json(text: &str, path: &Path) -> Result<Self, BenchError> {
+        let report: Self = serde_json::from_str(text).map_err(|e| BenchError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        report.validate(path)?;
+        Ok(report)
+    }
+
+    /// Writes pretty JSON.
+    pub fn save(&self, path: &Path) -> Result<(), BenchError> {
+        let text = serde_json::to_string_pretty(self).map_err(|e| BenchError::Encode {
+            what: "benchmark result",
+            message: e.to_string(),
+        })?;
+        std::fs::write(path, text + "\n").map_err(|source| BenchError::Io {
+            path: PathBuf::from(path),
+            source,
+        })
+    }
+
+    /// Checks what `parallax fit` relies on: runs ≥ 1, at least one result, sizes that agree
+    /// with columns/rows, finite ordered times, and no size/stage given twice.
+    pub fn validate(&self, path: &Path) -> Result<(), BenchError> {
+        if self.runs == 0 {
+            return Err(BenchError::invalid(
+                path,
+                "`runs` is 0: no runs were measured",
+            ));
+        }
+        if self.results.is_empty() {
+            return Err(BenchError::invalid(
+                path,
+                "`results` is empty: nothing was measured",
+            ));
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for (i, r) in self.results.iter().enumerate() {
+            let at = format!("results[{i}] ({} {})", r.size, r.stage);
+            let parsed = ImageSize::parse(&r.size)
+                .map_err(|e| BenchError::invalid(path, format!("{at}: {e}")))?;
+            if parsed != r.image_size() {
+                return Err(BenchError::invalid(
+                    path,
+                    format!(
+                        "{at}: size says {parsed} but columns x rows is {}x{}",
+                        r.columns, r.rows
+                    ),
+                ));
+            }
+            if r.stage.trim().is_empty() {
+                return Err(BenchError::invalid(path, format!("{at}: `stage` is empty")));
+            }
+            let times = [r.min_ms, r.median_ms, r.max_ms];
+            if times.iter().any(|t| !t.is_finite() || *t < 0.0) {
+                return Err(BenchError::invalid(
+                    path,
+                    format!("{at}: times must be finite and ≥ 0 ms, got {times:?}"),
+                ));
+            }
+            if !(r.min_ms <= r.median_ms && r.median_ms <= r.max_ms) {
+                return Err(BenchError::invalid(
+                    path,
+                    format!("{at}: expected min_ms ≤ median_ms ≤ max_ms, got {times:?}"),
+                ));
+            }
+            if !seen.insert((r.size.clone(), r.stage.clone())) {
+                return Err(BenchError::invalid(path, format!("{at}: given twice")));
+            }
+        }
+        Ok(())
+    }
+
+    /// The distinct sizes, in the order they first appear.
+    pub fn sizes(&self) -> Vec<ImageSize> {
+        let mut out: Vec<ImageSize> = Vec::new();
+        for r in &self.results {
+            if !out.contains(&r.image_size()) {
+                out.push(r.image_size());
+            }
+        }
+        out
+    }
+
+    /// The distinct measured stages, in the order they first appear.
+    pub fn stages(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for r in &self.results {
+            if !out.contains(&r.stage) {
+                out.push(r.stage.clone());
+            }
+        }
+        out
+    }
+
+    /// The result of one size and stage.
+    pub fn get(&self, size: ImageSize, stage: &str) -> Option<&StageResult> {
+        self.results
+            .iter()
+            .find(|r| r.image_size() == size && r.stage == stage)
+    }
+
+    /// The minimum time of a stage or of a derived row (`stereo`, `total`) at one size.
+    /// Derived rows sum the stage minima, as the paper's T_stereo does.
+    pub fn min_ms(&self, size: ImageSize, stage: &str) -> Option<f64> {
+        self.sum_of(size, stage, |r| r.min_ms)
+    }
+
+    /// Like [`Self::min_ms`] for the minimum cycle counts.
+    pub fn min_cycles(&self, size: ImageSize, stage: &str) -> Option<u64> {
+        let rows = self.rows_of(size, stage);
+        if rows.is_empty() {
+            return None;
+        }
+        rows.iter().map(|r| r.min_cycles).sum()
+    }
+
+    /// Whether this report has a stereo row distinct from the total (i.e. has terrain or
+    /// stages beyond the stereo engine's).
+    pub fn has_non_stereo_stages(&self) -> bool {
+        self.results
+            .iter()
+            .any(|r| !STEREO_STAGES.contains(&r.stage.as_str()))
+    }
+
+    fn rows_of(&self, size: ImageSize, stage: &str) -> Vec<&StageResult> {
+        self.results
+            .iter()
+            .filter(|r| r.image_size() == size)
+            .filter(|r| match stage {
+                STAGE_TOTAL => true,
+                STAGE_STEREO => STEREO_STAGES.contains(&r.stage.as_str()),
+                s => r.stage == s,
+            })
+            .collect()
+    }
+
+    fn sum_of(&self, size: ImageSize, stage: &str, f: impl Fn(&StageResult) -> f64) -> Option<f64> {
+        let rows = self.rows_of(size, stage);
+        (!rows.is_empty()).then(|| rows.iter().map(|r| f(r)).sum())
+    }
+}

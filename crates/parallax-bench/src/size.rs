@@ -1,0 +1,114 @@
+//! Image sizes as the benchmark names them: `COLUMNSxROWS` (e.g. `320x240`) or `native`.
+
+use crate::BenchError;
+
+/// A benchmark size request: an explicit size, or the input's own size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SizeSpec {
+    /// The input pair's own size.
+    Native,
+    /// An explicit size, made by decimating the input.
+    Fixed(ImageSize),
+}
+
+/// An image size in pixels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ImageSize {
+    pub columns: usize,
+    pub rows: usize,
+}
+
+impl ImageSize {
+    pub fn new(columns: usize, rows: usize) -> Self {
+        Self { columns, rows }
+    }
+
+    /// Number of pixels (N_col · N_row).
+    pub fn pixels(&self) -> usize {
+        self.columns * self.rows
+    }
+
+    /// Parses `COLUMNSxROWS`; both must be positive.
+    pub fn parse(text: &str) -> Result<Self, BenchError> {
+        let err = || BenchError::Size {
+            text: text.to_string(),
+        };
+        let (c, r) = text.trim().split_once(['x', 'X']).ok_or_else(err)?;
+        let columns: usize = c.trim().parse().map_err(|_| err())?;
+        let rows: usize = r.trim().parse().map_err(|_| err())?;
+        if columns == 0 || rows == 0 {
+            return Err(err());
+        }
+        Ok(Self { columns, rows })
+    }
+
+    /// The power-of-two decimation factor that turns `self` into `target`, if there is one
+    /// (the paper made 160x120 and 80x60 from 320x240 by decimation).
+    pub fn decimation_factor_to(&self, target: ImageSize) -> Option<usize> {
+        let mut factor = 1;
+        while self.columns / factor >= target.columns && self.rows / factor >= target.rows {
+            if self.columns / factor == target.columns && self.rows / factor == target.rows {
+                return Some(factor);
+            }
+            factor *= 2;
+        }
+        None
+    }
+}
+
+impl std::fmt::Display for ImageSize {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}x{}", self.columns, self.rows)
+    }
+}
+
+impl SizeSpec {
+    /// Parses `native` or `COLUMNSxROWS`.
+    pub fn parse(text: &str) -> Result<Self, BenchError> {
+        if text.trim().eq_ignore_ascii_case("native") {
+            Ok(Self::Native)
+        } else {
+            ImageSize::parse(text).map(Self::Fixed)
+        }
+    }
+
+    /// Parses a comma-separated list such as `640x480,320x240`.
+    pub fn parse_list(text: &str) -> Result<Vec<Self>, BenchError> {
+        text.split(',')
+            .filter(|s| !s.trim().is_empty())
+            .map(Self::parse)
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_and_prints_sizes() {
+        let s = ImageSize::parse("320x240").unwrap();
+        assert_eq!((s.columns, s.rows), (320, 240));
+        assert_eq!(s.to_string(), "320x240");
+        assert_eq!(s.pixels(), 76_800);
+        assert!(ImageSize::parse("320").is_err());
+        assert!(ImageSize::parse("0x240").is_err());
+        assert!(ImageSize::parse("ax240").is_err());
+        assert_eq!(SizeSpec::parse("NATIVE").unwrap(), SizeSpec::Native);
+        assert_eq!(SizeSpec::parse_list("640x480, 80x60").unwrap().len(), 2);
+    }
+
+    #[test]
+    fn decimation_factor_is_a_power_of_two() {
+        let base = ImageSize::new(640, 480);
+        assert_eq!(base.decimation_factor_to(ImageSize::new(640, 480)), Some(1));
+        assert_eq!(base.decimation_factor_to(ImageSize::new(80, 60)), Some(8));
+        assert_eq!(base.decimation_factor_to(ImageSize::new(300, 200)), None);
+        assert_eq!(base.decimation_factor_to(ImageSize::new(1280, 960)), None);
+        // Odd sizes round down, as decimation drops the trailing column.
+        assert_eq!(
+            ImageSize::new(641, 481).decimation_factor_to(ImageSize::new(320, 240)),
+            Some(2)
+        );
+    }
+}

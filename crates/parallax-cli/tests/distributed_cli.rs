@@ -1,0 +1,242 @@
+//! `parallax distributed`, `worker` and `bench net` as processes on loopback: merged maps
+//! equal the single-host map, a worker killed mid-frame is recovered, the benchmark's JSON.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use serde_json::Value;
+
+const EXE: &str = env!("CARGO_BIN_EXE_parallax");
+/// A small pair keeps these tests fast (the matcher is not what they test).
+const SMALL_PAIR: [&str; 8] = [
+    "--scene",
+    "texture",
+    "--width",
+    "96",
+    "--height",
+    "64",
+    "--num-disparities",
+    "16",
+];
+
+/// A fresh scratch directory under the system temp dir (removed on drop).
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(test: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!(
+            "parallax-distributed-cli-{}-{test}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn run_ok(args: &[&str]) -> String {
+    let out = Command::new(EXE).args(args).output().unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "parallax {args:?} failed:\n{text}");
+    text
+}
+
+fn check_spawned(hosts: usize) {
+    let dir = Scratch::new(&format!("spawned{hosts}"));
+    let out = dir.path().join("d.json");
+    let n = hosts.to_string();
+    let mut args = vec![
+        "distributed",
+        "--workers",
+        &n,
+        "--spawn",
+        "--frames",
+        "3",
+        "--baseline-runs",
+        "1",
+        "--probe-runs",
+        "3",
+    ];
+    args.extend(SMALL_PAIR);
+    args.extend(["--json", out.to_str().unwrap()]);
+    run_ok(&args);
+    let r = json(&out);
+    assert_eq!(r["workers"], hosts);
+    assert_eq!(r["identical_to_single_host"], true);
+    let frames = r["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), 3);
+    for f in frames {
+        assert_eq!(f["recovered_bands"], 0);
+        assert_eq!(f["workers_used"].as_array().unwrap().len(), hosts - 1);
+        assert!(f["t_response_ms"].as_f64().unwrap() > 0.0);
+        assert!(f["t_predicted_ms"].as_f64().unwrap() > 0.0);
+    }
+    for key in [
+        "median_t_response_ms",
+        "median_t_predicted_ms",
+        "single_host_t_stereo_ms",
+    ] {
+        assert!(r[key].as_f64().unwrap() > 0.0, "{key}");
+    }
+}
+
+#[test]
+fn two_hosts_spawned_equal_single_host() {
+    check_spawned(2);
+}
+
+#[test]
+fn three_hosts_spawned_equal_single_host() {
+    check_spawned(3);
+}
+
+#[test]
+fn worker_killed_mid_frame_is_recovered_and_later_frames_skip_it() {
+    let endpoint = "tcp/127.0.0.1:27531";
+    let dir = Scratch::new("killed");
+    let out = dir.path().join("d.json");
+    // Worker 1 receives the pair of its second frame and hangs; the test then kills it.
+    let mut doomed = Command::new(EXE)
+        .args([
+            "worker",
+            "--connect",
+            endpoint,
+            "--id",
+            "1",
+            "--fault-after-frames",
+            "1",
+            "--fault-action",
+            "stall",
+        ])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut healthy = Command::new(EXE)
+        .args(["worker", "--connect", endpoint, "--id", "2"])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut args = vec![
+        "distributed",
+        "--workers",
+        "3",
+        "--listen",
+        endpoint,
+        "--frames",
+        "4",
+        "--baseline-runs",
+        "1",
+        "--probe-runs",
+        "3",
+        "--deadline-ms",
+        "30000",
+    ];
+    args.extend(SMALL_PAIR);
+    args.extend(["--json", out.to_str().unwrap()]);
+    let host = Command::new(EXE)
+        .args(&args)
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+
+    let lines = BufReader::new(doomed.stdout.take().unwrap()).lines();
+    let stalled = lines
+        .map_while(Result::ok)
+        .any(|l| l.contains("stalled at frame"));
+    assert!(stalled, "worker 1 never reached its fault");
+    doomed.kill().unwrap();
+    doomed.wait().unwrap();
+
+    let status = host.wait_with_output().unwrap().status;
+    healthy.kill().unwrap();
+    healthy.wait().unwrap();
+    assert!(status.success());
+    let r = json(&out);
+    assert_eq!(r["identical_to_single_host"], true);
+    let frames = r["frames"].as_array().unwrap();
+    let recovered: Vec<u64> = frames
+        .iter()
+        .map(|f| f["recovered_bands"].as_u64().unwrap())
+        .collect();
+    assert_eq!(recovered, vec![0, 1, 0, 0]);
+    // Noticed by the dropped connection, long before the 30 s deadline.
+    assert!(frames[1]["t_response_ms"].as_f64().unwrap() < 20_000.0);
+    assert_eq!(frames[2]["workers_used"], serde_json::json!([2]));
+}
+
+#[test]
+fn bench_net_measures_both_transports_and_plots() {
+    let dir = Scratch::new("bench");
+    let out = dir.path().join("net.json");
+    let png = dir.path().join("net.png");
+    run_ok(&[
+        "bench",
+        "net",
+        "--transport",
+        "zenoh,tcp",
+        "--sizes",
+        "100,10000",
+        "--runs",
+        "3",
+        "--link-mbit",
+        "1000",
+        "--json",
+        out.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    let r = json(&out);
+    let runs = r.as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    for (run, name) in runs.iter().zip(["zenoh", "tcp"]) {
+        assert_eq!(run["transport"], name);
+        let results = run["results"].as_array().unwrap();
+        assert_eq!(results.len(), 2);
+        for (res, bytes) in results.iter().zip([100, 10_000]) {
+            assert_eq!(res["bytes"], bytes);
+            let (min, med) = (
+                res["min_us"].as_f64().unwrap(),
+                res["median_us"].as_f64().unwrap(),
+            );
+            assert!(min > 0.0 && min <= med);
+            assert!(res["efficiency"].as_f64().unwrap() > 0.0);
+        }
+    }
+    let head = std::fs::read(&png).unwrap();
+    assert_eq!(&head[..4], b"\x89PNG");
+}
+
+#[test]
+fn bad_endpoints_and_counts_are_refused_clearly() {
+    let out = Command::new(EXE)
+        .args(["worker", "--connect", "udp/127.0.0.1:1"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("udp/127.0.0.1:1") && err.contains("tcp/ADDR:PORT"),
+        "{err}"
+    );
+    let out = Command::new(EXE)
+        .args(["distributed", "--workers", "0"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--workers"));
+}

@@ -1,0 +1,273 @@
+//! Loading a robot: a preset or a `--robot` TOML file, then `--profile` files merged over it,
+//! then `--set section.key=value` overrides, then validation.
+//!
+//! Robot files are strict inside `[robot]`, `[camera]` and `[compute]` (an unknown key there is a
+//! typo and an error naming its line); other sections and top-level keys (e.g. a profile's
+//! `[fit]` or `[machine]` metadata) are ignored with a warning. Profiles are lenient everywhere:
+//! unknown keys are ignored with a warning.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::error::{from_toml_error, DesignError};
+use crate::robot::Robot;
+use crate::schema::{self, Kind, SECTIONS};
+
+/// The keys of `[compute]` that give the power one way or the other; a layer that sets one
+/// removes the other from the layers below it.
+const POWER_KEYS: [&str; 2] = ["chi_w_ns", "power_w"];
+/// The `--set` value that removes an optional key.
+pub const UNSET_VALUE: &str = "none";
+
+/// Builds a [`Robot`] from layers; later layers win key by key.
+#[derive(Debug, Clone, Default)]
+pub struct RobotLoader {
+    table: toml::Table,
+    origins: BTreeMap<String, String>,
+    warnings: Vec<String>,
+}
+
+/// Whether unknown keys inside the known sections are errors.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Strictness {
+    Strict,
+    Lenient,
+}
+
+impl RobotLoader {
+    /// Starts from an in-code robot (e.g. a preset); `label` names it in messages.
+    pub fn from_robot(robot: &Robot, label: &str) -> Result<Self, DesignError> {
+        let table =
+            toml::Table::try_from(robot).map_err(|e| DesignError::Internal(e.to_string()))?;
+        let mut loader = Self::default();
+        loader.merge(table, None, label, Strictness::Strict)?;
+        Ok(loader)
+    }
+
+    /// Starts from a built-in preset (see [`crate::presets::NAMES`]).
+    pub fn from_preset(name: &str) -> Result<Self, DesignError> {
+        let robot = crate::presets::by_name(name)?;
+        Self::from_robot(&robot, &format!("preset {name}"))
+    }
+
+    /// Starts from a robot TOML file.
+    pub fn from_file(path: &Path) -> Result<Self, DesignError> {
+        let text = read(path)?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Starts from robot TOML text; `file` names it in messages.
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Self, DesignError> {
+        let mut loader = Self::default();
+        let table = parse(text, file)?;
+        loader.merge(table, Some(text), file, Strictness::Strict)?;
+        Ok(loader)
+    }
+
+    /// Merges a profile file (e.g. the `[compute]` written by `parallax fit`) over the robot.
+    pub fn merge_profile_file(&mut self, path: &Path) -> Result<(), DesignError> {
+        let text = read(path)?;
+        self.merge_profile_str(&text, &path.display().to_string())
+    }
+
+    /// Merges profile TOML text over the robot; unknown sections and keys are ignored.
+    pub fn merge_profile_str(&mut self, text: &str, file: &str) -> Result<(), DesignError> {
+        let table = parse(text, file)?;
+        self.merge(table, Some(text), file, Strictness::Lenient)
+    }
+
+    /// Applies one `section.key=value` override; `value` = `none` removes an optional key.
+    pub fn set(&mut self, assignment: &str) -> Result<(), DesignError> {
+        let bad = || DesignError::BadAssignment(assignment.to_string());
+        let (full_key, raw) = assignment.split_once('=').ok_or_else(bad)?;
+        let (full_key, raw) = (full_key.trim(), raw.trim());
+        let (section, key) = full_key.split_once('.').ok_or_else(bad)?;
+        let origin = format!("--set {assignment}");
+        let spec = schema::find(section, key).ok_or_else(|| DesignError::UnknownKey {
+            key: full_key.to_string(),
+            origin: "--set".to_string(),
+            known: schema::known_keys(section),
+        })?;
+        if raw == UNSET_VALUE && !spec.required {
+            if let Some(t) = self
+                .table
+                .get_mut(section)
+                .and_then(toml::Value::as_table_mut)
+            {
+                t.remove(key);
+            }
+            self.origins.insert(spec.full_key(), origin);
+            return Ok(());
+        }
+        let value = parse_scalar(raw, spec.kind).ok_or_else(|| DesignError::WrongType {
+            key: spec.full_key(),
+            origin: origin.clone(),
+            expected: match spec.kind {
+                Kind::Float => "a number".to_string(),
+                Kind::Int => "an integer".to_string(),
+                Kind::Bool => "true or false".to_string(),
+            },
+            found: format!("`{raw}`"),
+        })?;
+        let mut section_table = toml::Table::new();
+        section_table.insert(key.to_string(), value);
+        let mut layer = toml::Table::new();
+        layer.insert(section.to_string(), toml::Value::Table(section_table));
+        self.merge(layer, None, &origin, Strictness::Strict)
+    }
+
+    /// Warnings collected while merging (ignored sections and keys).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The merged, validated robot.
+    pub fn build(&self) -> Result<Robot, DesignError> {
+        let origins = &self.origins;
+        let origin = |key: &str| origins.get(key).cloned().unwrap_or_default();
+        schema::check_table(&self.table, &origin)?;
+        let robot: Robot = toml::Value::Table(self.table.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| DesignError::Internal(e.message().to_string()))?;
+        schema::check_rules(&robot)?;
+        Ok(robot)
+    }
+
+    fn merge(
+        &mut self,
+        layer: toml::Table,
+        text: Option<&str>,
+        label: &str,
+        strictness: Strictness,
+    ) -> Result<(), DesignError> {
+        for (name, value) in layer {
+            let toml::Value::Table(entries) = value else {
+                self.warnings.push(format!(
+                    "{label}: ignoring top-level key `{name}` (not a section)"
+                ));
+                continue;
+            };
+            if !SECTIONS.contains(&name.as_str()) {
+                self.warnings.push(format!(
+                    "{label}: ignoring section [{name}] (not a robot section)"
+                ));
+                continue;
+            }
+            let target = self
+                .table
+                .entry(name.clone())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            let Some(target) = target.as_table_mut() else {
+                return Err(DesignError::Internal(format!(
+                    "section [{name}] is not a table"
+                )));
+            };
+            if name == "compute" {
+                for [key, other] in [POWER_KEYS, [POWER_KEYS[1], POWER_KEYS[0]]] {
+                    if entries.contains_key(key) && !entries.contains_key(other) {
+                        target.remove(other);
+                    }
+                }
+            }
+            for (key, value) in entries {
+                let full = format!("{name}.{key}");
+                let origin = match text.and_then(|t| key_line(t, &name, &key)) {
+                    Some(line) => format!("{label} line {line}"),
+                    None => label.to_string(),
+                };
+                let Some(spec) = schema::find(&name, &key) else {
+                    if strictness == Strictness::Strict {
+                        return Err(DesignError::UnknownKey {
+                            key: full,
+                            origin,
+                            known: schema::known_keys(&name),
+                        });
+                    }
+                    self.warnings
+                        .push(format!("{origin}: ignoring unknown key `{full}`"));
+                    continue;
+                };
+                let value = spec.check(&value, &origin)?;
+                target.insert(key, value);
+                self.origins.insert(full, origin);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Loads a robot the way `parallax design` does: `robot_file` or else `preset`, then each
+/// profile, then each `--set`. Returns the robot and the warnings.
+pub fn load_robot(
+    robot_file: Option<&Path>,
+    preset: &str,
+    profiles: &[&Path],
+    sets: &[&str],
+) -> Result<(Robot, Vec<String>), DesignError> {
+    let mut loader = match robot_file {
+        Some(path) => RobotLoader::from_file(path)?,
+        None => RobotLoader::from_preset(preset)?,
+    };
+    for profile in profiles {
+        loader.merge_profile_file(profile)?;
+    }
+    for set in sets {
+        loader.set(set)?;
+    }
+    let robot = loader.build()?;
+    Ok((robot, loader.warnings().to_vec()))
+}
+
+fn read(path: &Path) -> Result<String, DesignError> {
+    std::fs::read_to_string(path).map_err(|error| DesignError::Io {
+        path: path.to_path_buf(),
+        error,
+    })
+}
+
+fn parse(text: &str, file: &str) -> Result<toml::Table, DesignError> {
+    text.parse::<toml::Table>()
+        .map_err(|e| from_toml_error(file, text, &e))
+}
+
+fn parse_scalar(raw: &str, kind: Kind) -> Option<toml::Value> {
+    match kind {
+        Kind::Bool => raw.parse::<bool>().ok().map(toml::Value::Boolean),
+        Kind::Int => raw.parse::<i64>().ok().map(toml::Value::Integer),
+        Kind::Float => raw
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .map(toml::Value::Float),
+    }
+}
+
+/// The 1-based line of `key` in `[section]` of TOML `text` (plain `key = …` lines under a
+/// `[section]` header, or dotted `section.key = …` at the top), for messages.
+pub fn key_line(text: &str, section: &str, key: &str) -> Option<usize> {
+    let mut current = String::new();
+    for (index, line) in text.lines().enumerate() {
+        let trimmed = line.trim();
+        if let Some(header) = trimmed.strip_prefix('[') {
+            current = header
+                .split(']')
+                .next()
+                .unwrap_or_default()
+                .trim()
+                .to_string();
+            continue;
+        }
+        let Some((lhs, _)) = trimmed.split_once('=') else {
+            continue;
+        };
+        let lhs: String = lhs
+            .chars()
+            .filter(|c| !c.is_whitespace() && *c != '"')
+            .collect();
+        let dotted = format!("{section}.{key}");
+        if (current == section && lhs == key) || (current.is_empty() && lhs == dotted) {
+            return Some(index + 1);
+        }
+    }
+    None
+}

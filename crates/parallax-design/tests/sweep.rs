@@ -1,0 +1,158 @@
+//! The shipped CPU catalog, the sweep, its Pareto front, and the plots.
+
+use parallax_design::presets;
+use parallax_design::sweep::{sweep, Catalog, SweepLimits, SweepSpace};
+
+const CATALOG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/catalog/cpus.toml");
+
+fn catalog() -> Catalog {
+    Catalog::from_file(std::path::Path::new(CATALOG)).unwrap()
+}
+
+#[test]
+fn shipped_catalog_is_complete_and_sourced() {
+    let catalog = catalog();
+    assert!(catalog.cpus.len() >= 6);
+    for entry in &catalog.cpus {
+        assert!(
+            !entry.source.trim().is_empty(),
+            "{} has no source",
+            entry.name
+        );
+        assert!(
+            entry.power_w.is_some() != entry.chi_w_ns.is_some(),
+            "{}",
+            entry.name
+        );
+    }
+    let hyperion = catalog.cpus.iter().find(|c| c.clock_mhz == 500.0).unwrap();
+    assert_eq!((hyperion.alpha_ms_per_ns, hyperion.beta_ms), (49.53, 7.17));
+    assert_eq!(hyperion.power_w, Some(21.0));
+}
+
+#[test]
+fn sweep_ranks_by_power_and_front_is_not_dominated() {
+    let limits = SweepLimits {
+        max_d_response_m: Some(0.05),
+        max_power_w: Some(60.0),
+    };
+    let space = SweepSpace::default();
+    let result = sweep(&presets::hyperion(), &catalog(), CATALOG, &space, &limits).unwrap();
+    assert_eq!(result.configurations.len(), catalog().cpus.len() * 4 * 8);
+    assert!(result.feasible_count > 0);
+    let feasible: Vec<_> = result
+        .configurations
+        .iter()
+        .filter(|p| p.feasible)
+        .collect();
+    assert_eq!(feasible.len(), result.feasible_count);
+    assert!(feasible.windows(2).all(|w| w[0].power_w <= w[1].power_w));
+    for p in &feasible {
+        assert!(p.power_w <= 60.0 && p.d_response_m <= 0.05);
+    }
+    for p in result.configurations.iter().filter(|p| !p.feasible) {
+        assert!(!p.rejected_because.is_empty());
+    }
+    assert!(!result.pareto_front.is_empty());
+    for f in &result.pareto_front {
+        let dominated = feasible.iter().any(|p| {
+            p.power_w <= f.power_w
+                && p.d_response_m <= f.d_response_m
+                && (p.power_w < f.power_w || p.d_response_m < f.d_response_m)
+        });
+        assert!(!dominated, "{f:?}");
+    }
+}
+
+#[test]
+fn front_of_paper_cpus_trades_power_for_response() {
+    // Only the paper's Mobile Pentium IIIs, 320x240: more CPUs cost power and cut D_response
+    // (T_network 46 ms < T_stereo), so the front has more than one point.
+    let mut paper = catalog();
+    paper
+        .cpus
+        .retain(|c| c.name.starts_with("Mobile Pentium III"));
+    let space = SweepSpace {
+        columns: vec![320],
+        max_cpus: 8,
+    };
+    let result = sweep(
+        &presets::hyperion(),
+        &paper,
+        CATALOG,
+        &space,
+        &SweepLimits::default(),
+    )
+    .unwrap();
+    assert!(result.pareto_front.len() > 1);
+    assert!(result
+        .pareto_front
+        .windows(2)
+        .all(|w| w[0].power_w < w[1].power_w && w[0].d_response_m > w[1].d_response_m));
+}
+
+#[test]
+fn bad_catalogs_are_reported() {
+    let err = Catalog::from_toml_str("[[cpu]]\nname = \"x\"\nclock_mhz = \"fast\"\n", "c.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("c.toml:3:"), "{err}");
+    let text = "[[cpu]]\nname = \"zero\"\nclock_mhz = 0\nalpha_ms_per_ns = 1\nbeta_ms = 1\n\
+                reference_columns = 320\npower_w = 5\nsource = \"test\"\n";
+    let catalog = Catalog::from_toml_str(text, "c.toml").unwrap();
+    let err = sweep(
+        &presets::hyperion(),
+        &catalog,
+        "c.toml",
+        &SweepSpace::default(),
+        &SweepLimits::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("`zero`") && err.contains("compute.clock_mhz"),
+        "{err}"
+    );
+    assert!(Catalog::from_toml_str("cpu = []\n", "c.toml").is_err());
+}
+
+#[test]
+fn plots_are_written_as_png_and_svg() {
+    let robot = presets::hyperion();
+    let result = sweep(
+        &robot,
+        &catalog(),
+        CATALOG,
+        &SweepSpace::default(),
+        &SweepLimits::default(),
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let files = parallax_design::plot::write_plots(&robot, Some(&result), dir.path()).unwrap();
+    assert_eq!(files.len(), 6);
+    for file in files {
+        let bytes = std::fs::read(&file).unwrap();
+        assert!(bytes.len() > 1000, "{} is tiny", file.display());
+        if file.extension().is_some_and(|e| e == "png") {
+            assert_eq!(&bytes[1..4], b"PNG");
+        } else {
+            let text = String::from_utf8(bytes).unwrap();
+            assert!(text.contains("<svg"), "{}", file.display());
+            if file.ends_with("power_vs_dresponse.svg") {
+                assert!(text.contains("Pareto front"));
+            }
+        }
+    }
+}
+
+#[test]
+fn figure6_data_matches_eq12() {
+    let chart = parallax_design::plot::figure6(&presets::hyperion());
+    let eighty = chart.lines.iter().find(|s| s.label == "80x60").unwrap();
+    let at_0_1 = eighty
+        .points
+        .iter()
+        .find(|p| (p.0 - 0.1).abs() < 1e-9)
+        .unwrap();
+    assert!((at_0_1.1 - 2.9).abs() < 0.05, "{at_0_1:?}");
+}

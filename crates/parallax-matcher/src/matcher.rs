@@ -1,0 +1,379 @@
+//! [`BlockMatcher`]: owns the thread pool and every per-frame buffer, splits rows
+//! into bands (one per worker) and runs prefilter → kernel → post → speckle.
+
+use std::ops::Range;
+
+use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
+use rayon::prelude::*;
+
+use crate::kernel::{self, BandScratch, Geometry, RowPair, Simd};
+use crate::params::MatcherParams;
+use crate::post::{self, PostParams, FIXED_INVALID, SUBPIXEL_SCALE};
+use crate::prefilter;
+use crate::speckle::{filter_speckles_with, SpeckleScratch};
+use crate::MatchError;
+
+/// A reusable matcher: the pool and all buffers are kept between frames, so after
+/// the first frame of a given size no memory is allocated (except the returned
+/// image of [`BlockMatcher::compute`]; use [`BlockMatcher::compute_into`] to avoid it).
+pub struct BlockMatcher {
+    params: MatcherParams,
+    simd: Simd,
+    workers: usize,
+    pool: Option<rayon::ThreadPool>,
+    frame: Option<(Geometry, usize)>,
+    left_pf: Vec<u8>,
+    right_pf: Vec<u8>,
+    bands: Vec<BandScratch>,
+    fixed: Vec<i16>,
+    speckle: SpeckleScratch,
+}
+
+impl BlockMatcher {
+    /// A matcher using the best instruction set of this CPU.
+    pub fn new(params: MatcherParams) -> Result<Self, MatchError> {
+        Self::with_simd(params, Simd::detect())
+    }
+
+    /// A matcher forced to one instruction set (tests, benchmarks).
+    pub fn with_simd(params: MatcherParams, simd: Simd) -> Result<Self, MatchError> {
+        params.validate()?;
+        if !simd.is_supported() {
+            return Err(MatchError::Param {
+                name: "simd",
+                value: format!("{simd:?}"),
+                allowed: "an instruction set this CPU supports".into(),
+            });
+        }
+        let workers = if params.threads == 0 {
+            rayon::current_num_threads().max(1)
+        } else {
+            params.threads
+        };
+        let pool = if workers > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(workers)
+                    .build()
+                    .map_err(|e| MatchError::ThreadPool {
+                        threads: workers,
+                        reason: e.to_string(),
+                    })?,
+            )
+        } else {
+            None
+        };
+        Ok(Self {
+            params,
+            simd,
+            workers,
+            pool,
+            frame: None,
+            left_pf: Vec::new(),
+            right_pf: Vec::new(),
+            bands: Vec::new(),
+            fixed: Vec::new(),
+            speckle: SpeckleScratch::default(),
+        })
+    }
+
+    pub fn params(&self) -> &MatcherParams {
+        &self.params
+    }
+
+    /// The instruction set in use.
+    pub fn simd(&self) -> Simd {
+        self.simd
+    }
+
+    /// Worker threads in use.
+    pub fn threads(&self) -> usize {
+        self.workers
+    }
+
+    /// Heap bytes held by the matcher's buffers (excluding the thread pool).
+    pub fn memory_bytes(&self) -> usize {
+        self.left_pf.capacity()
+            + self.right_pf.capacity()
+            + 2 * self.fixed.capacity()
+            + self.bands.iter().map(BandScratch::bytes).sum::<usize>()
+            + self.speckle.bytes()
+    }
+
+    /// Full-frame disparity of the left image, in pixels; invalid = +inf.
+    /// Equal to `compute_rows(0..height)` followed by [`crate::filter_speckles`].
+    pub fn compute(
+        &mut self,
+        left: &GrayImage,
+        right: &GrayImage,
+    ) -> Result<Image<f32>, MatchError> {
+        let mut out = Image::new(0, 0, INVALID_DISPARITY);
+        self.compute_into(left, right, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`BlockMatcher::compute`] into `out` (resized only when the size changes).
+    pub fn compute_into(
+        &mut self,
+        left: &GrayImage,
+        right: &GrayImage,
+        out: &mut Image<f32>,
+    ) -> Result<(), MatchError> {
+        let h = left.height();
+        self.run_rows(left, right, 0..h)?;
+        if out.width() != left.width() || out.height() != h {
+            *out = Image::new(left.width(), h, INVALID_DISPARITY);
+        }
+        fixed_to_float(&self.fixed[..left.width() * h], out.data_mut());
+        let (size, range) = (self.params.speckle_size, self.params.speckle_range_px);
+        filter_speckles_with(out, size, range, &mut self.speckle);
+        Ok(())
+    }
+
+    /// Full-frame disparity in SVS fixed point: i16, 1/8 px, invalid = [`FIXED_INVALID`].
+    pub fn compute_fixed(
+        &mut self,
+        left: &GrayImage,
+        right: &GrayImage,
+    ) -> Result<Image<i16>, MatchError> {
+        let d = self.compute(left, right)?;
+        Ok(d.map(|v| {
+            if v.is_finite() {
+                (v * SUBPIXEL_SCALE as f32) as i16
+            } else {
+                FIXED_INVALID
+            }
+        }))
+    }
+
+    /// Disparity of rows `rows` only (the full images are given so the window's
+    /// margin is available); bit-identical to the same rows of a full-frame run
+    /// before the speckle filter. Returns an image of `rows.len()` rows.
+    pub fn compute_rows(
+        &mut self,
+        left: &GrayImage,
+        right: &GrayImage,
+        rows: Range<usize>,
+    ) -> Result<Image<f32>, MatchError> {
+        self.run_rows(left, right, rows.clone())?;
+        let w = left.width();
+        let mut out = Image::new(w, rows.len(), INVALID_DISPARITY);
+        fixed_to_float(&self.fixed[..w * rows.len()], out.data_mut());
+        Ok(out)
+    }
+
+    fn check(
+        &self,
+        left: &GrayImage,
+        right: &GrayImage,
+        rows: &Range<usize>,
+    ) -> Result<(), MatchError> {
+        if !left.same_size(right) {
+            return Err(MatchError::SizeMismatch {
+                lw: left.width(),
+                lh: left.height(),
+                rw: right.width(),
+                rh: right.height(),
+            });
+        }
+        let (w, h) = (left.width(), left.height());
+        let win = self.params.correlation_window_size;
+        let small = |reason: String| MatchError::ImageTooSmall {
+            width: w,
+            height: h,
+            reason,
+        };
+        if w < win || h < win {
+            return Err(small(format!(
+                "the {win}x{win} correlation window does not fit"
+            )));
+        }
+        if self.params.disparity_range > w {
+            return Err(small(format!(
+                "disparity_range {} is wider than the image",
+                self.params.disparity_range
+            )));
+        }
+        if rows.start > rows.end || rows.end > h {
+            return Err(MatchError::Rows {
+                start: rows.start,
+                end: rows.end,
+                height: h,
+            });
+        }
+        Ok(())
+    }
+
+    /// Computes `rows` into `self.fixed[..rows.len() * width]`.
+    fn run_rows(
+        &mut self,
+        left: &GrayImage,
+        right: &GrayImage,
+        rows: Range<usize>,
+    ) -> Result<(), MatchError> {
+        self.check(left, right, &rows)?;
+        let (w, h) = (left.width(), left.height());
+        let p = &self.params;
+        let g = Geometry::new(w, p.radius(), p.min_disparity, p.disparity_range);
+        if self.frame != Some((g, h)) {
+            let stride = g.stride();
+            self.left_pf = vec![0; stride * h];
+            self.right_pf = vec![0; stride * h];
+            self.fixed = vec![FIXED_INVALID; w * h];
+            self.bands.resize_with(self.workers, BandScratch::default);
+            for b in &mut self.bands {
+                b.prepare(&g);
+            }
+            self.frame = Some((g, h));
+        }
+        if rows.is_empty() {
+            return Ok(());
+        }
+        let rad = g.radius as isize;
+        let ylo = (rows.start as isize - rad - 1).max(0) as usize;
+        let yhi = (rows.end as isize - 1 + rad).min(h as isize - 1) as usize;
+        let stride = g.stride();
+        let n_pf = yhi + 1 - ylo;
+        let pf_chunk = n_pf.div_ceil(self.workers);
+        let (kind, size, cap) = (p.prefilter, p.prefilter_size, p.prefilter_cap);
+        let post_params = PostParams::from_params(p);
+        let simd = self.simd;
+        let Self {
+            pool,
+            left_pf,
+            right_pf,
+            bands,
+            fixed,
+            ..
+        } = self;
+
+        let spec = prefilter::PrefilterSpec {
+            kind,
+            size,
+            cap,
+            pad: g.pad,
+        };
+        let pf_job = |(i, ((lc, rc), band)): PrefilterJob<'_>| {
+            for (k, (lrow, rrow)) in lc.chunks_mut(stride).zip(rc.chunks_mut(stride)).enumerate() {
+                let y = ylo + i * pf_chunk + k;
+                prefilter::prefilter_row(&spec, left, y, lrow, &mut band.prefilter);
+                prefilter::prefilter_row(&spec, right, y, rrow, &mut band.prefilter);
+            }
+        };
+        let lpf = &mut left_pf[ylo * stride..(yhi + 1) * stride];
+        let rpf = &mut right_pf[ylo * stride..(yhi + 1) * stride];
+        match pool {
+            Some(pool) => pool.install(|| {
+                lpf.par_chunks_mut(pf_chunk * stride)
+                    .zip(rpf.par_chunks_mut(pf_chunk * stride))
+                    .zip(bands.par_iter_mut())
+                    .enumerate()
+                    .for_each(pf_job)
+            }),
+            None => lpf
+                .chunks_mut(pf_chunk * stride)
+                .zip(rpf.chunks_mut(pf_chunk * stride))
+                .zip(bands.iter_mut())
+                .enumerate()
+                .for_each(pf_job),
+        }
+
+        let band_rows = rows.len().div_ceil(self.workers);
+        let (lpf, rpf) = (&left_pf[..], &right_pf[..]);
+        let band_job = |(i, (out, band)): (usize, (&mut [i16], &mut BandScratch))| {
+            let y0 = rows.start + i * band_rows;
+            let y1 = (y0 + band_rows).min(rows.end);
+            let frame = Frame {
+                simd,
+                g: &g,
+                height: h,
+                cap,
+                post: &post_params,
+                lpf,
+                rpf,
+            };
+            run_band(&frame, y0..y1, band, out);
+        };
+        let out = &mut fixed[..rows.len() * w];
+        match pool {
+            Some(pool) => pool.install(|| {
+                out.par_chunks_mut(band_rows * w)
+                    .zip(bands.par_iter_mut())
+                    .enumerate()
+                    .for_each(band_job)
+            }),
+            None => out
+                .chunks_mut(band_rows * w)
+                .zip(bands.iter_mut())
+                .enumerate()
+                .for_each(band_job),
+        }
+        Ok(())
+    }
+}
+
+/// One prefilter work item: chunk index, left and right row chunks, band scratch.
+type PrefilterJob<'a> = (usize, ((&'a mut [u8], &'a mut [u8]), &'a mut BandScratch));
+
+/// Read-only inputs of one frame shared by all bands.
+struct Frame<'a> {
+    simd: Simd,
+    g: &'a Geometry,
+    height: usize,
+    cap: u8,
+    post: &'a PostParams,
+    lpf: &'a [u8],
+    rpf: &'a [u8],
+}
+
+impl Frame<'_> {
+    fn row<'b>(&self, buf: &'b [u8], y: isize) -> &'b [u8] {
+        let y = y.clamp(0, self.height as isize - 1) as usize;
+        let s = self.g.stride();
+        &buf[y * s..(y + 1) * s]
+    }
+}
+
+/// One band of rows: column sums started from scratch (so any band split gives
+/// the same integers), then one kernel step per row.
+fn run_band(f: &Frame<'_>, rows: Range<usize>, s: &mut BandScratch, out: &mut [i16]) {
+    let g = f.g;
+    let rad = g.radius as isize;
+    let y0 = rows.start as isize;
+    s.hsad.fill(0);
+    s.htex.fill(0);
+    for yy in (y0 - 1 - rad)..=(y0 - 1 + rad) {
+        let l = f.row(f.lpf, yy);
+        kernel::add_row(f.simd, g, l, f.row(f.rpf, yy), &mut s.hsad);
+        post::texture_add_row(g, f.cap, l, &mut s.htex);
+    }
+    for (i, y) in rows.enumerate() {
+        let (yn, yo) = (y as isize + rad, y as isize - rad - 1);
+        let pair = RowPair {
+            lnew: f.row(f.lpf, yn),
+            rnew: f.row(f.rpf, yn),
+            lold: f.row(f.lpf, yo),
+            rold: f.row(f.rpf, yo),
+        };
+        kernel::match_row(f.simd, g, &pair, s);
+        post::texture_row(g, f.cap, pair.lnew, pair.lold, &mut s.htex, &mut s.tex);
+        post::finish_row(
+            g,
+            f.post,
+            &s.row,
+            &s.tex,
+            &mut s.lr,
+            &mut out[i * g.width..(i + 1) * g.width],
+        );
+    }
+}
+
+fn fixed_to_float(fixed: &[i16], out: &mut [f32]) {
+    for (o, &v) in out.iter_mut().zip(fixed) {
+        *o = if v == FIXED_INVALID {
+            INVALID_DISPARITY
+        } else {
+            f32::from(v) / SUBPIXEL_SCALE as f32
+        };
+    }
+}

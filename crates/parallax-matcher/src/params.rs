@@ -1,0 +1,155 @@
+//! Matcher parameters (ROS `stereo_image_proc` names) and their validation.
+
+use serde::{Deserialize, Serialize};
+
+use crate::MatchError;
+
+/// Smallest and largest correlation window side.
+pub const WINDOW_MIN: usize = 5;
+/// Largest correlation window side (keeps every SAD inside 16 bits).
+pub const WINDOW_MAX: usize = 21;
+/// Smallest and largest prefilter window (normalised-response prefilter).
+pub const PREFILTER_SIZE_MIN: usize = 5;
+/// Largest prefilter window.
+pub const PREFILTER_SIZE_MAX: usize = 255;
+/// Largest prefilter cap: prefiltered pixels lie in `0..=2*cap`, so a 21x21 SAD fits u16.
+pub const PREFILTER_CAP_MAX: u8 = 63;
+/// Largest |disparity| representable in the 1/8-pixel i16 fixed-point output.
+pub const DISPARITY_ABS_MAX: i32 = 4000;
+
+/// The prefilter applied to both images before matching.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Prefilter {
+    /// Laplacian of Gaussian (SVS): 5x5 binomial Gaussian (sigma 1 px), then the
+    /// 4-neighbour Laplacian, scaled and capped.
+    Log,
+    /// OpenCV `PREFILTER_NORMALIZED_RESPONSE`: centre-weighted 3x3 cross minus the
+    /// `prefilter_size` box mean, capped.
+    Normalized,
+    /// OpenCV `PREFILTER_XSOBEL` (its default): horizontal 3x3 Sobel, capped.
+    #[default]
+    Xsobel,
+}
+
+/// Sub-pixel interpolation of the SAD minimum.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Subpixel {
+    /// Fit a parabola through the minimum and its two neighbours.
+    Parabola,
+    /// Fit two lines of equal and opposite slope (a "V"): the natural model of a SAD
+    /// cost, and what OpenCV StereoBM uses.
+    #[default]
+    Equiangular,
+}
+
+/// Matcher parameters, named after ROS `stereo_image_proc` where it has a name.
+///
+/// Build with `MatcherParams { field: value, ..MatcherParams::default() }` so that new
+/// fields keep your code compiling.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MatcherParams {
+    /// Odd window side of the SAD correlation (5..=21).
+    pub correlation_window_size: usize,
+    /// Smallest disparity searched (pixels).
+    pub min_disparity: i32,
+    /// Number of disparities searched: [min, min + range).
+    pub disparity_range: usize,
+    /// Worker threads (0 = rayon default, one per core).
+    pub threads: usize,
+    /// Prefilter kind.
+    pub prefilter: Prefilter,
+    /// Odd window of the normalised-response prefilter (5..=255); unused by the others.
+    pub prefilter_size: usize,
+    /// Prefilter output is clamped to [-cap, cap] (1..=63).
+    pub prefilter_cap: u8,
+    /// Reject a pixel whose window texture (sum of |prefiltered - cap|) is below this.
+    pub texture_threshold: u32,
+    /// Reject a pixel when a disparity other than the winner and its two neighbours
+    /// costs at most (1 + ratio/100) times the winner (percent, OpenCV semantics).
+    pub uniqueness_ratio: u32,
+    /// Speckle filter: connected regions of at most this many pixels are removed (0 = off).
+    pub speckle_size: usize,
+    /// Speckle filter: neighbours within this many pixels belong to one region.
+    pub speckle_range_px: f32,
+    /// Left-right check: largest allowed |d_left - d_right| in whole pixels; negative = off.
+    pub lr_max_diff: i32,
+    /// Sub-pixel interpolation.
+    pub subpixel: Subpixel,
+}
+
+impl Default for MatcherParams {
+    fn default() -> Self {
+        Self {
+            correlation_window_size: 9,
+            min_disparity: 0,
+            disparity_range: 64,
+            threads: 1,
+            prefilter: Prefilter::Xsobel,
+            prefilter_size: 9,
+            prefilter_cap: 31,
+            texture_threshold: 10,
+            uniqueness_ratio: 15,
+            speckle_size: 100,
+            speckle_range_px: 2.0,
+            lr_max_diff: 1,
+            subpixel: Subpixel::Equiangular,
+        }
+    }
+}
+
+fn param_err(name: &'static str, value: impl ToString, allowed: &str) -> MatchError {
+    MatchError::Param {
+        name,
+        value: value.to_string(),
+        allowed: allowed.to_string(),
+    }
+}
+
+impl MatcherParams {
+    /// Checks every parameter on its own (image-size checks happen per frame).
+    pub fn validate(&self) -> Result<(), MatchError> {
+        let w = self.correlation_window_size;
+        if !(WINDOW_MIN..=WINDOW_MAX).contains(&w) || w & 1 == 0 {
+            return Err(param_err(
+                "correlation_window_size",
+                w,
+                "an odd number in 5..=21",
+            ));
+        }
+        if self.disparity_range == 0 {
+            return Err(param_err("disparity_range", 0, "at least 1"));
+        }
+        let max_d = i64::from(self.min_disparity) + self.disparity_range as i64 - 1;
+        let lim = i64::from(DISPARITY_ABS_MAX);
+        if i64::from(self.min_disparity) < -lim || max_d > lim {
+            return Err(param_err(
+                "min_disparity/disparity_range",
+                format!("[{}, {}]", self.min_disparity, max_d),
+                "disparities must lie in [-4000, 4000] (1/8-px i16 output)",
+            ));
+        }
+        let p = self.prefilter_size;
+        if !(PREFILTER_SIZE_MIN..=PREFILTER_SIZE_MAX).contains(&p) || p & 1 == 0 {
+            return Err(param_err("prefilter_size", p, "an odd number in 5..=255"));
+        }
+        if self.prefilter_cap == 0 || self.prefilter_cap > PREFILTER_CAP_MAX {
+            return Err(param_err("prefilter_cap", self.prefilter_cap, "1..=63"));
+        }
+        if !(self.speckle_range_px.is_finite() && self.speckle_range_px >= 0.0) {
+            return Err(param_err(
+                "speckle_range",
+                self.speckle_range_px,
+                "a finite number of pixels >= 0",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Window radius (half side, rounded down).
+    pub fn radius(&self) -> usize {
+        self.correlation_window_size / 2
+    }
+}

@@ -1,0 +1,251 @@
+//! Behaviour of the block matcher on small synthetic images (fast) and one real pair.
+
+use parallax_image::{load_gray, testdata::shared_data_or_skip, GrayImage, Image};
+use parallax_matcher::{
+    filter_speckles, BlockMatcher, MatchError, MatcherParams, Prefilter, Simd, FIXED_INVALID,
+};
+use proptest::prelude::*;
+
+/// Deterministic textured image (xorshift noise smoothed a little).
+fn noise(w: usize, h: usize, seed: u64) -> GrayImage {
+    let mut s = seed | 1;
+    let raw: Vec<u8> = (0..w * h)
+        .map(|_| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 56) as u8
+        })
+        .collect();
+    Image::from_fn(w, h, |x, y| {
+        let a = u16::from(raw[y * w + x]);
+        let b = u16::from(raw[y * w + (x + 1) % w]);
+        ((a + b) / 2) as u8
+    })
+}
+
+/// Right view of `left` for a constant disparity `d` (left(x) = right(x - d)).
+fn shifted(left: &GrayImage, d: usize) -> GrayImage {
+    Image::from_fn(left.width(), left.height(), |x, y| {
+        left.get((x + d).min(left.width() - 1), y)
+    })
+}
+
+fn params(window: usize, range: usize) -> MatcherParams {
+    MatcherParams {
+        correlation_window_size: window,
+        disparity_range: range,
+        ..MatcherParams::default()
+    }
+}
+
+#[test]
+fn constant_shift_is_recovered_with_every_prefilter() {
+    let left = noise(96, 40, 7);
+    let right = shifted(&left, 11);
+    for prefilter in [Prefilter::Xsobel, Prefilter::Normalized, Prefilter::Log] {
+        let p = MatcherParams {
+            prefilter,
+            ..params(9, 32)
+        };
+        let d = BlockMatcher::new(p)
+            .unwrap()
+            .compute(&left, &right)
+            .unwrap();
+        let inner: Vec<f32> = (10..30)
+            .flat_map(|y| (20..80).map(move |x| (x, y)))
+            .map(|(x, y)| d.get(x, y))
+            .collect();
+        let good = inner.iter().filter(|v| (**v - 11.0).abs() <= 0.25).count();
+        assert!(
+            good * 100 >= inner.len() * 95,
+            "{prefilter:?}: {good} of {}",
+            inner.len()
+        );
+    }
+}
+
+#[test]
+fn textureless_and_saturated_images_give_invalid_pixels() {
+    for v in [0u8, 128, 255] {
+        let img = GrayImage::new(64, 32, v);
+        let d = BlockMatcher::new(params(7, 16))
+            .unwrap()
+            .compute(&img, &img)
+            .unwrap();
+        assert!(
+            d.data().iter().all(|v| !v.is_finite()),
+            "flat {v} produced values"
+        );
+    }
+}
+
+#[test]
+fn no_valid_pixel_is_zero_as_invalid_and_fixed_matches_float() {
+    let left = noise(80, 30, 3);
+    let right = shifted(&left, 5);
+    let mut m = BlockMatcher::new(params(5, 16)).unwrap();
+    let d = m.compute(&left, &right).unwrap();
+    let f = m.compute_fixed(&left, &right).unwrap();
+    for (a, b) in d.data().iter().zip(f.data()) {
+        if a.is_finite() {
+            assert_eq!(*a * 8.0, f32::from(*b));
+        } else {
+            assert_eq!(*b, FIXED_INVALID);
+        }
+    }
+    assert!(d.data().iter().filter(|v| v.is_finite()).count() > 1000);
+}
+
+#[test]
+fn compute_equals_compute_rows_of_all_plus_speckle_filter() {
+    let left = noise(70, 33, 11);
+    let right = shifted(&left, 4);
+    let p = params(7, 16);
+    let mut m = BlockMatcher::new(p.clone()).unwrap();
+    let full = m.compute(&left, &right).unwrap();
+    let mut rows = m.compute_rows(&left, &right, 0..33).unwrap();
+    filter_speckles(&mut rows, p.speckle_size, p.speckle_range_px);
+    assert_eq!(full.data().len(), rows.data().len());
+    for (a, b) in full.data().iter().zip(rows.data()) {
+        assert_eq!(a.to_bits(), b.to_bits());
+    }
+}
+
+#[test]
+fn bad_parameters_and_inputs_are_clear_errors() {
+    let p = |w, r| BlockMatcher::new(params(w, r));
+    assert!(matches!(p(4, 16), Err(MatchError::Param { .. })));
+    assert!(matches!(p(23, 16), Err(MatchError::Param { .. })));
+    assert!(matches!(p(9, 0), Err(MatchError::Param { .. })));
+    let img = GrayImage::new(30, 8, 1);
+    let mut m = p(9, 16).unwrap();
+    assert!(matches!(
+        m.compute(&img, &img),
+        Err(MatchError::ImageTooSmall { .. })
+    ));
+    let img = GrayImage::new(20, 20, 1);
+    let mut m = p(5, 32).unwrap();
+    let e = m.compute(&img, &img).unwrap_err();
+    assert!(e.to_string().contains("wider than the image"), "{e}");
+    let other = GrayImage::new(21, 20, 1);
+    assert!(matches!(
+        m.compute(&img, &other),
+        Err(MatchError::SizeMismatch { .. })
+    ));
+    let mut m = p(5, 8).unwrap();
+    assert!(matches!(
+        m.compute_rows(&img, &img, 10..30),
+        Err(MatchError::Rows { .. })
+    ));
+}
+
+#[test]
+fn memory_is_reported_and_stable_across_frames() {
+    let left = noise(64, 24, 5);
+    let right = shifted(&left, 3);
+    let mut m = BlockMatcher::new(params(5, 16)).unwrap();
+    assert_eq!(m.memory_bytes(), 0);
+    let mut out = m.compute(&left, &right).unwrap();
+    let bytes = m.memory_bytes();
+    assert!(bytes > 64 * 24 * 2, "{bytes}");
+    m.compute_into(&left, &right, &mut out).unwrap();
+    assert_eq!(m.memory_bytes(), bytes);
+}
+
+fn run(simd: Simd, p: &MatcherParams, l: &GrayImage, r: &GrayImage) -> Vec<u32> {
+    let mut m = BlockMatcher::with_simd(p.clone(), simd).unwrap();
+    let d = m.compute_rows(l, r, 0..l.height()).unwrap();
+    d.data().iter().map(|v| v.to_bits()).collect()
+}
+
+fn simd_paths() -> Vec<Simd> {
+    [Simd::Sse41, Simd::Avx2]
+        .into_iter()
+        .filter(|s| s.is_supported())
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Every SIMD path equals the scalar path bit for bit.
+    #[test]
+    fn simd_equals_scalar(
+        w in 24usize..90, h in 6usize..28, seed in any::<u64>(), shift in 0usize..20,
+        half in 2usize..7, range in 1usize..50, min_d in -8i32..8,
+        pre in 0usize..3, cap in 1u8..64, uniq in 0u32..30, tex in 0u32..40, lr in -1i32..3,
+    ) {
+        let window = (2 * half + 1).min(21);
+        prop_assume!(w >= window && h >= window && range <= w);
+        let left = noise(w, h, seed);
+        let right = shifted(&left, shift);
+        let p = MatcherParams {
+            correlation_window_size: window,
+            min_disparity: min_d,
+            disparity_range: range,
+            prefilter: [Prefilter::Xsobel, Prefilter::Normalized, Prefilter::Log][pre],
+            prefilter_cap: cap,
+            uniqueness_ratio: uniq,
+            texture_threshold: tex,
+            lr_max_diff: lr,
+            ..MatcherParams::default()
+        };
+        let truth = run(Simd::Scalar, &p, &left, &right);
+        for simd in simd_paths() {
+            prop_assert_eq!(&run(simd, &p, &left, &right), &truth, "{:?}", simd);
+        }
+    }
+
+    /// Any band of rows equals the same rows of a full frame, for any thread count.
+    #[test]
+    fn rows_are_bit_identical_to_full_frame(
+        seed in any::<u64>(), y0 in 0usize..30, len in 0usize..30, threads in 1usize..4,
+    ) {
+        let (w, h) = (60, 30);
+        let y1 = (y0 + len).min(h);
+        let left = noise(w, h, seed);
+        let right = shifted(&left, 6);
+        let p = MatcherParams { threads, ..params(7, 16) };
+        let mut m = BlockMatcher::new(p.clone()).unwrap();
+        let full = m.compute_rows(&left, &right, 0..h).unwrap();
+        let part = m.compute_rows(&left, &right, y0..y1).unwrap();
+        let mut single = BlockMatcher::new(MatcherParams { threads: 1, ..p }).unwrap();
+        let one = single.compute_rows(&left, &right, 0..h).unwrap();
+        prop_assert_eq!(part.height(), y1 - y0);
+        for (i, y) in (y0..y1).enumerate() {
+            let a: Vec<u32> = part.row(i).iter().map(|v| v.to_bits()).collect();
+            let b: Vec<u32> = full.row(y).iter().map(|v| v.to_bits()).collect();
+            prop_assert_eq!(a, b, "row {}", y);
+        }
+        prop_assert_eq!(full, one);
+    }
+}
+
+#[test]
+fn real_pair_is_accurate_where_ground_truth_exists() {
+    let Some(dir) = shared_data_or_skip("middlebury2003/cones") else {
+        return;
+    };
+    let left = load_gray(dir.join("im2.png")).unwrap();
+    let right = load_gray(dir.join("im6.png")).unwrap();
+    let gt = load_gray(dir.join("disp2.png")).unwrap();
+    let d = BlockMatcher::new(MatcherParams::default())
+        .unwrap()
+        .compute(&left, &right)
+        .unwrap();
+    let (mut n, mut est, mut bad) = (0usize, 0usize, 0usize);
+    for (v, g) in d.data().iter().zip(gt.data()) {
+        if *g == 0 {
+            continue;
+        }
+        n += 1;
+        if v.is_finite() {
+            est += 1;
+            bad += usize::from((v - f32::from(*g) / 4.0).abs() > 2.0);
+        }
+    }
+    // measured: density ~82 %, bad-2 est ~3 % (StereoBM: 73 %, 3.1 %)
+    assert!(est * 100 > n * 75, "density {est} of {n}");
+    assert!(bad * 100 < est * 5, "bad {bad} of {est}");
+}

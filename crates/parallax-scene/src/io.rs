@@ -1,0 +1,371 @@
+//! The scene directory layout (Middlebury 2014 / ETH3D, plus Parallax's ground truth):
+//! `im0.png`, `im1.png`, `disp0GT.pfm`, `calib.txt` (with the extra keys
+//! `camera_height_m` and `tilt_deg`), `rocks.json`, `heightGT.pfm` + `heightGT.json`.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use parallax_image::{load_gray, read_pfm, save_gray_png, write_pfm, Image};
+use serde::{Deserialize, Serialize};
+
+use crate::{GridGeometry, HeightGrid, Rock, Scene, SceneCalib, SceneError};
+
+pub const LEFT_FILE: &str = "im0.png";
+pub const RIGHT_FILE: &str = "im1.png";
+pub const DISPARITY_FILE: &str = "disp0GT.pfm";
+pub const CALIB_FILE: &str = "calib.txt";
+pub const ROCKS_FILE: &str = "rocks.json";
+pub const HEIGHT_FILE: &str = "heightGT.pfm";
+pub const HEIGHT_META_FILE: &str = "heightGT.json";
+
+#[derive(Serialize, Deserialize)]
+struct RocksFile {
+    rocks: Vec<Rock>,
+}
+
+/// `heightGT.json`: the grid geometry plus a sentence saying how to read it.
+#[derive(Serialize, Deserialize)]
+struct HeightMeta {
+    #[serde(flatten)]
+    geometry: GridGeometry,
+    #[serde(default)]
+    convention: String,
+}
+
+const HEIGHT_CONVENTION: &str = "heightGT.pfm holds z (m, ground frame: x right, y forward, z up, origin on the ground below the left camera). Image column i, row j (row 0 = first row a PFM reader returns, i.e. the top of the image) is at x = x_min_m + i*cell_m, y = y_max_m - j*cell_m; the surface between samples is bilinear.";
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SceneError + '_ {
+    move |source| SceneError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn json_err(path: &Path, e: impl std::fmt::Display) -> SceneError {
+    SceneError::Json {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// The text of a Middlebury 2014 `calib.txt` (baseline in mm) with Parallax's extra keys.
+pub fn calib_text(c: &SceneCalib) -> String {
+    let mut s = String::new();
+    let cam = |cx: f64| {
+        format!(
+            "[{:.6} 0 {:.6}; 0 {:.6} {:.6}; 0 0 1]",
+            c.focal_px, cx, c.focal_px, c.cy_px
+        )
+    };
+    let _ = writeln!(s, "cam0={}", cam(c.cx_px));
+    let _ = writeln!(s, "cam1={}", cam(c.cx_px + c.doffs_px));
+    let _ = writeln!(s, "doffs={}", c.doffs_px);
+    let _ = writeln!(s, "baseline={:.6}", c.baseline_m * 1000.0);
+    let _ = writeln!(s, "width={}", c.width);
+    let _ = writeln!(s, "height={}", c.height);
+    let _ = writeln!(s, "ndisp={}", c.ndisp);
+    if let Some(h) = c.camera_height_m {
+        let _ = writeln!(s, "camera_height_m={h}");
+    }
+    if let Some(t) = c.tilt_deg {
+        let _ = writeln!(s, "tilt_deg={t}");
+    }
+    s
+}
+
+fn parse_matrix(text: &str, path: &Path, line: usize) -> Result<[f64; 9], SceneError> {
+    let err = |m: String| SceneError::Calib {
+        path: path.to_path_buf(),
+        line,
+        message: m,
+    };
+    let inner = text
+        .trim()
+        .strip_prefix('[')
+        .and_then(|t| t.strip_suffix(']'))
+        .ok_or_else(|| {
+            err(format!(
+                "expected a 3x3 matrix \"[f 0 cx; 0 f cy; 0 0 1]\", found {text:?}"
+            ))
+        })?;
+    let values: Vec<f64> = inner
+        .split(|ch: char| ch == ';' || ch.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .map(|t| {
+            t.parse::<f64>()
+                .map_err(|_| err(format!("matrix entry {t:?} is not a number")))
+        })
+        .collect::<Result<_, _>>()?;
+    values
+        .try_into()
+        .map_err(|v: Vec<f64>| err(format!("expected 9 matrix entries, found {}", v.len())))
+}
+
+/// Parses a Middlebury 2014 / ETH3D `calib.txt`. Unknown keys are ignored;
+/// `camera_height_m` and `tilt_deg` are read when present.
+pub fn parse_calib(text: &str, path: &Path) -> Result<SceneCalib, SceneError> {
+    let mut cam0 = None;
+    let mut cam1 = None;
+    let (mut doffs, mut baseline_mm, mut width, mut height, mut ndisp) =
+        (None, None, None, None, None);
+    let (mut cam_h, mut tilt) = (None, None);
+    for (k, raw) in text.lines().enumerate() {
+        let line = k + 1;
+        let raw = raw.trim();
+        if raw.is_empty() || raw.starts_with('#') {
+            continue;
+        }
+        let Some((key, value)) = raw.split_once('=') else {
+            continue;
+        };
+        let (key, value) = (key.trim(), value.trim());
+        let num = |v: &str| {
+            v.parse::<f64>().map_err(|_| SceneError::Calib {
+                path: path.to_path_buf(),
+                line,
+                message: format!("{key}: {v:?} is not a number"),
+            })
+        };
+        match key {
+            "cam0" => cam0 = Some(parse_matrix(value, path, line)?),
+            "cam1" => cam1 = Some(parse_matrix(value, path, line)?),
+            "doffs" => doffs = Some(num(value)?),
+            "baseline" => baseline_mm = Some(num(value)?),
+            "width" => width = Some(num(value)? as usize),
+            "height" => height = Some(num(value)? as usize),
+            "ndisp" => ndisp = Some(num(value)? as usize),
+            "camera_height_m" => cam_h = Some(num(value)?),
+            "tilt_deg" => tilt = Some(num(value)?),
+            _ => {}
+        }
+    }
+    let missing = |what: &str| SceneError::Missing {
+        path: path.to_path_buf(),
+        what: format!("key {what}"),
+    };
+    let cam0 = cam0.ok_or_else(|| missing("cam0"))?;
+    let baseline_mm = baseline_mm.ok_or_else(|| missing("baseline"))?;
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !positive(baseline_mm) || !positive(cam0[0]) {
+        return Err(SceneError::Calib {
+            path: path.to_path_buf(),
+            line: 0,
+            message: format!(
+                "focal {} px and baseline {baseline_mm} mm must be positive",
+                cam0[0]
+            ),
+        });
+    }
+    let doffs = doffs
+        .or_else(|| cam1.map(|c| c[2] - cam0[2]))
+        .unwrap_or(0.0);
+    Ok(SceneCalib {
+        width: width.unwrap_or(0),
+        height: height.unwrap_or(0),
+        focal_px: cam0[0],
+        cx_px: cam0[2],
+        cy_px: cam0[5],
+        doffs_px: doffs,
+        baseline_m: baseline_mm / 1000.0,
+        ndisp: ndisp.unwrap_or(0),
+        camera_height_m: cam_h,
+        tilt_deg: tilt,
+    })
+}
+
+/// Writes a scene in the directory layout (creating the directory).
+pub fn write_scene(scene: &Scene, dir: impl AsRef<Path>) -> Result<(), SceneError> {
+    let dir = dir.as_ref();
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    save_gray_png(dir.join(LEFT_FILE), &scene.left)?;
+    save_gray_png(dir.join(RIGHT_FILE), &scene.right)?;
+    if let Some(d) = &scene.disparity_gt {
+        write_pfm(dir.join(DISPARITY_FILE), d)?;
+    }
+    let calib_path = dir.join(CALIB_FILE);
+    std::fs::write(&calib_path, calib_text(&scene.calib)).map_err(io_err(&calib_path))?;
+    if let Some(rocks) = &scene.rocks {
+        let p = dir.join(ROCKS_FILE);
+        let text = serde_json::to_string_pretty(&RocksFile {
+            rocks: rocks.clone(),
+        })
+        .map_err(|e| json_err(&p, e))?;
+        std::fs::write(&p, text).map_err(io_err(&p))?;
+    }
+    if let Some(h) = &scene.height_gt {
+        let g = &h.geometry;
+        let img = Image::from_vec(g.columns, g.rows, h.heights_m.clone())?;
+        write_pfm(dir.join(HEIGHT_FILE), &img)?;
+        let p = dir.join(HEIGHT_META_FILE);
+        let meta = HeightMeta {
+            geometry: g.clone(),
+            convention: HEIGHT_CONVENTION.to_string(),
+        };
+        let text = serde_json::to_string_pretty(&meta).map_err(|e| json_err(&p, e))?;
+        std::fs::write(&p, text).map_err(io_err(&p))?;
+    }
+    Ok(())
+}
+
+fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    serde_json::from_str(&text).map_err(|e| json_err(path, e))
+}
+
+/// Loads a directory in the layout: `im0.png`, `im1.png`, `calib.txt` are required;
+/// `disp0GT.pfm` (also found in ETH3D's `<parent>_gt/<scene>/`), `rocks.json` and
+/// `heightGT.pfm` + `heightGT.json` are optional
+/// (see [`Scene::unavailable_scores`]). Extra files and keys are ignored, so
+/// Middlebury 2014 and ETH3D two-view directories load as they are; a KITTI stereo
+/// directory (`image_0/`, `image_1/`, `calib/`, `disp_noc/`) is recognised too.
+pub fn load_scene(dir: impl AsRef<Path>) -> Result<Scene, SceneError> {
+    let dir = dir.as_ref();
+    if !dir.join(LEFT_FILE).exists() && dir.join("image_0").is_dir() && dir.join("calib").is_dir() {
+        return load_kitti_scene(dir);
+    }
+    let left = load_gray(dir.join(LEFT_FILE))?;
+    let right = load_gray(dir.join(RIGHT_FILE))?;
+    let calib_path = dir.join(CALIB_FILE);
+    let text = std::fs::read_to_string(&calib_path).map_err(io_err(&calib_path))?;
+    let mut calib = parse_calib(&text, &calib_path)?;
+    if calib.width == 0 || calib.height == 0 {
+        calib.width = left.width();
+        calib.height = left.height();
+    }
+    let mut disp_path = dir.join(DISPARITY_FILE);
+    if !disp_path.exists() {
+        // ETH3D ships the GT beside the images: <parent>_gt/<scene>/disp0GT.pfm.
+        if let (Some(parent), Some(name)) = (dir.parent(), dir.file_name()) {
+            let mut gt_parent = parent.as_os_str().to_owned();
+            gt_parent.push("_gt");
+            let alt = Path::new(&gt_parent).join(name).join(DISPARITY_FILE);
+            if alt.exists() {
+                disp_path = alt;
+            }
+        }
+    }
+    let disparity_gt = if disp_path.exists() {
+        Some(read_pfm(&disp_path)?)
+    } else {
+        None
+    };
+    let rocks_path = dir.join(ROCKS_FILE);
+    let rocks = if rocks_path.exists() {
+        Some(read_json::<RocksFile>(&rocks_path)?.rocks)
+    } else {
+        None
+    };
+    let (hp, hm) = (dir.join(HEIGHT_FILE), dir.join(HEIGHT_META_FILE));
+    let height_gt = if hp.exists() && hm.exists() {
+        let meta: HeightMeta = read_json(&hm)?;
+        let img = read_pfm(&hp)?;
+        if img.width() != meta.geometry.columns || img.height() != meta.geometry.rows {
+            return Err(json_err(
+                &hm,
+                format!(
+                    "geometry says {}x{} but {} is {}x{}",
+                    meta.geometry.columns,
+                    meta.geometry.rows,
+                    hp.display(),
+                    img.width(),
+                    img.height()
+                ),
+            ));
+        }
+        Some(HeightGrid {
+            geometry: meta.geometry,
+            heights_m: img.into_vec(),
+        })
+    } else {
+        None
+    };
+    Ok(Scene {
+        name: scene_name(dir),
+        dir: Some(dir.to_path_buf()),
+        left,
+        right,
+        disparity_gt,
+        calib,
+        rocks,
+        height_gt,
+    })
+}
+
+fn scene_name(dir: &Path) -> String {
+    dir.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| dir.display().to_string())
+}
+
+/// KITTI stereo layout (`image_0/`, `image_1/`, `calib/`, `disp_noc/`): the first frame of
+/// `image_0`, its grey pair, P0/P1 from `calib/<frame>.txt` and the non-occluded GT.
+pub fn load_kitti_scene(dir: &Path) -> Result<Scene, SceneError> {
+    let left_dir = dir.join("image_0");
+    let mut names: Vec<String> = std::fs::read_dir(&left_dir)
+        .map_err(io_err(&left_dir))?
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .filter(|n| n.ends_with("_10.png"))
+        .collect();
+    names.sort();
+    let name = names.first().cloned().ok_or_else(|| SceneError::Missing {
+        path: left_dir.clone(),
+        what: "a frame NNNNNN_10.png".into(),
+    })?;
+    let left = load_gray(left_dir.join(&name))?;
+    let right = load_gray(dir.join("image_1").join(&name))?;
+    let frame = name.trim_end_matches("_10.png");
+    let calib_path = dir.join("calib").join(format!("{frame}.txt"));
+    let text = std::fs::read_to_string(&calib_path).map_err(io_err(&calib_path))?;
+    let row = |key: &str| -> Result<Vec<f64>, SceneError> {
+        let (line, rest) = text
+            .lines()
+            .enumerate()
+            .find_map(|(i, l)| l.strip_prefix(key).map(|r| (i + 1, r)))
+            .ok_or_else(|| SceneError::Missing {
+                path: calib_path.clone(),
+                what: format!("key {key}"),
+            })?;
+        let v: Vec<f64> = rest
+            .split_whitespace()
+            .filter_map(|t| t.parse().ok())
+            .collect();
+        if v.len() == 12 {
+            Ok(v)
+        } else {
+            Err(SceneError::Calib {
+                path: calib_path.clone(),
+                line,
+                message: format!("{key} needs 12 numbers, found {}", v.len()),
+            })
+        }
+    };
+    let (p0, p1) = (row("P0:")?, row("P1:")?);
+    let gt_path = dir.join("disp_noc").join(&name);
+    let disparity_gt = if gt_path.exists() {
+        Some(parallax_image::read_disparity_png16(&gt_path)?)
+    } else {
+        None
+    };
+    let calib = SceneCalib {
+        width: left.width(),
+        height: left.height(),
+        focal_px: p0[0],
+        cx_px: p0[2],
+        cy_px: p0[6],
+        doffs_px: p1[2] - p0[2],
+        baseline_m: -p1[3] / p1[0],
+        ndisp: 0,
+        camera_height_m: None,
+        tilt_deg: None,
+    };
+    Ok(Scene {
+        name: format!("kitti_{frame}"),
+        dir: Some(dir.to_path_buf()),
+        left,
+        right,
+        disparity_gt,
+        calib,
+        rocks: None,
+        height_gt: None,
+    })
+}

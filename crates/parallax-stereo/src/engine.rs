@@ -1,0 +1,212 @@
+//! The instrumented stereo engine (the paper's `StereoEngine`): three stages,
+//! [`StereoEngine::rectify`] (`preProcessImages`), [`StereoEngine::disparity`]
+//! (`generateDisparity`, by `parallax_matcher::BlockMatcher`) and
+//! [`StereoEngine::point_cloud`] (`generatePtCloud`); [`StereoEngine::process`] runs all
+//! three on a pair and returns a [`Frame`] with each stage's timing.
+
+use parallax_image::{Image, INVALID_DISPARITY};
+use parallax_matcher::{BlockMatcher, MatcherParams};
+
+use crate::calib::{RectifiedGeometry, StereoCalibration};
+use crate::cloud::{camera_to_ground, disparity_to_points_camera, GroundPose, PointCloud};
+use crate::error::StereoError;
+use crate::instrument::{
+    Instrument, StageTiming, STAGE_DISPARITY, STAGE_POINT_CLOUD, STAGE_RECTIFY,
+};
+use crate::rectify::{RectifiedPair, Rectifier, ALPHA_DEFAULT, MASK_VALID};
+use crate::source::StereoPair;
+
+/// Engine settings.
+#[derive(Clone, Debug)]
+pub struct EngineConfig {
+    pub matcher: MatcherParams,
+    /// Rectification scaling (-1 OpenCV default, 0 valid pixels only, 1 all pixels).
+    pub alpha: f64,
+    /// Compute the point cloud (needs a calibration).
+    pub cloud: bool,
+    /// Express the cloud in the ground frame instead of the camera frame.
+    pub ground: Option<GroundPose>,
+    /// Attach the rectified left grey level to each point.
+    pub cloud_intensity: bool,
+}
+
+impl Default for EngineConfig {
+    fn default() -> Self {
+        Self {
+            matcher: MatcherParams::default(),
+            alpha: ALPHA_DEFAULT,
+            cloud: true,
+            ground: None,
+            cloud_intensity: true,
+        }
+    }
+}
+
+/// Everything one frame produced.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub name: String,
+    pub rectified: RectifiedPair,
+    /// Disparity of the rectified left image, pixels; invalid = +inf.
+    pub disparity: Image<f32>,
+    /// Geometry of the rectified pair (`None` without calibration).
+    pub geometry: Option<RectifiedGeometry>,
+    pub cloud: Option<PointCloud>,
+    /// Stage timings in execution order (`rectify`, `disparity`, `point_cloud`).
+    pub timings: Vec<StageTiming>,
+}
+
+/// The stereo engine: keeps the matcher and the rectifier (maps) between frames.
+pub struct StereoEngine {
+    config: EngineConfig,
+    matcher: BlockMatcher,
+    rectifier: Option<Rectifier>,
+}
+
+impl StereoEngine {
+    pub fn new(config: EngineConfig) -> Result<Self, StereoError> {
+        let matcher = BlockMatcher::new(config.matcher.clone())?;
+        Ok(Self {
+            config,
+            matcher,
+            rectifier: None,
+        })
+    }
+
+    pub fn config(&self) -> &EngineConfig {
+        &self.config
+    }
+
+    /// The rectifier of `calib`, built once and reused while the calibration is the same.
+    pub fn rectifier_for(&mut self, calib: &StereoCalibration) -> Result<&Rectifier, StereoError> {
+        let reuse = self
+            .rectifier
+            .as_ref()
+            .is_some_and(|r| r.calibration() == calib);
+        if !reuse {
+            self.rectifier = Some(Rectifier::new(calib, self.config.alpha)?);
+        }
+        self.rectifier
+            .as_ref()
+            .ok_or_else(|| StereoError::Rectify("rectifier was not built".into()))
+    }
+
+    /// Stage 1 (`preProcessImages`): rectifies the pair when it has a calibration
+    /// (already rectified pairs pass through); returns the pair and its geometry.
+    pub fn rectify(
+        &mut self,
+        pair: &StereoPair,
+    ) -> Result<(RectifiedPair, Option<RectifiedGeometry>), StereoError> {
+        if !pair.left.same_size(&pair.right) {
+            return Err(StereoError::PairSize {
+                left: pair.name.clone() + " (left)",
+                right: pair.name.clone() + " (right)",
+                lw: pair.left.width(),
+                lh: pair.left.height(),
+                rw: pair.right.width(),
+                rh: pair.right.height(),
+            });
+        }
+        match &pair.calibration {
+            None => Ok((
+                RectifiedPair {
+                    left: pair.left.clone(),
+                    right: pair.right.clone(),
+                    left_valid: None,
+                    right_valid: None,
+                },
+                None,
+            )),
+            Some(calib) => {
+                let rectifier = self.rectifier_for(calib)?;
+                let out = rectifier.rectify(&pair.left, &pair.right)?;
+                Ok((out, Some(rectifier.geometry())))
+            }
+        }
+    }
+
+    /// Errors when the disparity search range cannot fit an image `width` pixels wide.
+    pub fn check_disparity_range(&self, width: usize) -> Result<(), StereoError> {
+        let min = i64::from(self.config.matcher.min_disparity);
+        let max = min + self.config.matcher.disparity_range as i64;
+        if max > width as i64 || min <= -(width as i64) || self.config.matcher.disparity_range == 0
+        {
+            return Err(StereoError::DisparityRange { min, max, width });
+        }
+        Ok(())
+    }
+
+    /// Stage 2 (`generateDisparity`): block matching of the rectified pair, then every
+    /// disparity whose left pixel or matched right pixel is outside the valid area is
+    /// made invalid.
+    pub fn disparity(&mut self, rectified: &RectifiedPair) -> Result<Image<f32>, StereoError> {
+        self.check_disparity_range(rectified.left.width())?;
+        let mut d = self.matcher.compute(&rectified.left, &rectified.right)?;
+        mask_invalid(&mut d, rectified);
+        Ok(d)
+    }
+
+    /// Stage 3 (`generatePtCloud`): reprojects the disparity (camera frame, or ground
+    /// frame when the config has a pose).
+    pub fn point_cloud(
+        &self,
+        disparity: &Image<f32>,
+        rectified: &RectifiedPair,
+        geometry: &RectifiedGeometry,
+    ) -> Result<PointCloud, StereoError> {
+        let intensity = self.config.cloud_intensity.then_some(&rectified.left);
+        let cloud = disparity_to_points_camera(disparity, geometry, intensity)?;
+        Ok(match &self.config.ground {
+            Some(pose) => camera_to_ground(&cloud, pose),
+            None => cloud,
+        })
+    }
+
+    /// Runs the three stages on one pair, timing each.
+    pub fn process(&mut self, pair: &StereoPair) -> Result<Frame, StereoError> {
+        let mut inst = Instrument::new();
+        let (rectified, geometry) = inst.time(STAGE_RECTIFY, || self.rectify(pair))?;
+        let disparity = inst.time(STAGE_DISPARITY, || self.disparity(&rectified))?;
+        let cloud = match (&geometry, self.config.cloud) {
+            (Some(g), true) => Some(inst.time(STAGE_POINT_CLOUD, || {
+                self.point_cloud(&disparity, &rectified, g)
+            })?),
+            _ => None,
+        };
+        Ok(Frame {
+            name: pair.name.clone(),
+            rectified,
+            disparity,
+            geometry,
+            cloud,
+            timings: inst.into_timings(),
+        })
+    }
+}
+
+/// Invalidates disparities that use pixels outside the rectified images' valid areas.
+pub fn mask_invalid(disparity: &mut Image<f32>, rectified: &RectifiedPair) {
+    let w = disparity.width();
+    for y in 0..disparity.height() {
+        for x in 0..w {
+            let d = disparity.get(x, y);
+            if !d.is_finite() {
+                continue;
+            }
+            let left_ok = rectified
+                .left_valid
+                .as_ref()
+                .is_none_or(|m| m.get(x, y) == MASK_VALID);
+            let xr = (x as f32 - d).round();
+            let right_ok = xr >= 0.0
+                && (xr as usize) < w
+                && rectified
+                    .right_valid
+                    .as_ref()
+                    .is_none_or(|m| m.get(xr as usize, y) == MASK_VALID);
+            if !(left_ok && right_ok) {
+                disparity.set(x, y, INVALID_DISPARITY);
+            }
+        }
+    }
+}

@@ -1,0 +1,440 @@
+//! Rectification: Bouguet's method as OpenCV `stereoRectify` with `CALIB_ZERO_DISPARITY`
+//! ([`stereo_rectify`]), undistort + rectify remap tables computed once per calibration
+//! ([`RemapTable`], as `initUndistortRectifyMap`), and bilinear remapping ([`Rectifier`]).
+//!
+//! Invalid border: an output pixel whose source falls outside the raw image is set to 0
+//! and marked 0 in the pair's validity mask (255 = valid). The engine invalidates every
+//! disparity whose left pixel, or matched right pixel, is invalid, so the matcher's
+//! output never uses invented pixels.
+
+use nalgebra::{Matrix3, Matrix3x4, Rotation3, Vector3};
+use parallax_image::{GrayImage, Image};
+
+use crate::calib::{Distortion, ImageSize, Rectification, RectifiedGeometry, StereoCalibration};
+use crate::distortion::{distort, undistort, OPENCV_UNDISTORT_ITERATIONS};
+use crate::error::StereoError;
+
+/// `alpha` meaning "OpenCV's default scaling" (focal length = mean fy, no zoom).
+pub const ALPHA_DEFAULT: f64 = -1.0;
+/// Grid side OpenCV samples to find the valid (inner) and full (outer) rectangles.
+const RECTANGLE_GRID: usize = 9;
+/// Mask value of a valid pixel.
+pub const MASK_VALID: u8 = 255;
+
+/// Output of [`stereo_rectify`]: rotations, projections and the rectified geometry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BouguetRectification {
+    pub rectification: Rectification,
+    pub geometry: RectifiedGeometry,
+}
+
+fn rect_err(message: impl Into<String>) -> StereoError {
+    StereoError::Rectify(message.into())
+}
+
+/// Undistorts raw pixel `(u, v)` of camera `k`/`d`, rotates by `r` and projects with `p`
+/// (OpenCV `undistortPoints(…, R, P)` with its 5 iterations).
+fn undistort_to(
+    k: &Matrix3<f64>,
+    d: &Distortion,
+    r: &Matrix3<f64>,
+    p: &Matrix3<f64>,
+    u: f64,
+    v: f64,
+) -> Option<(f64, f64)> {
+    let y0 = (v - k[(1, 2)]) / k[(1, 1)];
+    let x0 = (u - k[(0, 2)] - k[(0, 1)] * y0) / k[(0, 0)];
+    let (x, y) = undistort(d, x0, y0, OPENCV_UNDISTORT_ITERATIONS)?;
+    let q = p * r * Vector3::new(x, y, 1.0);
+    (q.z > 0.0).then(|| (q.x / q.z, q.y / q.z))
+}
+
+/// Inner (all valid) and outer (all covered) rectangles `(x0, y0, x1, y1)` of the
+/// rectified image, from a 9x9 grid as OpenCV's `getUndistortRectangles`.
+fn rectangles(
+    k: &Matrix3<f64>,
+    d: &Distortion,
+    r: &Matrix3<f64>,
+    p: &Matrix3<f64>,
+    size: ImageSize,
+) -> Result<([f64; 4], [f64; 4]), StereoError> {
+    let n = RECTANGLE_GRID;
+    let mut inner = [f64::MIN, f64::MIN, f64::MAX, f64::MAX];
+    let mut outer = [f64::MAX, f64::MAX, f64::MIN, f64::MIN];
+    for gy in 0..n {
+        for gx in 0..n {
+            let u = gx as f64 * (size.width as f64 - 1.0) / (n - 1) as f64;
+            let v = gy as f64 * (size.height as f64 - 1.0) / (n - 1) as f64;
+            let (x, y) = undistort_to(k, d, r, p, u, v)
+                .ok_or_else(|| rect_err("image corner projects behind the camera"))?;
+            outer = [
+                outer[0].min(x),
+                outer[1].min(y),
+                outer[2].max(x),
+                outer[3].max(y),
+            ];
+            if gx == 0 {
+                inner[0] = inner[0].max(x);
+            }
+            if gx == n - 1 {
+                inner[2] = inner[2].min(x);
+            }
+            if gy == 0 {
+                inner[1] = inner[1].max(y);
+            }
+            if gy == n - 1 {
+                inner[3] = inner[3].min(y);
+            }
+        }
+    }
+    Ok((inner, outer))
+}
+
+/// Bouguet rectification of a calibrated pair, as OpenCV `stereoRectify` with
+/// `CALIB_ZERO_DISPARITY` and the same output size: both image planes are rotated half
+/// way toward each other, then so that the baseline is the x axis. `alpha` = -1 keeps
+/// OpenCV's default scale, 0 zooms so that only valid pixels are seen, 1 keeps every
+/// source pixel. Horizontal rigs only.
+pub fn stereo_rectify(
+    calib: &StereoCalibration,
+    alpha: f64,
+) -> Result<BouguetRectification, StereoError> {
+    if !(alpha == ALPHA_DEFAULT || (0.0..=1.0).contains(&alpha)) {
+        return Err(StereoError::Param {
+            name: "alpha",
+            value: alpha.to_string(),
+            allowed: "-1 (default) or a value in [0, 1]".into(),
+        });
+    }
+    let size = calib
+        .image_size
+        .ok_or_else(|| rect_err(format!("{}: image size unknown", calib.source)))?;
+    let ext = calib.extrinsics.as_ref().ok_or_else(|| {
+        rect_err(format!(
+            "{}: no extrinsics (R, T) to rectify from",
+            calib.source
+        ))
+    })?;
+    let om = Rotation3::from_matrix(&ext.rotation).scaled_axis();
+    let r_half = Rotation3::new(-om * 0.5).into_inner();
+    let t = r_half * ext.translation_m;
+    if t.x.abs() <= t.y.abs() {
+        return Err(rect_err(format!(
+            "{}: vertical stereo rigs are not supported",
+            calib.source
+        )));
+    }
+    let c = t.x;
+    let uu = Vector3::new(c.signum(), 0.0, 0.0);
+    let ww = t.cross(&uu);
+    let nw = ww.norm();
+    let w_r = if nw > 0.0 {
+        Rotation3::new(ww * ((c.abs() / t.norm()).acos() / nw)).into_inner()
+    } else {
+        Matrix3::identity()
+    };
+    let r1 = w_r * r_half.transpose();
+    let r2 = w_r * r_half;
+    let t_new = r2 * ext.translation_m;
+
+    let mut f = (calib.left.fy_px() + calib.right.fy_px()) * 0.5;
+    let cams = [(&calib.left, &r1), (&calib.right, &r2)];
+    let (w, h) = (size.width as f64, size.height as f64);
+    let centre = |f: f64| -> Result<(f64, f64), StereoError> {
+        let a = Matrix3::new(f, 0.0, 0.0, 0.0, f, 0.0, 0.0, 0.0, 1.0);
+        let (mut sx, mut sy) = (0.0, 0.0);
+        for (cam, r) in cams {
+            let (mut ax, mut ay) = (0.0, 0.0);
+            for (u, v) in [
+                (0.0, 0.0),
+                (w - 1.0, 0.0),
+                (0.0, h - 1.0),
+                (w - 1.0, h - 1.0),
+            ] {
+                let (x, y) = undistort_to(&cam.k, &cam.distortion, r, &a, u, v)
+                    .ok_or_else(|| rect_err("image corner projects behind the camera"))?;
+                ax += x / 4.0;
+                ay += y / 4.0;
+            }
+            sx += (w - 1.0) / 2.0 - ax;
+            sy += (h - 1.0) / 2.0 - ay;
+        }
+        Ok((sx * 0.5, sy * 0.5))
+    };
+    let (cx, cy) = centre(f)?;
+    if alpha >= 0.0 {
+        let p = Matrix3::new(f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0);
+        let (mut s0, mut s1) = (f64::MIN, f64::MAX);
+        for (cam, r) in cams {
+            let (inner, outer) = rectangles(&cam.k, &cam.distortion, r, &p, size)?;
+            s0 = s0
+                .max(cx / (cx - inner[0]))
+                .max(cy / (cy - inner[1]))
+                .max((w - 1.0 - cx) / (inner[2] - cx))
+                .max((h - 1.0 - cy) / (inner[3] - cy));
+            s1 = s1
+                .min(cx / (cx - outer[0]))
+                .min(cy / (cy - outer[1]))
+                .min((w - 1.0 - cx) / (outer[2] - cx))
+                .min((h - 1.0 - cy) / (outer[3] - cy));
+        }
+        f *= s0 * (1.0 - alpha) + s1 * alpha;
+    }
+    if !(f.is_finite() && f > 0.0) {
+        return Err(rect_err(format!(
+            "{}: rectified focal length {f} is not usable",
+            calib.source
+        )));
+    }
+    let p1 = Matrix3x4::new(f, 0.0, cx, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0);
+    let mut p2 = p1;
+    p2[(0, 3)] = t_new.x * f;
+    Ok(BouguetRectification {
+        rectification: Rectification {
+            r_left: r1,
+            r_right: r2,
+            p_left: p1,
+            p_right: p2,
+            size: Some(size),
+        },
+        geometry: RectifiedGeometry {
+            width: size.width,
+            height: size.height,
+            f_px: f,
+            fy_px: f,
+            cx_px: cx,
+            cy_px: cy,
+            doffs_px: 0.0,
+            baseline_m: -t_new.x,
+        },
+    })
+}
+
+/// For each rectified output pixel, where to sample the raw image (OpenCV's
+/// `initUndistortRectifyMap` float maps). Non-finite = no source (behind the camera).
+#[derive(Clone, Debug)]
+pub struct RemapTable {
+    pub map_x: Image<f32>,
+    pub map_y: Image<f32>,
+    /// Size of the raw image the map samples.
+    pub source: ImageSize,
+}
+
+impl RemapTable {
+    /// The map of one camera: rectified pixel → `(P[:, :3] R)^-1` → distort → raw pixel.
+    pub fn new(
+        k: &Matrix3<f64>,
+        d: &Distortion,
+        r: &Matrix3<f64>,
+        p: &Matrix3x4<f64>,
+        output: ImageSize,
+        source: ImageSize,
+    ) -> Result<Self, StereoError> {
+        let kp: Matrix3<f64> = p.fixed_view::<3, 3>(0, 0) * r;
+        let ir = kp
+            .try_inverse()
+            .ok_or_else(|| rect_err("rectified projection times rotation is singular"))?;
+        let mut map_x = Image::new(output.width, output.height, f32::INFINITY);
+        let mut map_y = Image::new(output.width, output.height, f32::INFINITY);
+        for v in 0..output.height {
+            for u in 0..output.width {
+                let q = ir * Vector3::new(u as f64, v as f64, 1.0);
+                if q.z <= 0.0 {
+                    continue;
+                }
+                let (xd, yd) = distort(d, q.x / q.z, q.y / q.z);
+                let sx = k[(0, 0)] * xd + k[(0, 1)] * yd + k[(0, 2)];
+                let sy = k[(1, 1)] * yd + k[(1, 2)];
+                map_x.set(u, v, sx as f32);
+                map_y.set(u, v, sy as f32);
+            }
+        }
+        Ok(Self {
+            map_x,
+            map_y,
+            source,
+        })
+    }
+
+    /// Bilinear remap of `raw`; returns the image and its validity mask (255 valid).
+    /// A pixel is valid when its source lies inside `[0, w-1] x [0, h-1]`.
+    pub fn apply(&self, raw: &GrayImage) -> (GrayImage, Image<u8>) {
+        let (w, h) = (self.map_x.width(), self.map_x.height());
+        let (sw, sh) = (raw.width(), raw.height());
+        let mut out = GrayImage::new(w, h, 0);
+        let mut mask = Image::new(w, h, 0u8);
+        let max_x = sw as f32 - 1.0;
+        let max_y = sh as f32 - 1.0;
+        let src = raw.data();
+        for (i, (&sx, &sy)) in self.map_x.data().iter().zip(self.map_y.data()).enumerate() {
+            if !(sx >= 0.0 && sy >= 0.0 && sx <= max_x && sy <= max_y) {
+                continue;
+            }
+            let x0 = (sx.floor() as usize).min(sw.saturating_sub(2));
+            let y0 = (sy.floor() as usize).min(sh.saturating_sub(2));
+            let (fx, fy) = (sx - x0 as f32, sy - y0 as f32);
+            let x1 = (x0 + 1).min(sw - 1);
+            let y1 = (y0 + 1).min(sh - 1);
+            let p = |x: usize, y: usize| f32::from(src[y * sw + x]);
+            let top = p(x0, y0) + fx * (p(x1, y0) - p(x0, y0));
+            let bottom = p(x0, y1) + fx * (p(x1, y1) - p(x0, y1));
+            let value = top + fy * (bottom - top);
+            out.data_mut()[i] = value.round().clamp(0.0, 255.0) as u8;
+            mask.data_mut()[i] = MASK_VALID;
+        }
+        (out, mask)
+    }
+}
+
+/// A rectified pair with validity masks (`None` = every pixel valid).
+#[derive(Clone, Debug)]
+pub struct RectifiedPair {
+    pub left: GrayImage,
+    pub right: GrayImage,
+    pub left_valid: Option<Image<u8>>,
+    pub right_valid: Option<Image<u8>>,
+}
+
+/// Rectifies pairs of one calibration; maps are computed once in [`Rectifier::new`].
+#[derive(Clone, Debug)]
+pub struct Rectifier {
+    maps: Option<[RemapTable; 2]>,
+    calibration: StereoCalibration,
+    rectified: StereoCalibration,
+}
+
+impl Rectifier {
+    /// Builds the rectifier: already rectified pairs need no maps; a pair with extrinsics
+    /// is rectified by [`stereo_rectify`] with `alpha`; a pair with only a file-given
+    /// rectification (ROS) uses it.
+    pub fn new(calib: &StereoCalibration, alpha: f64) -> Result<Self, StereoError> {
+        if calib.rectified {
+            let geometry = calib
+                .geometry()
+                .ok_or_else(|| StereoError::NoGeometry(calib.source.clone()))?;
+            return Ok(Self {
+                maps: None,
+                calibration: calib.clone(),
+                rectified: StereoCalibration::from_geometry(&geometry, calib.source.clone()),
+            });
+        }
+        if calib.extrinsics.is_some() {
+            let b = stereo_rectify(calib, alpha)?;
+            return Self::with_rectification(calib, &b.rectification, &b.geometry);
+        }
+        Self::from_file_rectification(calib)
+    }
+
+    /// Uses the rectification stored in the calibration file (OpenCV R1/R2/P1/P2, ROS R/P,
+    /// KITTI R_rect/P_rect) instead of computing one.
+    pub fn from_file_rectification(calib: &StereoCalibration) -> Result<Self, StereoError> {
+        let r = calib.rectification.as_ref().ok_or_else(|| {
+            rect_err(format!(
+                "{}: has neither extrinsics nor a rectification",
+                calib.source
+            ))
+        })?;
+        let geometry = calib
+            .geometry()
+            .ok_or_else(|| StereoError::NoGeometry(calib.source.clone()))?;
+        Self::with_rectification(calib, r, &geometry)
+    }
+
+    fn with_rectification(
+        calib: &StereoCalibration,
+        r: &Rectification,
+        geometry: &RectifiedGeometry,
+    ) -> Result<Self, StereoError> {
+        let source = calib
+            .image_size
+            .ok_or_else(|| rect_err(format!("{}: image size unknown", calib.source)))?;
+        let output = r.size.unwrap_or(source);
+        let left = RemapTable::new(
+            &calib.left.k,
+            &calib.left.distortion,
+            &r.r_left,
+            &r.p_left,
+            output,
+            source,
+        )?;
+        let right = RemapTable::new(
+            &calib.right.k,
+            &calib.right.distortion,
+            &r.r_right,
+            &r.p_right,
+            output,
+            source,
+        )?;
+        let mut g = *geometry;
+        g.width = output.width;
+        g.height = output.height;
+        Ok(Self {
+            maps: Some([left, right]),
+            calibration: calib.clone(),
+            rectified: StereoCalibration::from_geometry(
+                &g,
+                format!("{} (rectified)", calib.source),
+            ),
+        })
+    }
+
+    /// The calibration this rectifier was built from.
+    pub fn calibration(&self) -> &StereoCalibration {
+        &self.calibration
+    }
+
+    /// The calibration of the rectified output (rectified = true).
+    pub fn rectified_calibration(&self) -> &StereoCalibration {
+        &self.rectified
+    }
+
+    /// Geometry (f, cx, cy, doffs, baseline) of the rectified output.
+    pub fn geometry(&self) -> RectifiedGeometry {
+        // `from_geometry` always yields a rectified calibration with a size.
+        self.rectified.geometry().unwrap_or(RectifiedGeometry {
+            width: 0,
+            height: 0,
+            f_px: 0.0,
+            fy_px: 0.0,
+            cx_px: 0.0,
+            cy_px: 0.0,
+            doffs_px: 0.0,
+            baseline_m: 0.0,
+        })
+    }
+
+    /// The remap tables (left, right); `None` for an already rectified calibration.
+    pub fn maps(&self) -> Option<(&RemapTable, &RemapTable)> {
+        self.maps.as_ref().map(|[l, r]| (l, r))
+    }
+
+    /// Rectifies a pair. Sizes must match the calibration.
+    pub fn rectify(
+        &self,
+        left: &GrayImage,
+        right: &GrayImage,
+    ) -> Result<RectifiedPair, StereoError> {
+        self.calibration
+            .check_image_size(left.width(), left.height(), "left image")?;
+        self.calibration
+            .check_image_size(right.width(), right.height(), "right image")?;
+        match &self.maps {
+            None => Ok(RectifiedPair {
+                left: left.clone(),
+                right: right.clone(),
+                left_valid: None,
+                right_valid: None,
+            }),
+            Some([ml, mr]) => {
+                let (l, lv) = ml.apply(left);
+                let (r, rv) = mr.apply(right);
+                Ok(RectifiedPair {
+                    left: l,
+                    right: r,
+                    left_valid: Some(lv),
+                    right_valid: Some(rv),
+                })
+            }
+        }
+    }
+}

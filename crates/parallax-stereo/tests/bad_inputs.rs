@@ -1,0 +1,183 @@
+//! The `tests/bad/` corpus: every broken file gives an error that names the file and the
+//! problem, never a panic.
+
+use std::path::{Path, PathBuf};
+
+use parallax_image::{load_gray, read_pfm};
+use parallax_matcher::MatcherParams;
+use parallax_stereo::{load_calibration, read_ply, source::load_pair, EngineConfig, StereoEngine};
+
+fn bad(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/bad")
+        .join(name)
+}
+
+fn mynt_calib() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("calib/mynteye_s.yml")
+}
+
+fn assert_err_mentions<T: std::fmt::Debug, E: std::fmt::Display>(
+    r: Result<T, E>,
+    needles: &[&str],
+) {
+    let e = r.expect_err("expected an error").to_string();
+    for n in needles {
+        assert!(e.contains(n), "error `{e}` does not mention `{n}`");
+    }
+}
+
+#[test]
+fn broken_calibrations_name_file_and_key() {
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "opencv_missing_T.yml",
+            &["opencv_missing_T.yml", "missing key `T`"],
+        ),
+        (
+            "opencv_singular_K.yml",
+            &["opencv_singular_K.yml", "cameraMatrix1", "singular"],
+        ),
+        (
+            "opencv_bad_matrix_size.yml",
+            &[
+                "opencv_bad_matrix_size.yml",
+                "cameraMatrix1",
+                "3x3 matrix has 7 values",
+            ],
+        ),
+        (
+            "opencv_broken_yaml.yml",
+            &["opencv_broken_yaml.yml", "line"],
+        ),
+        (
+            "calib_singular.txt",
+            &["calib_singular.txt", "cam0", "singular"],
+        ),
+        (
+            "calib_missing_cam1.txt",
+            &["calib_missing_cam1.txt", "missing key `cam1`"],
+        ),
+        (
+            "calib_bad_number.txt",
+            &["calib_bad_number.txt", "line 4", "baseline"],
+        ),
+        (
+            "calib_zero_baseline.txt",
+            &["calib_zero_baseline.txt", "baseline"],
+        ),
+        (
+            "kitti_short_P1.txt",
+            &["kitti_short_P1.txt", "P1", "expected 12 numbers"],
+        ),
+        (
+            "toml_missing_right.toml",
+            &["toml_missing_right.toml", "right"],
+        ),
+        ("binary_junk.yml", &["binary_junk.yml", "UTF-8"]),
+        ("ros_left_ok.yaml", &["ros_left_ok.yaml", "one camera"]),
+        ("does_not_exist.yml", &["does_not_exist.yml"]),
+    ];
+    for (file, needles) in cases {
+        assert_err_mentions(load_calibration(&[bad(file)]), needles);
+    }
+}
+
+#[test]
+fn broken_ros_pairs_name_the_right_file() {
+    assert_err_mentions(
+        load_calibration(&[
+            bad("ros_left_ok.yaml"),
+            bad("ros_right_missing_projection.yaml"),
+        ]),
+        &["ros_right_missing_projection.yaml", "projection_matrix"],
+    );
+    assert_err_mentions(
+        load_calibration(&[bad("ros_unknown_model.yaml"), bad("ros_left_ok.yaml")]),
+        &[
+            "ros_unknown_model.yaml",
+            "distortion_model",
+            "kannala_weird",
+        ],
+    );
+    assert_err_mentions(
+        load_calibration(&[bad("ros_left_ok.yaml"), bad("calib_singular.txt")]),
+        &["calib_singular.txt"],
+    );
+}
+
+#[test]
+fn broken_images_and_pfm_are_errors() {
+    assert_err_mentions(load_gray(bad("truncated.png")), &["truncated.png"]);
+    assert_err_mentions(load_gray(bad("not_an_image.png")), &["not_an_image.png"]);
+    for f in ["wrong_header.pfm", "short_data.pfm", "bad_scale.pfm"] {
+        assert_err_mentions(read_pfm(bad(f)), &[f]);
+    }
+}
+
+#[test]
+fn broken_ply_files_are_errors() {
+    assert_err_mentions(
+        read_ply(&bad("truncated.ply")),
+        &["truncated.ply", "ends after 0 of 10"],
+    );
+    assert_err_mentions(
+        read_ply(&bad("ply_no_z.ply")),
+        &["ply_no_z.ply", "x, y and z"],
+    );
+    assert_err_mentions(
+        read_ply(&bad("ply_big_endian.ply")),
+        &["ply_big_endian.ply", "binary_big_endian"],
+    );
+    assert_err_mentions(
+        read_ply(&bad("ply_huge_count.ply")),
+        &["ply_huge_count.ply", "vertex count"],
+    );
+}
+
+#[test]
+fn pair_problems_name_both_files() {
+    assert_err_mentions(
+        load_pair(&bad("left_64x48.png"), &bad("right_60x40.png"), None, 1),
+        &["left_64x48.png", "right_60x40.png", "64x48", "60x40"],
+    );
+    assert_err_mentions(
+        load_pair(&bad("left_64x48.png"), &bad("missing_right.png"), None, 1),
+        &["missing_right.png"],
+    );
+    assert_err_mentions(
+        load_pair(&bad("left_64x48.png"), &bad("truncated.png"), None, 1),
+        &["truncated.png"],
+    );
+    let calib = load_calibration(&[mynt_calib()]).unwrap();
+    assert_err_mentions(
+        load_pair(
+            &bad("left_64x48.png"),
+            &bad("left_64x48.png"),
+            Some(&calib),
+            1,
+        ),
+        &["mynteye_s.yml", "752x480", "64x48", "left_64x48.png"],
+    );
+    assert_err_mentions(
+        load_pair(&bad("left_64x48.png"), &bad("left_64x48.png"), None, 3),
+        &["decimation"],
+    );
+}
+
+#[test]
+fn disparity_range_larger_than_the_image_is_an_error() {
+    let pair = load_pair(&bad("left_64x48.png"), &bad("left_64x48.png"), None, 1).unwrap();
+    let config = EngineConfig {
+        matcher: MatcherParams {
+            disparity_range: 128,
+            ..MatcherParams::default()
+        },
+        ..EngineConfig::default()
+    };
+    let mut engine = StereoEngine::new(config).unwrap();
+    assert_err_mentions(
+        engine.process(&pair),
+        &["disparity range [0, 128)", "64 px"],
+    );
+}

@@ -1,0 +1,95 @@
+//! Criterion benchmarks of the Stereo Mapper: binning (points/s), goodness (cells/s)
+//! and a whole 320x240 frame mapped.
+//!
+//! `cargo bench -p parallax-terrain --bench terrain`
+
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use parallax_terrain::{GroundFromCamera, TerrainMapper, TerrainParams};
+
+/// Hyperion's camera: 1.44 m up, looking 15° down; 320x240 with a 62.6° field of view.
+const CAMERA_HEIGHT_M: f32 = 1.44;
+const TILT_DEG: f32 = 15.0;
+const FOV_DEG: f32 = 62.6;
+
+/// The organised ground cloud of a `width x height` camera over gently bumpy ground
+/// (pixels above the horizon are NaN, as an organised stereo cloud has them).
+fn frame_cloud(width: usize, height: usize) -> Vec<[f32; 3]> {
+    let f = width as f32 / (2.0 * (FOV_DEG.to_radians() / 2.0).tan());
+    let (cx, cy) = (width as f32 / 2.0, height as f32 / 2.0);
+    let t = GroundFromCamera::from_height_tilt(CAMERA_HEIGHT_M, TILT_DEG).unwrap();
+    let mut out = Vec::with_capacity(width * height);
+    for v in 0..height {
+        for u in 0..width {
+            let ray = [(u as f32 - cx) / f, (v as f32 - cy) / f, 1.0];
+            let g = t.apply(ray);
+            let drop = CAMERA_HEIGHT_M - g[2]; // metres fallen per unit of ray
+            if drop <= 1e-3 {
+                out.push([f32::NAN; 3]);
+                continue;
+            }
+            let s = CAMERA_HEIGHT_M / drop;
+            let (x, y) = (g[0] * s, g[1] * s);
+            let bump = 0.05 * (x * 3.0).sin() * (y * 2.0).cos();
+            out.push([x, y, bump]);
+        }
+    }
+    out
+}
+
+/// `n` points spread uniformly over the default map (every point lands in a cell, in
+/// random order: the cache-unfriendly case).
+fn uniform_cloud(n: usize) -> Vec<[f32; 3]> {
+    let mut state = 1u64;
+    let mut rand = move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    (0..n)
+        .map(|_| [rand() * 8.0 - 4.0, rand() * 10.0, 0.1 * rand()])
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("terrain");
+    let cloud = uniform_cloud(1_000_000);
+    let mut mapper = TerrainMapper::new(TerrainParams::default()).unwrap();
+    group.throughput(Throughput::Elements(cloud.len() as u64));
+    group.bench_function("bin_points/uniform_1M_in_map", |b| {
+        b.iter(|| black_box(mapper.bin(black_box(&cloud))))
+    });
+    for (w, h) in [(320usize, 240usize), (640, 480)] {
+        let cloud = frame_cloud(w, h);
+        let mut mapper = TerrainMapper::new(TerrainParams::default()).unwrap();
+        group.throughput(Throughput::Elements(cloud.len() as u64));
+        group.bench_with_input(
+            BenchmarkId::new("bin_points", format!("{w}x{h}")),
+            &cloud,
+            |b, cl| b.iter(|| black_box(mapper.bin(black_box(cl)))),
+        );
+    }
+    for cell_m in [0.125f32, 0.25] {
+        let params = TerrainParams {
+            cell_m,
+            ..TerrainParams::default()
+        };
+        let mut mapper = TerrainMapper::new(params).unwrap();
+        mapper.bin(&frame_cloud(320, 240));
+        group.throughput(Throughput::Elements(mapper.geometry().len() as u64));
+        group.bench_function(
+            BenchmarkId::new("goodness_cells", format!("{cell_m}m")),
+            |b| b.iter(|| black_box(mapper.evaluate().class_counts())),
+        );
+    }
+    let cloud = frame_cloud(320, 240);
+    let mut mapper = TerrainMapper::new(TerrainParams::default()).unwrap();
+    group.throughput(Throughput::Elements(cloud.len() as u64));
+    group.bench_function("map_frame/320x240", |b| {
+        b.iter(|| black_box(mapper.map(black_box(&cloud)).class_counts()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

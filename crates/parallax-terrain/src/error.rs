@@ -1,0 +1,44 @@
+//! The one error type of `parallax-terrain`.
+
+use std::path::PathBuf;
+
+use parallax_image::ImageError;
+
+/// Everything that can go wrong building, rendering or writing a terrain map.
+#[derive(Debug, thiserror::Error)]
+pub enum TerrainError {
+    /// A parameter is out of its valid range.
+    #[error("terrain parameter `{name}` = {value}: expected {expected}")]
+    InvalidParam {
+        name: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
+    /// The grid would be too large to allocate sensibly.
+    #[error("terrain grid of {cols}x{rows} cells exceeds the limit of {max} cells")]
+    GridTooLarge {
+        cols: usize,
+        rows: usize,
+        max: usize,
+    },
+    /// An organised cloud does not have one point per image pixel.
+    #[error("organised cloud of {points} points does not match the {width}x{height} image")]
+    CloudSize {
+        points: usize,
+        width: usize,
+        height: usize,
+    },
+    /// Reading or writing a raster failed.
+    #[error(transparent)]
+    Image(#[from] ImageError),
+    /// Any other file-system failure, naming the file.
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Serialising `map.json` failed.
+    #[error("{path}: cannot write JSON: {message}")]
+    Json { path: PathBuf, message: String },
+}

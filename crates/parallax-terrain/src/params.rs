@@ -1,0 +1,167 @@
+//! Terrain-map options: the grid extent and the robot's limits ([`TerrainParams`]).
+
+use crate::{GridGeometry, TerrainError};
+
+/// Default cell side (paper Section 7.2 used 12.5 cm and 25 cm).
+pub const DEFAULT_CELL_M: f32 = 0.125;
+/// Default map width across (x from −W/2 to +W/2).
+pub const DEFAULT_WIDTH_M: f32 = 8.0;
+/// Default map depth forward (y from 0 to DEPTH).
+pub const DEFAULT_DEPTH_M: f32 = 10.0;
+/// Default minimum number of points for a cell to be known.
+pub const DEFAULT_MIN_POINTS: u32 = 3;
+/// Default side of the robot-sized patch the plane is fitted over.
+pub const DEFAULT_PATCH_M: f32 = 0.5;
+/// Default critical slope of the plane normal.
+pub const DEFAULT_MAX_SLOPE_DEG: f32 = 20.0;
+/// Default critical step, the smallest obstacle height h_obs (Hyperion: 0.2 m).
+pub const DEFAULT_MAX_STEP_M: f32 = 0.2;
+/// Default critical roughness (RMS residual of the plane fit).
+pub const DEFAULT_MAX_ROUGHNESS_M: f32 = 0.08;
+/// Default: goodness ≥ this is safe.
+pub const DEFAULT_SAFE_ABOVE: f32 = 0.5;
+/// Default: goodness < this is unsafe.
+pub const DEFAULT_UNSAFE_BELOW: f32 = 0.2;
+
+/// Which per-cell heights the step (largest height difference in the patch) is taken over.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepFrom {
+    /// Highest point minus lowest point of the patch's known cells (the literal
+    /// definition; sees obstacles smaller than a cell, but also every outlier point).
+    #[default]
+    PointExtremes,
+    /// Highest minus lowest cell **mean** height of the patch: robust to point noise,
+    /// blind to obstacles much narrower than a cell.
+    CellMeans,
+}
+
+/// Options of the Stereo Mapper. Lengths in metres, angles in degrees.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TerrainParams {
+    /// Cell side.
+    pub cell_m: f32,
+    /// Map width across; the map spans x ∈ [−width_m/2, +width_m/2].
+    pub width_m: f32,
+    /// Map depth forward; the map spans y ∈ [0, depth_m].
+    pub depth_m: f32,
+    /// A cell with fewer points is unknown (and takes no part in its neighbours' patches).
+    pub min_points: u32,
+    /// Side of the robot-sized patch used for the plane fit and the step.
+    pub patch_m: f32,
+    /// Critical slope: the slope hazard is `slope / max_slope_deg`.
+    pub max_slope_deg: f32,
+    /// Critical step (h_obs): the step hazard is `step / max_step_m`.
+    pub max_step_m: f32,
+    /// Heights the step is measured over.
+    pub step_from: StepFrom,
+    /// Critical roughness: the roughness hazard is `roughness / max_roughness_m`.
+    pub max_roughness_m: f32,
+    /// Points higher than this above the ground are ignored (overhangs, branches, a
+    /// roof the robot passes under); `f32::INFINITY` keeps every point.
+    pub max_height_m: f32,
+    /// Goodness ≥ `safe_above` is safe.
+    pub safe_above: f32,
+    /// Goodness < `unsafe_below` is unsafe; between the two is somewhat safe.
+    pub unsafe_below: f32,
+}
+
+impl Default for TerrainParams {
+    fn default() -> Self {
+        Self {
+            cell_m: DEFAULT_CELL_M,
+            width_m: DEFAULT_WIDTH_M,
+            depth_m: DEFAULT_DEPTH_M,
+            min_points: DEFAULT_MIN_POINTS,
+            patch_m: DEFAULT_PATCH_M,
+            max_slope_deg: DEFAULT_MAX_SLOPE_DEG,
+            max_step_m: DEFAULT_MAX_STEP_M,
+            step_from: StepFrom::PointExtremes,
+            max_roughness_m: DEFAULT_MAX_ROUGHNESS_M,
+            max_height_m: f32::INFINITY,
+            safe_above: DEFAULT_SAFE_ABOVE,
+            unsafe_below: DEFAULT_UNSAFE_BELOW,
+        }
+    }
+}
+
+fn positive(name: &'static str, value: f32) -> Result<(), TerrainError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(TerrainError::InvalidParam {
+            name,
+            value: f64::from(value),
+            expected: "a finite value > 0",
+        })
+    }
+}
+
+impl TerrainParams {
+    /// Checks every option; the mapper calls this.
+    pub fn validate(&self) -> Result<(), TerrainError> {
+        positive("cell_m", self.cell_m)?;
+        positive("width_m", self.width_m)?;
+        positive("depth_m", self.depth_m)?;
+        positive("patch_m", self.patch_m)?;
+        positive("max_slope_deg", self.max_slope_deg)?;
+        positive("max_step_m", self.max_step_m)?;
+        positive("max_roughness_m", self.max_roughness_m)?;
+        if self.max_slope_deg >= 90.0 {
+            return Err(TerrainError::InvalidParam {
+                name: "max_slope_deg",
+                value: f64::from(self.max_slope_deg),
+                expected: "an angle below 90 degrees",
+            });
+        }
+        if self.max_height_m.is_nan() {
+            return Err(TerrainError::InvalidParam {
+                name: "max_height_m",
+                value: f64::from(self.max_height_m),
+                expected: "a height in metres (inf: keep every point)",
+            });
+        }
+        if self.min_points == 0 {
+            return Err(TerrainError::InvalidParam {
+                name: "min_points",
+                value: 0.0,
+                expected: "at least 1",
+            });
+        }
+        let unit = |v: f32| v.is_finite() && (0.0..=1.0).contains(&v);
+        if !unit(self.unsafe_below) {
+            return Err(TerrainError::InvalidParam {
+                name: "unsafe_below",
+                value: f64::from(self.unsafe_below),
+                expected: "a goodness in [0, 1]",
+            });
+        }
+        if !unit(self.safe_above) || self.safe_above < self.unsafe_below {
+            return Err(TerrainError::InvalidParam {
+                name: "safe_above",
+                value: f64::from(self.safe_above),
+                expected: "a goodness in [unsafe_below, 1]",
+            });
+        }
+        Ok(())
+    }
+
+    /// The grid these options describe: `round(width/cell)` × `round(depth/cell)` cells,
+    /// centred across x, starting at y = 0.
+    pub fn geometry(&self) -> Result<GridGeometry, TerrainError> {
+        self.validate()?;
+        GridGeometry::from_extent(self.cell_m, self.width_m, self.depth_m)
+    }
+
+    /// Patch radius in cells: the patch is `2r + 1` cells square, the odd count nearest
+    /// to `patch_m / cell_m` (0.5 m at 12.5 cm → 5 cells; at 25 cm → 3 cells).
+    pub fn patch_radius_cells(&self) -> usize {
+        let side = f64::from(self.patch_m) / f64::from(self.cell_m);
+        let r = ((side - 1.0) / 2.0).round();
+        if r.is_finite() && r > 0.0 {
+            r as usize
+        } else {
+            0
+        }
+    }
+}

@@ -1,0 +1,746 @@
+//! The message format between host 1 and the workers (format version [`FORMAT_VERSION`]).
+//!
+//! Every message, little-endian:
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 0..4 | magic `PLXS` |
+//! | 4..6 | format version (u16) |
+//! | 6 | kind: 1 pair, 2 band, 3 probe, 4 probe reply |
+//! | 7 | reserved, 0 |
+//! | 8..16 | frame id (u64; the sequence number for probes) |
+//! | 16..20 | body length B (u32) |
+//! | 20..20+B | body (per kind, below) |
+//! | 20+B..24+B | CRC-32 (IEEE) of bytes 0..20+B |
+//!
+//! Pair body: width u32, height u32, params length u32 + `MatcherParams` as JSON, assignment
+//! count u16 + (worker id u64, first row u32, end row u32) each, left pixels, right pixels
+//! (width·height bytes each, row-major). Band body: worker id u64, first row u32, end row u32,
+//! width u32, encoding u8 (0 f32, 1 fixed-point i16 in 1/8 px with `i16::MIN` = invalid; used
+//! only when it reproduces every f32 bit for bit), 3 reserved bytes, worker compute time u32 µs,
+//! then the rows. Probe body: worker id u64, then any payload (echoed back unchanged).
+//!
+//! Decoding borrows from the received buffer (no copy of pixels or rows until they are written
+//! into their destination image); any malformed, truncated, wrong-version or wrong-checksum
+//! message is an error value, never a panic.
+
+use std::ops::Range;
+
+use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
+use parallax_matcher::MatcherParams;
+
+/// The four bytes every message starts with.
+pub const MAGIC: [u8; 4] = *b"PLXS";
+/// The version of this format; messages of any other version are dropped.
+pub const FORMAT_VERSION: u16 = 1;
+/// Bytes before the body.
+pub const HEADER_BYTES: usize = 20;
+/// Bytes after the body (the checksum).
+pub const TRAILER_BYTES: usize = 4;
+/// Sub-pixel steps per pixel of the fixed-point band encoding (SVS's 1/8 px).
+pub const FIXED_STEPS_PER_PX: f32 = 8.0;
+/// The fixed-point code of an invalid disparity.
+pub const FIXED_INVALID: i16 = i16::MIN;
+
+const BAND_FIXED_HEADER_BYTES: usize = 8 + 4 + 4 + 4 + 4 + 4;
+
+/// Why a message was refused.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum WireError {
+    #[error("truncated: {len} bytes, at least {needed} needed")]
+    Truncated { len: usize, needed: usize },
+    #[error("not a Parallax message (magic {found:02x?})")]
+    BadMagic { found: [u8; 4] },
+    #[error("format version {found}, this build speaks {expected}")]
+    Version { found: u16, expected: u16 },
+    #[error("body length field says {declared} bytes, message carries {actual}")]
+    Length { declared: usize, actual: usize },
+    #[error("checksum {computed:08x} does not match the message's {stored:08x}")]
+    Checksum { stored: u32, computed: u32 },
+    #[error("unknown message kind {0}")]
+    UnknownKind(u8),
+    #[error("malformed {kind} body: {reason}")]
+    Body { kind: &'static str, reason: String },
+}
+
+/// Counts of dropped messages, by cause.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct DropCounts {
+    pub truncated: u64,
+    pub wrong_version: u64,
+    pub bad_checksum: u64,
+    pub malformed: u64,
+    /// Well-formed but for another frame, an unknown worker or an unassigned row range.
+    pub stale: u64,
+}
+
+impl DropCounts {
+    /// Counts one refused message.
+    pub fn record(&mut self, error: &WireError) {
+        match error {
+            WireError::Truncated { .. } | WireError::Length { .. } => self.truncated += 1,
+            WireError::Version { .. } => self.wrong_version += 1,
+            WireError::Checksum { .. } => self.bad_checksum += 1,
+            WireError::BadMagic { .. } | WireError::UnknownKind(_) | WireError::Body { .. } => {
+                self.malformed += 1
+            }
+        }
+    }
+
+    /// All drops.
+    pub fn total(&self) -> u64 {
+        self.truncated + self.wrong_version + self.bad_checksum + self.malformed + self.stale
+    }
+}
+
+/// Message kinds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Kind {
+    Pair = 1,
+    Band = 2,
+    Probe = 3,
+    ProbeReply = 4,
+}
+
+impl Kind {
+    fn from_u8(v: u8) -> Result<Self, WireError> {
+        match v {
+            1 => Ok(Kind::Pair),
+            2 => Ok(Kind::Band),
+            3 => Ok(Kind::Probe),
+            4 => Ok(Kind::ProbeReply),
+            other => Err(WireError::UnknownKind(other)),
+        }
+    }
+}
+
+/// Rows a worker must compute for one frame.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Assignment {
+    pub worker_id: u64,
+    pub rows: Range<usize>,
+}
+
+/// How a band's disparities are stored on the wire.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BandEncoding {
+    /// 4 bytes per pixel, the f32 bits.
+    F32 = 0,
+    /// 2 bytes per pixel, i16 in 1/8 px, `FIXED_INVALID` = invalid.
+    Fixed16 = 1,
+}
+
+impl BandEncoding {
+    /// Bytes per pixel.
+    pub fn bytes_per_px(self) -> usize {
+        match self {
+            BandEncoding::F32 => 4,
+            BandEncoding::Fixed16 => 2,
+        }
+    }
+}
+
+/// A decoded stereo pair, borrowing the message.
+#[derive(Debug)]
+pub struct PairView<'a> {
+    pub frame_id: u64,
+    pub width: usize,
+    pub height: usize,
+    pub params_json: &'a [u8],
+    pub assignments: Vec<Assignment>,
+    pub left: &'a [u8],
+    pub right: &'a [u8],
+}
+
+impl PairView<'_> {
+    /// The matcher parameters sent with the pair.
+    pub fn params(&self) -> Result<MatcherParams, WireError> {
+        serde_json::from_slice(self.params_json).map_err(|e| WireError::Body {
+            kind: "pair",
+            reason: format!("matcher params: {e}"),
+        })
+    }
+
+    /// The rows assigned to `worker_id`, if any.
+    pub fn rows_for(&self, worker_id: u64) -> Option<Range<usize>> {
+        self.assignments
+            .iter()
+            .find(|a| a.worker_id == worker_id)
+            .map(|a| a.rows.clone())
+    }
+
+    /// Owned images (the one copy, into the matcher's input type).
+    pub fn images(&self) -> Result<(GrayImage, GrayImage), WireError> {
+        let to_image = |px: &[u8]| {
+            GrayImage::from_vec(self.width, self.height, px.to_vec()).map_err(|e| WireError::Body {
+                kind: "pair",
+                reason: e.to_string(),
+            })
+        };
+        Ok((to_image(self.left)?, to_image(self.right)?))
+    }
+}
+
+/// A decoded disparity band, borrowing the message.
+#[derive(Debug)]
+pub struct BandView<'a> {
+    pub frame_id: u64,
+    pub worker_id: u64,
+    pub rows: Range<usize>,
+    pub width: usize,
+    pub encoding: BandEncoding,
+    /// The worker's time to compute the band, µs.
+    pub compute_us: u32,
+    data: &'a [u8],
+}
+
+impl BandView<'_> {
+    /// Writes the band's rows into `merged` (which must have the band's width and cover its rows).
+    pub fn write_into(&self, merged: &mut Image<f32>) -> Result<(), WireError> {
+        if merged.width() != self.width || self.rows.end > merged.height() {
+            return Err(WireError::Body {
+                kind: "band",
+                reason: format!(
+                    "rows {:?} x {} px do not fit a {}x{} map",
+                    self.rows,
+                    self.width,
+                    merged.width(),
+                    merged.height()
+                ),
+            });
+        }
+        let start = self.rows.start * self.width;
+        let out = &mut merged.data_mut()[start..start + self.rows.len() * self.width];
+        match self.encoding {
+            BandEncoding::F32 => {
+                for (o, b) in out.iter_mut().zip(self.data.chunks_exact(4)) {
+                    *o = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+                }
+            }
+            BandEncoding::Fixed16 => {
+                for (o, b) in out.iter_mut().zip(self.data.chunks_exact(2)) {
+                    *o = fixed_to_f32(i16::from_le_bytes([b[0], b[1]]));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The band as its own image of `rows.len()` rows.
+    pub fn to_image(&self) -> Result<Image<f32>, WireError> {
+        let mut full = Image::new(self.width, self.rows.end, INVALID_DISPARITY);
+        self.write_into(&mut full)?;
+        Ok(full.crop_rows(self.rows.start, self.rows.end))
+    }
+}
+
+/// A decoded latency probe (or its reply), borrowing the message.
+#[derive(Debug)]
+pub struct ProbeView<'a> {
+    pub sequence: u64,
+    pub worker_id: u64,
+    pub payload: &'a [u8],
+}
+
+/// Any decoded message.
+#[derive(Debug)]
+pub enum Message<'a> {
+    Pair(PairView<'a>),
+    Band(BandView<'a>),
+    Probe(ProbeView<'a>),
+    ProbeReply(ProbeView<'a>),
+}
+
+fn fixed_to_f32(code: i16) -> f32 {
+    if code == FIXED_INVALID {
+        INVALID_DISPARITY
+    } else {
+        f32::from(code) / FIXED_STEPS_PER_PX
+    }
+}
+
+/// The fixed-point code of `v` if it reproduces `v` bit for bit.
+fn f32_to_fixed(v: f32) -> Option<i16> {
+    if v.to_bits() == INVALID_DISPARITY.to_bits() {
+        return Some(FIXED_INVALID);
+    }
+    let q = v * FIXED_STEPS_PER_PX;
+    if !q.is_finite()
+        || q.fract() != 0.0
+        || q <= f32::from(FIXED_INVALID)
+        || q > f32::from(i16::MAX)
+    {
+        return None;
+    }
+    let code = q as i16;
+    (fixed_to_f32(code).to_bits() == v.to_bits()).then_some(code)
+}
+
+fn start_message(kind: Kind, frame_id: u64, body_len: usize) -> Vec<u8> {
+    let mut m = Vec::with_capacity(HEADER_BYTES + body_len + TRAILER_BYTES);
+    m.extend_from_slice(&MAGIC);
+    m.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    m.push(kind as u8);
+    m.push(0);
+    m.extend_from_slice(&frame_id.to_le_bytes());
+    m.extend_from_slice(&(body_len as u32).to_le_bytes());
+    m
+}
+
+fn finish_message(mut m: Vec<u8>) -> Vec<u8> {
+    let crc = crc32fast::hash(&m);
+    m.extend_from_slice(&crc.to_le_bytes());
+    m
+}
+
+fn u32_field(kind: &'static str, name: &str, v: usize) -> Result<u32, WireError> {
+    u32::try_from(v).map_err(|_| WireError::Body {
+        kind,
+        reason: format!("{name} = {v} does not fit in 32 bits"),
+    })
+}
+
+/// Encodes a stereo pair with its matcher parameters and row assignments.
+pub fn encode_pair(
+    frame_id: u64,
+    params: &MatcherParams,
+    assignments: &[Assignment],
+    left: &GrayImage,
+    right: &GrayImage,
+) -> Result<Vec<u8>, WireError> {
+    if !left.same_size(right) {
+        return Err(WireError::Body {
+            kind: "pair",
+            reason: format!(
+                "left is {}x{}, right is {}x{}",
+                left.width(),
+                left.height(),
+                right.width(),
+                right.height()
+            ),
+        });
+    }
+    let params_json = serde_json::to_vec(params).map_err(|e| WireError::Body {
+        kind: "pair",
+        reason: e.to_string(),
+    })?;
+    let n_assign = u16::try_from(assignments.len()).map_err(|_| WireError::Body {
+        kind: "pair",
+        reason: format!("{} assignments (at most 65535)", assignments.len()),
+    })?;
+    let body_len = 12 + params_json.len() + 2 + assignments.len() * 16 + 2 * left.len();
+    let mut m = start_message(Kind::Pair, frame_id, body_len);
+    m.extend_from_slice(&u32_field("pair", "width", left.width())?.to_le_bytes());
+    m.extend_from_slice(&u32_field("pair", "height", left.height())?.to_le_bytes());
+    m.extend_from_slice(&u32_field("pair", "params length", params_json.len())?.to_le_bytes());
+    m.extend_from_slice(&params_json);
+    m.extend_from_slice(&n_assign.to_le_bytes());
+    for a in assignments {
+        m.extend_from_slice(&a.worker_id.to_le_bytes());
+        m.extend_from_slice(&u32_field("pair", "row", a.rows.start)?.to_le_bytes());
+        m.extend_from_slice(&u32_field("pair", "row", a.rows.end)?.to_le_bytes());
+    }
+    m.extend_from_slice(left.data());
+    m.extend_from_slice(right.data());
+    Ok(finish_message(m))
+}
+
+/// Encodes a band of disparity rows starting at map row `first_row`; fixed-point when that
+/// is exact, f32 otherwise.
+pub fn encode_band(
+    frame_id: u64,
+    worker_id: u64,
+    first_row: usize,
+    band: &Image<f32>,
+    compute_us: u32,
+) -> Vec<u8> {
+    let codes: Option<Vec<i16>> = band.data().iter().map(|&v| f32_to_fixed(v)).collect();
+    let encoding = if codes.is_some() {
+        BandEncoding::Fixed16
+    } else {
+        BandEncoding::F32
+    };
+    let body_len = BAND_FIXED_HEADER_BYTES + band.len() * encoding.bytes_per_px();
+    let mut m = start_message(Kind::Band, frame_id, body_len);
+    m.extend_from_slice(&worker_id.to_le_bytes());
+    // Row counts come from images that exist in memory: they fit in 32 bits.
+    m.extend_from_slice(&(first_row as u32).to_le_bytes());
+    m.extend_from_slice(&((first_row + band.height()) as u32).to_le_bytes());
+    m.extend_from_slice(&(band.width() as u32).to_le_bytes());
+    m.extend_from_slice(&[encoding as u8, 0, 0, 0]);
+    m.extend_from_slice(&compute_us.to_le_bytes());
+    match codes {
+        Some(codes) => codes
+            .iter()
+            .for_each(|c| m.extend_from_slice(&c.to_le_bytes())),
+        None => band
+            .data()
+            .iter()
+            .for_each(|v| m.extend_from_slice(&v.to_le_bytes())),
+    }
+    finish_message(m)
+}
+
+/// The encoded size of a band of `rows` x `width` (fixed-point when exact), bytes.
+pub fn band_message_bytes(band: &Image<f32>) -> usize {
+    let fixed = band.data().iter().all(|&v| f32_to_fixed(v).is_some());
+    let bpp = if fixed { 2 } else { 4 };
+    HEADER_BYTES + BAND_FIXED_HEADER_BYTES + band.len() * bpp + TRAILER_BYTES
+}
+
+/// Encodes a latency probe (`reply` = false) or its echo (`reply` = true) with `payload`.
+pub fn encode_probe(sequence: u64, worker_id: u64, payload: &[u8], reply: bool) -> Vec<u8> {
+    let kind = if reply { Kind::ProbeReply } else { Kind::Probe };
+    let mut m = start_message(kind, sequence, 8 + payload.len());
+    m.extend_from_slice(&worker_id.to_le_bytes());
+    m.extend_from_slice(payload);
+    finish_message(m)
+}
+
+/// A bounds-checked reader over a body.
+struct Reader<'a> {
+    kind: &'static str,
+    buf: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], WireError> {
+        let end = self.pos.checked_add(n).filter(|&e| e <= self.buf.len());
+        match end {
+            Some(end) => {
+                let s = &self.buf[self.pos..end];
+                self.pos = end;
+                Ok(s)
+            }
+            None => Err(WireError::Body {
+                kind: self.kind,
+                reason: format!(
+                    "{what}: needs {n} bytes at offset {}, body has {}",
+                    self.pos,
+                    self.buf.len()
+                ),
+            }),
+        }
+    }
+    fn u8(&mut self, what: &str) -> Result<u8, WireError> {
+        Ok(self.take(1, what)?[0])
+    }
+    fn u16(&mut self, what: &str) -> Result<u16, WireError> {
+        let b = self.take(2, what)?;
+        Ok(u16::from_le_bytes([b[0], b[1]]))
+    }
+    fn u32(&mut self, what: &str) -> Result<usize, WireError> {
+        let b = self.take(4, what)?;
+        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+    }
+    fn u64(&mut self, what: &str) -> Result<u64, WireError> {
+        let b = self.take(8, what)?;
+        let mut a = [0u8; 8];
+        a.copy_from_slice(b);
+        Ok(u64::from_le_bytes(a))
+    }
+    fn rest(&mut self) -> &'a [u8] {
+        let s = &self.buf[self.pos..];
+        self.pos = self.buf.len();
+        s
+    }
+    fn end(&self) -> Result<(), WireError> {
+        if self.pos == self.buf.len() {
+            Ok(())
+        } else {
+            Err(WireError::Body {
+                kind: self.kind,
+                reason: format!("{} trailing bytes", self.buf.len() - self.pos),
+            })
+        }
+    }
+    fn bad(&self, reason: String) -> WireError {
+        WireError::Body {
+            kind: self.kind,
+            reason,
+        }
+    }
+}
+
+/// Decodes one message, borrowing `bytes`.
+pub fn decode(bytes: &[u8]) -> Result<Message<'_>, WireError> {
+    let min = HEADER_BYTES + TRAILER_BYTES;
+    if bytes.len() < min {
+        return Err(WireError::Truncated {
+            len: bytes.len(),
+            needed: min,
+        });
+    }
+    let magic = [bytes[0], bytes[1], bytes[2], bytes[3]];
+    if magic != MAGIC {
+        return Err(WireError::BadMagic { found: magic });
+    }
+    let version = u16::from_le_bytes([bytes[4], bytes[5]]);
+    if version != FORMAT_VERSION {
+        return Err(WireError::Version {
+            found: version,
+            expected: FORMAT_VERSION,
+        });
+    }
+    let body_len = u32::from_le_bytes([bytes[16], bytes[17], bytes[18], bytes[19]]) as usize;
+    let actual = bytes.len() - min;
+    if body_len != actual {
+        return Err(WireError::Length {
+            declared: body_len,
+            actual,
+        });
+    }
+    let (signed, crc_bytes) = bytes.split_at(bytes.len() - TRAILER_BYTES);
+    let stored = u32::from_le_bytes([crc_bytes[0], crc_bytes[1], crc_bytes[2], crc_bytes[3]]);
+    let computed = crc32fast::hash(signed);
+    if stored != computed {
+        return Err(WireError::Checksum { stored, computed });
+    }
+    let kind = Kind::from_u8(bytes[6])?;
+    let mut id = [0u8; 8];
+    id.copy_from_slice(&bytes[8..16]);
+    let frame_id = u64::from_le_bytes(id);
+    let body = &signed[HEADER_BYTES..];
+    match kind {
+        Kind::Pair => decode_pair(frame_id, body).map(Message::Pair),
+        Kind::Band => decode_band(frame_id, body).map(Message::Band),
+        Kind::Probe => decode_probe(frame_id, body, "probe").map(Message::Probe),
+        Kind::ProbeReply => decode_probe(frame_id, body, "probe reply").map(Message::ProbeReply),
+    }
+}
+
+fn decode_pair(frame_id: u64, body: &[u8]) -> Result<PairView<'_>, WireError> {
+    let mut r = Reader {
+        kind: "pair",
+        buf: body,
+        pos: 0,
+    };
+    let width = r.u32("width")?;
+    let height = r.u32("height")?;
+    let params_len = r.u32("params length")?;
+    let params_json = r.take(params_len, "params")?;
+    let n = r.u16("assignment count")? as usize;
+    let mut assignments = Vec::with_capacity(n);
+    for _ in 0..n {
+        let worker_id = r.u64("worker id")?;
+        let start = r.u32("first row")?;
+        let end = r.u32("end row")?;
+        if start > end || end > height {
+            return Err(r.bad(format!("rows {start}..{end} outside 0..{height}")));
+        }
+        assignments.push(Assignment {
+            worker_id,
+            rows: start..end,
+        });
+    }
+    let px = width
+        .checked_mul(height)
+        .ok_or_else(|| r.bad(format!("{width}x{height} overflows")))?;
+    let left = r.take(px, "left image")?;
+    let right = r.take(px, "right image")?;
+    r.end()?;
+    Ok(PairView {
+        frame_id,
+        width,
+        height,
+        params_json,
+        assignments,
+        left,
+        right,
+    })
+}
+
+fn decode_band(frame_id: u64, body: &[u8]) -> Result<BandView<'_>, WireError> {
+    let mut r = Reader {
+        kind: "band",
+        buf: body,
+        pos: 0,
+    };
+    let worker_id = r.u64("worker id")?;
+    let start = r.u32("first row")?;
+    let end = r.u32("end row")?;
+    let width = r.u32("width")?;
+    let encoding = match r.u8("encoding")? {
+        0 => BandEncoding::F32,
+        1 => BandEncoding::Fixed16,
+        other => return Err(r.bad(format!("unknown encoding {other}"))),
+    };
+    r.take(3, "reserved")?;
+    let compute_us = r.u32("compute time")? as u32;
+    if start > end {
+        return Err(r.bad(format!("rows {start}..{end}")));
+    }
+    let bytes = (end - start)
+        .checked_mul(width)
+        .and_then(|px| px.checked_mul(encoding.bytes_per_px()))
+        .ok_or_else(|| r.bad("band size overflows".to_string()))?;
+    let data = r.take(bytes, "rows")?;
+    r.end()?;
+    Ok(BandView {
+        frame_id,
+        worker_id,
+        rows: start..end,
+        width,
+        encoding,
+        compute_us,
+        data,
+    })
+}
+
+fn decode_probe<'a>(
+    sequence: u64,
+    body: &'a [u8],
+    kind: &'static str,
+) -> Result<ProbeView<'a>, WireError> {
+    let mut r = Reader {
+        kind,
+        buf: body,
+        pos: 0,
+    };
+    let worker_id = r.u64("worker id")?;
+    let payload = r.rest();
+    Ok(ProbeView {
+        sequence,
+        worker_id,
+        payload,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair() -> (GrayImage, GrayImage) {
+        let l = GrayImage::from_fn(7, 5, |x, y| (x * 31 + y * 7) as u8);
+        let r = GrayImage::from_fn(7, 5, |x, y| (x * 3 + y * 17) as u8);
+        (l, r)
+    }
+
+    #[test]
+    fn pair_round_trips() {
+        let (l, r) = pair();
+        let a = vec![Assignment {
+            worker_id: 9,
+            rows: 2..5,
+        }];
+        let params = MatcherParams::default();
+        let m = encode_pair(42, &params, &a, &l, &r).unwrap();
+        let Message::Pair(p) = decode(&m).unwrap() else {
+            panic!("not a pair")
+        };
+        assert_eq!(p.frame_id, 42);
+        assert_eq!(p.assignments, a);
+        assert_eq!(p.rows_for(9), Some(2..5));
+        assert_eq!(p.rows_for(8), None);
+        let (l2, r2) = p.images().unwrap();
+        assert_eq!((l2, r2), (l, r));
+        assert_eq!(
+            serde_json::to_vec(&p.params().unwrap()).unwrap(),
+            serde_json::to_vec(&params).unwrap()
+        );
+    }
+
+    #[test]
+    fn band_round_trips_bit_for_bit_in_both_encodings() {
+        let exact = Image::from_fn(6, 3, |x, y| {
+            if x == y {
+                INVALID_DISPARITY
+            } else {
+                (x + y) as f32 * 0.125
+            }
+        });
+        let inexact = Image::from_fn(6, 3, |x, y| {
+            if x == 0 {
+                f32::NAN
+            } else {
+                (x * y) as f32 / 3.0
+            }
+        });
+        for (band, enc) in [(exact, BandEncoding::Fixed16), (inexact, BandEncoding::F32)] {
+            let m = encode_band(3, 5, 10, &band, 77);
+            assert_eq!(m.len(), band_message_bytes(&band));
+            let Message::Band(b) = decode(&m).unwrap() else {
+                panic!("not a band")
+            };
+            assert_eq!(
+                (b.frame_id, b.worker_id, b.rows.clone(), b.compute_us),
+                (3, 5, 10..13, 77)
+            );
+            assert_eq!(b.encoding, enc);
+            let back = b.to_image().unwrap();
+            let bits = |i: &Image<f32>| i.data().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&back), bits(&band));
+        }
+    }
+
+    #[test]
+    fn negative_zero_and_out_of_range_fall_back_to_f32() {
+        assert_eq!(f32_to_fixed(-0.0), None);
+        assert_eq!(f32_to_fixed(5000.0), None);
+        assert_eq!(f32_to_fixed(0.1), None);
+        assert_eq!(f32_to_fixed(-3.5), Some(-28));
+        assert_eq!(f32_to_fixed(f32::NEG_INFINITY), None);
+    }
+
+    #[test]
+    fn corrupted_messages_are_refused_by_cause() {
+        let (l, r) = pair();
+        let good = encode_pair(1, &MatcherParams::default(), &[], &l, &r).unwrap();
+        let mut counts = DropCounts::default();
+
+        let e = decode(&good[..good.len() - 1]).unwrap_err();
+        assert!(matches!(e, WireError::Length { .. }), "{e}");
+        counts.record(&e);
+        let e = decode(&good[..10]).unwrap_err();
+        assert!(matches!(e, WireError::Truncated { .. }), "{e}");
+        counts.record(&e);
+
+        let mut v = good.clone();
+        v[4] = 2;
+        let e = decode(&v).unwrap_err();
+        assert_eq!(
+            e,
+            WireError::Version {
+                found: 2,
+                expected: FORMAT_VERSION
+            }
+        );
+        counts.record(&e);
+
+        let mut c = good.clone();
+        let mid = c.len() / 2;
+        c[mid] ^= 0x40;
+        let e = decode(&c).unwrap_err();
+        assert!(matches!(e, WireError::Checksum { .. }), "{e}");
+        counts.record(&e);
+
+        let mut k = good.clone();
+        k[6] = 99;
+        let n = k.len();
+        let crc = crc32fast::hash(&k[..n - 4]);
+        k[n - 4..].copy_from_slice(&crc.to_le_bytes());
+        assert_eq!(decode(&k).unwrap_err(), WireError::UnknownKind(99));
+
+        assert_eq!(counts.truncated, 2);
+        assert_eq!(counts.wrong_version, 1);
+        assert_eq!(counts.bad_checksum, 1);
+        assert_eq!(counts.total(), 4);
+    }
+
+    #[test]
+    fn a_well_signed_body_that_lies_about_sizes_is_refused() {
+        // A band whose width field claims more rows than the body carries, re-signed.
+        let band = Image::new(4, 2, 1.0f32);
+        let mut m = encode_band(1, 1, 0, &band, 0);
+        m[HEADER_BYTES + 16..HEADER_BYTES + 20].copy_from_slice(&u32::MAX.to_le_bytes());
+        let n = m.len();
+        let crc = crc32fast::hash(&m[..n - 4]);
+        m[n - 4..].copy_from_slice(&crc.to_le_bytes());
+        assert!(matches!(
+            decode(&m),
+            Err(WireError::Body { kind: "band", .. })
+        ));
+    }
+}
