@@ -10,7 +10,7 @@ inside the example binary; OpenCV: `StereoBM.compute`), with 1 and 2 threads
 
   scripts/compare_opencv.py [--bin target/release/examples/match_pair] [--runs 11]
         [--window 9] [--uniqueness 15] [--texture 10] [--speckle-size 100]
-        [--speckle-range 2] [--lr-max-diff 1] [--prefilter xsobel] [--cap 31]
+        [--speckle-range 2] [--lr-max-diff 1] [--lr-check full|claims] [--prefilter xsobel] [--cap 31]
         [--only SUBSTRING] [--no-time] [--subpixel-study] [--json OUT.json]
 
 Build first: cargo build --release -p parallax-matcher --examples
@@ -113,7 +113,8 @@ def parallax_cmd(a, left, right, out, nd, threads, runs, extra=()):
            "--threads", str(threads), "--prefilter", a.prefilter, "--prefilter_size", str(a.prefilter_size),
            "--prefilter_cap", str(a.cap), "--texture_threshold", str(a.texture),
            "--uniqueness_ratio", str(a.uniqueness), "--speckle_size", str(a.speckle_size),
-           "--speckle_range", str(a.speckle_range), "--lr_max_diff", str(a.lr_max_diff)] + list(extra)
+           "--speckle_range", str(a.speckle_range), "--lr_max_diff", str(a.lr_max_diff),
+           "--lr_check", a.lr_check] + list(extra)
     if runs:
         cmd += ["--runs", str(runs)]
     r = subprocess.run(cmd, check=True, capture_output=True, text=True)
@@ -171,6 +172,8 @@ def main():
     ap.add_argument("--speckle-size", type=int, default=100)
     ap.add_argument("--speckle-range", type=float, default=2.0, help="pixels (OpenCV gets x16)")
     ap.add_argument("--lr-max-diff", type=int, default=1)
+    ap.add_argument("--lr-check", default="full", choices=("full", "claims"),
+                    help="Parallax only: full (SVS, default) or claims (OpenCV's test)")
     ap.add_argument("--only", default="")
     ap.add_argument("--no-time", action="store_true")
     ap.add_argument("--subpixel-study", action="store_true")
@@ -215,7 +218,7 @@ def main():
 
 def print_tables(a, results):
     print(f"\nSettings: window {a.window}, prefilter {a.prefilter} (cap {a.cap}, size {a.prefilter_size}), "
-          f"texture {a.texture}, uniqueness {a.uniqueness}%, LR max diff {a.lr_max_diff} px, "
+          f"texture {a.texture}, uniqueness {a.uniqueness}%, LR max diff {a.lr_max_diff} px (Parallax check: {a.lr_check}), "
           f"speckle {a.speckle_size} px / {a.speckle_range} px; min disparity 0.\n")
     print("| pair | size | ndisp | bad-2 all Parallax | bad-2 all StereoBM | bad-2 est Parallax | bad-2 est StereoBM | density P / BM (%) |")
     print("|---|---|---|---|---|---|---|---|")

@@ -2,10 +2,13 @@
 //! equal the single-host map, a worker killed mid-frame is recovered, the benchmark's JSON.
 
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 
 use serde_json::Value;
+
+mod common;
+use common::Scratch;
 
 const EXE: &str = env!("CARGO_BIN_EXE_parallax");
 /// A small pair keeps these tests fast (the matcher is not what they test).
@@ -19,30 +22,6 @@ const SMALL_PAIR: [&str; 8] = [
     "--num-disparities",
     "16",
 ];
-
-/// A fresh scratch directory under the system temp dir (removed on drop).
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(test: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!(
-            "parallax-distributed-cli-{}-{test}",
-            std::process::id()
-        ));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Self(dir)
-    }
-    fn path(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 fn json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
@@ -239,4 +218,71 @@ fn bad_endpoints_and_counts_are_refused_clearly() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--workers"));
+}
+
+#[test]
+fn client_mode_through_a_router_process() {
+    // A Parallax process in router mode stands in for zenohd; host 1 and the worker are clients.
+    let router_ep = "tcp/127.0.0.1:27541";
+    let mut router = Command::new(EXE)
+        .args([
+            "bench",
+            "net",
+            "--echo",
+            "--transport",
+            "zenoh",
+            "--mode",
+            "router",
+            "--listen",
+            router_ep,
+        ])
+        .args(["--key-prefix", "router/echo"])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut worker = Command::new(EXE)
+        .args([
+            "worker",
+            "--mode",
+            "client",
+            "--connect",
+            router_ep,
+            "--id",
+            "7",
+        ])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let dir = Scratch::new("client");
+    let out = dir.path().join("d.json");
+    let mut args = vec![
+        "distributed",
+        "--workers",
+        "2",
+        "--mode",
+        "client",
+        "--connect",
+        router_ep,
+        "--frames",
+        "2",
+        "--baseline-runs",
+        "1",
+        "--probe-runs",
+        "2",
+    ];
+    args.extend(SMALL_PAIR);
+    args.extend(["--json", out.to_str().unwrap()]);
+    let result = Command::new(EXE).args(&args).output().unwrap();
+    worker.kill().unwrap();
+    worker.wait().unwrap();
+    router.kill().unwrap();
+    router.wait().unwrap();
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let r = json(&out);
+    assert_eq!(r["identical_to_single_host"], true);
+    assert_eq!(r["frames"][0]["workers_used"], serde_json::json!([7]));
 }

@@ -3,27 +3,8 @@
 use std::path::Path;
 use std::process::Command;
 
-/// A fresh scratch directory, removed on drop (the CLI crate has no tempfile dev-dependency).
-struct Scratch(std::path::PathBuf);
-
-impl Scratch {
-    fn new(test: &str) -> Self {
-        let dir =
-            std::env::temp_dir().join(format!("parallax-scene-cli-{}-{test}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Scratch(dir)
-    }
-    fn path(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+mod common;
+use common::Scratch;
 
 fn parallax() -> Command {
     Command::new(env!("CARGO_BIN_EXE_parallax"))

@@ -3,32 +3,12 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+use common::Scratch as TempDir;
+
 use parallax_image::{read_disparity_png16, read_pfm, save_gray_png, GrayImage, Image};
 use parallax_matcher::MatcherParams;
 use parallax_stereo::{load_calibration, read_ply, source::load_pair, EngineConfig, StereoEngine};
-
-/// A scratch directory removed on drop (std only: the CLI crate has no dev-dependencies).
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(test: &str) -> Self {
-        let p =
-            std::env::temp_dir().join(format!("parallax-stereo-cli-{}-{test}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).unwrap();
-        Self(p)
-    }
-
-    fn path(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 const SHIFT_PX: usize = 6;
 const WIDTH: usize = 96;

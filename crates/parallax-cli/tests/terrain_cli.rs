@@ -2,41 +2,12 @@
 //! orientation, errors, and a real KITTI pair through the `--disparity` path.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+
+mod common;
+use common::{parallax, Scratch};
 
 use parallax_image::read_pfm;
-
-fn parallax(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_parallax"))
-        .args(args)
-        .output()
-        .expect("run parallax")
-}
-
-/// A fresh scratch directory under the system temp dir (removed on drop).
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(test: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!(
-            "parallax-terrain-cli-{}-{test}",
-            std::process::id()
-        ));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Self(dir)
-    }
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 /// An ASCII PLY of a flat floor (4 points per 12.5 cm cell over x ∈ [-2, 2], y ∈ [0.5, 9.5])
 /// with a 0.4 m box at x ∈ [1, 1.5], y ∈ [8, 8.5], in `frame`.
@@ -73,9 +44,9 @@ fn read_json(path: &Path) -> serde_json::Value {
 #[test]
 fn cloud_path_writes_the_contract_files_with_forward_up() {
     let s = Scratch::new("cloud");
-    let ply = s.path("floor.ply");
+    let ply = s.join("floor.ply");
     write_floor_ply(&ply, "ground");
-    let out = s.path("map");
+    let out = s.join("map");
     let o = parallax(&[
         "terrain",
         "--cloud",
@@ -132,9 +103,9 @@ fn cloud_path_writes_the_contract_files_with_forward_up() {
 #[test]
 fn options_reach_the_map() {
     let s = Scratch::new("options");
-    let ply = s.path("floor.ply");
+    let ply = s.join("floor.ply");
     write_floor_ply(&ply, "ground");
-    let out = s.path("map");
+    let out = s.join("map");
     let o = parallax(&[
         "terrain",
         "--cloud",
@@ -165,9 +136,9 @@ fn options_reach_the_map() {
 #[test]
 fn camera_frame_cloud_needs_a_pose_and_bad_options_fail_clearly() {
     let s = Scratch::new("errors");
-    let ply = s.path("cam.ply");
+    let ply = s.join("cam.ply");
     write_floor_ply(&ply, "camera_optical");
-    let out = s.path("map");
+    let out = s.join("map");
     let o = parallax(&[
         "terrain",
         "--cloud",
@@ -211,7 +182,7 @@ fn kitti_road_ahead_is_safe_from_ground_truth_disparity() {
         return;
     };
     let s = Scratch::new("kitti");
-    let out = s.path("map");
+    let out = s.join("map");
     let p = |rel: &str| dir.join(rel).display().to_string();
     let o = parallax(&[
         "terrain",
@@ -286,7 +257,7 @@ fn eth3d_grass_is_safe_with_a_fitted_ground_plane() {
         return;
     };
     let s = Scratch::new("eth3d");
-    let out = s.path("map");
+    let out = s.join("map");
     let scene = |kind: &str, file: &str| {
         dir.join(kind)
             .join("playground_1l")

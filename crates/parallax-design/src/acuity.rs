@@ -1,45 +1,26 @@
-//! Acuity: obstacle detection range when the matcher's measured disparity noise, not only the
-//! sub-pixel step, limits depth resolution (first version; the paper's open question).
+//! Acuity: obstacle detection range when the matcher's measured disparity noise and the
+//! mapper's minimum points per cell, not only the sub-pixel step, limit what the terrain map
+//! can see — the configuration equation the paper asked for (Section 7.2) and left open.
 //!
-//! Model. Eq. 12 assumes the disparity is known to within the quantisation step Δdisp. A real
-//! matcher adds noise of standard deviation σ (px, measured against ground truth). A height step
-//! h at range d changes the disparity by h b f / d²; we call it detectable when that change
-//! exceeds an effective disparity resolution
-//!
-//!   Δ_eff = sqrt(Δdisp² + (k σ)²),  k = [`DETECTION_SIGMA_MULTIPLIER`] = 3,
-//!
-//! i.e. the quantisation step and a 3-σ noise band combined in quadrature. Then eq. 12 holds with
-//! Δdisp replaced by Δ_eff: d_max,noise = sqrt(h b N_col / (2 tan(Γ/2) Δ_eff)). With σ = 0 it is
-//! eq. 12 exactly. It ignores noise that grows with range or texture, and correlation between
-//! neighbouring pixels; a later model can replace these functions.
+//! The model and its constants come from the terrain-fidelity study (`parallax fidelity`
+//! on rendered rock fields with exact ground truth; docs/fidelity-results.md). `parallax
+//! design` reports it beside eq. 12 (`y_max_acuity_m` beside `y_max_m`).
 
 use crate::equations;
 
-/// k: a height step must exceed k standard deviations of the disparity noise to be detected.
-pub const DETECTION_SIGMA_MULTIPLIER: f64 = 3.0;
+/// The terrain map's defaults the design tool assumes for the points-per-cell limit
+/// (the Stereo Mapper's 12.5 cm cells with at least 3 points; paper Section 7.2).
+pub const DESIGN_MAP_CELL_M: f64 = 0.125;
+pub const DESIGN_MIN_POINTS: f64 = 3.0;
 
-/// Δ_eff = sqrt(Δdisp² + (k σ)²) (px): the sub-pixel step combined with k times the noise.
-pub fn effective_disparity_step_px(disparity_step_px: f64, disparity_noise_px: f64) -> f64 {
-    disparity_step_px.hypot(DETECTION_SIGMA_MULTIPLIER * disparity_noise_px)
-}
-
-/// Eq. 12 with Δdisp replaced by Δ_eff: the slant range (m) to which obstacles of height
-/// `height_m` stay detectable under disparity noise σ = `disparity_noise_px`.
-pub fn detection_range_with_noise_m(
-    height_m: f64,
-    baseline_m: f64,
-    columns: u32,
-    fov_deg: f64,
+/// Δ_eff = sqrt(Δdisp² + (k σ)²) (px): the sub-pixel step combined in quadrature with k
+/// times the matcher's disparity noise σ.
+pub fn effective_disparity_step_px(
     disparity_step_px: f64,
     disparity_noise_px: f64,
+    sigma_multiplier: f64,
 ) -> f64 {
-    equations::detection_range_m(
-        height_m,
-        baseline_m,
-        columns,
-        fov_deg,
-        effective_disparity_step_px(disparity_step_px, disparity_noise_px),
-    )
+    disparity_step_px.hypot(sigma_multiplier * disparity_noise_px)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -120,7 +101,7 @@ pub fn grazing_slant_range_m(
     sigma_multiplier: f64,
     camera_height_m: f64,
 ) -> f64 {
-    let step = disparity_step_px.hypot(sigma_multiplier * disparity_noise_px);
+    let step = effective_disparity_step_px(disparity_step_px, disparity_noise_px, sigma_multiplier);
     height_m * baseline_m * equations::focal_length_px(columns, fov_deg) / (camera_height_m * step)
 }
 
@@ -135,7 +116,7 @@ pub fn noise_slant_range_m(
     disparity_noise_px: f64,
     sigma_multiplier: f64,
 ) -> f64 {
-    let step = disparity_step_px.hypot(sigma_multiplier * disparity_noise_px);
+    let step = effective_disparity_step_px(disparity_step_px, disparity_noise_px, sigma_multiplier);
     equations::detection_range_m(height_m, baseline_m, columns, fov_deg, step)
 }
 
@@ -211,7 +192,17 @@ mod grazing_tests {
         assert!(d > eq12, "{d} vs {eq12}");
         // Noise shortens it; the fitted model never exceeds the points-per-cell limit.
         assert!(grazing_slant_range_m(0.1, 0.2, 80, 62.6, 0.125, 1.0, 1.0, 1.44) < d);
-        let y = acuity_detection_range_m(0.1, 0.2, 80, 62.6, 0.125, FITTED_DISPARITY_NOISE_PX, 0.125, 1.44, 3.0);
+        let y = acuity_detection_range_m(
+            0.1,
+            0.2,
+            80,
+            62.6,
+            0.125,
+            FITTED_DISPARITY_NOISE_PX,
+            0.125,
+            1.44,
+            3.0,
+        );
         assert!(y <= known_range_m(80, 62.6, 0.125, 1.44, 3.0) + 1e-9);
     }
 }

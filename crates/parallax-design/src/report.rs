@@ -104,18 +104,20 @@ pub struct DesignReport {
     pub power_cpu_w: f64,
     /// Eq. 14: all CPUs (W).
     pub power_w: f64,
-    /// The measured disparity noise σ used by the acuity model (px), when given.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub disparity_noise_px: Option<f64>,
-    /// Acuity model: Δ_eff (px), when σ is given.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub disparity_effective_px: Option<f64>,
-    /// Acuity model: slant detection range under noise (m), when σ is given.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub d_max_noise_m: Option<f64>,
-    /// Acuity model: ground detection range under noise (m), when σ is given.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub y_max_noise_m: Option<f64>,
+    /// Acuity model: the disparity noise σ it used (px): `camera.disparity_noise_px`, or the
+    /// block matcher's σ measured on the rendered scenes when that key is absent.
+    pub disparity_noise_px: f64,
+    /// Acuity model: Δ_eff = sqrt(Δdisp² + (k σ)²) (px).
+    pub disparity_effective_px: f64,
+    /// Acuity model: ground range to which 12.5 cm cells get at least 3 points (m).
+    pub known_range_acuity_m: f64,
+    /// Acuity model: slant obstacle-detection range (m), the nearer of the points-per-cell and
+    /// the noise limits.
+    pub d_max_noise_m: f64,
+    /// Acuity model: ground obstacle-detection range (m), to compare with eq. 12's `y_max_m`.
+    pub y_max_noise_m: f64,
+    /// Same as `y_max_noise_m` (the name the fidelity study uses).
+    pub y_max_acuity_m: f64,
 }
 
 /// Evaluates eq. 1-18 for a validated robot.
@@ -211,16 +213,27 @@ pub fn evaluate(robot: &Robot) -> DesignReport {
     );
 
     let chi_w_ns = compute.chi_w_ns();
-    let d_max_noise_m = camera.disparity_noise_px.map(|sigma_px| {
-        acuity::detection_range_with_noise_m(
-            h_resolve_m,
-            camera.baseline_m,
-            camera.columns,
-            fov_deg,
-            disparity_step_px,
-            sigma_px,
-        )
-    });
+    let disparity_noise_px = camera
+        .disparity_noise_px
+        .unwrap_or(acuity::FITTED_DISPARITY_NOISE_PX);
+    let y_max_acuity_m = acuity::acuity_detection_range_m(
+        h_resolve_m,
+        camera.baseline_m,
+        camera.columns,
+        fov_deg,
+        disparity_step_px,
+        disparity_noise_px,
+        acuity::DESIGN_MAP_CELL_M,
+        camera.height_m,
+        acuity::DESIGN_MIN_POINTS,
+    );
+    let known_range_acuity_m = acuity::known_range_m(
+        camera.columns,
+        fov_deg,
+        acuity::DESIGN_MAP_CELL_M,
+        camera.height_m,
+        acuity::DESIGN_MIN_POINTS,
+    );
     DesignReport {
         fov_min_width_deg,
         fov_min_width_static_deg,
@@ -257,12 +270,16 @@ pub fn evaluate(robot: &Robot) -> DesignReport {
         chi_w_ns,
         power_cpu_w: eq::cpu_power_w(chi_w_ns, clock_period_ns),
         power_w: eq::computing_power_w(chi_w_ns, compute.cpus, clock_period_ns),
-        disparity_noise_px: camera.disparity_noise_px,
-        disparity_effective_px: camera
-            .disparity_noise_px
-            .map(|s| acuity::effective_disparity_step_px(disparity_step_px, s)),
-        d_max_noise_m,
-        y_max_noise_m: d_max_noise_m.map(|d| eq::ground_range_m(d, camera.height_m)),
+        disparity_noise_px,
+        disparity_effective_px: acuity::effective_disparity_step_px(
+            disparity_step_px,
+            disparity_noise_px,
+            acuity::FITTED_SIGMA_MULTIPLIER,
+        ),
+        known_range_acuity_m,
+        d_max_noise_m: camera.height_m.hypot(y_max_acuity_m),
+        y_max_noise_m: y_max_acuity_m,
+        y_max_acuity_m,
     }
 }
 
@@ -368,16 +385,10 @@ pub fn format_report(robot: &Robot, r: &DesignReport) -> String {
         "  eq. 11  h_min at that range      {:>10.3} m",
         r.h_min_at_required_m
     ));
-    if let (Some(sigma), Some(d), Some(y), Some(eff)) = (
-        r.disparity_noise_px,
-        r.d_max_noise_m,
-        r.y_max_noise_m,
-        r.disparity_effective_px,
-    ) {
-        line(format!(
-            "  acuity  sigma {sigma} px -> delta_eff {eff:.3} px: d_max {d:.2} m, y_max {y:.2} m"
-        ));
-    }
+    line(format!(
+        "  acuity  y_max with noise         {:>10.2} m   (sigma {:.2} px -> delta_eff {:.3} px; 12.5 cm cells known to {:.2} m)",
+        r.y_max_acuity_m, r.disparity_noise_px, r.disparity_effective_px, r.known_range_acuity_m
+    ));
     line(String::new());
     line("Power".to_string());
     line(format!(

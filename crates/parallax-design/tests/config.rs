@@ -234,18 +234,35 @@ fn validate_rejects_in_code_robots() {
 }
 
 #[test]
-fn acuity_reduces_to_eq12_without_noise_and_shrinks_with_noise() {
+fn acuity_model_is_reported_beside_eq12_and_shrinks_with_noise_and_resolution() {
+    use parallax_design::acuity;
     let mut loader = RobotLoader::from_preset("hyperion").unwrap();
-    assert_eq!(evaluate(&loader.build().unwrap()).d_max_noise_m, None);
-    loader.set("camera.disparity_noise_px=0").unwrap();
-    let quiet = evaluate(&loader.build().unwrap());
-    assert!((quiet.d_max_noise_m.unwrap() - quiet.d_max_m).abs() < 1e-12);
-    loader.set("camera.disparity_noise_px=0.5").unwrap();
+    let default = evaluate(&loader.build().unwrap());
+    // Without a measured sigma the matcher's fitted sigma is used.
+    assert_eq!(
+        default.disparity_noise_px,
+        acuity::FITTED_DISPARITY_NOISE_PX
+    );
+    assert!((default.y_max_acuity_m - default.y_max_noise_m).abs() < 1e-12);
+    assert!(default.y_max_acuity_m <= default.known_range_acuity_m + 1e-9);
+    // The paper's open question: at 80 columns eq. 12 promises 2.9 m, but the map runs out
+    // of points per cell first; the acuity model predicts less.
+    loader.set("camera.columns=80").unwrap();
+    loader.set("camera.rows=60").unwrap();
+    loader.set("camera.fov_deg=62.6").unwrap();
+    let low = evaluate(&loader.build().unwrap());
+    assert!((low.y_max_m - 2.9).abs() < 0.05, "{}", low.y_max_m);
+    assert!(
+        low.y_max_acuity_m < low.y_max_m,
+        "{} vs {}",
+        low.y_max_acuity_m,
+        low.y_max_m
+    );
+    // More noise never lengthens the range.
+    loader.set("camera.disparity_noise_px=3").unwrap();
     let noisy = evaluate(&loader.build().unwrap());
-    // Δ_eff = sqrt(0.125² + 1.5²) ≈ 1.505 px: d_max shrinks by sqrt(0.125 / 1.505).
-    let expected = noisy.d_max_m * (0.125f64 / 0.125f64.hypot(1.5)).sqrt();
-    assert!((noisy.d_max_noise_m.unwrap() - expected).abs() < 1e-9);
-    assert!(noisy.y_max_noise_m.unwrap() < noisy.y_max_m);
+    assert!(noisy.y_max_acuity_m <= low.y_max_acuity_m);
+    assert!(noisy.disparity_effective_px > low.disparity_effective_px);
 }
 
 #[test]

@@ -101,9 +101,12 @@ fn encode_err(path: &Path, e: impl std::fmt::Display) -> ImageError {
 /// Saves an 8-bit grey PNG.
 pub fn save_gray_png(path: impl AsRef<Path>, image: &GrayImage) -> Result<(), ImageError> {
     let path = path.as_ref();
-    let buf: ImageBuffer<Luma<u8>, Vec<u8>> =
-        ImageBuffer::from_raw(image.width() as u32, image.height() as u32, image.data().to_vec())
-            .ok_or_else(|| encode_err(path, "buffer size mismatch"))?;
+    let buf: ImageBuffer<Luma<u8>, Vec<u8>> = ImageBuffer::from_raw(
+        image.width() as u32,
+        image.height() as u32,
+        image.data().to_vec(),
+    )
+    .ok_or_else(|| encode_err(path, "buffer size mismatch"))?;
     buf.save_with_format(path, image::ImageFormat::Png)
         .map_err(|e| encode_err(path, e))
 }
@@ -120,7 +123,10 @@ pub fn save_rgb_png(path: impl AsRef<Path>, image: &RgbImage) -> Result<(), Imag
 
 /// Writes a disparity map as a KITTI 16-bit PNG: value = round(d * 256), 0 = no value.
 /// Disparities that are invalid, negative or beyond 255.99 px are written as 0.
-pub fn write_disparity_png16(path: impl AsRef<Path>, disparity: &Image<f32>) -> Result<(), ImageError> {
+pub fn write_disparity_png16(
+    path: impl AsRef<Path>,
+    disparity: &Image<f32>,
+) -> Result<(), ImageError> {
     let path = path.as_ref();
     let raw: Vec<u16> = disparity
         .data()
@@ -155,7 +161,13 @@ pub fn read_disparity_png16(path: impl AsRef<Path>) -> Result<Image<f32>, ImageE
     let data = buf
         .into_raw()
         .into_iter()
-        .map(|v| if v == 0 { f32::INFINITY } else { f32::from(v) / 256.0 })
+        .map(|v| {
+            if v == 0 {
+                f32::INFINITY
+            } else {
+                f32::from(v) / 256.0
+            }
+        })
         .collect();
     Image::from_vec(w, h, data)
 }

@@ -53,7 +53,12 @@ pub fn read_pfm(path: impl AsRef<Path>) -> Result<Image<f32>, ImageError> {
     let channels = match magic.as_str() {
         "Pf" => 1,
         "PF" => 3,
-        other => return Err(pfm_err(path, format!("magic is {other:?}, expected \"Pf\" or \"PF\""))),
+        other => {
+            return Err(pfm_err(
+                path,
+                format!("magic is {other:?}, expected \"Pf\" or \"PF\""),
+            ))
+        }
     };
     let parse_dim = |s: String, what: &str| -> Result<usize, ImageError> {
         s.parse::<usize>()
@@ -68,13 +73,24 @@ pub fn read_pfm(path: impl AsRef<Path>) -> Result<Image<f32>, ImageError> {
         .parse()
         .ok()
         .filter(|s: &f32| s.is_finite() && *s != 0.0)
-        .ok_or_else(|| pfm_err(path, format!("scale {scale_text:?} is not a non-zero number")))?;
+        .ok_or_else(|| {
+            pfm_err(
+                path,
+                format!("scale {scale_text:?} is not a non-zero number"),
+            )
+        })?;
     let little_endian = scale < 0.0;
     let n = width * height * channels;
     let mut bytes = vec![0u8; n * 4];
     reader.read_exact(&mut bytes).map_err(|e| {
         if e.kind() == std::io::ErrorKind::UnexpectedEof {
-            pfm_err(path, format!("truncated: expected {} bytes of data for {width}x{height}x{channels}", n * 4))
+            pfm_err(
+                path,
+                format!(
+                    "truncated: expected {} bytes of data for {width}x{height}x{channels}",
+                    n * 4
+                ),
+            )
         } else {
             io_err(path, e)
         }
@@ -118,7 +134,13 @@ mod tests {
     fn pfm_round_trip_is_bit_exact() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("d.pfm");
-        let img = Image::from_fn(5, 3, |x, y| if x == 2 { f32::INFINITY } else { x as f32 * 0.125 + y as f32 });
+        let img = Image::from_fn(5, 3, |x, y| {
+            if x == 2 {
+                f32::INFINITY
+            } else {
+                x as f32 * 0.125 + y as f32
+            }
+        });
         write_pfm(&path, &img).unwrap();
         let back = read_pfm(&path).unwrap();
         assert_eq!(back.width(), 5);

@@ -2,6 +2,8 @@
 //! 64 disparities, 9x9 window (the size quoted for StereoBM), per instruction set
 //! and thread count. Reports elements = pixel-disparities.
 
+use std::time::Duration;
+
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use parallax_image::{GrayImage, Image};
 use parallax_matcher::{BlockMatcher, MatcherParams, Simd};
@@ -9,6 +11,9 @@ use parallax_matcher::{BlockMatcher, MatcherParams, Simd};
 const WIDTH: usize = 741;
 const HEIGHT: usize = 500;
 const SHIFT_PX: usize = 17;
+/// Per-benchmark measurement and warm-up time (keeps the whole run near a minute).
+const MEASURE: Duration = Duration::from_secs(3);
+const WARM_UP: Duration = Duration::from_millis(500);
 
 fn pair() -> (GrayImage, GrayImage) {
     let mut s = 0x9E37_79B9_7F4A_7C15u64;
@@ -31,7 +36,9 @@ fn bench(c: &mut Criterion) {
     let (left, right) = pair();
     let mut g = c.benchmark_group("match_741x500_64d_9x9");
     g.throughput(Throughput::Elements((WIDTH * HEIGHT * 64) as u64));
-    g.sample_size(20);
+    g.sample_size(10);
+    g.measurement_time(MEASURE);
+    g.warm_up_time(WARM_UP);
     for simd in [Simd::Scalar, Simd::Sse41, Simd::Avx2] {
         if !simd.is_supported() {
             continue;

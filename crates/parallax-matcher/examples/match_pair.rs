@@ -3,13 +3,13 @@
 //! match_pair LEFT RIGHT OUT.pfm [--key value ...] [--runs N]
 //! Keys are MatcherParams field names (window, min_disparity, disparity_range,
 //! threads, prefilter, prefilter_size, prefilter_cap, texture_threshold,
-//! uniqueness_ratio, speckle_size, speckle_range, lr_max_diff, subpixel, simd).
+//! uniqueness_ratio, speckle_size, speckle_range, lr_max_diff, lr_check, subpixel, simd).
 //! With --runs N it prints the median time of N `compute` calls as JSON.
 
 use std::time::Instant;
 
 use parallax_image::{load_gray, write_pfm};
-use parallax_matcher::{BlockMatcher, MatcherParams, Prefilter, Simd, Subpixel};
+use parallax_matcher::{BlockMatcher, LrCheck, MatcherParams, Prefilter, Simd, Subpixel};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -51,6 +51,13 @@ fn main() -> Res<()> {
             "speckle_size" => p.speckle_size = parse(&key, v)?,
             "speckle_range" => p.speckle_range_px = parse(&key, v)?,
             "lr_max_diff" => p.lr_max_diff = parse(&key, v)?,
+            "lr_check" => {
+                p.lr_check = match v.as_str() {
+                    "claims" => LrCheck::Claims,
+                    "full" => LrCheck::Full,
+                    _ => return Err(format!("--lr_check: unknown {v:?}").into()),
+                }
+            }
             "subpixel" => {
                 p.subpixel = match v.as_str() {
                     "parabola" => Subpixel::Parabola,

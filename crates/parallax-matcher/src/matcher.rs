@@ -7,7 +7,7 @@ use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
 use rayon::prelude::*;
 
 use crate::kernel::{self, BandScratch, Geometry, RowPair, Simd};
-use crate::params::MatcherParams;
+use crate::params::{LrCheck, MatcherParams};
 use crate::post::{self, PostParams, FIXED_INVALID, SUBPIXEL_SCALE};
 use crate::prefilter;
 use crate::speckle::{filter_speckles_with, SpeckleScratch};
@@ -214,7 +214,9 @@ impl BlockMatcher {
         self.check(left, right, &rows)?;
         let (w, h) = (left.width(), left.height());
         let p = &self.params;
-        let g = Geometry::new(w, p.radius(), p.min_disparity, p.disparity_range);
+        let full_lr = p.lr_max_diff >= 0 && p.lr_check == LrCheck::Full;
+        let g = Geometry::new(w, p.radius(), p.min_disparity, p.disparity_range)
+            .with_full_right(full_lr);
         if self.frame != Some((g, h)) {
             let stride = g.stride();
             self.left_pf = vec![0; stride * h];

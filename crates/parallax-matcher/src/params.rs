@@ -44,6 +44,20 @@ pub enum Subpixel {
     Equiangular,
 }
 
+/// Which left-right consistency test `lr_max_diff` drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum LrCheck {
+    /// OpenCV `disp12MaxDiff`: the cheapest left pixel claiming each right pixel
+    /// defines its disparity (cheap; misses most occlusion errors).
+    Claims,
+    /// SVS: additionally, the right image's own winner over its full range at
+    /// x - d must lie within `lr_max_diff` (removes occluded and mismatched pixels;
+    /// costs one extra vector pass per pixel).
+    #[default]
+    Full,
+}
+
 /// Matcher parameters, named after ROS `stereo_image_proc` where it has a name.
 ///
 /// Build with `MatcherParams { field: value, ..MatcherParams::default() }` so that new
@@ -76,6 +90,8 @@ pub struct MatcherParams {
     pub speckle_range_px: f32,
     /// Left-right check: largest allowed |d_left - d_right| in whole pixels; negative = off.
     pub lr_max_diff: i32,
+    /// Left-right check kind (claims as OpenCV, or full as SVS).
+    pub lr_check: LrCheck,
     /// Sub-pixel interpolation.
     pub subpixel: Subpixel,
 }
@@ -95,6 +111,7 @@ impl Default for MatcherParams {
             speckle_size: 100,
             speckle_range_px: 2.0,
             lr_max_diff: 1,
+            lr_check: LrCheck::Full,
             subpixel: Subpixel::Equiangular,
         }
     }

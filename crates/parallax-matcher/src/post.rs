@@ -2,7 +2,7 @@
 //! left-right filters, sub-pixel interpolation to 1/8 px (i16 fixed point).
 
 use crate::kernel::{Geometry, RowCosts, NONE};
-use crate::params::{MatcherParams, Subpixel};
+use crate::params::{LrCheck, MatcherParams, Subpixel};
 
 /// Fixed-point scale of the i16 output: 1/8 pixel, as SVS.
 pub const SUBPIXEL_SCALE: i32 = 8;
@@ -17,6 +17,8 @@ pub(crate) struct PostParams {
     pub texture_threshold: u32,
     pub uniqueness_ratio: u32,
     pub lr_max_diff: i32,
+    /// The right image's own winner must agree everywhere (not only at the border).
+    pub full_lr: bool,
     pub subpixel: Subpixel,
 }
 
@@ -26,6 +28,7 @@ impl PostParams {
             texture_threshold: p.texture_threshold,
             uniqueness_ratio: p.uniqueness_ratio,
             lr_max_diff: p.lr_max_diff,
+            full_lr: p.lr_max_diff >= 0 && p.lr_check == LrCheck::Full,
             subpixel: p.subpixel,
         }
     }
@@ -81,6 +84,8 @@ impl LrScratch {
 /// the texture and uniqueness tests claims its right pixel x - d; the cheapest claim
 /// wins. A pixel fails when neither floor(d) nor ceil(d) of its sub-pixel disparity
 /// points at a right pixel whose winning claim lies within `lr_max_diff` of it.
+/// With the full check (SVS, [`LrCheck::Full`]) a pixel must first agree with the
+/// right image's own winner at x - d; rejected pixels do not claim.
 pub(crate) fn finish_row(
     g: &Geometry,
     p: &PostParams,
@@ -116,6 +121,7 @@ pub(crate) fn finish_row(
             {
                 FIXED_INVALID
             }
+            Some(t) if p.full_lr && !right_agrees(g, p, row, x, t) => FIXED_INVALID,
             Some(t) => {
                 if check_lr {
                     let j = x as i64 - i64::from(g.min_disparity) - i64::from(t);

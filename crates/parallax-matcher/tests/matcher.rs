@@ -2,7 +2,8 @@
 
 use parallax_image::{load_gray, testdata::shared_data_or_skip, GrayImage, Image};
 use parallax_matcher::{
-    filter_speckles, BlockMatcher, MatchError, MatcherParams, Prefilter, Simd, FIXED_INVALID,
+    filter_speckles, BlockMatcher, LrCheck, MatchError, MatcherParams, Prefilter, Simd,
+    FIXED_INVALID,
 };
 use proptest::prelude::*;
 
@@ -159,6 +160,10 @@ fn run(simd: Simd, p: &MatcherParams, l: &GrayImage, r: &GrayImage) -> Vec<u32> 
     d.data().iter().map(|v| v.to_bits()).collect()
 }
 
+/// Cap of the unfiltered map in `simd_equals_scalar`: enough prefilter levels that
+/// exact cost ties (rejected even with uniqueness 0) stay rare.
+const RAW_CAP_MIN: u8 = 16;
+
 fn simd_paths() -> Vec<Simd> {
     [Simd::Sse41, Simd::Avx2]
         .into_iter()
@@ -169,12 +174,15 @@ fn simd_paths() -> Vec<Simd> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
 
-    /// Every SIMD path equals the scalar path bit for bit.
+    /// Every SIMD path equals the scalar path bit for bit, with the chosen filters
+    /// and with every filter off (a map that is mostly valid, so one differing
+    /// winner, cost or sub-pixel value anywhere in the kernel fails the test).
     #[test]
     fn simd_equals_scalar(
         w in 24usize..90, h in 6usize..28, seed in any::<u64>(), shift in 0usize..20,
         half in 2usize..7, range in 1usize..50, min_d in -8i32..8,
         pre in 0usize..3, cap in 1u8..64, uniq in 0u32..30, tex in 0u32..40, lr in -1i32..3,
+        full in any::<bool>(),
     ) {
         let window = (2 * half + 1).min(21);
         prop_assume!(w >= window && h >= window && range <= w);
@@ -189,11 +197,35 @@ proptest! {
             uniqueness_ratio: uniq,
             texture_threshold: tex,
             lr_max_diff: lr,
+            lr_check: if full { LrCheck::Full } else { LrCheck::Claims },
             ..MatcherParams::default()
         };
+        let raw = MatcherParams {
+            uniqueness_ratio: 0,
+            texture_threshold: 0,
+            lr_max_diff: -1,
+            prefilter_cap: cap.max(RAW_CAP_MIN),
+            ..p.clone()
+        };
         let truth = run(Simd::Scalar, &p, &left, &right);
+        let raw_truth = run(Simd::Scalar, &raw, &left, &right);
+        // where the true shift is searched and the range is not cut by the left
+        // edge, the unfiltered map is mostly valid
+        let rad = window / 2;
+        let x0 = (i64::from(min_d) + range as i64 + rad as i64).max(rad as i64) as usize;
+        let in_range = (min_d..min_d + range as i32).contains(&(shift as i32));
+        if in_range && x0 + rad < w {
+            let cols = x0..w - rad;
+            let valid = (0..h)
+                .flat_map(|y| cols.clone().map(move |x| y * w + x))
+                .filter(|&i| f32::from_bits(raw_truth[i]).is_finite())
+                .count();
+            let inner = cols.len() * h;
+            prop_assert!(valid * 2 >= inner, "raw map only {} of {} valid", valid, inner);
+        }
         for simd in simd_paths() {
             prop_assert_eq!(&run(simd, &p, &left, &right), &truth, "{:?}", simd);
+            prop_assert_eq!(&run(simd, &raw, &left, &right), &raw_truth, "{:?} raw", simd);
         }
     }
 

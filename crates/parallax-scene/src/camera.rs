@@ -41,6 +41,20 @@ impl SceneCalib {
         }
     }
 
+    /// The rig as the stereo engine's rectified geometry (same focal length on both axes).
+    pub fn rectified_geometry(&self) -> parallax_stereo::RectifiedGeometry {
+        parallax_stereo::RectifiedGeometry {
+            width: self.width,
+            height: self.height,
+            f_px: self.focal_px,
+            fy_px: self.focal_px,
+            cx_px: self.cx_px,
+            cy_px: self.cy_px,
+            doffs_px: self.doffs_px,
+            baseline_m: self.baseline_m,
+        }
+    }
+
     /// Depth along the optical axis from a disparity: Z = f·b / (d + doffs).
     pub fn depth_m(&self, disparity_px: f64) -> f64 {
         self.focal_px * self.baseline_m / (disparity_px + self.doffs_px)

@@ -203,6 +203,14 @@ fn garbage_on_the_wire_is_dropped_and_counted() {
     let out = host.run_frame(1, &left, &right).unwrap();
     assert_eq!(out.recovered_bands, 0);
     assert_eq!(bits(&out.disparity), bits(&single));
+    // On a loaded machine some may arrive only now.
+    for _ in 0..100 {
+        host.poll();
+        if host.drops().total() >= garbage.len() as u64 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
     let d = host.drops();
     assert_eq!(d.total(), garbage.len() as u64, "{d:?}");
     assert_eq!(d.bad_checksum, 1);

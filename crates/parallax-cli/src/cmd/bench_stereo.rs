@@ -13,8 +13,7 @@ use parallax_bench::{
 use parallax_image::decimate_gray;
 use parallax_stereo::instrument::time_stage;
 use parallax_stereo::{
-    load_calibration, EngineConfig, GroundPose, RectifiedGeometry, StereoCalibration, StereoEngine,
-    StereoPair,
+    load_calibration, EngineConfig, GroundPose, StereoCalibration, StereoEngine, StereoPair,
 };
 use parallax_terrain::{TerrainMapper, TerrainParams};
 
@@ -293,16 +292,7 @@ fn builtin_input(specs: &[SizeSpec]) -> anyhow::Result<Input> {
     let scene = parallax_scene::builtin_scene(render.columns, render.rows)
         .with_context(|| format!("cannot render the built-in scene at {render}"))?;
     let c = &scene.calib;
-    let geometry = RectifiedGeometry {
-        width: c.width,
-        height: c.height,
-        f_px: c.focal_px,
-        fy_px: c.focal_px,
-        cx_px: c.cx_px,
-        cy_px: c.cy_px,
-        doffs_px: c.doffs_px,
-        baseline_m: c.baseline_m,
-    };
+    let geometry = c.rectified_geometry();
     let mut calibration = StereoCalibration::from_geometry(&geometry, "built-in scene");
     // Given as a raw pinhole pair, so `rectify` computes and applies the remap tables.
     calibration.rectified = false;

@@ -12,7 +12,6 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-
 use anyhow::Context;
 use parallax_design::{evaluate, format_report, RobotLoader};
 use parallax_image::Image;
@@ -82,7 +81,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let hyperion = RobotLoader::from_preset("hyperion")?.build()?;
     print!("{}", format_report(&hyperion, &evaluate(&hyperion)));
 
-    heading(&format!("2. A rendered rock field, {}x{height}", args.width));
+    heading(&format!(
+        "2. A rendered rock field, {}x{height}",
+        args.width
+    ));
     let started = Instant::now();
     let scene = parallax_scene::builtin_scene(args.width, height)?;
     let scene_dir = args.out.join("scene");
@@ -108,7 +110,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .calib
             .camera_height_m
             .context("the built-in scene has no camera height")?,
-        tilt_deg: scene.calib.tilt_deg.context("the built-in scene has no tilt")?,
+        tilt_deg: scene
+            .calib
+            .tilt_deg
+            .context("the built-in scene has no tilt")?,
     };
     let mut engine = StereoEngine::new(EngineConfig {
         matcher: args.matcher.params(),

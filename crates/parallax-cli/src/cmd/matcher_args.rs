@@ -2,7 +2,7 @@
 //! Names follow ROS `stereo_image_proc`; defaults are those of
 //! `parallax_matcher::MatcherParams::default()`.
 
-use parallax_matcher::{MatcherParams, Prefilter, Subpixel};
+use parallax_matcher::{LrCheck, MatcherParams, Prefilter, Subpixel};
 
 /// Prefilter choice on the command line.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -22,6 +22,15 @@ pub enum SubpixelArg {
     Parabola,
     /// Two lines of opposite slope (a V): fits SAD costs, least biased on our ground truth.
     Equiangular,
+}
+
+/// Left-right check kind on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LrCheckArg {
+    /// OpenCV disp12MaxDiff only: the cheapest left pixel claiming a right pixel decides.
+    Claims,
+    /// SVS: the right image's own best match must also agree (fewer occlusion errors).
+    Full,
 }
 
 /// Block-matcher options (ROS `stereo_image_proc` names).
@@ -81,6 +90,10 @@ pub struct MatcherArgs {
     /// differs from it by more than this many whole pixels (negative = off).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub lr_max_diff: i32,
+    /// Left-right check kind: `full` (default) also asks the right image's own best
+    /// match; `claims` is OpenCV's cheaper test (denser, more occlusion errors).
+    #[arg(long, value_enum, default_value_t = LrCheckArg::Full)]
+    pub lr_check: LrCheckArg,
     /// Sub-pixel interpolation of the cost minimum (output in 1/8 px).
     #[arg(long, value_enum, default_value_t = SubpixelArg::Equiangular)]
     pub subpixel: SubpixelArg,
@@ -105,6 +118,10 @@ impl MatcherArgs {
             speckle_size: self.speckle_size,
             speckle_range_px: self.speckle_range,
             lr_max_diff: self.lr_max_diff,
+            lr_check: match self.lr_check {
+                LrCheckArg::Claims => LrCheck::Claims,
+                LrCheckArg::Full => LrCheck::Full,
+            },
             subpixel: match self.subpixel {
                 SubpixelArg::Parabola => Subpixel::Parabola,
                 SubpixelArg::Equiangular => Subpixel::Equiangular,

@@ -70,6 +70,9 @@ pub(crate) struct Geometry {
     pub lanes: usize,
     /// Padding on each side of every prefiltered row.
     pub pad: usize,
+    /// Whether the right-image winner is searched at every column (full
+    /// left-right check) or only where the left border truncates the range.
+    pub full_right: bool,
 }
 
 impl Geometry {
@@ -83,6 +86,16 @@ impl Geometry {
             range,
             lanes,
             pad,
+            full_right: true,
+        }
+    }
+
+    /// The same geometry with the right-image winners searched everywhere
+    /// (`full`) or only for the truncated left border.
+    pub fn with_full_right(self, full: bool) -> Self {
+        Self {
+            full_right: full,
+            ..self
         }
     }
 
@@ -126,11 +139,14 @@ impl Geometry {
         (kmin.clamp(-1, lanes) as i32, kmax.clamp(-1, lanes) as i32)
     }
 
-    /// Columns x in [0, this) run the right-image winner search: enough for every
-    /// right pixel that a left pixel of the truncated left border can point at (the
-    /// only place the post-processing reads them).
+    /// Columns x in [0, this) run the right-image winner search: every column for
+    /// the full left-right check, otherwise enough for every right pixel that a left
+    /// pixel of the truncated left border can point at.
     #[inline]
     pub fn right_columns(&self) -> usize {
+        if self.full_right {
+            return self.width;
+        }
         let cols = self.range as i64 + i64::from(self.min_disparity) + self.lanes as i64;
         cols.clamp(0, self.width as i64) as usize
     }
@@ -155,8 +171,9 @@ pub(crate) struct RowCosts {
     pub cost_dp1: Vec<u16>,
     /// Smallest cost over disparities other than d - 1, d, d + 1 (NONE if none).
     pub second: Vec<u16>,
-    /// Right-image winner index per right pixel (NONE if none); only right pixels
-    /// reachable from the truncated left border are filled.
+    /// Right-image winner index per right pixel (NONE if none); without the full
+    /// left-right check only right pixels reachable from the truncated left border
+    /// are filled.
     pub right: Vec<u16>,
 }
 
@@ -340,7 +357,7 @@ mod tests {
             let radius = 2 + rng.below(9) as usize;
             let range = 1 + rng.below(width as u64) as usize;
             let min_d = rng.below(17) as i32 - 8;
-            let g = Geometry::new(width, radius, min_d, range);
+            let g = Geometry::new(width, radius, min_d, range).with_full_right(case % 2 == 0);
             // small value ranges make ties (and equal costs) frequent
             let max = [3u64, 20, 126][case % 3];
             let init: Vec<(Vec<u8>, Vec<u8>)> = (0..3)

@@ -100,37 +100,37 @@ pub(crate) unsafe fn match_row_avx2(g: &Geometry, rows: &RowPair<'_>, s: &mut Ba
         let (kmin, kmax) = g.lane_range(x);
         let vkmin = _mm256_set1_epi16(kmin as i16);
         let vkmax = _mm256_set1_epi16(kmax as i16);
+        // running minimum and, per lane position, the first lane index reaching it
         let mut vmin = ones;
+        let mut vidx = ones;
         for o in (0..lanes).step_by(LANE_GROUP) {
             let sv = _mm256_add_epi16(
                 _mm256_loadu_si256(sums.add(o) as *const __m256i),
                 _mm256_loadu_si256(add.add(o) as *const __m256i),
             );
+            let k = _mm256_add_epi16(iota, _mm256_set1_epi16(o as i16));
             let mask = if interior {
                 _mm256_loadu_si256(padmask.add(o) as *const __m256i)
             } else {
-                let k = _mm256_add_epi16(iota, _mm256_set1_epi16(o as i16));
                 _mm256_or_si256(_mm256_cmpgt_epi16(vkmin, k), _mm256_cmpgt_epi16(k, vkmax))
             };
             let cv = _mm256_or_si256(sv, mask);
             _mm256_storeu_si256(costs.add(o) as *mut __m256i, cv);
             let next = _mm256_sub_epi16(sv, _mm256_loadu_si256(sub.add(o) as *const __m256i));
             _mm256_storeu_si256(sums.add(o) as *mut __m256i, next);
-            vmin = _mm256_min_epu16(vmin, cv);
+            let mn = _mm256_min_epu16(vmin, cv);
+            // keep the earlier index where the minimum did not change (first lane on ties)
+            vidx = _mm256_blendv_epi8(k, vidx, _mm256_cmpeq_epi16(mn, vmin));
+            vmin = mn;
         }
         let best = hmin_avx2(vmin);
-        let mut kb = usize::MAX;
-        if best != NONE {
-            let vb = _mm256_set1_epi16(best as i16);
-            for o in (0..lanes).step_by(LANE_GROUP) {
-                let cv = _mm256_loadu_si256(costs.add(o) as *const __m256i);
-                let m = _mm256_movemask_epi8(_mm256_cmpeq_epi16(cv, vb)) as u32;
-                if m != 0 {
-                    kb = o + (m.trailing_zeros() / 2) as usize;
-                    break;
-                }
-            }
-        }
+        let kb = if best == NONE {
+            usize::MAX
+        } else {
+            // smallest lane index among the lane positions holding the minimum
+            let at_min = _mm256_cmpeq_epi16(vmin, _mm256_set1_epi16(best as i16));
+            usize::from(hmin_avx2(_mm256_blendv_epi8(ones, vidx, at_min)))
+        };
         store_winner_avx2(x, s, kb, best, iota);
         if x >= right_cols {
             continue;

@@ -14,7 +14,7 @@ pub mod score;
 use parallax_design::{acuity, equations};
 use parallax_image::{decimate_gray, decimate_mean_f32, GrayImage, Image};
 use parallax_matcher::{BlockMatcher, MatcherParams};
-use parallax_stereo::{disparity_to_points_camera, RectifiedGeometry};
+use parallax_stereo::disparity_to_points_camera;
 use parallax_terrain::{
     fit_ground_plane, GroundFitParams, GroundFromCamera, Layer, TerrainMap, TerrainMapper,
     TerrainParams,
@@ -191,19 +191,6 @@ pub struct SceneStudy {
     pub maps: SceneMaps,
 }
 
-fn geometry_of(c: &SceneCalib) -> RectifiedGeometry {
-    RectifiedGeometry {
-        width: c.width,
-        height: c.height,
-        f_px: c.focal_px,
-        fy_px: c.focal_px,
-        cx_px: c.cx_px,
-        cy_px: c.cy_px,
-        doffs_px: c.doffs_px,
-        baseline_m: c.baseline_m,
-    }
-}
-
 fn decimate_pair(
     scene: &Scene,
     factor: usize,
@@ -238,7 +225,7 @@ fn study_err(scene: &Scene, message: String) -> SceneError {
 
 /// Camera-frame points of a disparity map (NaN = none).
 fn camera_points(d: &Image<f32>, calib: &SceneCalib) -> Result<Vec<[f32; 3]>, SceneError> {
-    let cloud = disparity_to_points_camera(d, &geometry_of(calib), None).map_err(|e| {
+    let cloud = disparity_to_points_camera(d, &calib.rectified_geometry(), None).map_err(|e| {
         SceneError::Missing {
             path: "disparity".into(),
             what: format!("a valid point cloud ({e})"),

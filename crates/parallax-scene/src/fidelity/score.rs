@@ -275,3 +275,50 @@ pub fn score_map(
         rocks_seen: seen,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parallax_terrain::{TerrainMapper, TerrainParams};
+
+    fn floor(y_from: f32, y_to: f32) -> Vec<[f32; 3]> {
+        let mut pts = Vec::new();
+        let mut y = y_from;
+        while y < y_to {
+            let mut x = -2.0f32;
+            while x < 2.0 {
+                pts.push([x, y, 0.0]);
+                x += 0.03;
+            }
+            y += 0.03;
+        }
+        pts
+    }
+
+    #[test]
+    fn known_range_is_the_far_edge_of_the_known_run_and_a_gap_stops_it() {
+        let p = ScoreParams {
+            band_m: 0.5,
+            known_fraction: 0.5,
+            obstacle_height_m: 0.2,
+        };
+        let mut mapper = TerrainMapper::new(TerrainParams::default()).unwrap();
+        let seen = mapper.map(&floor(1.0, 8.0)).clone();
+        let visible: Vec<bool> = seen
+            .classes()
+            .iter()
+            .map(|c| *c != CellClass::Unknown)
+            .collect();
+        let map = mapper.map(&floor(1.0, 4.0)).clone();
+        assert!((known_range_m(&map, &visible, &p) - 4.0).abs() < 1e-9);
+        // A known patch beyond a gap does not extend the range.
+        let mut pts = floor(1.0, 4.0);
+        pts.extend(floor(6.0, 7.0));
+        let map = mapper.map(&pts).clone();
+        assert!((known_range_m(&map, &visible, &p) - 4.0).abs() < 1e-9);
+        // Flat truth: no false alarms, no rocks, no recall.
+        let s = score_map(&map, &seen, &visible, Some(&[]), &p);
+        assert_eq!(s.false_alarm_rate, Some(0.0));
+        assert_eq!(s.recall, None);
+    }
+}

@@ -1,0 +1,52 @@
+//! `parallax demo` end to end: every stage of the story runs and leaves its files.
+
+mod common;
+use common::{parallax, stderr, stdout, Scratch};
+
+#[test]
+fn demo_runs_the_whole_story_and_writes_its_files() {
+    let s = Scratch::new("demo");
+    let out = s.join("demo");
+    let o = parallax(&["demo", "--out", out.to_str().unwrap(), "--runs", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    for section in ["== 1.", "== 2.", "== 3.", "== 4.", "== 5.", "== 6."] {
+        assert!(text.contains(section), "missing section {section}:\n{text}");
+    }
+    // The paper's numbers come out of the design report.
+    assert!(text.contains("106.2"), "{text}");
+    assert!(text.contains("100.5") && text.contains("62.6"), "{text}");
+    for file in [
+        "scene/im0.png",
+        "scene/im1.png",
+        "scene/disp0GT.pfm",
+        "scene/calib.txt",
+        "disparity.pfm",
+        "terrain/map.png",
+        "terrain/map.json",
+    ] {
+        assert!(out.join(file).is_file(), "missing {file}");
+    }
+    // The disparity is scored against the ground truth and is mostly right.
+    let line = text
+        .lines()
+        .find(|l| l.contains("bad-2.0"))
+        .expect("a disparity score line");
+    let bad2: f64 = line
+        .split("bad-2.0 ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .expect("a bad-2.0 percentage");
+    assert!(bad2 < 30.0, "{line}");
+}
+
+#[test]
+fn demo_rejects_bad_options() {
+    let o = parallax(&["demo", "--runs", "0"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--runs"), "{}", stderr(&o));
+    let o = parallax(&["demo", "--width", "81"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--width"), "{}", stderr(&o));
+}
