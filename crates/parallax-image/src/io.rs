@@ -63,14 +63,36 @@ fn open(path: &Path) -> Result<DynamicImage, ImageError> {
         })
 }
 
+/// Rec. 601 luma weights in OpenCV's 14-bit fixed point (`cvtColor(…, COLOR_RGB2GRAY)`),
+/// so a colour pair becomes exactly the grey pair OpenCV's matchers would see.
+const LUMA_R: u32 = 4899;
+const LUMA_G: u32 = 9617;
+const LUMA_B: u32 = 1868;
+const LUMA_SHIFT: u32 = 14;
+
+/// Grey level of one RGB pixel, Rec. 601, rounded as OpenCV does.
+pub fn luma_601(r: u8, g: u8, b: u8) -> u8 {
+    let sum = LUMA_R * u32::from(r) + LUMA_G * u32::from(g) + LUMA_B * u32::from(b);
+    ((sum + (1 << (LUMA_SHIFT - 1))) >> LUMA_SHIFT) as u8
+}
+
 /// Loads any supported image (PNG, PGM/PPM, JPEG; 8 or 16 bit; grey or colour) as
-/// 8-bit grey. Colour becomes luminance (Rec. 601, as OpenCV's `cvtColor`); 16-bit
-/// grey keeps its top 8 bits.
+/// 8-bit grey. Colour becomes luminance (Rec. 601, exactly as OpenCV's `cvtColor`);
+/// 16-bit images keep their top 8 bits.
 pub fn load_gray(path: impl AsRef<Path>) -> Result<GrayImage, ImageError> {
     let path = path.as_ref();
-    let luma = open(path)?.into_luma8();
-    let (w, h) = (luma.width() as usize, luma.height() as usize);
-    Image::from_vec(w, h, luma.into_raw())
+    let image = open(path)?;
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    if image.color().has_color() {
+        let rgb = image.into_rgb8();
+        let grey = rgb
+            .as_raw()
+            .chunks_exact(3)
+            .map(|p| luma_601(p[0], p[1], p[2]))
+            .collect();
+        return Image::from_vec(w, h, grey);
+    }
+    Image::from_vec(w, h, image.into_luma8().into_raw())
 }
 
 /// Loads an image as 16-bit grey (8-bit sources are scaled by 257).
@@ -206,6 +228,25 @@ mod tests {
         let bytes = std::fs::read(&p).unwrap();
         std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
         assert!(load_gray(&p).is_err());
+    }
+
+    #[test]
+    fn colour_becomes_rec601_luma_as_opencv() {
+        // OpenCV: cvtColor of (R, G, B) = (200, 100, 50) gives 124; pure channels 76 / 150 / 29.
+        assert_eq!(luma_601(200, 100, 50), 124);
+        assert_eq!(luma_601(255, 0, 0), 76);
+        assert_eq!(luma_601(0, 255, 0), 150);
+        assert_eq!(luma_601(0, 0, 255), 29);
+        assert_eq!(luma_601(255, 255, 255), 255);
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.png");
+        let rgb = RgbImage {
+            width: 2,
+            height: 1,
+            data: vec![200, 100, 50, 0, 255, 0],
+        };
+        save_rgb_png(&p, &rgb).unwrap();
+        assert_eq!(load_gray(&p).unwrap().data(), &[124, 150]);
     }
 
     #[test]

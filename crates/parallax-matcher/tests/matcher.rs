@@ -277,7 +277,7 @@ fn real_pair_is_accurate_where_ground_truth_exists() {
             bad += usize::from((v - f32::from(*g) / 4.0).abs() > 2.0);
         }
     }
-    // measured: density ~82 %, bad-2 est ~3 % (StereoBM: 73 %, 3.1 %)
+    // measured (full LR check, default): density ~80 %, bad-2 est ~2.7 % (StereoBM: 73 %, 3.1 %)
     assert!(est * 100 > n * 75, "density {est} of {n}");
     assert!(bad * 100 < est * 5, "bad {bad} of {est}");
 }

@@ -4,6 +4,10 @@
 
 use parallax_matcher::{LrCheck, MatcherParams, Prefilter, Subpixel};
 
+/// The matcher's own defaults, so the flags cannot drift from the library.
+static DEFAULTS: std::sync::LazyLock<MatcherParams> =
+    std::sync::LazyLock::new(MatcherParams::default);
+
 /// Prefilter choice on the command line.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PrefilterArg {
@@ -41,54 +45,54 @@ pub struct MatcherArgs {
     #[arg(
         long = "window",
         visible_alias = "correlation-window-size",
-        default_value_t = 9
+        default_value_t = DEFAULTS.correlation_window_size
     )]
     pub window: usize,
     /// Smallest disparity searched, in pixels (may be negative).
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = DEFAULTS.min_disparity, allow_negative_numbers = true)]
     pub min_disparity: i32,
     /// Number of disparities searched: [min, min + N). Time grows linearly with N;
     /// any N >= 1 works (multiples of 16 use the SIMD lanes fully).
     #[arg(
         long = "num-disparities",
         visible_alias = "disparity-range",
-        default_value_t = 64
+        default_value_t = DEFAULTS.disparity_range
     )]
     pub num_disparities: usize,
     /// Worker threads for the matcher (0 = all cores); rows are split into one band per thread.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = DEFAULTS.threads)]
     pub threads: usize,
     /// Prefilter applied to both images before matching; it removes brightness
     /// offsets between the cameras and is what the SAD compares.
     #[arg(long, value_enum, default_value_t = PrefilterArg::Xsobel)]
     pub prefilter: PrefilterArg,
     /// Window of the normalised-response prefilter (odd, 5..=255); unused by xsobel and log.
-    #[arg(long, default_value_t = 9)]
+    #[arg(long, default_value_t = DEFAULTS.prefilter_size)]
     pub prefilter_size: usize,
     /// Prefilter responses are clamped to [-cap, cap] (1..=63); a smaller cap limits
     /// the weight of strong edges and saturated pixels.
-    #[arg(long, default_value_t = 31)]
+    #[arg(long, default_value_t = DEFAULTS.prefilter_cap)]
     pub prefilter_cap: u8,
     /// Texture (confidence) filter: a pixel is invalid when the sum over its window
     /// of |prefiltered - cap| is below this (0 = off). Flat or saturated areas fail it.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = DEFAULTS.texture_threshold)]
     pub texture_threshold: u32,
     /// Uniqueness ratio in percent: a pixel is invalid when some disparity other than
     /// the winner and its two neighbours costs at most (1 + ratio/100) x the winner
     /// (OpenCV semantics; 0 = only exact ties are rejected). Typical 5..=15.
-    #[arg(long, default_value_t = 15)]
+    #[arg(long, default_value_t = DEFAULTS.uniqueness_ratio)]
     pub uniqueness_ratio: u32,
     /// Speckle filter: connected regions of similar disparity of at most this many
     /// pixels become invalid (0 = off).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = DEFAULTS.speckle_size)]
     pub speckle_size: usize,
     /// Speckle filter: neighbours whose disparities differ by at most this many
     /// pixels belong to one region (pixels, not OpenCV's 1/16 units).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = DEFAULTS.speckle_range_px)]
     pub speckle_range: f32,
     /// Left-right consistency: a pixel is invalid when the right image's best match
     /// differs from it by more than this many whole pixels (negative = off).
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = DEFAULTS.lr_max_diff, allow_negative_numbers = true)]
     pub lr_max_diff: i32,
     /// Left-right check kind: `full` (default) also asks the right image's own best
     /// match; `claims` is OpenCV's cheaper test (denser, more occlusion errors).
@@ -127,5 +131,26 @@ impl MatcherArgs {
                 SubpixelArg::Equiangular => Subpixel::Equiangular,
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        matcher: MatcherArgs,
+    }
+
+    #[test]
+    fn no_flags_give_the_library_defaults() {
+        let cli = Cli::try_parse_from(["parallax"]).unwrap();
+        let got = serde_json::to_value(cli.matcher.params()).unwrap();
+        let want = serde_json::to_value(MatcherParams::default()).unwrap();
+        assert_eq!(got, want);
     }
 }
