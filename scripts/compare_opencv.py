@@ -246,6 +246,11 @@ def print_tables(a, results):
             print(f"| {r['name']}{'' if ok else ' **(slower)**'} | {r['px_ms_1']:.2f} | {r['cv_ms_1']:.2f} | {r['px_ms_2']:.2f} | "
                   f"{r['cv_ms_2']:.2f} | {pd / r['px_ms_1'] * 1e3:.2f} | {pd / r['cv_ms_1'] * 1e3:.2f} |")
         print(f"\nParallax no slower with 1 and 2 threads: {faster} of {n} pairs.")
+        for t in (1, 2):
+            ratios = [r[f"px_ms_{t}"] / r[f"cv_ms_{t}"] for r in results]
+            ok_t = sum(q <= 1.0 for q in ratios)
+            print(f"{t} thread(s): no slower on {ok_t} of {n} pairs; time ratio Parallax / StereoBM "
+                  f"median {statistics.median(ratios):.2f} (min {min(ratios):.2f}, max {max(ratios):.2f}).")
 
 
 if __name__ == "__main__":

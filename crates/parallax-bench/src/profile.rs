@@ -65,6 +65,29 @@ impl ComputeProfile {
             .ok_or_else(|| {
                 BenchError::Fit(format!("no stereo or total fit at {reference_size}"))
             })?;
+        // α is the time per ns of clock period: it cannot be negative (time would grow as
+        // the clock rises). A fit that says so comes from mislabelled clocks or broken
+        // timings, and `parallax design` would refuse the profile. α = 0 (time independent
+        // of the clock) is degenerate but allowed, as the design schema allows it; the
+        // comparison is at the profile's precision so that -1e-17 of rounding passes.
+        let alpha = rounded(row.alpha_ms_per_ns, COEFFICIENT_DECIMALS);
+        if !(alpha.is_finite() && alpha >= 0.0) {
+            return Err(BenchError::Fit(format!(
+                "fitted alpha = {:.4} ms/ns for `{}` at {reference_size} is negative: the measured time grows as the clock rises (clocks {} MHz of {}); check each file's machine.clock_mhz (or --clock-mhz, given in file order) and its timings",
+                row.alpha_ms_per_ns,
+                row.stage,
+                fit.inputs
+                    .iter()
+                    .map(|i| format!("{:.0}", i.clock_mhz))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                fit.inputs
+                    .iter()
+                    .map(|i| i.file.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            )));
+        }
         Ok(Self {
             alpha_ms_per_ns: row.alpha_ms_per_ns,
             beta_ms: row.beta_ms,

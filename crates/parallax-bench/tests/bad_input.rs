@@ -135,3 +135,38 @@ fn a_file_without_clock_needs_one() {
     let ok = ClockedReport::new("noclock.json".into(), r, Some(500.0)).unwrap();
     assert!((ok.clock_period_ns - 2.0).abs() < 1e-12);
 }
+
+#[test]
+fn a_profile_with_negative_alpha_is_refused() {
+    use parallax_bench::ComputeProfile;
+    // Time that grows with the clock (as when the clocks of two files are swapped).
+    let rising = [Law {
+        stage: "disparity",
+        alpha_ms_per_ns: -5.0,
+        beta_ms: 30.0,
+        exponent: 1.0,
+    }];
+    let slow = clocked("slow.json", report(700.0, &paper_sizes(), &rising, |_| 0.0));
+    let fast = clocked(
+        "fast.json",
+        report(1000.0, &paper_sizes(), &rising, |_| 0.0),
+    );
+    let fit = fit_all(&[slow, fast], AlphaBetaMode::LeastSquares, None).unwrap();
+    let err = ComputeProfile::from_fit(&fit, None, None)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("negative"), "{err}");
+    assert!(
+        err.contains("slow.json") && err.contains("fast.json"),
+        "{err}"
+    );
+    // The same data with the clocks the right way round gives a profile.
+    let slow = clocked("slow.json", report(700.0, &paper_sizes(), &laws(), |_| 0.0));
+    let fast = clocked(
+        "fast.json",
+        report(1000.0, &paper_sizes(), &laws(), |_| 0.0),
+    );
+    let fit = fit_all(&[slow, fast], AlphaBetaMode::LeastSquares, None).unwrap();
+    let profile = ComputeProfile::from_fit(&fit, None, None).unwrap();
+    assert!((profile.alpha_ms_per_ns - 20.0).abs() < 1e-6);
+}

@@ -77,9 +77,43 @@ fn main() -> std::process::ExitCode {
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) if cmd::out::is_broken_pipe(&e) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_chain(&e));
             std::process::ExitCode::from(2)
         }
+    }
+}
+
+/// The error and its causes joined by `: `, leaving out a cause whose text the message
+/// already contains (library errors often print their source as part of their own text,
+/// which `{:#}` would repeat: "x.png: file not found: file not found").
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if part.is_empty() || text.contains(&part) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&part);
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_chain;
+
+    #[test]
+    fn error_chain_drops_causes_already_in_the_message() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "file not found");
+        let inner = anyhow::Error::new(io).context("x.png: file not found");
+        let e = inner.context("loading scene s");
+        assert_eq!(error_chain(&e), "loading scene s: x.png: file not found");
+        let plain = anyhow::anyhow!("disk full").context("writing y.pfm");
+        assert_eq!(error_chain(&plain), "writing y.pfm: disk full");
     }
 }

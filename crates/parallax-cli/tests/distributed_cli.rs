@@ -23,6 +23,18 @@ const SMALL_PAIR: [&str; 8] = [
     "16",
 ];
 
+/// Polls until something accepts TCP connections at `addr` (at most 20 s).
+fn wait_for_listener(addr: &str) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while std::net::TcpStream::connect(addr).is_err() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "nothing listens at {addr} after 20 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+}
+
 fn json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -240,6 +252,8 @@ fn client_mode_through_a_router_process() {
         .stdout(Stdio::null())
         .spawn()
         .unwrap();
+    // Clients fail at once when no router is reachable: wait until it listens.
+    wait_for_listener("127.0.0.1:27541");
     let mut worker = Command::new(EXE)
         .args([
             "worker",

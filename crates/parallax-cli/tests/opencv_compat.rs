@@ -46,10 +46,38 @@ fn score(est: &Path, gt: &Path, gt_scale: &str) -> serde_json::Value {
 fn no_worse_than_stereobm_on_middlebury_pairs() {
     // (dir, left, right, gt, gt scale, disparities)
     let pairs = [
-        ("middlebury2003/cones", "im2.png", "im6.png", "disp2.png", "4", "64"),
-        ("middlebury2003/teddy", "im2.png", "im6.png", "disp2.png", "4", "64"),
-        ("middlebury2001/venus", "im2.png", "im6.png", "disp2.pgm", "8", "32"),
-        ("middlebury2006_thirdsize/Baby1", "view1.png", "view5.png", "disp1.png", "3", "80"),
+        (
+            "middlebury2003/cones",
+            "im2.png",
+            "im6.png",
+            "disp2.png",
+            "4",
+            "64",
+        ),
+        (
+            "middlebury2003/teddy",
+            "im2.png",
+            "im6.png",
+            "disp2.png",
+            "4",
+            "64",
+        ),
+        (
+            "middlebury2001/venus",
+            "im2.png",
+            "im6.png",
+            "disp2.pgm",
+            "8",
+            "32",
+        ),
+        (
+            "middlebury2006_thirdsize/Baby1",
+            "view1.png",
+            "view5.png",
+            "disp1.png",
+            "3",
+            "80",
+        ),
     ];
     if !python_has_opencv() {
         return;
@@ -81,7 +109,11 @@ fn no_worse_than_stereobm_on_middlebury_pairs() {
             .args(["--num-disparities", ndisp])
             .output()
             .expect("run stereobm_pair.py");
-        assert!(o.status.success(), "{dir}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{dir}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let (p, b) = (score(&ours, &g, scale), score(&theirs, &g, scale));
         for key in ["bad2_all", "bad2_est"] {
             let (pv, bv) = (p[key].as_f64().unwrap(), b[key].as_f64().unwrap());

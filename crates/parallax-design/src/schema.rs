@@ -72,6 +72,8 @@ use Kind::{Bool, Float, Int};
 
 /// Largest image side accepted (px).
 const MAX_IMAGE_SIDE_PX: f64 = 100_000.0;
+/// Most CPUs `compute.cpus` may say.
+pub const MAX_CPUS: u32 = 4096;
 
 /// Every key of a robot file with its allowed range.
 pub const KEYS: &[KeySpec] = &[
@@ -226,7 +228,7 @@ pub const KEYS: &[KeySpec] = &[
         Int,
         true,
         Some(Closed(1.0)),
-        Some(Closed(4096.0)),
+        Some(Closed(MAX_CPUS as f64)),
         "",
     ),
     spec(

@@ -16,6 +16,10 @@ use crate::robot::Robot;
 pub const DEFAULT_COLUMNS: [u32; 4] = [80, 160, 320, 640];
 /// Largest number of CPUs swept by default.
 pub const DEFAULT_MAX_CPUS: u32 = 8;
+/// Most configurations one sweep evaluates (CPUs of the catalog × widths × CPU counts):
+/// each is a full design evaluation kept in memory, so a typo such as `--max-cpus 4096`
+/// with hundreds of widths is an error rather than minutes and gigabytes.
+pub const MAX_CONFIGURATIONS: usize = 1_000_000;
 
 /// A CPU catalog file: `[[cpu]]` entries.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -103,6 +107,37 @@ pub struct SweepSpace {
     pub columns: Vec<u32>,
     /// 1..=max_cpus CPUs.
     pub max_cpus: u32,
+}
+
+impl SweepSpace {
+    /// Errors when there is nothing to sweep or when `catalog_len` CPUs × the widths ×
+    /// `max_cpus` exceed [`MAX_CONFIGURATIONS`] (the per-value ranges are checked for each
+    /// configured robot).
+    pub fn validate(&self, catalog_len: usize) -> Result<(), DesignError> {
+        if self.max_cpus == 0 || self.max_cpus > crate::schema::MAX_CPUS {
+            return Err(DesignError::Rule(format!(
+                "sweep: max_cpus (--max-cpus) = {}: allowed 1..={}",
+                self.max_cpus,
+                crate::schema::MAX_CPUS
+            )));
+        }
+        if self.columns.is_empty() {
+            return Err(DesignError::Rule(
+                "sweep: no image widths (--columns) to sweep".into(),
+            ));
+        }
+        let count = catalog_len
+            .saturating_mul(self.columns.len())
+            .saturating_mul(self.max_cpus as usize);
+        if count > MAX_CONFIGURATIONS {
+            return Err(DesignError::Rule(format!(
+                "sweep: {catalog_len} catalog CPUs x {} widths (--columns) x {} CPU counts (--max-cpus) = {count} configurations, more than {MAX_CONFIGURATIONS}: sweep fewer widths or CPUs",
+                self.columns.len(),
+                self.max_cpus
+            )));
+        }
+        Ok(())
+    }
 }
 
 impl Default for SweepSpace {
@@ -242,6 +277,7 @@ pub fn sweep(
     space: &SweepSpace,
     limits: &SweepLimits,
 ) -> Result<SweepResult, DesignError> {
+    space.validate(catalog.cpus.len())?;
     let mut configurations = Vec::new();
     for entry in &catalog.cpus {
         for &columns in &space.columns {

@@ -156,3 +156,40 @@ fn figure6_data_matches_eq12() {
         .unwrap();
     assert!((at_0_1.1 - 2.9).abs() < 0.05, "{at_0_1:?}");
 }
+
+#[test]
+fn a_sweep_too_large_or_empty_is_an_error_before_any_work() {
+    use parallax_design::sweep::MAX_CONFIGURATIONS;
+    let robot = presets::hyperion();
+    let cat = catalog();
+    let limits = SweepLimits::default();
+    let run = |columns: Vec<u32>, max_cpus: u32| {
+        sweep(
+            &robot,
+            &cat,
+            CATALOG,
+            &SweepSpace { columns, max_cpus },
+            &limits,
+        )
+        .map(|_| ())
+        .unwrap_err()
+        .to_string()
+    };
+    let err = run(vec![320], 0);
+    assert!(err.contains("--max-cpus") && err.contains("= 0"), "{err}");
+    let err = run(vec![320], 1_000_000_000);
+    assert!(
+        err.contains("--max-cpus") && err.contains("1000000000"),
+        "{err}"
+    );
+    assert!(run(vec![], 8).contains("--columns"));
+    // Within the per-value ranges but too many combinations together.
+    let widths: Vec<u32> = (1..=2000).collect();
+    let err = run(widths, 4096);
+    assert!(
+        err.contains("configurations") && err.contains(&MAX_CONFIGURATIONS.to_string()),
+        "{err}"
+    );
+    // Right at the default the sweep runs.
+    assert!(sweep(&robot, &cat, CATALOG, &SweepSpace::default(), &limits).is_ok());
+}

@@ -64,7 +64,7 @@ pub fn read_pfm(path: impl AsRef<Path>) -> Result<Image<f32>, ImageError> {
         s.parse::<usize>()
             .ok()
             .filter(|&v| v > 0 && v <= 1 << 16)
-            .ok_or_else(|| pfm_err(path, format!("{what} {s:?} is not a positive integer")))
+            .ok_or_else(|| pfm_err(path, format!("{what} {s:?} is not an integer in 1..=65536")))
     };
     let width = parse_dim(header_token(&mut reader, path)?, "width")?;
     let height = parse_dim(header_token(&mut reader, path)?, "height")?;

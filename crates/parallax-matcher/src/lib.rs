@@ -21,7 +21,7 @@ pub use kernel::Simd;
 pub use matcher::BlockMatcher;
 pub use params::{
     LrCheck, MatcherParams, Prefilter, Subpixel, DISPARITY_ABS_MAX, PREFILTER_CAP_MAX,
-    PREFILTER_SIZE_MAX, PREFILTER_SIZE_MIN, WINDOW_MAX, WINDOW_MIN,
+    PREFILTER_SIZE_MAX, PREFILTER_SIZE_MIN, THREADS_MAX, WINDOW_MAX, WINDOW_MIN,
 };
 pub use post::{subpixel_offset_eighths, FIXED_INVALID, SUBPIXEL_SCALE};
 pub use speckle::{filter_speckles, filter_speckles_with, SpeckleScratch};

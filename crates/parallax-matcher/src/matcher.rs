@@ -10,7 +10,7 @@ use crate::kernel::{self, BandScratch, Geometry, RowPair, Simd};
 use crate::params::{LrCheck, MatcherParams};
 use crate::post::{self, PostParams, FIXED_INVALID, SUBPIXEL_SCALE};
 use crate::prefilter;
-use crate::speckle::{filter_speckles_with, SpeckleScratch};
+use crate::speckle::{filter_speckles_fixed, SpeckleScratch};
 use crate::MatchError;
 
 /// A reusable matcher: the pool and all buffers are kept between frames, so after
@@ -124,9 +124,17 @@ impl BlockMatcher {
         if out.width() != left.width() || out.height() != h {
             *out = Image::new(left.width(), h, INVALID_DISPARITY);
         }
-        fixed_to_float(&self.fixed[..left.width() * h], out.data_mut());
         let (size, range) = (self.params.speckle_size, self.params.speckle_range_px);
-        filter_speckles_with(out, size, range, &mut self.speckle);
+        filter_speckles_fixed(
+            &self.fixed[..left.width() * h],
+            left.width(),
+            h,
+            FIXED_INVALID,
+            size,
+            range,
+            &mut self.speckle,
+            out.data_mut(),
+        );
         Ok(())
     }
 
@@ -360,6 +368,7 @@ fn run_band(f: &Frame<'_>, rows: Range<usize>, s: &mut BandScratch, out: &mut [i
         kernel::match_row(f.simd, g, &pair, s);
         post::texture_row(g, f.cap, pair.lnew, pair.lold, &mut s.htex, &mut s.tex);
         post::finish_row(
+            f.simd,
             g,
             f.post,
             &s.row,

@@ -4,6 +4,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::MatchError;
 
+/// Most matcher threads accepted: a typo like `--threads 100000` must not spawn a pool
+/// of that size.
+pub const THREADS_MAX: usize = 256;
 /// Smallest and largest correlation window side.
 pub const WINDOW_MIN: usize = 5;
 /// Largest correlation window side (keeps every SAD inside 16 bits).
@@ -71,7 +74,7 @@ pub struct MatcherParams {
     pub min_disparity: i32,
     /// Number of disparities searched: [min, min + range).
     pub disparity_range: usize,
-    /// Worker threads (0 = rayon default, one per core).
+    /// Worker threads (0 = rayon default, one per core; at most [`THREADS_MAX`]).
     pub threads: usize,
     /// Prefilter kind.
     pub prefilter: Prefilter,
@@ -138,6 +141,13 @@ impl MatcherParams {
         }
         if self.disparity_range == 0 {
             return Err(param_err("disparity_range", 0, "at least 1"));
+        }
+        if self.threads > THREADS_MAX {
+            return Err(param_err(
+                "threads",
+                self.threads,
+                "0 (one per core) to 256: each thread gets its own band of rows and buffers",
+            ));
         }
         let max_d = i64::from(self.min_disparity) + self.disparity_range as i64 - 1;
         let lim = i64::from(DISPARITY_ABS_MAX);

@@ -1,7 +1,7 @@
 //! Per-row post-processing shared by every kernel: texture, uniqueness and
 //! left-right filters, sub-pixel interpolation to 1/8 px (i16 fixed point).
 
-use crate::kernel::{Geometry, RowCosts, NONE};
+use crate::kernel::{Geometry, RowCosts, Simd, NONE};
 use crate::params::{LrCheck, MatcherParams, Subpixel};
 
 /// Fixed-point scale of the i16 output: 1/8 pixel, as SVS.
@@ -86,7 +86,9 @@ impl LrScratch {
 /// points at a right pixel whose winning claim lies within `lr_max_diff` of it.
 /// With the full check (SVS, [`LrCheck::Full`]) a pixel must first agree with the
 /// right image's own winner at x - d; rejected pixels do not claim.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn finish_row(
+    simd: Simd,
     g: &Geometry,
     p: &PostParams,
     row: &RowCosts,
@@ -103,45 +105,46 @@ pub(crate) fn finish_row(
     // Columns whose window runs past the left or right image edge compare
     // replicated pixels: they are left invalid.
     let x_end = w.saturating_sub(g.radius);
-    for (x, o) in out.iter_mut().enumerate().take(w) {
-        if x >= x_end || x < g.radius {
-            *o = FIXED_INVALID;
-            continue;
-        }
+    let x_begin = g.radius.min(x_end);
+    // first column where the search range is not cut by the left edge
+    let x_full = (g.range as i64 - 1 + i64::from(g.min_disparity)).clamp(0, w as i64) as usize;
+    let x_mid = x_full.clamp(x_begin, x_end);
+    out[..x_begin].fill(FIXED_INVALID);
+    out[x_end..w].fill(FIXED_INVALID);
+    for (x, o) in out.iter_mut().enumerate().take(x_mid).skip(x_begin) {
         *o = match pixel(p, row, texture, x) {
             // Where the image edge truncates the search, a minimum whose right window
             // touches the edge (within `radius` of the largest searchable disparity)
             // may continue beyond it; the runner-up must be clearly worse and the
             // right image's own winner must agree (the full left-right check).
             Some(t)
-                if truncated(g, x)
-                    && (i64::from(t) + g.radius as i64 >= t_max(g, x)
-                        || !right_agrees(g, p, row, x, t)
-                        || !unique(row, x, BORDER_UNIQUENESS_FACTOR * p.uniqueness_ratio)) =>
+                if i64::from(t) + g.radius as i64 >= t_max(g, x)
+                    || !right_agrees(g, p, row, x, t)
+                    || !unique(row, x, BORDER_UNIQUENESS_FACTOR * p.uniqueness_ratio) =>
             {
                 FIXED_INVALID
             }
-            Some(t) if p.full_lr && !right_agrees(g, p, row, x, t) => FIXED_INVALID,
-            Some(t) => {
-                if check_lr {
-                    let j = x as i64 - i64::from(g.min_disparity) - i64::from(t);
-                    if let Ok(j) = usize::try_from(j) {
-                        if j < w && row.cost[x] < lr.cost[j] {
-                            lr.cost[j] = row.cost[x];
-                            lr.index[j] = t;
-                        }
-                    }
-                }
-                let off = subpixel_offset_eighths(
-                    p.subpixel,
-                    row.cost_dm1[x],
-                    row.cost[x],
-                    row.cost_dp1[x],
-                );
-                ((g.min_disparity + i32::from(t)) * SUBPIXEL_SCALE + off) as i16
-            }
+            Some(t) => accept(g, p, row, lr, x, t),
             None => FIXED_INVALID,
         };
+    }
+    // The rest: the texture and uniqueness tests of 16 columns at a time give a
+    // bit mask, and only the accepted columns (in increasing x, as the claims
+    // need) run the left-right and sub-pixel steps.
+    let mut x = x_mid;
+    while x < x_end {
+        let n = (x_end - x).min(ACCEPT_BLOCK);
+        out[x..x + n].fill(FIXED_INVALID);
+        let mut bits = accept_bits(simd, p, row, texture, x, n);
+        while bits != 0 {
+            let xi = x + bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let t = row.best[xi];
+            if !p.full_lr || right_agrees(g, p, row, xi, t) {
+                out[xi] = accept(g, p, row, lr, xi, t);
+            }
+        }
+        x += n;
     }
     if !check_lr {
         return;
@@ -168,10 +171,147 @@ pub(crate) fn finish_row(
     }
 }
 
-/// True when the image edge cuts the search range at column x.
-fn truncated(g: &Geometry, x: usize) -> bool {
-    t_max(g, x) < g.range as i64 - 1
+/// [`subpixel_offset_eighths`] without branches or division: the quotient is
+/// clamped to +-1/2 px, so its magnitude is counted by comparisons,
+/// |q| = #{m in 1..=4 : 2|num| + den >= 2 m den} (exact integers).
+#[inline]
+fn subpixel_branch_free(parabola: bool, cm: u16, c0: u16, cp: u16) -> i32 {
+    let missing = cm == NONE || cp == NONE;
+    let (cm, c0, cp) = (i32::from(cm), i32::from(c0), i32::from(cp));
+    let den = if parabola {
+        2 * (cm + cp - 2 * c0)
+    } else {
+        2 * (cm.max(cp) - c0)
+    };
+    let ok = !missing & (den > 0);
+    let num = SUBPIXEL_SCALE * (cm - cp);
+    let big = 2 * num.abs() + den;
+    let mut mag = 0;
+    for m in 1..=SUBPIXEL_SCALE / 2 {
+        mag += i32::from(big >= 2 * m * den);
+    }
+    if ok {
+        num.signum() * mag
+    } else {
+        0
+    }
 }
+
+/// Columns per accept mask.
+const ACCEPT_BLOCK: usize = 16;
+
+/// An accepted pixel with winner t: its claim on the right pixel x - d (OpenCV's
+/// check; the cheapest claim wins, the first on ties) and its 1/8-px disparity.
+#[inline(always)]
+fn accept(
+    g: &Geometry,
+    p: &PostParams,
+    row: &RowCosts,
+    lr: &mut LrScratch,
+    x: usize,
+    t: u16,
+) -> i16 {
+    if p.lr_max_diff >= 0 {
+        let j = x as i64 - i64::from(g.min_disparity) - i64::from(t);
+        if let Ok(j) = usize::try_from(j) {
+            if j < g.width && row.cost[x] < lr.cost[j] {
+                lr.cost[j] = row.cost[x];
+                lr.index[j] = t;
+            }
+        }
+    }
+    let off = subpixel_branch_free(
+        p.subpixel == Subpixel::Parabola,
+        row.cost_dm1[x],
+        row.cost[x],
+        row.cost_dp1[x],
+    );
+    ((g.min_disparity + i32::from(t)) * SUBPIXEL_SCALE + off) as i16
+}
+
+/// Bit i: column x0 + i (i < n <= 16) passes [`pixel`]'s tests.
+fn accept_bits(
+    simd: Simd,
+    p: &PostParams,
+    row: &RowCosts,
+    texture: &[u16],
+    x0: usize,
+    n: usize,
+) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    if simd == Simd::Avx2 && n == ACCEPT_BLOCK {
+        let (b, c, s2, t) = (
+            &row.best[x0..],
+            &row.cost[x0..],
+            &row.second[x0..],
+            &texture[x0..],
+        );
+        assert!(b.len() >= n && c.len() >= n && s2.len() >= n && t.len() >= n);
+        // SAFETY: AVX2 was checked when the matcher chose `simd`; every slice holds
+        // the 16 values read.
+        return unsafe { accept_bits_avx2(p, b, c, s2, t) };
+    }
+    let _ = simd;
+    (0..n).fold(0, |bits, i| {
+        bits | (u32::from(pixel(p, row, texture, x0 + i).is_some()) << i)
+    })
+}
+
+/// [`pixel`]'s tests on 16 columns, in u32 lanes with the same wrapping arithmetic.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn accept_bits_avx2(
+    p: &PostParams,
+    best: &[u16],
+    cost: &[u16],
+    second: &[u16],
+    texture: &[u16],
+) -> u32 {
+    use std::arch::x86_64::*;
+    let ld = |v: &[u16], half: usize| {
+        _mm256_cvtepu16_epi32(_mm_loadu_si128(v.as_ptr().add(8 * half) as *const __m128i))
+    };
+    let sign = _mm256_set1_epi32(i32::MIN);
+    // unsigned a > b
+    let gt = |a: __m256i, b: __m256i| {
+        _mm256_cmpgt_epi32(_mm256_xor_si256(a, sign), _mm256_xor_si256(b, sign))
+    };
+    let ratio = _mm256_set1_epi32(p.uniqueness_ratio as i32);
+    let thr = _mm256_set1_epi32(p.texture_threshold as i32);
+    // floor(v / 100) = (v * DIV100_MAGIC) >> DIV100_SHIFT for every u32 v
+    let magic = _mm256_set1_epi32(DIV100_MAGIC as i32);
+    let none = _mm256_set1_epi32(i32::from(NONE));
+    let mut bits = 0u32;
+    for half in 0..2 {
+        let (t, c0, s2, tex) = (
+            ld(best, half),
+            ld(cost, half),
+            ld(second, half),
+            ld(texture, half),
+        );
+        let prod = _mm256_mullo_epi32(c0, ratio);
+        let even = _mm256_srli_epi64(_mm256_mul_epu32(prod, magic), DIV100_SHIFT);
+        let odd = _mm256_srli_epi64(
+            _mm256_mul_epu32(_mm256_srli_epi64(prod, 32), magic),
+            DIV100_SHIFT,
+        );
+        let q = _mm256_blend_epi32(even, _mm256_slli_epi64(odd, 32), 0b1010_1010);
+        let lim = _mm256_add_epi32(c0, q);
+        let tex_ok = _mm256_xor_si256(gt(thr, tex), _mm256_set1_epi32(-1));
+        let ok = _mm256_andnot_si256(
+            _mm256_cmpeq_epi32(t, none),
+            _mm256_and_si256(tex_ok, _mm256_and_si256(gt(s2, c0), gt(s2, lim))),
+        );
+        bits |= (_mm256_movemask_ps(_mm256_castsi256_ps(ok)) as u32) << (8 * half);
+    }
+    bits
+}
+
+/// u32 division by [`PERCENT`] as a multiply and shift.
+#[cfg(target_arch = "x86_64")]
+const DIV100_MAGIC: u32 = 0x51EB_851F;
+#[cfg(target_arch = "x86_64")]
+const DIV100_SHIFT: i32 = 37;
 
 /// The right image's winner at x - d is within `lr_max_diff` of t (always true when off).
 fn right_agrees(g: &Geometry, p: &PostParams, row: &RowCosts, x: usize, t: u16) -> bool {
@@ -302,6 +442,94 @@ mod tests {
                     assert_eq!(subpixel_offset_eighths(k, cm, c0, cp), want);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn branch_free_subpixel_equals_subpixel_offset() {
+        // dense near the minimum, where the offset takes every value in -4..=4
+        for cm in 0..120u16 {
+            for cp in 0..120u16 {
+                for c0 in (0..=cm.min(cp)).step_by(3) {
+                    for (k, parabola) in
+                        [(Subpixel::Parabola, true), (Subpixel::Equiangular, false)]
+                    {
+                        assert_eq!(
+                            subpixel_branch_free(parabola, cm, c0, cp),
+                            subpixel_offset_eighths(k, cm, c0, cp),
+                            "{k:?} {cm} {c0} {cp}"
+                        );
+                    }
+                }
+            }
+        }
+        let vals = [0u16, 1, 2, 3, 7, 10, 50, 99, 1000, 4095, 30000, 65534, NONE];
+        for &cm in &vals {
+            for &c0 in &vals {
+                for &cp in &vals {
+                    for (k, parabola) in
+                        [(Subpixel::Parabola, true), (Subpixel::Equiangular, false)]
+                    {
+                        assert_eq!(
+                            subpixel_branch_free(parabola, cm, c0, cp),
+                            subpixel_offset_eighths(k, cm, c0, cp),
+                            "{k:?} {cm} {c0} {cp}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// The AVX2 accept mask equals [`pixel`] column by column, also where the
+    /// uniqueness arithmetic wraps (huge ratios) and for huge texture thresholds.
+    #[test]
+    fn accept_mask_equals_pixel_tests() {
+        if !Simd::Avx2.is_supported() {
+            return;
+        }
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = |n: u64| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s % n
+        };
+        let n = ACCEPT_BLOCK;
+        for case in 0..400 {
+            let spread = [8u64, 300, 65536][case % 3];
+            let mut col = |none_every: u64| -> Vec<u16> {
+                (0..n)
+                    .map(|_| {
+                        if next(none_every) == 0 {
+                            NONE
+                        } else {
+                            next(spread) as u16
+                        }
+                    })
+                    .collect()
+            };
+            let row = RowCosts {
+                best: col(7),
+                cost: col(50),
+                cost_dm1: col(50),
+                cost_dp1: col(50),
+                second: col(9),
+                right: col(9),
+            };
+            let texture = col(1000);
+            let p = PostParams {
+                texture_threshold: [0u32, 10, 200, 70000, u32::MAX][case % 5],
+                uniqueness_ratio: [0u32, 15, 100, 1_000_000, u32::MAX / 3][case / 5 % 5],
+                lr_max_diff: 1,
+                full_lr: true,
+                subpixel: Subpixel::Equiangular,
+            };
+            assert_eq!(
+                accept_bits(Simd::Avx2, &p, &row, &texture, 0, n),
+                accept_bits(Simd::Scalar, &p, &row, &texture, 0, n),
+                "case {case}: {p:?}"
+            );
         }
     }
 

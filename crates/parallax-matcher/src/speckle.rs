@@ -10,12 +10,16 @@ pub struct SpeckleScratch {
     visited: Vec<bool>,
     stack: Vec<u32>,
     region: Vec<u32>,
+    /// Fixed-point frame with a one-pixel invalid border (matcher path).
+    framed: Vec<i16>,
 }
 
 impl SpeckleScratch {
     /// Heap bytes held.
     pub fn bytes(&self) -> usize {
-        self.visited.capacity() + 4 * (self.stack.capacity() + self.region.capacity())
+        self.visited.capacity()
+            + 4 * (self.stack.capacity() + self.region.capacity())
+            + 2 * self.framed.capacity()
     }
 }
 
@@ -85,9 +89,152 @@ pub fn filter_speckles_with(
     }
 }
 
+/// The matcher's path: [`filter_speckles_with`] on the 1/8-px fixed-point frame
+/// `fixed` (`width` x `height`, invalid = `invalid`), written as pixels into `out`.
+/// Same result as converting first and filtering the f32 image: values are exact
+/// multiples of 1/8 px, so |a - b| <= max_diff (f32) is |a8 - b8| <= floor(8 max_diff).
+/// A one-pixel invalid border replaces the bounds tests and the index division.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn filter_speckles_fixed(
+    fixed: &[i16],
+    width: usize,
+    height: usize,
+    invalid: i16,
+    max_size: usize,
+    max_diff_px: f32,
+    scratch: &mut SpeckleScratch,
+    out: &mut [f32],
+) {
+    let (w, h) = (width, height);
+    let fw = w + 2;
+    let framed = &mut scratch.framed;
+    framed.clear();
+    framed.resize(fw * (h + 2), invalid);
+    for y in 0..h {
+        framed[(y + 1) * fw + 1..][..w].copy_from_slice(&fixed[y * w..(y + 1) * w]);
+    }
+    if max_size > 0 {
+        let scale = f64::from(crate::post::SUBPIXEL_SCALE);
+        let thr = (f64::from(max_diff_px) * scale)
+            .floor()
+            .min(f64::from(1u32 << 20)) as i32;
+        let bufs = (
+            &mut scratch.visited,
+            &mut scratch.stack,
+            &mut scratch.region,
+        );
+        label_framed(framed, fw, invalid, max_size, thr, bufs);
+    }
+    let inv_scale = 1.0 / crate::post::SUBPIXEL_SCALE as f32;
+    for y in 0..h {
+        let src = &framed[(y + 1) * fw + 1..][..w];
+        for (o, &v) in out[y * w..(y + 1) * w].iter_mut().zip(src) {
+            *o = if v == invalid {
+                INVALID_DISPARITY
+            } else {
+                f32::from(v) * inv_scale
+            };
+        }
+    }
+}
+
+/// Visited flags, flood-fill stack and region list.
+type FillBuffers<'a> = (&'a mut Vec<bool>, &'a mut Vec<u32>, &'a mut Vec<u32>);
+
+/// Flood fill of every region of the framed buffer; small ones become `invalid`.
+fn label_framed(
+    framed: &mut [i16],
+    fw: usize,
+    invalid: i16,
+    max_size: usize,
+    thr: i32,
+    (visited, stack, region): FillBuffers<'_>,
+) {
+    let n = framed.len();
+    // invalid pixels (the border included) never join a region: mark them visited
+    visited.clear();
+    visited.extend(framed.iter().map(|&v| v == invalid));
+    for start in fw..n - fw {
+        if visited[start] {
+            continue;
+        }
+        stack.clear();
+        region.clear();
+        visited[start] = true;
+        stack.push(start as u32);
+        let mut count = 0usize;
+        while let Some(p) = stack.pop() {
+            count += 1;
+            if count <= max_size {
+                region.push(p);
+            }
+            let p = p as usize;
+            let v = i32::from(framed[p]);
+            for q in [p - 1, p + 1, p - fw, p + fw] {
+                if !visited[q] && (i32::from(framed[q]) - v).abs() <= thr {
+                    visited[q] = true;
+                    stack.push(q as u32);
+                }
+            }
+        }
+        if count <= max_size {
+            for &p in region.iter() {
+                framed[p as usize] = invalid;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fixed-point path equals converting to pixels and filtering the f32 image.
+    #[test]
+    fn fixed_path_equals_float_filter() {
+        let (w, h) = (37usize, 23usize);
+        let mut s = 0x1234_5678_9abc_def1u64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        for case in 0..40 {
+            let spread = [3u64, 12, 40, 200][case % 4];
+            let fixed: Vec<i16> = (0..w * h)
+                .map(|_| {
+                    let r = next();
+                    if r % 5 == 0 {
+                        i16::MIN
+                    } else {
+                        (r / 5 % spread) as i16 - 8
+                    }
+                })
+                .collect();
+            let (size, diff) = (
+                [0usize, 1, 4, 30][case % 4],
+                [0.0f32, 0.125, 0.3, 1.0, 2.0][case % 5],
+            );
+            let mut float = Image::from_fn(w, h, |x, y| {
+                let v = fixed[y * w + x];
+                if v == i16::MIN {
+                    INVALID_DISPARITY
+                } else {
+                    f32::from(v) / 8.0
+                }
+            });
+            filter_speckles(&mut float, size, diff);
+            let mut out = vec![0.0f32; w * h];
+            let mut scratch = SpeckleScratch::default();
+            filter_speckles_fixed(&fixed, w, h, i16::MIN, size, diff, &mut scratch, &mut out);
+            let same = out
+                .iter()
+                .zip(float.data())
+                .all(|(a, b)| a == b || (!a.is_finite() && !b.is_finite()));
+            assert!(same, "case {case}: size {size} diff {diff}");
+        }
+    }
 
     #[test]
     fn small_island_is_removed_and_large_plane_kept() {

@@ -119,6 +119,14 @@ fn bad_parameters_and_inputs_are_clear_errors() {
     assert!(matches!(p(4, 16), Err(MatchError::Param { .. })));
     assert!(matches!(p(23, 16), Err(MatchError::Param { .. })));
     assert!(matches!(p(9, 0), Err(MatchError::Param { .. })));
+    let too_many = BlockMatcher::new(MatcherParams {
+        threads: parallax_matcher::THREADS_MAX + 1,
+        ..params(9, 16)
+    });
+    assert!(
+        matches!(&too_many, Err(e) if e.to_string().contains("threads")),
+        "a thread-count typo must be an error, not a pool of that size"
+    );
     let img = GrayImage::new(30, 8, 1);
     let mut m = p(9, 16).unwrap();
     assert!(matches!(

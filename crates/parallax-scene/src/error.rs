@@ -22,6 +22,8 @@ pub enum SceneError {
     Json { path: PathBuf, message: String },
     #[error("{path}: missing {what}")]
     Missing { path: PathBuf, what: String },
+    #[error("{path}: {message}")]
+    Invalid { path: PathBuf, message: String },
     #[error("invalid scene parameter {name} = {value}: expected {expected}")]
     Param {
         name: &'static str,

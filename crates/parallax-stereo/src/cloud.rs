@@ -87,7 +87,30 @@ pub struct GroundPose {
     pub tilt_deg: f64,
 }
 
+/// Largest |tilt| of a [`GroundPose`], degrees: beyond straight down the camera is upside down.
+pub const MAX_TILT_DEG: f64 = 90.0;
+
 impl GroundPose {
+    /// Errors unless the height is finite and positive and the tilt is finite and within
+    /// ±[`MAX_TILT_DEG`].
+    pub fn validate(&self) -> Result<(), StereoError> {
+        if !(self.camera_height_m.is_finite() && self.camera_height_m > 0.0) {
+            return Err(StereoError::Param {
+                name: "camera_height_m",
+                value: self.camera_height_m.to_string(),
+                allowed: "a finite height above the ground > 0 m".into(),
+            });
+        }
+        if !(self.tilt_deg.is_finite() && self.tilt_deg.abs() <= MAX_TILT_DEG) {
+            return Err(StereoError::Param {
+                name: "tilt_deg",
+                value: self.tilt_deg.to_string(),
+                allowed: format!("a downward pitch in [-{MAX_TILT_DEG}, {MAX_TILT_DEG}] degrees"),
+            });
+        }
+        Ok(())
+    }
+
     /// `point_in_ground` from `point_in_camera` (optical frame).
     pub fn ground_from_camera(&self, p: [f64; 3]) -> [f64; 3] {
         let (s, c) = self.tilt_deg.to_radians().sin_cos();

@@ -13,7 +13,7 @@ use crate::error::StereoError;
 use crate::instrument::{
     Instrument, StageTiming, STAGE_DISPARITY, STAGE_POINT_CLOUD, STAGE_RECTIFY,
 };
-use crate::rectify::{RectifiedPair, Rectifier, ALPHA_DEFAULT, MASK_VALID};
+use crate::rectify::{validate_alpha, RectifiedPair, Rectifier, ALPHA_DEFAULT, MASK_VALID};
 use crate::source::StereoPair;
 
 /// Engine settings.
@@ -64,7 +64,13 @@ pub struct StereoEngine {
 }
 
 impl StereoEngine {
+    /// Validates the whole configuration (matcher, `alpha`, ground pose) up front, so that a
+    /// bad option fails before any work, whether or not the pair needs rectifying.
     pub fn new(config: EngineConfig) -> Result<Self, StereoError> {
+        validate_alpha(config.alpha)?;
+        if let Some(pose) = &config.ground {
+            pose.validate()?;
+        }
         let matcher = BlockMatcher::new(config.matcher.clone())?;
         Ok(Self {
             config,

@@ -90,6 +90,19 @@ fn rectangles(
     Ok((inner, outer))
 }
 
+/// Errors unless `alpha` is [`ALPHA_DEFAULT`] (-1) or in [0, 1] (NaN is rejected).
+pub fn validate_alpha(alpha: f64) -> Result<(), StereoError> {
+    if alpha == ALPHA_DEFAULT || (0.0..=1.0).contains(&alpha) {
+        Ok(())
+    } else {
+        Err(StereoError::Param {
+            name: "alpha",
+            value: alpha.to_string(),
+            allowed: "-1 (default) or a value in [0, 1]".into(),
+        })
+    }
+}
+
 /// Bouguet rectification of a calibrated pair, as OpenCV `stereoRectify` with
 /// `CALIB_ZERO_DISPARITY` and the same output size: both image planes are rotated half
 /// way toward each other, then so that the baseline is the x axis. `alpha` = -1 keeps
@@ -99,13 +112,7 @@ pub fn stereo_rectify(
     calib: &StereoCalibration,
     alpha: f64,
 ) -> Result<BouguetRectification, StereoError> {
-    if !(alpha == ALPHA_DEFAULT || (0.0..=1.0).contains(&alpha)) {
-        return Err(StereoError::Param {
-            name: "alpha",
-            value: alpha.to_string(),
-            allowed: "-1 (default) or a value in [0, 1]".into(),
-        });
-    }
+    validate_alpha(alpha)?;
     let size = calib
         .image_size
         .ok_or_else(|| rect_err(format!("{}: image size unknown", calib.source)))?;

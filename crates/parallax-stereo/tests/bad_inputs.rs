@@ -77,6 +77,23 @@ fn broken_calibrations_name_file_and_key() {
         ("binary_junk.yml", &["binary_junk.yml", "UTF-8"]),
         ("ros_left_ok.yaml", &["ros_left_ok.yaml", "one camera"]),
         ("does_not_exist.yml", &["does_not_exist.yml"]),
+        // Sizes and offsets are checked, never cast (1e30 as usize saturates, 640.5 truncates).
+        (
+            "calib_huge_width.txt",
+            &["calib_huge_width.txt", "width/height", "1..=65536"],
+        ),
+        (
+            "calib_fractional_width.txt",
+            &["calib_fractional_width.txt", "640.5", "whole numbers"],
+        ),
+        (
+            "calib_nan_doffs.txt",
+            &["calib_nan_doffs.txt", "doffs", "finite"],
+        ),
+        (
+            "opencv_huge_image_size.yml",
+            &["opencv_huge_image_size.yml", "imageSize", "100000"],
+        ),
     ];
     for (file, needles) in cases {
         assert_err_mentions(load_calibration(&[bad(file)]), needles);
@@ -180,4 +197,45 @@ fn disparity_range_larger_than_the_image_is_an_error() {
         engine.process(&pair),
         &["disparity range [0, 128)", "64 px"],
     );
+}
+
+#[test]
+fn engine_rejects_bad_alpha_and_ground_pose_up_front() {
+    use parallax_stereo::GroundPose;
+    // alpha is checked even when the pair will not need rectifying.
+    for alpha in [5.0, -0.5, f64::NAN, f64::INFINITY] {
+        let config = EngineConfig {
+            alpha,
+            ..EngineConfig::default()
+        };
+        assert_err_mentions(StereoEngine::new(config).map(|_| ()), &["alpha"]);
+    }
+    for (camera_height_m, tilt_deg, key) in [
+        (0.0, 25.0, "camera_height_m"),
+        (-1.0, 25.0, "camera_height_m"),
+        (f64::NAN, 25.0, "camera_height_m"),
+        (1.44, 1000.0, "tilt_deg"),
+        (1.44, f64::NAN, "tilt_deg"),
+    ] {
+        let config = EngineConfig {
+            ground: Some(GroundPose {
+                camera_height_m,
+                tilt_deg,
+            }),
+            ..EngineConfig::default()
+        };
+        assert_err_mentions(StereoEngine::new(config).map(|_| ()), &[key]);
+    }
+    // The limits themselves are valid.
+    for tilt_deg in [-90.0, 0.0, 90.0] {
+        let config = EngineConfig {
+            alpha: 1.0,
+            ground: Some(GroundPose {
+                camera_height_m: 1.0,
+                tilt_deg,
+            }),
+            ..EngineConfig::default()
+        };
+        assert!(StereoEngine::new(config).is_ok());
+    }
 }

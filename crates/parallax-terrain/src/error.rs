@@ -15,11 +15,19 @@ pub enum TerrainError {
         expected: &'static str,
     },
     /// The grid would be too large to allocate sensibly.
-    #[error("terrain grid of {cols}x{rows} cells exceeds the limit of {max} cells")]
+    #[error("terrain grid of {cols}x{rows} cells exceeds the limit of {max} cells (use larger cells or a smaller extent)")]
     GridTooLarge {
         cols: usize,
         rows: usize,
         max: usize,
+    },
+    /// The top-down picture would be too large to allocate sensibly.
+    #[error("map.png would be {width}x{height} px, more than {max} pixels: use at most {max_px_per_cell} px per cell or larger cells")]
+    ImageTooLarge {
+        width: usize,
+        height: usize,
+        max: usize,
+        max_px_per_cell: usize,
     },
     /// An organised cloud does not have one point per image pixel.
     #[error("organised cloud of {points} points does not match the {width}x{height} image")]

@@ -6,8 +6,10 @@
 
 use crate::TerrainError;
 
-/// Most cells a grid may have (a 1 km × 1 km map at 12.5 cm is 64 M cells).
-pub const MAX_CELLS: usize = 64 * 1024 * 1024;
+/// Most cells a grid may have: 4 M cells (a 256 m × 256 m map at 12.5 cm). Mapping takes
+/// about 300 bytes per cell (layers, integral images, outputs), so this bounds a map to
+/// about 1.2 GB; a typo such as `--cell-m 0.001` is an error, not a 20 GB allocation.
+pub const MAX_CELLS: usize = 4 * 1024 * 1024;
 
 /// The geometry of a terrain grid, in the ground frame (x right, y forward, z up).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

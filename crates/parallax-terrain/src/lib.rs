@@ -32,4 +32,6 @@ pub use map::{CellClass, ClassCounts, Layer, TerrainMap};
 pub use mapper::TerrainMapper;
 pub use output::{map_json, write_map_files, MapFiles};
 pub use params::*;
-pub use render::{overlay_classes, render_top_down, RenderOptions, DEFAULT_PX_PER_CELL};
+pub use render::{
+    overlay_classes, render_top_down, RenderOptions, DEFAULT_PX_PER_CELL, MAX_RENDER_PIXELS,
+};

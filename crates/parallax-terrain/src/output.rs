@@ -64,6 +64,7 @@ pub fn write_map_files(
     patch_cells: usize,
     render: &RenderOptions,
 ) -> Result<MapFiles, TerrainError> {
+    render.image_size(map.geometry())?;
     std::fs::create_dir_all(dir).map_err(|source| TerrainError::Io {
         path: dir.to_path_buf(),
         source,

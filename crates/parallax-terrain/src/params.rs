@@ -114,11 +114,11 @@ impl TerrainParams {
                 expected: "an angle below 90 degrees",
             });
         }
-        if self.max_height_m.is_nan() {
+        if self.max_height_m.is_nan() || self.max_height_m <= 0.0 {
             return Err(TerrainError::InvalidParam {
                 name: "max_height_m",
                 value: f64::from(self.max_height_m),
-                expected: "a height in metres (inf: keep every point)",
+                expected: "a height above the ground > 0 m (inf: keep every point)",
             });
         }
         if self.min_points == 0 {

@@ -5,7 +5,7 @@
 
 use parallax_image::RgbImage;
 
-use crate::{CellClass, TerrainError, TerrainMap};
+use crate::{CellClass, GridGeometry, TerrainError, TerrainMap};
 
 /// Default screen size of one cell.
 pub const DEFAULT_PX_PER_CELL: usize = 8;
@@ -39,6 +39,31 @@ pub struct RenderOptions {
     pub ring_every_m: f32,
     /// Length of the scale bar, m (≤ 0: no bar).
     pub scale_bar_m: f32,
+}
+
+/// Most pixels [`render_top_down`] draws (64 M: 192 MB of RGB).
+pub const MAX_RENDER_PIXELS: usize = 64 * 1024 * 1024;
+
+impl RenderOptions {
+    /// The `width × height` of the top-down picture of `geometry`; errors when it would
+    /// exceed [`MAX_RENDER_PIXELS`], naming the largest usable `px_per_cell`.
+    pub fn image_size(&self, geometry: &GridGeometry) -> Result<(usize, usize), TerrainError> {
+        let k = self.px_per_cell.max(1);
+        let (w, h) = (
+            geometry.cols.saturating_mul(k),
+            geometry.rows.saturating_mul(k),
+        );
+        if w.saturating_mul(h) > MAX_RENDER_PIXELS {
+            let cells = geometry.cols.saturating_mul(geometry.rows).max(1);
+            return Err(TerrainError::ImageTooLarge {
+                width: w,
+                height: h,
+                max: MAX_RENDER_PIXELS,
+                max_px_per_cell: (MAX_RENDER_PIXELS / cells).isqrt(),
+            });
+        }
+        Ok((w, h))
+    }
 }
 
 impl Default for RenderOptions {

@@ -78,6 +78,23 @@ pub fn builtin_disparity(x: usize, y: usize, width: usize, height: usize) -> f32
     ground
 }
 
+/// Sides of the built-in pair, pixels (as the rendered rock field's).
+pub const BUILTIN_SIDE_PX: std::ops::RangeInclusive<usize> = 8..=8192;
+
+/// Errors unless `width` and `height` are within [`BUILTIN_SIDE_PX`]: the built-in pair is
+/// drawn in memory, so `--width 100000 --height 100000` must not try to allocate 20 GB.
+pub fn check_builtin_size(width: usize, height: usize) -> Result<(), crate::TransportError> {
+    if BUILTIN_SIDE_PX.contains(&width) && BUILTIN_SIDE_PX.contains(&height) {
+        Ok(())
+    } else {
+        Err(crate::TransportError::Invalid(format!(
+            "built-in pair of {width}x{height}: each side must be {}..={} px",
+            BUILTIN_SIDE_PX.start(),
+            BUILTIN_SIDE_PX.end()
+        )))
+    }
+}
+
 /// A deterministic rectified pair of `width` x `height`: a value-noise texture seen by the
 /// left camera, shifted in the right camera by [`builtin_disparity`].
 pub fn builtin_pair(width: usize, height: usize) -> (GrayImage, GrayImage) {
@@ -120,5 +137,15 @@ mod tests {
         let d = builtin_disparity(10, y, 64, 48);
         assert_eq!(d, BUILTIN_MIN_DISPARITY_PX);
         assert_eq!(r1.get(10, y), l1.get(12, y));
+    }
+
+    #[test]
+    fn builtin_sizes_outside_the_range_are_errors() {
+        assert!(check_builtin_size(320, 240).is_ok());
+        assert!(check_builtin_size(8, 8192).is_ok());
+        for (w, h) in [(0, 240), (7, 240), (320, 8193), (100_000, 100_000)] {
+            let err = check_builtin_size(w, h).unwrap_err().to_string();
+            assert!(err.contains(&format!("{w}x{h}")), "{err}");
+        }
     }
 }

@@ -22,6 +22,10 @@ pub const ECHO_TIMEOUT: Duration = Duration::from_secs(90);
 /// How long to wait for the echo side to come up.
 pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
 const TCP_LEN_BYTES: usize = 8;
+/// Largest message measured (and echoed): 256 MiB, 25x the paper's largest. A bigger
+/// `--sizes` is an error and a bigger length from the wire ends the echo, rather than an
+/// allocation that aborts the process.
+pub const MAX_MESSAGE_BYTES: usize = 256 << 20;
 
 /// Which transport is measured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -64,6 +68,44 @@ pub struct BenchOptions {
     pub max_seconds_per_size: f64,
     /// Link rate for the efficiency column, Mbit/s.
     pub link_mbit_s: Option<f64>,
+}
+
+impl BenchOptions {
+    /// Errors unless there are sizes, each in 1..=[`MAX_MESSAGE_BYTES`] (smaller than
+    /// [`MIN_MESSAGE_BYTES`] is measured, and reported, as that),
+    /// at least one run, a positive time budget and (when given) a positive link rate.
+    pub fn validate(&self) -> Result<(), TransportError> {
+        let invalid = |m: String| Err(TransportError::Invalid(m));
+        if self.sizes_bytes.is_empty() {
+            return invalid("--sizes is empty: give message sizes in bytes".into());
+        }
+        if let Some(bad) = self
+            .sizes_bytes
+            .iter()
+            .find(|&&b| !(1..=MAX_MESSAGE_BYTES).contains(&b))
+        {
+            return invalid(format!(
+                "--sizes {bad}: a message size must be 1..={MAX_MESSAGE_BYTES} bytes"
+            ));
+        }
+        if self.runs == 0 {
+            return invalid("--runs 0: at least 1 round trip per size".into());
+        }
+        if !(self.max_seconds_per_size.is_finite() && self.max_seconds_per_size > 0.0) {
+            return invalid(format!(
+                "--max-seconds-per-size {}: expected a finite number of seconds > 0",
+                self.max_seconds_per_size
+            ));
+        }
+        if let Some(rate) = self.link_mbit_s {
+            if !(rate.is_finite() && rate > 0.0) {
+                return invalid(format!(
+                    "--link-mbit {rate}: expected a finite link rate > 0 Mbit/s"
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The latencies of one message size.
@@ -120,6 +162,7 @@ fn measure(
     options: &BenchOptions,
     mut round_trip: impl FnMut(usize, u64) -> Result<Duration, TransportError>,
 ) -> Result<Vec<SizeResult>, TransportError> {
+    options.validate()?;
     let mut seq = 0u64;
     let mut results = Vec::new();
     for &size in &options.sizes_bytes {
@@ -208,7 +251,14 @@ pub fn tcp_echo(mut stream: TcpStream) -> Result<(), TransportError> {
         let mut len_bytes = [0u8; TCP_LEN_BYTES];
         len_bytes.copy_from_slice(&buf[..TCP_LEN_BYTES]);
         let len = usize::try_from(u64::from_le_bytes(len_bytes))
-            .map_err(|_| TransportError::Invalid("echo: message length overflows".into()))?;
+            .ok()
+            .filter(|&n| n <= MAX_MESSAGE_BYTES)
+            .ok_or_else(|| {
+                TransportError::Invalid(format!(
+                    "echo: a message of {} bytes is announced, more than {MAX_MESSAGE_BYTES}",
+                    u64::from_le_bytes(len_bytes)
+                ))
+            })?;
         if buf.len() < TCP_LEN_BYTES + len {
             buf.resize(TCP_LEN_BYTES + len, 0);
         }
@@ -226,6 +276,7 @@ pub fn tcp_ping(
     mut stream: TcpStream,
     options: &BenchOptions,
 ) -> Result<Vec<SizeResult>, TransportError> {
+    options.validate()?;
     let max = options
         .sizes_bytes
         .iter()
@@ -295,6 +346,7 @@ pub fn zenoh_ping(
     keys: &Keys,
     options: &BenchOptions,
 ) -> Result<Vec<SizeResult>, TransportError> {
+    options.validate()?;
     let ping = session
         .declare_publisher(keys.ping())
         .congestion_control(CongestionControl::Block)
@@ -402,5 +454,93 @@ mod tests {
             assert!(s.efficiency.is_some());
         }
         echo.join().unwrap().unwrap();
+    }
+
+    #[test]
+    fn bad_options_are_errors_before_any_message() {
+        let good = BenchOptions {
+            sizes_bytes: vec![100],
+            runs: 3,
+            warmup: 0,
+            max_seconds_per_size: 1.0,
+            link_mbit_s: Some(100.0),
+        };
+        assert!(good.validate().is_ok());
+        let cases: Vec<(BenchOptions, &str)> = vec![
+            (
+                BenchOptions {
+                    sizes_bytes: vec![],
+                    ..good.clone()
+                },
+                "--sizes",
+            ),
+            (
+                BenchOptions {
+                    sizes_bytes: vec![0],
+                    ..good.clone()
+                },
+                "--sizes 0",
+            ),
+            (
+                BenchOptions {
+                    sizes_bytes: vec![MAX_MESSAGE_BYTES + 1],
+                    ..good.clone()
+                },
+                "--sizes",
+            ),
+            (
+                BenchOptions {
+                    runs: 0,
+                    ..good.clone()
+                },
+                "--runs",
+            ),
+            (
+                BenchOptions {
+                    max_seconds_per_size: f64::NAN,
+                    ..good.clone()
+                },
+                "--max-seconds-per-size",
+            ),
+            (
+                BenchOptions {
+                    max_seconds_per_size: 0.0,
+                    ..good.clone()
+                },
+                "--max-seconds-per-size",
+            ),
+            (
+                BenchOptions {
+                    link_mbit_s: Some(0.0),
+                    ..good.clone()
+                },
+                "--link-mbit",
+            ),
+            (
+                BenchOptions {
+                    link_mbit_s: Some(f64::NAN),
+                    ..good.clone()
+                },
+                "--link-mbit",
+            ),
+        ];
+        for (options, flag) in cases {
+            let err = options.validate().unwrap_err().to_string();
+            assert!(err.contains(flag), "{err}");
+        }
+    }
+
+    #[test]
+    fn echo_refuses_an_absurd_announced_length() {
+        let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+        let addr = listener.local_addr().unwrap().to_string();
+        drop(listener);
+        let a = addr.clone();
+        let echo = std::thread::spawn(move || tcp_echo(tcp_accept(&a, CONNECT_TIMEOUT).unwrap()));
+        let mut stream = tcp_connect(&addr, CONNECT_TIMEOUT).unwrap();
+        // 2^63 bytes announced: the echo must end with an error, not try to allocate it.
+        stream.write_all(&(1u64 << 63).to_le_bytes()).unwrap();
+        let err = echo.join().unwrap().unwrap_err().to_string();
+        assert!(err.contains("announced"), "{err}");
     }
 }

@@ -13,7 +13,7 @@ pub mod session;
 pub mod wire;
 pub mod worker;
 
-pub use bands::{builtin_pair, finish_merged, split_rows};
+pub use bands::{builtin_pair, check_builtin_size, finish_merged, split_rows, BUILTIN_SIDE_PX};
 pub use error::TransportError;
 pub use host::{BandReport, FrameOutcome, Host, HostOptions};
 pub use keys::Keys;

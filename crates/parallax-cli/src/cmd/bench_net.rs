@@ -288,22 +288,33 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         max_seconds_per_size: args.max_seconds_per_size,
         link_mbit_s: args.link_mbit,
     };
+    options.validate()?;
     let mut all = Vec::new();
     for &t in &args.transport {
         let results =
             measure(t, &args, &options).with_context(|| format!("measuring {}", t.as_str()))?;
-        println!("{} one-way latency (round trip / 2):", t.as_str());
-        println!(
+        outln!("{} one-way latency (round trip / 2):", t.as_str());
+        outln!(
             "{:>10} {:>6} {:>12} {:>12} {:>12} {:>11}",
-            "bytes", "runs", "min µs", "median µs", "max µs", "efficiency"
+            "bytes",
+            "runs",
+            "min µs",
+            "median µs",
+            "max µs",
+            "efficiency"
         );
         for r in &results {
             let eff = r
                 .efficiency
                 .map_or("-".to_string(), |e| format!("{:.1} %", e * 100.0));
-            println!(
+            outln!(
                 "{:>10} {:>6} {:>12.1} {:>12.1} {:>12.1} {:>11}",
-                r.bytes, r.runs, r.min_us, r.median_us, r.max_us, eff
+                r.bytes,
+                r.runs,
+                r.min_us,
+                r.median_us,
+                r.max_us,
+                eff
             );
         }
         all.push(TransportResults {

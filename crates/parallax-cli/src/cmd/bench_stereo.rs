@@ -201,7 +201,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         })),
         results: harness.results(),
     };
-    print_report(&report);
+    print_report(&report)?;
     if let Some(path) = &args.json {
         report.save(path)?;
         eprintln!("results written to {}", path.display());
@@ -252,13 +252,13 @@ fn progress_bar(total: u64) -> ProgressBar {
     bar
 }
 
-fn print_report(report: &BenchReport) {
+fn print_report(report: &BenchReport) -> anyhow::Result<()> {
     let m = &report.machine;
-    println!(
+    outln!(
         "Stereo benchmark (paper Table 2 layout): 100-best = minimum of {} runs per stage; {} matcher thread(s)",
         report.runs, report.threads
     );
-    println!(
+    outln!(
         "{} | {} logical cores | clock {} ({}) | {} | Parallax {}{}",
         m.cpu_model,
         m.logical_cores,
@@ -272,10 +272,11 @@ fn print_report(report: &BenchReport) {
             .map_or(String::new(), |c| format!(" ({c})"))
     );
     if let Some(tsc) = m.tsc_mhz {
-        println!("cycles are time-stamp-counter ticks at {tsc:.0} MHz");
+        outln!("cycles are time-stamp-counter ticks at {tsc:.0} MHz");
     }
-    println!();
-    print!("{}", table2::render(&[report]));
+    outln!();
+    out!("{}", table2::render(&[report]));
+    Ok(())
 }
 
 /// The built-in rock field, rendered at 640x480 (or the largest requested size, if larger).

@@ -62,16 +62,16 @@ pub fn calibration_json(c: &StereoCalibration) -> serde_json::Value {
 fn show(args: ShowArgs) -> anyhow::Result<()> {
     let c = load_calibration(&args.files).context("cannot load calibration")?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&calibration_json(&c))?);
+        outln!("{}", serde_json::to_string_pretty(&calibration_json(&c))?);
         return Ok(());
     }
     let size = c
         .image_size
         .map(|s| format!("{}x{}", s.width, s.height))
         .unwrap_or_else(|| "unknown (not in the file)".into());
-    println!("calibration      {} ({:?})", c.source, c.format);
-    println!("image size       {size}");
-    println!(
+    outln!("calibration      {} ({:?})", c.source, c.format);
+    outln!("image size       {size}");
+    outln!(
         "rectified        {}",
         if c.rectified {
             "yes (no remap needed)"
@@ -79,9 +79,9 @@ fn show(args: ShowArgs) -> anyhow::Result<()> {
             "no"
         }
     );
-    println!("baseline         {:.4} m", c.baseline_m);
+    outln!("baseline         {:.4} m", c.baseline_m);
     for (name, cam) in [("left ", &c.left), ("right", &c.right)] {
-        println!(
+        outln!(
             "{name} camera     fx {:.3} px  fy {:.3} px  cx {:.3} px  cy {:.3} px  distortion {} {:?}",
             cam.fx_px(),
             cam.fy_px(),
@@ -92,13 +92,13 @@ fn show(args: ShowArgs) -> anyhow::Result<()> {
         );
     }
     if let Some(g) = c.geometry() {
-        println!(
+        outln!(
             "rectified pair   f {:.3} px  cx {:.3} px  cy {:.3} px  doffs {:.3} px  baseline {:.4} m",
             g.f_px, g.cx_px, g.cy_px, g.doffs_px, g.baseline_m
         );
     }
     for n in &c.notes {
-        println!("note             {n}");
+        outln!("note             {n}");
     }
     Ok(())
 }

@@ -74,7 +74,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         PlyFormat::BinaryLittleEndian
     };
     let n = write_ply(&args.out, &cloud, format)?;
-    println!(
+    outln!(
         "{n} points ({} frame) -> {}",
         cloud.frame.name(),
         args.out.display()

@@ -64,8 +64,9 @@ fn score_against_gt(estimate: &Image<f32>, truth: &Image<f32>, tolerance_px: f32
     (100.0 - pct(good), pct(estimated))
 }
 
-fn heading(title: &str) {
-    println!("\n== {title} ==");
+fn heading(title: &str) -> anyhow::Result<()> {
+    outln!("\n== {title} ==");
+    Ok(())
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -77,27 +78,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     let height = args.width * 3 / 4;
 
-    heading("1. Hyperion as the paper configured it (eq. 1-18)");
+    heading("1. Hyperion as the paper configured it (eq. 1-18)")?;
     let hyperion = RobotLoader::from_preset("hyperion")?.build()?;
-    print!("{}", format_report(&hyperion, &evaluate(&hyperion)));
+    out!("{}", format_report(&hyperion, &evaluate(&hyperion)));
 
     heading(&format!(
         "2. A rendered rock field, {}x{height}",
         args.width
-    ));
+    ))?;
     let started = Instant::now();
     let scene = parallax_scene::builtin_scene(args.width, height)?;
     let scene_dir = args.out.join("scene");
     parallax_scene::write_scene(&scene, &scene_dir)?;
     let rocks = scene.rocks.as_ref().map_or(0, |r| r.len());
-    println!(
+    outln!(
         "rendered in {:.0} ms: {} rocks, written to {} (im0.png, im1.png, disp0GT.pfm, calib.txt, rocks.json)",
         started.elapsed().as_secs_f64() * 1e3,
         rocks,
         scene_dir.display()
     );
 
-    heading("3. Stereo engine: rectify -> disparity -> point cloud");
+    heading("3. Stereo engine: rectify -> disparity -> point cloud")?;
     let calib = load_calibration(&[scene_dir.join(parallax_scene::CALIB_FILE)])?;
     let pair = load_pair(
         &scene_dir.join(parallax_scene::LEFT_FILE),
@@ -126,7 +127,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(truth) = &scene.disparity_gt {
         let (bad2, density) = score_against_gt(&frame.disparity, truth, 2.0);
         let (bad1, _) = score_against_gt(&frame.disparity, truth, 1.0);
-        println!(
+        outln!(
             "disparity written to {}: density {density:.1} %, bad-1.0 {bad1:.1} %, bad-2.0 {bad2:.1} % of ground-truth pixels (a missing estimate counts as bad)",
             disparity_path.display()
         );
@@ -141,14 +142,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .copied()
         .filter(|p| p.iter().all(|v| v.is_finite()))
         .collect();
-    println!(
+    outln!(
         "{} valid 3-D points in the ground frame (camera {:.2} m high, tilted {:.0} deg down)",
         points.len(),
         pose.camera_height_m,
         pose.tilt_deg
     );
 
-    heading("4. Stereo Mapper: 2.5-D terrain map with goodness");
+    heading("4. Stereo Mapper: 2.5-D terrain map with goodness")?;
     let params = TerrainParams::default();
     let mut mapper = TerrainMapper::new(params.clone())?;
     let patch_cells = mapper.patch_radius_cells();
@@ -161,7 +162,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         patch_cells,
         &RenderOptions::default(),
     )?;
-    println!(
+    outln!(
         "{} cells of {:.3} m: {} safe, {} somewhat safe, {} unsafe, {} unknown; drawn to {}",
         map.geometry().len(),
         params.cell_m,
@@ -175,7 +176,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     heading(&format!(
         "5. Stage timings on this machine, best of {} (paper Table 2 layout)",
         args.runs
-    ));
+    ))?;
     let size = ImageSize::new(pair.left.width(), pair.left.height());
     let mut harness = Harness::new();
     for _ in 0..args.runs {
@@ -188,7 +189,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         input: None,
         results: harness.results(),
     };
-    print!("{}", table2::render(&[&report]));
+    out!("{}", table2::render(&[&report]));
     let min_ms = |stage: &str| {
         report
             .results
@@ -198,15 +199,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let stereo_ms = min_ms("rectify") + min_ms("disparity") + min_ms("point_cloud");
     let terrain_ms = min_ms(STAGE_TERRAIN);
-    println!(
+    outln!(
         "(paper, 700 MHz Pentium III at 320x240: pre 5.0, disparity 45.9, point cloud 27.1, total 78.0 ms)"
     );
     let terrain_factor = (stereo_ms + terrain_ms) / stereo_ms.max(1e-9);
-    println!(
+    outln!(
         "measured terrain factor (stereo + terrain) / stereo = {terrain_factor:.2} (the paper assumed 3, eq. 18)"
     );
 
-    heading("6. Hyperion's design with this machine's measured coefficients");
+    heading("6. Hyperion's design with this machine's measured coefficients")?;
     let machine = &report.machine;
     let clock_mhz = machine.clock_mhz.unwrap_or(1000.0);
     let clock_period_ns = 1000.0 / clock_mhz;
@@ -221,19 +222,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     loader.set(&format!("compute.terrain_factor={terrain_factor}"))?;
     let measured = loader.build()?;
     let report = evaluate(&measured);
-    println!(
+    outln!(
         "{} at {clock_mhz:.0} MHz ({}): alpha = {alpha:.2} ms/ns, beta = 0 (one clock speed), terrain factor {terrain_factor:.2}",
         if machine.cpu_model.is_empty() { "this CPU" } else { machine.cpu_model.as_str() },
         machine.clock_source
     );
-    println!(
+    outln!(
         "T_stereo {:.1} ms -> T_response {:.1} ms -> D_response {:.2} cm at {} m/s (paper: 106.2 ms, 3.2 cm)",
         report.t_stereo_ms,
         report.t_response_ms,
         report.d_response_m * 100.0,
         measured.robot.velocity_m_s
     );
-    println!(
+    outln!(
         "\nNext: `parallax design --help`, `parallax disparity --help`, `parallax terrain --help`, `parallax bench stereo`."
     );
     Ok(())

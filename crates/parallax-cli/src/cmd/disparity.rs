@@ -40,17 +40,18 @@ pub struct Args {
 }
 
 /// Prints a stage table (ms and cycles).
-pub fn print_timings(timings: &[StageTiming]) {
-    println!("{:<12} {:>10} {:>14}", "stage", "ms", "cycles");
+pub fn print_timings(timings: &[StageTiming]) -> anyhow::Result<()> {
+    outln!("{:<12} {:>10} {:>14}", "stage", "ms", "cycles");
     for t in timings {
         let cycles = t
             .cycles
             .map(|c| c.to_string())
             .unwrap_or_else(|| "-".into());
-        println!("{:<12} {:>10.3} {:>14}", t.stage, t.wall_ms(), cycles);
+        outln!("{:<12} {:>10.3} {:>14}", t.stage, t.wall_ms(), cycles);
     }
     let total: u64 = timings.iter().map(|t| t.wall_ns).sum();
-    println!("{:<12} {:>10.3}", "total", total as f64 / 1e6);
+    outln!("{:<12} {:>10.3}", "total", total as f64 / 1e6);
+    Ok(())
 }
 
 enum OutFormat {
@@ -100,7 +101,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .iter()
         .filter(|d| d.is_finite())
         .count();
-    println!(
+    outln!(
         "disparity {}x{}: {:.1} % valid -> {}",
         frame.disparity.width(),
         frame.disparity.height(),
@@ -108,7 +109,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.out.display()
     );
     if args.timings {
-        print_timings(&frame.timings);
+        print_timings(&frame.timings)?;
     }
     Ok(())
 }

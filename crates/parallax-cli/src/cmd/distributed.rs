@@ -273,6 +273,8 @@ fn load_input(args: &Args) -> anyhow::Result<(String, GrayImage, GrayImage)> {
             ))
         }
         BuiltinScene::Texture => {
+            parallax_transport::check_builtin_size(args.width, args.height)
+                .context("--width/--height")?;
             let (l, r) = parallax_transport::builtin_pair(args.width, args.height);
             Ok((
                 format!("builtin texture {}x{}", args.width, args.height),
@@ -363,10 +365,45 @@ fn spawn_workers(args: &Args, connect: &str, count: usize) -> anyhow::Result<Chi
     Ok(children)
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
-    if args.workers == 0 {
-        bail!("--workers must be at least 1 (host 1 alone)");
+/// Most hosts `--workers` may name: far beyond the paper's 3, and a cap on how many
+/// processes `--spawn` starts on this machine.
+const MAX_HOSTS: usize = 64;
+/// Longest `--join-timeout-s`: one day.
+const MAX_JOIN_TIMEOUT_S: f64 = 86_400.0;
+
+/// Checks the counts and durations before any session or process is started.
+fn validate(args: &Args) -> anyhow::Result<()> {
+    if args.workers == 0 || args.workers > MAX_HOSTS {
+        bail!(
+            "--workers {}: expected 1..={MAX_HOSTS} hosts (1 = host 1 alone)",
+            args.workers
+        );
     }
+    for (flag, n) in [
+        ("--frames", args.frames),
+        ("--baseline-runs", args.baseline_runs),
+        ("--probe-runs", args.probe_runs),
+    ] {
+        if n == 0 {
+            bail!("{flag} 0: expected at least 1");
+        }
+    }
+    if !(args.join_timeout_s.is_finite()
+        && (0.0..=MAX_JOIN_TIMEOUT_S).contains(&args.join_timeout_s))
+    {
+        bail!(
+            "--join-timeout-s {}: expected 0..={MAX_JOIN_TIMEOUT_S} seconds",
+            args.join_timeout_s
+        );
+    }
+    if args.cores == Some(0) {
+        bail!("--cores 0: expected at least 1 core");
+    }
+    Ok(())
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    validate(&args)?;
     let params = args.matcher.params();
     params.validate()?;
     let (scene, left, right) = load_input(&args)?;
@@ -411,7 +448,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.workers - 1,
         Duration::from_secs_f64(args.join_timeout_s),
     )?;
-    println!(
+    outln!(
         "distributed stereo: {scene}, N = {} host(s), workers {:?}, single-host T_stereo {:.2} ms (min {:.2})",
         args.workers, joined, t_stereo_ms, t_stereo_min_ms
     );
@@ -482,9 +519,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let predict = |hosts: usize| predict_with(hosts, false);
 
-    println!(
+    outln!(
         "{:>5} {:>3} {:>14} {:>10} {:>17} {:>15} {:>9}",
-        "frame", "N", "T_response ms", "eq. 4 ms", "eq. 4 CPU-ltd ms", "ext. model ms", "recovered"
+        "frame",
+        "N",
+        "T_response ms",
+        "eq. 4 ms",
+        "eq. 4 CPU-ltd ms",
+        "ext. model ms",
+        "recovered"
     );
     let mut frames = Vec::new();
     for f in 0..args.frames {
@@ -504,7 +547,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             identical_to_single_host: same_bits(&out.disparity, &reference),
             bands: out.bands,
         };
-        println!(
+        outln!(
             "{:>5} {:>3} {:>14.2} {:>10.2} {:>17.2} {:>15.2} {:>9}{}",
             frame.frame_id,
             hosts,
@@ -549,7 +592,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         deadline_ms: ms(deadline),
         frames,
     };
-    println!(
+    outln!(
         "median T_response {:.2} ms (min {:.2}), eq. 4 {:.2} ms, eq. 4 CPU-limited ({} cores) {:.2} ms; \
          extended model {:.2} ms; recovered bands {}; identical to single host: {}; dropped messages {}",
         report.median_t_response_ms,
@@ -562,18 +605,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         report.identical_to_single_host,
         report.dropped_messages.total()
     );
-    println!(
+    outln!(
         "best of all (minima): T_response {:.2} ms, eq. 4 {:.2} ms, eq. 4 CPU-limited {:.2} ms, extended model {:.2} ms",
         report.min_t_response_ms, report.best_t_predicted_ms, report.best_t_predicted_cpu_limited_ms, report.best_t_model_ms
     );
-    println!(
+    outln!(
         "  speckle filter (serial) {:.3} ms; pair message {} B, one-way {:.3} ms",
-        t_serial_ms, pair_bytes, t_pair_ms
+        t_serial_ms,
+        pair_bytes,
+        t_pair_ms
     );
     for n in &report.network {
-        println!(
+        outln!(
             "  N = {}: band message {} B, one-way {:.3} ms, T_network {:.3} ms",
-            n.hosts, n.band_message_bytes, n.t_band_one_way_ms, n.t_network_ms
+            n.hosts,
+            n.band_message_bytes,
+            n.t_band_one_way_ms,
+            n.t_network_ms
         );
     }
     if let Some(path) = &args.json {

@@ -63,8 +63,8 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "-".to_string(), |x| format!("{x:.digits$}"))
 }
 
-fn print_table(results: &[FidelityResult]) {
-    println!(
+fn print_table(results: &[FidelityResult]) -> anyhow::Result<()> {
+    outln!(
         "{:<22} {:>8} {:>6} {:>8} {:>7} {:>6} {:>8} {:>9} {:>9} {:>9} {:>7} {:>6}",
         "scene",
         "size",
@@ -90,7 +90,7 @@ fn print_table(results: &[FidelityResult]) {
                 }
             )
         });
-        println!(
+        outln!(
             "{:<22} {:>8} {:>6.3} {:>8.2} {:>7} {:>6} {:>8} {:>9} {:>9.2} {:>9.2} {:>7} {:>6}",
             r.scene,
             r.size,
@@ -110,6 +110,7 @@ fn print_table(results: &[FidelityResult]) {
             opt(r.density, 2),
         );
     }
+    Ok(())
 }
 
 /// Per size × cell over all scenes: mean known range, pooled recall and false alarms.
@@ -197,7 +198,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         results.extend(study.results);
     }
-    print_table(&results);
+    print_table(&results)?;
     if let Some(out) = &args.out {
         for &cell in &args.cells_m {
             let path = out.join(format!("recall_vs_range_{:.0}mm.png", cell * 1000.0));
@@ -213,7 +214,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )
     });
     if let Some(f) = &fit {
-        println!(
+        outln!(
             "acuity fit: rho = {:.4} ({} known ranges, RMS {:.2} m); k = {:.2} (min {:.2}; {} of {} known rocks misclassified, eq. 12 form: {}), sigma = {:.3} px pooled {:?}; detection RMS eq.12 {:.2} m vs acuity {:.2} m ({} ranges)",
             f.point_density,
             f.known_range_samples,

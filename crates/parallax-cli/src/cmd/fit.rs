@@ -131,10 +131,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => None,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&fit)?);
+        outln!("{}", serde_json::to_string_pretty(&fit)?);
     } else {
         let reports: Vec<&BenchReport> = inputs.iter().map(|i| &i.report).collect();
-        print_human(&fit, &reports);
+        print_human(&fit, &reports)?;
     }
     if let Some(note) = profile_note {
         eprintln!("{note}");
@@ -142,47 +142,60 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn print_human(fit: &FitReport, reports: &[&BenchReport]) {
-    println!("Inputs (Table 2 layout, 100-best minimum per stage):");
+fn print_human(fit: &FitReport, reports: &[&BenchReport]) -> anyhow::Result<()> {
+    outln!("Inputs (Table 2 layout, 100-best minimum per stage):");
     for input in &fit.inputs {
-        println!(
+        outln!(
             "  {}: {:.1} MHz, T_clk = {:.4} ns",
-            input.file, input.clock_mhz, input.clock_period_ns
+            input.file,
+            input.clock_mhz,
+            input.clock_period_ns
         );
     }
-    println!("{}", table2::render(reports));
+    outln!("{}", table2::render(reports));
     if !fit.fits.is_empty() {
         if fit.beta_assumed_zero {
-            println!("Eq. 5 with beta assumed 0: alpha = T / T_clk (one clock speed measured):");
+            outln!("Eq. 5 with beta assumed 0: alpha = T / T_clk (one clock speed measured):");
         } else {
-            println!(
+            outln!(
                 "Eq. 5, T = alpha * T_clk + beta, least squares over {} result files:",
                 fit.inputs.len()
             );
         }
-        println!(
+        outln!(
             "  {:<10} {:<12} {:>16} {:>12} {:>13}",
-            "size", "stage", "alpha (ms/ns)", "beta (ms)", "residual (ms)"
+            "size",
+            "stage",
+            "alpha (ms/ns)",
+            "beta (ms)",
+            "residual (ms)"
         );
         for f in &fit.fits {
-            println!(
+            outln!(
                 "  {:<10} {:<12} {:>16.3} {:>12.3} {:>13.4}",
-                f.size, f.stage, f.alpha_ms_per_ns, f.beta_ms, f.residual_ms
+                f.size,
+                f.stage,
+                f.alpha_ms_per_ns,
+                f.beta_ms,
+                f.residual_ms
             );
         }
-        println!();
+        outln!();
     }
     if !fit.scaling.is_empty() {
-        println!(
+        outln!(
             "Eq. 8, T ∝ pixels^k (log-log least squares over {} sizes; eq. 8 holds when |k − 1| ≤ {EQ8_TOLERANCE}):",
             fit.scaling.first().map_or(0, |s| s.sizes)
         );
-        println!(
+        outln!(
             "  {:<12} {:>8} {:>14} {:>10}",
-            "stage", "k", "residual ln", "eq. 8"
+            "stage",
+            "k",
+            "residual ln",
+            "eq. 8"
         );
         for s in &fit.scaling {
-            println!(
+            outln!(
                 "  {:<12} {:>8.3} {:>14.4} {:>10}",
                 s.stage,
                 s.exponent,
@@ -190,15 +203,16 @@ fn print_human(fit: &FitReport, reports: &[&BenchReport]) {
                 if s.holds_eq8 { "holds" } else { "fails" }
             );
         }
-        println!();
+        outln!();
     }
     if let Some(t) = &fit.terrain_factor {
-        println!(
+        outln!(
             "Terrain factor at {}: (stereo {:.3} ms + terrain {:.3} ms) / stereo = {:.3} (eq. 18 assumed {PAPER_TERRAIN_FACTOR})",
             t.size, t.stereo_ms, t.terrain_ms, t.factor
         );
     }
     for note in &fit.notes {
-        println!("note: {note}");
+        outln!("note: {note}");
     }
+    Ok(())
 }

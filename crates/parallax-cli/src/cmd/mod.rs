@@ -1,5 +1,8 @@
 //! One module per command; each owns its clap arguments and its `run`.
 
+#[macro_use]
+pub mod out;
+
 pub mod bench_net;
 pub mod bench_stereo;
 pub mod calib;

@@ -59,7 +59,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
         }
     }
-    println!(
+    outln!(
         "rectified {}x{}: f {:.3} px, cx {:.3} px, cy {:.3} px, baseline {:.4} m -> {}",
         g.width,
         g.height,

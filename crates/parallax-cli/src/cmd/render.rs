@@ -75,7 +75,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     write_scene(&scene, &args.out)
         .with_context(|| format!("writing the scene to {}", args.out.display()))?;
     let rocks = scene.rocks.as_ref().map_or(0, Vec::len);
-    println!(
+    outln!(
         "rendered seed {} ({}x{}, {} rocks, f = {:.2} px, b = {} m, ndisp {}) in {:.0} ms -> {}",
         args.seed,
         args.width,

@@ -237,7 +237,7 @@ fn camera_pose(args: &Args, points: &[[f32; 3]]) -> anyhow::Result<GroundFromCam
     if args.fit_ground {
         let pose = fit_ground_plane(points, &GroundFitParams::default())
             .context("cannot find the ground plane in the cloud")?;
-        println!(
+        outln!(
             "ground plane fitted: camera {:.3} m above it, tilted {:.2} deg down",
             pose.height_m,
             pose.tilt_deg()
@@ -270,10 +270,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         safe_above: args.safe_above,
         unsafe_below: args.unsafe_below,
     };
-    let mut mapper = TerrainMapper::new(params.clone()).context("bad terrain options")?;
     if args.px_per_cell == 0 || args.px_per_cell > 64 {
         bail!("--px-per-cell {}: expected 1..=64", args.px_per_cell);
     }
+    let render = RenderOptions {
+        px_per_cell: args.px_per_cell,
+        ..RenderOptions::default()
+    };
+    // Before any stereo work: the grid (--cell-m, --extent-m) and map.png must fit.
+    render
+        .image_size(&params.geometry().context("bad terrain options")?)
+        .with_context(|| format!("--px-per-cell {}", args.px_per_cell))?;
+    let mut mapper = TerrainMapper::new(params.clone()).context("bad terrain options")?;
     let (ground_points, image, stereo_ms) = match (&args.cloud, &args.left) {
         (Some(path), _) => {
             let cloud = read_ply(path)?;
@@ -309,10 +317,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
     let map = mapper.map(&ground_points);
     let terrain_ms = start.elapsed().as_secs_f64() * 1e3;
-    let render = RenderOptions {
-        px_per_cell: args.px_per_cell,
-        ..RenderOptions::default()
-    };
     let files = write_map_files(&args.out, map, &params, patch_cells, &render)?;
     let g = map.geometry();
     let c = map.class_counts();
@@ -320,7 +324,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .iter()
         .filter(|p| p.iter().all(|v| v.is_finite()))
         .count();
-    println!(
+    outln!(
         "terrain map: {}x{} cells of {} m (x {:.2}..{:.2} m, y {:.2}..{:.2} m), patch {} cells",
         g.cols,
         g.rows,
@@ -331,24 +335,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         g.y_max_m(),
         patch_cells
     );
-    println!(
+    outln!(
         "points:      {} in the map of {valid} valid",
         map.points_binned()
     );
-    println!(
+    outln!(
         "cells:       safe {}, somewhat safe {}, unsafe {}, unknown {}",
-        c.safe, c.somewhat_safe, c.r#unsafe, c.unknown
+        c.safe,
+        c.somewhat_safe,
+        c.r#unsafe,
+        c.unknown
     );
     if let Some(ms) = stereo_ms {
-        println!("stereo:      {ms:.2} ms (rectify + disparity + point cloud)");
+        outln!("stereo:      {ms:.2} ms (rectify + disparity + point cloud)");
     }
-    println!("terrain:     {terrain_ms:.2} ms (bin + goodness, one run)");
+    outln!("terrain:     {terrain_ms:.2} ms (bin + goodness, one run)");
     if args.all_layers {
         for layer in Layer::ALL {
             let path = args.out.join(format!("layer-{}.pfm", layer.name()));
             write_pfm(&path, &map.layer_image(layer))?;
         }
-        println!("wrote {}/layer-*.pfm", args.out.display());
+        outln!("wrote {}/layer-*.pfm", args.out.display());
     }
     if args.overlay {
         let Some(image) = image else {
@@ -357,9 +364,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let overlay = overlay_classes(&image, &ground_points, map)?;
         let path = args.out.join("overlay.png");
         save_rgb_png(&path, &overlay)?;
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display());
     }
-    println!(
+    outln!(
         "wrote {} (+ goodness.pfm, elevation.pfm, count.pfm, map.json)",
         files.png.display()
     );

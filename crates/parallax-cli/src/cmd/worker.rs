@@ -60,7 +60,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             fault: args.fault_after_frames.map(WorkerFault::StopAfterFrames),
         },
     )?;
-    println!(
+    outln!(
         "worker {id}: ready (mode {}, listen {:?}, connect {:?}, {} thread(s))",
         options.mode.as_str(),
         options.listen,
@@ -72,12 +72,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ServeOutcome::Stopped => {}
         ServeOutcome::Faulted { frame_id } => match args.fault_action {
             FaultAction::Exit => {
-                println!("worker {id}: fault: exiting at frame {frame_id}");
+                outln!("worker {id}: fault: exiting at frame {frame_id}");
                 flush_stdout();
                 std::process::exit(FAULT_EXIT_STATUS);
             }
             FaultAction::Stall => {
-                println!("worker {id}: fault: stalled at frame {frame_id}");
+                outln!("worker {id}: fault: stalled at frame {frame_id}");
                 flush_stdout();
                 loop {
                     std::thread::sleep(std::time::Duration::from_secs(3600));
@@ -88,6 +88,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let stats = worker.stats();
     drop(worker);
     parallax_transport::close(session)?;
-    println!("worker {id}: served {} frames", stats.frames_served);
+    outln!("worker {id}: served {} frames", stats.frames_served);
     Ok(())
 }

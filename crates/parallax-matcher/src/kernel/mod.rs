@@ -151,6 +151,12 @@ impl Geometry {
         cols.clamp(0, self.width as i64) as usize
     }
 
+    /// Lanes per column of the cost matrix `BandScratch::cmat` (one NONE group
+    /// past the lanes).
+    pub fn cost_stride(&self) -> usize {
+        self.lanes + LANE_GROUP
+    }
+
     /// True when only the pad lanes are invalid at column x.
     #[inline]
     pub fn is_interior(&self, x: usize) -> bool {
@@ -193,6 +199,10 @@ pub(crate) struct BandScratch {
     pub tvals: Vec<u16>,
     /// NONE on pad lanes, 0 elsewhere.
     pub padmask: Vec<u16>,
+    /// Masked costs of every column of the row (AVX2 kernel): row x + 1 of
+    /// `cost_stride()` lanes, the first row and the lanes past `lanes` stay NONE,
+    /// so the diagonal right-image search needs no masks.
+    pub cmat: Vec<u16>,
     /// Column texture sums and per-pixel texture of the row.
     pub htex: Vec<u16>,
     pub tex: Vec<u16>,
@@ -216,6 +226,7 @@ impl BandScratch {
         self.padmask.clear();
         self.padmask
             .extend((0..lanes).map(|k| if k < lanes - g.range { NONE } else { 0 }));
+        resize(&mut self.cmat, (g.width + 1) * g.cost_stride(), NONE);
         resize(&mut self.htex, g.columns(), 0);
         resize(&mut self.tex, g.width, 0);
         self.lr.prepare(g.width);
@@ -240,6 +251,7 @@ impl BandScratch {
             + self.ridx.capacity()
             + self.tvals.capacity()
             + self.padmask.capacity()
+            + self.cmat.capacity()
             + self.htex.capacity()
             + self.tex.capacity()
             + r.best.capacity()
@@ -291,6 +303,7 @@ pub(crate) fn match_row(simd: Simd, g: &Geometry, rows: &RowPair<'_>, s: &mut Ba
     assert_buffers(g, rows.lnew, rows.rnew, &s.hsad);
     assert_buffers(g, rows.lold, rows.rold, &s.hsad);
     assert!(s.sums.len() == g.lanes && s.rmin.len() == g.lanes + LANE_GROUP);
+    assert!(s.cmat.len() == (g.width + 1) * g.cost_stride() && s.row.right.len() == g.width);
     match simd {
         #[cfg(target_arch = "x86_64")]
         Simd::Avx2 => {

@@ -1,5 +1,9 @@
-//! AVX2 and SSE4.1 kernels. Each is a line-by-line vector form of
-//! [`super::scalar`]: same buffers, same order, same tie-breaking.
+//! AVX2 and SSE4.1 kernels; both produce the integers of [`super::scalar`] bit for
+//! bit. SSE4.1 is a line-by-line vector form of it. AVX2 is reorganised for speed:
+//! one fused pass over the lanes per column (vertical update 32 lanes at a time in
+//! i8, costs, sums, winner-take-all), the runner-up from per-position minima
+//! (no second pass), and the right-image winners by a diagonal pass over the row's
+//! cost matrix (no lane shifting, no store-to-load dependency between columns).
 //!
 //! Safety contract of every function here: the caller checked the CPU feature and
 //! the buffer sizes (`super::assert_buffers`), so all unaligned loads and stores
@@ -8,6 +12,9 @@
 use std::arch::x86_64::*;
 
 use super::{scalar, BandScratch, Geometry, RowPair, LANE_GROUP, NONE};
+
+// The AVX2 vertical update takes new - old absolute differences in i8.
+const _: () = assert!(2 * crate::params::PREFILTER_CAP_MAX as i32 <= i8::MAX as i32);
 
 // ----------------------------------------------------------------------------- AVX2
 
@@ -60,23 +67,120 @@ unsafe fn hmin_avx2(v: __m256i) -> u16 {
     _mm_extract_epi16(_mm_minpos_epu16(m), 0) as u16
 }
 
+/// Pointers and constants of one row for [`pixel_avx2`].
+struct RowPtrs {
+    hsad: *mut u16,
+    sums: *mut u16,
+    costs: *mut u16,
+    padmask: *const u16,
+    lnew: *const u8,
+    lold: *const u8,
+    rnew: *const u8,
+    rold: *const u8,
+}
+
+/// One output column x in a single pass over the lanes: vertical update of column
+/// x + 2r, costs (stored in row x of the cost matrix), sums advanced and
+/// winner-take-all (minimum, its first lane and the runner-up per lane position).
+/// Returns, per lane position (lane mod 16): the minimum, the first lane reaching
+/// it, and the second smallest value (with multiplicity).
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn pixel_avx2<const INTERIOR: bool>(
+    g: &Geometry,
+    p: &RowPtrs,
+    x: usize,
+) -> (__m256i, __m256i, __m256i) {
+    let lanes = g.lanes;
+    let rad = g.radius as isize;
+    let c = x as isize + rad;
+    let add = p.hsad.add((c + rad) as usize * lanes);
+    let sub = p.hsad.add(x * lanes);
+    let li = g.left_index(c);
+    let ln = _mm_set1_epi8(*p.lnew.add(li) as i8);
+    let lo = _mm_set1_epi8(*p.lold.add(li) as i8);
+    let base = g.right_base(c);
+    let rn = p.rnew.add(base);
+    let ro = p.rold.add(base);
+    let (kmin, kmax) = if INTERIOR { (0, 0) } else { g.lane_range(x) };
+    let vkmin = _mm256_set1_epi16(kmin as i16);
+    let vkmax = _mm256_set1_epi16(kmax as i16);
+    let costs = p.costs.add((x + 1) * g.cost_stride());
+    let step = _mm256_set1_epi16(LANE_GROUP as i16);
+    let mut k = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    let mut vmin = _mm256_set1_epi16(-1);
+    let mut vmin2 = vmin;
+    let mut vidx = _mm256_setzero_si256();
+    // everything after the vertical update of one group of 16 lanes at `o`
+    macro_rules! group {
+        ($o:expr, $h:expr) => {{
+            let o: usize = $o;
+            let h: __m256i = $h;
+            let sv = _mm256_add_epi16(_mm256_loadu_si256(p.sums.add(o) as *const __m256i), h);
+            let mask = if INTERIOR {
+                _mm256_loadu_si256(p.padmask.add(o) as *const __m256i)
+            } else {
+                _mm256_or_si256(_mm256_cmpgt_epi16(vkmin, k), _mm256_cmpgt_epi16(k, vkmax))
+            };
+            let cv = _mm256_or_si256(sv, mask);
+            _mm256_storeu_si256(costs.add(o) as *mut __m256i, cv);
+            let next = _mm256_sub_epi16(sv, _mm256_loadu_si256(sub.add(o) as *const __m256i));
+            _mm256_storeu_si256(p.sums.add(o) as *mut __m256i, next);
+            let mn = _mm256_min_epu16(vmin, cv);
+            vmin2 = _mm256_min_epu16(vmin2, _mm256_max_epu16(vmin, cv));
+            // lanes grow along the loop: a strict improvement takes the (larger) new
+            // lane, a tie keeps the earlier one (first lane on ties)
+            let improved = _mm256_subs_epu16(k, _mm256_cmpeq_epi16(mn, vmin));
+            vidx = _mm256_max_epu16(vidx, improved);
+            vmin = mn;
+            k = _mm256_add_epi16(k, step);
+        }};
+    }
+    // vertical update, 32 lanes at a time: |L - R| <= 126 (2 x PREFILTER_CAP_MAX),
+    // so new - old fits i8 and is widened once
+    let ln32 = _mm256_set1_epi8(*p.lnew.add(li) as i8);
+    let lo32 = _mm256_set1_epi8(*p.lold.add(li) as i8);
+    let mut o = 0;
+    while o + 2 * LANE_GROUP <= lanes {
+        let vn = _mm256_loadu_si256(rn.add(o) as *const __m256i);
+        let vo = _mm256_loadu_si256(ro.add(o) as *const __m256i);
+        let an = _mm256_or_si256(_mm256_subs_epu8(ln32, vn), _mm256_subs_epu8(vn, ln32));
+        let ao = _mm256_or_si256(_mm256_subs_epu8(lo32, vo), _mm256_subs_epu8(vo, lo32));
+        let d = _mm256_sub_epi8(an, ao);
+        let dlo = _mm256_cvtepi8_epi16(_mm256_castsi256_si128(d));
+        let dhi = _mm256_cvtepi8_epi16(_mm256_extracti128_si256(d, 1));
+        let h0 = _mm256_add_epi16(_mm256_loadu_si256(add.add(o) as *const __m256i), dlo);
+        _mm256_storeu_si256(add.add(o) as *mut __m256i, h0);
+        let h1 = _mm256_add_epi16(
+            _mm256_loadu_si256(add.add(o + LANE_GROUP) as *const __m256i),
+            dhi,
+        );
+        _mm256_storeu_si256(add.add(o + LANE_GROUP) as *mut __m256i, h1);
+        group!(o, h0);
+        group!(o + LANE_GROUP, h1);
+        o += 2 * LANE_GROUP;
+    }
+    if o < lanes {
+        let h = _mm256_loadu_si256(add.add(o) as *const __m256i);
+        let h = _mm256_sub_epi16(h, absdiff16_avx2(lo, ro.add(o)));
+        let h = _mm256_add_epi16(h, absdiff16_avx2(ln, rn.add(o)));
+        _mm256_storeu_si256(add.add(o) as *mut __m256i, h);
+        group!(o, h);
+    }
+    // the lane counter of the last group is not needed
+    let _ = k;
+    (vmin, vidx, vmin2)
+}
+
 #[target_feature(enable = "avx2")]
 pub(crate) unsafe fn match_row_avx2(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
     let lanes = g.lanes;
     let rad = g.radius as isize;
     let w = g.width;
     let hp = s.hsad.as_mut_ptr();
-    let sums = s.sums.as_mut_ptr();
-    let costs = s.costs.as_mut_ptr();
-    let rmin = s.rmin.as_mut_ptr();
-    let ridx = s.ridx.as_mut_ptr();
-    let tvals = s.tvals.as_ptr();
-    let padmask = s.padmask.as_ptr();
-    let right_cols = g.right_columns();
-    let ones = _mm256_set1_epi16(-1);
-    let iota = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
 
     s.sums.fill(0);
+    let sums = s.sums.as_mut_ptr();
     for c in -rad..rad {
         let col = hp.add((c + rad) as usize * lanes);
         update_column_avx2(g, rows, c, col);
@@ -88,110 +192,166 @@ pub(crate) unsafe fn match_row_avx2(g: &Geometry, rows: &RowPair<'_>, s: &mut Ba
             _mm256_storeu_si256(sums.add(o) as *mut __m256i, v);
         }
     }
-    s.rmin.fill(NONE);
-    s.ridx.fill(NONE);
-    s.row.right.fill(NONE);
-    for x in 0..w {
-        let c = x as isize + rad;
-        let add = hp.add((c + rad) as usize * lanes);
-        let sub = hp.add(x * lanes);
-        update_column_avx2(g, rows, c, add);
-        let interior = g.is_interior(x);
-        let (kmin, kmax) = g.lane_range(x);
-        let vkmin = _mm256_set1_epi16(kmin as i16);
-        let vkmax = _mm256_set1_epi16(kmax as i16);
-        // running minimum and, per lane position, the first lane index reaching it
-        let mut vmin = ones;
-        let mut vidx = ones;
-        for o in (0..lanes).step_by(LANE_GROUP) {
-            let sv = _mm256_add_epi16(
-                _mm256_loadu_si256(sums.add(o) as *const __m256i),
-                _mm256_loadu_si256(add.add(o) as *const __m256i),
-            );
-            let k = _mm256_add_epi16(iota, _mm256_set1_epi16(o as i16));
-            let mask = if interior {
-                _mm256_loadu_si256(padmask.add(o) as *const __m256i)
-            } else {
-                _mm256_or_si256(_mm256_cmpgt_epi16(vkmin, k), _mm256_cmpgt_epi16(k, vkmax))
-            };
-            let cv = _mm256_or_si256(sv, mask);
-            _mm256_storeu_si256(costs.add(o) as *mut __m256i, cv);
-            let next = _mm256_sub_epi16(sv, _mm256_loadu_si256(sub.add(o) as *const __m256i));
-            _mm256_storeu_si256(sums.add(o) as *mut __m256i, next);
-            let mn = _mm256_min_epu16(vmin, cv);
-            // keep the earlier index where the minimum did not change (first lane on ties)
-            vidx = _mm256_blendv_epi8(k, vidx, _mm256_cmpeq_epi16(mn, vmin));
-            vmin = mn;
-        }
-        let best = hmin_avx2(vmin);
-        let kb = if best == NONE {
-            usize::MAX
-        } else {
-            // smallest lane index among the lane positions holding the minimum
-            let at_min = _mm256_cmpeq_epi16(vmin, _mm256_set1_epi16(best as i16));
-            usize::from(hmin_avx2(_mm256_blendv_epi8(ones, vidx, at_min)))
-        };
-        store_winner_avx2(x, s, kb, best, iota);
-        if x >= right_cols {
+    let p = RowPtrs {
+        hsad: hp,
+        sums,
+        costs: s.cmat.as_mut_ptr(),
+        padmask: s.padmask.as_ptr(),
+        lnew: rows.lnew.as_ptr(),
+        lold: rows.lold.as_ptr(),
+        rnew: rows.rnew.as_ptr(),
+        rold: rows.rold.as_ptr(),
+    };
+    let out = WinnerPtrs {
+        lanes,
+        stride: g.cost_stride(),
+        costs: s.cmat.as_ptr(),
+        best: s.row.best.as_mut_ptr(),
+        cost: s.row.cost.as_mut_ptr(),
+        cost_dm1: s.row.cost_dm1.as_mut_ptr(),
+        cost_dp1: s.row.cost_dp1.as_mut_ptr(),
+        second: s.row.second.as_mut_ptr(),
+    };
+    // segments of constant (right search, interior) between these cuts
+    let (xa, xb) = interior_columns(g);
+    for (a, b) in [(0, xa), (xa, xb), (xb, w)] {
+        if a >= b {
             continue;
         }
-        // right-image winners
-        for o in (0..lanes).step_by(LANE_GROUP) {
-            let a = _mm256_loadu_si256(rmin.add(o) as *const __m256i);
-            let b = _mm256_loadu_si256(rmin.add(o + LANE_GROUP) as *const __m256i);
-            let m = _mm256_alignr_epi8(_mm256_permute2x128_si256(a, b, 0x21), a, 2);
-            let a = _mm256_loadu_si256(ridx.add(o) as *const __m256i);
-            let b = _mm256_loadu_si256(ridx.add(o + LANE_GROUP) as *const __m256i);
-            let i = _mm256_alignr_epi8(_mm256_permute2x128_si256(a, b, 0x21), a, 2);
-            let cv = _mm256_loadu_si256(costs.add(o) as *const __m256i);
-            let mn = _mm256_min_epu16(m, cv);
-            let keep = _mm256_cmpeq_epi16(mn, m);
-            let t = _mm256_loadu_si256(tvals.add(o) as *const __m256i);
-            _mm256_storeu_si256(rmin.add(o) as *mut __m256i, mn);
-            _mm256_storeu_si256(ridx.add(o) as *mut __m256i, _mm256_blendv_epi8(t, i, keep));
-        }
-        let j = g.right_of_lane0(x);
-        if (0..w as isize).contains(&j) {
-            s.row.right[j as usize] = *ridx;
+        if g.is_interior(a) {
+            segment_avx2::<true>(g, &p, &out, a..b);
+        } else {
+            segment_avx2::<false>(g, &p, &out, a..b);
         }
     }
-    scalar::flush_right(g, s);
+    right_winners_avx2(g, &s.cmat, &mut s.row.right);
 }
 
+/// Right-image winners from the cost matrix: right pixel j is lane
+/// k = j - x + min + lanes - 1 of column x, so 16 consecutive right pixels lie on
+/// one unaligned load per column (out-of-range lanes read the NONE pad lanes).
+/// Columns in increasing order with strict improvements: the earliest column
+/// (the smallest disparity index t) wins ties, as in the scalar shift.
+#[target_feature(enable = "avx2")]
+unsafe fn right_winners_avx2(g: &Geometry, cmat: &[u16], right: &mut [u16]) {
+    let w = g.width as i64;
+    let lanes = g.lanes as i64;
+    let min = i64::from(g.min_disparity);
+    let cols = g.right_columns() as i64;
+    let stride = g.cost_stride() as i64;
+    let cm = cmat.as_ptr();
+    let none = _mm256_set1_epi16(-1);
+    let one = _mm256_set1_epi16(1);
+    let iota = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    let mut buf = [NONE; LANE_GROUP];
+    let group = LANE_GROUP as i64;
+    let mut jb = 0i64;
+    while jb < w {
+        let x_lo = (jb + min).max(0);
+        let x_hi = (jb + group - 1 + min + lanes).min(cols);
+        let mut m = none;
+        let mut idx = _mm256_setzero_si256();
+        if x_lo < x_hi {
+            // t of lane 0 at x_lo; grows by one per column
+            let k0 = jb - x_lo + min + lanes - 1;
+            let mut t = _mm256_sub_epi16(_mm256_set1_epi16((lanes - 1 - k0) as i16), iota);
+            let mut ptr = cm.offset(((x_lo + 1) * stride + k0) as isize);
+            for _ in x_lo..x_hi {
+                let c = _mm256_loadu_si256(ptr as *const __m256i);
+                let mn = _mm256_min_epu16(m, c);
+                let improved = _mm256_subs_epu16(t, _mm256_cmpeq_epi16(mn, m));
+                idx = _mm256_max_epu16(idx, improved);
+                m = mn;
+                t = _mm256_add_epi16(t, one);
+                ptr = ptr.offset(stride as isize - 1);
+            }
+        }
+        // never improved (no finite cost): NONE
+        let idx = _mm256_or_si256(idx, _mm256_cmpeq_epi16(m, none));
+        _mm256_storeu_si256(buf.as_mut_ptr() as *mut __m256i, idx);
+        let n = (w - jb).min(group) as usize;
+        right[jb as usize..jb as usize + n].copy_from_slice(&buf[..n]);
+        jb += group;
+    }
+}
+
+/// Columns [a, b) where only the pad lanes are invalid (`Geometry::is_interior`):
+/// the right centre x - d stays inside the image for every searched d.
+fn interior_columns(g: &Geometry) -> (usize, usize) {
+    let w = g.width as i64;
+    let min = i64::from(g.min_disparity);
+    let a = (min + g.range as i64 - 1).clamp(0, w);
+    let b = (w + min).clamp(a, w);
+    (a as usize, b as usize)
+}
+
+/// Per-pixel outputs of the kernel (raw pointers into `BandScratch`).
+struct WinnerPtrs {
+    lanes: usize,
+    /// Cost matrix and its row stride (row x + 1 holds column x).
+    stride: usize,
+    costs: *const u16,
+    best: *mut u16,
+    cost: *mut u16,
+    cost_dm1: *mut u16,
+    cost_dp1: *mut u16,
+    second: *mut u16,
+}
+
+/// Columns `xs`, all interior or all not.
+#[target_feature(enable = "avx2")]
+unsafe fn segment_avx2<const INTERIOR: bool>(
+    g: &Geometry,
+    p: &RowPtrs,
+    out: &WinnerPtrs,
+    xs: std::ops::Range<usize>,
+) {
+    for x in xs {
+        let (vmin, vidx, vmin2) = pixel_avx2::<INTERIOR>(g, p, x);
+        winner_avx2(x, out, vmin, vidx, vmin2);
+    }
+}
+
+/// Winner, its neighbours and the runner-up from the per-position minima of
+/// [`pixel_avx2`], without another pass over the costs: at each lane position at
+/// most one lane is within one of the winner kb, so the runner-up there is the
+/// position's second value when its first minimum is that lane, else its minimum.
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn store_winner_avx2(x: usize, s: &mut BandScratch, kb: usize, best: u16, iota: __m256i) {
-    let lanes = s.costs.len();
-    if kb == usize::MAX {
-        scalar::store_winner(x, s, lanes, kb, best);
+unsafe fn winner_avx2(x: usize, o: &WinnerPtrs, vmin: __m256i, vidx: __m256i, vmin2: __m256i) {
+    let lanes = o.lanes;
+    let best = hmin_avx2(vmin);
+    if best == NONE {
+        for v in [o.best, o.cost, o.cost_dm1, o.cost_dp1, o.second] {
+            *v.add(x) = NONE;
+        }
         return;
     }
-    let costs = s.costs.as_ptr();
-    let lo = kb as i16 - 2;
-    let hi = kb as i16 + 2;
-    let mut vmin = _mm256_set1_epi16(-1);
-    for o in (0..lanes).step_by(LANE_GROUP) {
-        let mut cv = _mm256_loadu_si256(costs.add(o) as *const __m256i);
-        if o + LANE_GROUP > kb.saturating_sub(1) && o <= kb + 1 {
-            let k = _mm256_add_epi16(iota, _mm256_set1_epi16(o as i16));
-            let ex = _mm256_and_si256(
-                _mm256_cmpgt_epi16(k, _mm256_set1_epi16(lo)),
-                _mm256_cmpgt_epi16(_mm256_set1_epi16(hi), k),
-            );
-            cv = _mm256_or_si256(cv, ex);
-        }
-        vmin = _mm256_min_epu16(vmin, cv);
-    }
-    let row = &mut s.row;
-    row.best[x] = (lanes - 1 - kb) as u16;
-    row.cost[x] = best;
-    row.cost_dm1[x] = if kb + 1 < lanes {
+    let ones = _mm256_set1_epi16(-1);
+    // smallest lane index among the lane positions holding the minimum
+    let at_min = _mm256_cmpeq_epi16(vmin, _mm256_set1_epi16(best as i16));
+    let kb = hmin_avx2(_mm256_or_si256(vidx, _mm256_xor_si256(at_min, ones)));
+    let kv = _mm256_set1_epi16(kb as i16);
+    let near = _mm256_or_si256(
+        _mm256_or_si256(
+            _mm256_cmpeq_epi16(vidx, _mm256_sub_epi16(kv, _mm256_set1_epi16(1))),
+            _mm256_cmpeq_epi16(vidx, kv),
+        ),
+        _mm256_cmpeq_epi16(vidx, _mm256_add_epi16(kv, _mm256_set1_epi16(1))),
+    );
+    // vmin2 >= vmin lane by lane, so the max picks vmin2 exactly where `near`
+    let second = hmin_avx2(_mm256_max_epu16(vmin, _mm256_and_si256(vmin2, near)));
+    let kb = usize::from(kb);
+    let costs = o.costs.add((x + 1) * o.stride);
+    *o.best.add(x) = (lanes - 1 - kb) as u16;
+    *o.cost.add(x) = best;
+    *o.cost_dm1.add(x) = if kb + 1 < lanes {
         *costs.add(kb + 1)
     } else {
         NONE
     };
-    row.cost_dp1[x] = if kb > 0 { *costs.add(kb - 1) } else { NONE };
-    row.second[x] = hmin_avx2(vmin);
+    *o.cost_dp1.add(x) = if kb > 0 { *costs.add(kb - 1) } else { NONE };
+    *o.second.add(x) = second;
 }
 
 // --------------------------------------------------------------------------- SSE4.1

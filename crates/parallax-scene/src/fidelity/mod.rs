@@ -81,7 +81,7 @@ impl SizeSpec {
                     Ok(k)
                 } else {
                     Err(format!(
-                        "{w}x{h} is not a power-of-two decimation of the {width}x{height} scene (use /1, /2, /4)"
+                        "{w}x{h} is not a power-of-two decimation of the {width}x{height} scene (use /1, /2, /4 or /8)"
                     ))
                 }
             }
@@ -213,12 +213,17 @@ fn decimate_pair(
     Ok((l, r, d))
 }
 
+/// The scene's directory (or its name, for a scene built in memory).
+fn scene_path(scene: &Scene) -> std::path::PathBuf {
+    scene
+        .dir
+        .clone()
+        .unwrap_or_else(|| scene.name.clone().into())
+}
+
 fn study_err(scene: &Scene, message: String) -> SceneError {
     SceneError::Missing {
-        path: scene
-            .dir
-            .clone()
-            .unwrap_or_else(|| scene.name.clone().into()),
+        path: scene_path(scene),
         what: message,
     }
 }
@@ -364,7 +369,10 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, Sc
     for spec in &cfg.sizes {
         let factor = spec
             .factor_for(scene.left.width(), scene.left.height())
-            .map_err(|m| study_err(scene, m))?;
+            .map_err(|message| SceneError::Invalid {
+                path: scene_path(scene),
+                message,
+            })?;
         let (left, right, gt_k) = decimate_pair(scene, factor)?;
         let mut calib = scene.calib.decimated(factor);
         calib.width = left.width();
@@ -387,8 +395,11 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, Sc
                             .fold(0.0f32, |a, &b| a.max(b))
                     })
                     .unwrap_or(0.0);
-                let wanted = (max_gt.ceil() as usize + DISPARITY_MARGIN_PX)
-                    .max(calib.ndisp.min(left.width() / 2));
+                // A corrupt GT (say 1e30 px) must not overflow the range: no disparity
+                // searched can exceed the image width anyway.
+                let max_gt_px = (max_gt.ceil() as usize).min(left.width());
+                let wanted =
+                    (max_gt_px + DISPARITY_MARGIN_PX).max(calib.ndisp.min(left.width() / 2));
                 let range = wanted.div_ceil(DISPARITY_RANGE_MULTIPLE) * DISPARITY_RANGE_MULTIPLE;
                 let params = MatcherParams {
                     disparity_range: range

@@ -127,10 +127,7 @@ pub(crate) fn projections(
 
 fn size(path: &Path, map: &HashMap<String, Vec<f64>>, key: &str) -> Result<ImageSize, CalibError> {
     let s = get(path, map, key, 2)?;
-    Ok(ImageSize {
-        width: s[0] as usize,
-        height: s[1] as usize,
-    })
+    ImageSize::from_numbers(path, key, s[0], s[1])
 }
 
 /// Reads cameras `left`/`right` (0..=3) of a raw `calib_cam_to_cam.txt`: the unrectified

@@ -97,6 +97,13 @@ pub(crate) fn parse(path: &Path, text: &str) -> Result<StereoCalibration, CalibE
     let baseline_mm = number("baseline")?.ok_or_else(|| CalibError::missing(path, "baseline"))?;
     let mut notes = Vec::new();
     if let Some(doffs) = number("doffs")? {
+        if !doffs.is_finite() {
+            return Err(CalibError::bad(
+                path,
+                "doffs",
+                "expected a finite number of pixels",
+            ));
+        }
         let derived = k1[(0, 2)] - k0[(0, 2)];
         if (doffs - derived).abs() > DOFFS_TOLERANCE_PX {
             notes.push(format!(
@@ -105,10 +112,7 @@ pub(crate) fn parse(path: &Path, text: &str) -> Result<StereoCalibration, CalibE
         }
     }
     let image_size = match (number("width")?, number("height")?) {
-        (Some(w), Some(h)) if w >= 1.0 && h >= 1.0 => Some(ImageSize {
-            width: w as usize,
-            height: h as usize,
-        }),
+        (Some(w), Some(h)) => Some(ImageSize::from_numbers(path, "width/height", w, h)?),
         (None, None) => None,
         _ => {
             return Err(CalibError::bad(

@@ -36,24 +36,25 @@ fn camera(
 
 fn image_size(path: &Path, doc: &Yaml) -> Result<Option<ImageSize>, CalibError> {
     if let Some((_, _, v)) = matrix_opt(path, doc, "imageSize")? {
-        if v.len() != 2 || v.iter().any(|&x| x < 1.0) {
+        if v.len() != 2 {
             return Err(CalibError::bad(
                 path,
                 "imageSize",
                 "expected [width, height]",
             ));
         }
-        return Ok(Some(ImageSize {
-            width: v[0] as usize,
-            height: v[1] as usize,
-        }));
+        return ImageSize::from_numbers(path, "imageSize", v[0], v[1]).map(Some);
     }
     for (w, h) in [("image_width", "image_height"), ("width", "height")] {
         if !doc[w].is_badvalue() {
-            return Ok(Some(ImageSize {
-                width: number(path, doc, w)? as usize,
-                height: number(path, doc, h)? as usize,
-            }));
+            let key = format!("{w}/{h}");
+            return ImageSize::from_numbers(
+                path,
+                &key,
+                number(path, doc, w)?,
+                number(path, doc, h)?,
+            )
+            .map(Some);
         }
     }
     Ok(None)

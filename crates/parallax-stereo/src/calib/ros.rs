@@ -28,10 +28,12 @@ struct RosCamera {
 }
 
 fn camera(path: &Path, doc: &Yaml) -> Result<RosCamera, CalibError> {
-    let size = ImageSize {
-        width: number(path, doc, "image_width")? as usize,
-        height: number(path, doc, "image_height")? as usize,
-    };
+    let size = ImageSize::from_numbers(
+        path,
+        "image_width/image_height",
+        number(path, doc, "image_width")?,
+        number(path, doc, "image_height")?,
+    )?;
     let k: Matrix3<f64> = fixed(
         path,
         "camera_matrix",

@@ -1,0 +1,56 @@
+//! Writing the report to standard output: when the reader goes away
+//! (`parallax fit … | head`) the command ends quietly instead of panicking as `println!`
+//! does; any other write failure is an error.
+
+use std::io::Write;
+
+/// Standard output was closed by its reader; `main` ends the command successfully.
+#[derive(Debug)]
+pub struct StdoutClosed;
+
+impl std::fmt::Display for StdoutClosed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("standard output was closed")
+    }
+}
+
+impl std::error::Error for StdoutClosed {}
+
+/// Writes `args` (and a newline when `newline`) to standard output.
+pub fn write(args: std::fmt::Arguments<'_>, newline: bool) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    let written = out.write_fmt(args).and_then(|()| {
+        if newline {
+            out.write_all(b"\n")
+        } else {
+            Ok(())
+        }
+    });
+    match written {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutClosed.into()),
+        Err(e) => Err(anyhow::Error::new(e).context("cannot write to standard output")),
+    }
+}
+
+/// Whether `e` is [`StdoutClosed`] (and not, say, a closed network socket).
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<StdoutClosed>().is_some()
+}
+
+/// `println!` that returns [`StdoutClosed`] or the write error from the enclosing function.
+macro_rules! outln {
+    () => {
+        $crate::cmd::out::write(format_args!(""), true)?
+    };
+    ($($arg:tt)*) => {
+        $crate::cmd::out::write(format_args!($($arg)*), true)?
+    };
+}
+
+/// `print!` that returns [`StdoutClosed`] or the write error from the enclosing function.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::cmd::out::write(format_args!($($arg)*), false)?
+    };
+}
