@@ -8,9 +8,10 @@
 
 use crate::equations;
 
-/// The terrain map's defaults the design tool assumes for the points-per-cell limit
-/// (the Stereo Mapper's 12.5 cm cells with at least 3 points; paper Section 7.2).
+/// Cell side the design tool assumes for the points-per-cell limit (the Stereo Mapper's
+/// default, the finer of the paper's two cells, Section 7.2).
 pub const DESIGN_MAP_CELL_M: f64 = 0.125;
+/// Points a cell needs to be known (the Stereo Mapper's default `min_points`).
 pub const DESIGN_MIN_POINTS: f64 = 3.0;
 
 /// Δ_eff = sqrt(Δdisp² + (k σ)²) (px): the sub-pixel step combined in quadrature with k
