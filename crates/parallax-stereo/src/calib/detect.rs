@@ -19,7 +19,8 @@ pub enum CalibFormat {
     Derived,
 }
 
-fn read(path: &Path) -> Result<String, CalibError> {
+/// A calibration file's text; errors name the file (missing, unreadable, not UTF-8).
+pub(crate) fn read(path: &Path) -> Result<String, CalibError> {
     let bytes = std::fs::read(path).map_err(|source| CalibError::Io {
         path: path.to_path_buf(),
         source,

@@ -80,10 +80,7 @@ pub fn load_kitti_projections(
     left: u8,
     right: u8,
 ) -> Result<StereoCalibration, CalibError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CalibError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = super::detect::read(path)?;
     projections(path, &text, left, right)
 }
 
@@ -138,10 +135,7 @@ pub fn load_kitti_cam_to_cam(
     left: u8,
     right: u8,
 ) -> Result<StereoCalibration, CalibError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CalibError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = super::detect::read(path)?;
     cam_to_cam(path, &text, left, right)
 }
 
