@@ -95,29 +95,17 @@ pub(crate) fn projections(
     let pr = projection(path, &map, &format!("P{right}"))?;
     let f = pl[(0, 0)];
     let baseline_m = (pl[(0, 3)] - pr[(0, 3)]) / f;
-    let calib = StereoCalibration {
-        image_size: None,
-        left: CameraIntrinsics {
-            k: pl.fixed_view::<3, 3>(0, 0).into(),
-            distortion: Distortion::none(),
-        },
-        right: CameraIntrinsics {
-            k: pr.fixed_view::<3, 3>(0, 0).into(),
-            distortion: Distortion::none(),
-        },
-        extrinsics: Some(Extrinsics {
-            rotation: Matrix3::identity(),
-            translation_m: Vector3::new(-baseline_m, 0.0, 0.0),
-        }),
-        rectification: None,
-        rectified: true,
+    let calib = StereoCalibration::rectified_pinhole_pair(
+        pl.fixed_view::<3, 3>(0, 0).into(),
+        pr.fixed_view::<3, 3>(0, 0).into(),
         baseline_m,
-        source: path.display().to_string(),
-        format: CalibFormat::KittiProjections,
-        notes: vec![format!(
+        None,
+        path.display().to_string(),
+        CalibFormat::KittiProjections,
+        vec![format!(
             "KITTI cameras P{left} (left) and P{right} (right); image size not in the file"
         )],
-    };
+    );
     calib.validate(path)?;
     Ok(calib)
 }

@@ -6,12 +6,9 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 
-use super::{
-    CalibFormat, CameraIntrinsics, Distortion, Extrinsics, ImageSize, RectifiedGeometry,
-    StereoCalibration,
-};
+use super::{CalibFormat, ImageSize, RectifiedGeometry, StereoCalibration};
 use crate::error::CalibError;
 
 const MM_PER_M: f64 = 1000.0;
@@ -123,27 +120,15 @@ pub(crate) fn parse(path: &Path, text: &str) -> Result<StereoCalibration, CalibE
         }
     };
     let baseline_m = baseline_mm / MM_PER_M;
-    let calib = StereoCalibration {
-        image_size,
-        left: CameraIntrinsics {
-            k: k0,
-            distortion: Distortion::none(),
-        },
-        right: CameraIntrinsics {
-            k: k1,
-            distortion: Distortion::none(),
-        },
-        extrinsics: Some(Extrinsics {
-            rotation: Matrix3::identity(),
-            translation_m: Vector3::new(-baseline_m, 0.0, 0.0),
-        }),
-        rectification: None,
-        rectified: true,
+    let calib = StereoCalibration::rectified_pinhole_pair(
+        k0,
+        k1,
         baseline_m,
-        source: path.display().to_string(),
-        format: CalibFormat::Middlebury,
+        image_size,
+        path.display().to_string(),
+        CalibFormat::Middlebury,
         notes,
-    };
+    );
     calib.validate(path)?;
     Ok(calib)
 }

@@ -307,11 +307,34 @@ impl StereoCalibration {
         let k_left = Matrix3::new(g.f_px, 0.0, g.cx_px, 0.0, g.fy_px, g.cy_px, 0.0, 0.0, 1.0);
         let mut k_right = k_left;
         k_right[(0, 2)] = g.cx_px + g.doffs_px;
+        let size = ImageSize {
+            width: g.width,
+            height: g.height,
+        };
+        Self::rectified_pinhole_pair(
+            k_left,
+            k_right,
+            g.baseline_m,
+            Some(size),
+            source.into(),
+            CalibFormat::Derived,
+            Vec::new(),
+        )
+    }
+
+    /// An already rectified pair of undistorted pinhole cameras, the right one `baseline_m`
+    /// along the left camera's x axis (Middlebury, ETH3D and KITTI `P` files are this).
+    pub(crate) fn rectified_pinhole_pair(
+        k_left: Matrix3<f64>,
+        k_right: Matrix3<f64>,
+        baseline_m: f64,
+        image_size: Option<ImageSize>,
+        source: String,
+        format: CalibFormat,
+        notes: Vec<String>,
+    ) -> Self {
         Self {
-            image_size: Some(ImageSize {
-                width: g.width,
-                height: g.height,
-            }),
+            image_size,
             left: CameraIntrinsics {
                 k: k_left,
                 distortion: Distortion::none(),
@@ -322,14 +345,14 @@ impl StereoCalibration {
             },
             extrinsics: Some(Extrinsics {
                 rotation: Matrix3::identity(),
-                translation_m: Vector3::new(-g.baseline_m, 0.0, 0.0),
+                translation_m: Vector3::new(-baseline_m, 0.0, 0.0),
             }),
             rectification: None,
             rectified: true,
-            baseline_m: g.baseline_m,
-            source: source.into(),
-            format: CalibFormat::Derived,
-            notes: Vec::new(),
+            baseline_m,
+            source,
+            format,
+            notes,
         }
     }
 
