@@ -10,6 +10,7 @@ use parallax_stereo::{
 };
 
 use super::matcher_args::MatcherArgs;
+use super::preprocess_args::PreprocessArgs;
 
 /// Arguments of `parallax cloud`.
 #[derive(clap::Args)]
@@ -36,12 +37,8 @@ pub struct Args {
     /// Leave out the intensity property.
     #[arg(long)]
     pub no_intensity: bool,
-    /// Decimate by 1, 2 or 4 before matching.
-    #[arg(long, default_value_t = 1)]
-    pub decimate: usize,
-    /// Rectification scaling (-1 OpenCV default, 0 valid pixels only, 1 all pixels).
-    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
-    pub alpha: f64,
+    #[command(flatten)]
+    pub preprocess: PreprocessArgs,
     #[command(flatten)]
     pub matcher: MatcherArgs,
     /// Output PLY file.
@@ -51,14 +48,19 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let calib = load_calibration(&args.calib).context("cannot load calibration")?;
-    let pair = load_pair(&args.left, &args.right, Some(&calib), args.decimate)?;
+    let pair = load_pair(
+        &args.left,
+        &args.right,
+        Some(&calib),
+        args.preprocess.decimate,
+    )?;
     let ground = args.camera_height_m.map(|h| GroundPose {
         camera_height_m: h,
         tilt_deg: args.tilt_deg.unwrap_or(0.0),
     });
     let config = EngineConfig {
         matcher: args.matcher.params(),
-        alpha: args.alpha,
+        alpha: args.preprocess.alpha,
         cloud: true,
         ground,
         cloud_intensity: !args.no_intensity,

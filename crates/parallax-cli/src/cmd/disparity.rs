@@ -10,6 +10,7 @@ use parallax_stereo::{
 };
 
 use super::matcher_args::MatcherArgs;
+use super::preprocess_args::PreprocessArgs;
 
 /// Arguments of `parallax disparity`.
 #[derive(clap::Args)]
@@ -23,12 +24,8 @@ pub struct Args {
     /// Calibration (one file, or LEFT.yaml,RIGHT.yaml); without it the pair is taken as rectified.
     #[arg(long, value_delimiter = ',')]
     pub calib: Vec<PathBuf>,
-    /// Decimate the images (and calibration) by 1, 2 or 4 before matching.
-    #[arg(long, default_value_t = 1)]
-    pub decimate: usize,
-    /// Rectification scaling (-1 OpenCV default, 0 valid pixels only, 1 all pixels).
-    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
-    pub alpha: f64,
+    #[command(flatten)]
+    pub preprocess: PreprocessArgs,
     #[command(flatten)]
     pub matcher: MatcherArgs,
     /// Output: FILE.pfm (float, inf = none) or FILE.png (16-bit, d*256, 0 = none).
@@ -82,10 +79,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         Some(load_calibration(&args.calib).context("cannot load calibration")?)
     };
-    let pair = load_pair(&args.left, &args.right, calib.as_ref(), args.decimate)?;
+    let pair = load_pair(
+        &args.left,
+        &args.right,
+        calib.as_ref(),
+        args.preprocess.decimate,
+    )?;
     let config = EngineConfig {
         matcher: args.matcher.params(),
-        alpha: args.alpha,
+        alpha: args.preprocess.alpha,
         cloud: false,
         ..EngineConfig::default()
     };

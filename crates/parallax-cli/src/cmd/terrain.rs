@@ -20,6 +20,7 @@ use parallax_terrain::{
 };
 
 use super::matcher_args::MatcherArgs;
+use super::preprocess_args::PreprocessArgs;
 
 /// Arguments of `parallax terrain`.
 ///
@@ -107,12 +108,8 @@ pub struct Args {
     /// variance, slope, roughness, step, goodness).
     #[arg(long)]
     pub all_layers: bool,
-    /// Decimate the pair by 1, 2 or 4 before matching.
-    #[arg(long, default_value_t = 1)]
-    pub decimate: usize,
-    /// Rectification scaling (-1 OpenCV default, 0 valid pixels only, 1 all pixels).
-    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
-    pub alpha: f64,
+    #[command(flatten)]
+    pub preprocess: PreprocessArgs,
     #[command(flatten)]
     pub matcher: MatcherArgs,
     /// Output directory.
@@ -177,7 +174,7 @@ fn read_disparity(path: &Path) -> anyhow::Result<Image<f32>> {
 fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
     let calib = load_calibration(&args.calib).context("cannot load calibration")?;
     if let Some(disp_path) = &args.disparity {
-        if args.decimate != 1 {
+        if args.preprocess.decimate != 1 {
             bail!(
                 "--decimate is not supported with --disparity (give a disparity of the full image)"
             );
@@ -212,10 +209,10 @@ fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
         .right
         .as_ref()
         .context("--right is required unless --disparity is given")?;
-    let pair = load_pair(left, right, Some(&calib), args.decimate)?;
+    let pair = load_pair(left, right, Some(&calib), args.preprocess.decimate)?;
     let config = EngineConfig {
         matcher: args.matcher.params(),
-        alpha: args.alpha,
+        alpha: args.preprocess.alpha,
         cloud: true,
         ground: None,
         cloud_intensity: false,
