@@ -24,4 +24,4 @@ pub use params::{
     PREFILTER_SIZE_MAX, PREFILTER_SIZE_MIN, THREADS_MAX, WINDOW_MAX, WINDOW_MIN,
 };
 pub use post::{subpixel_offset_eighths, FIXED_INVALID, SUBPIXEL_SCALE};
-pub use speckle::{filter_speckles, filter_speckles_with, SpeckleScratch};
+pub use speckle::{filter_speckles, filter_speckles_seams, filter_speckles_with, SpeckleScratch};

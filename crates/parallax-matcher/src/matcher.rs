@@ -1,5 +1,6 @@
 //! [`BlockMatcher`]: owns the thread pool and every per-frame buffer, splits rows
-//! into bands (one per worker) and runs prefilter → kernel → post → speckle.
+//! into bands (one per worker) and runs prefilter → kernel → post → speckle; each band
+//! filters its own speckles, a short serial pass settles the regions across the seams.
 
 use std::ops::Range;
 
@@ -10,7 +11,7 @@ use crate::kernel::{self, BandScratch, Geometry, RowPair, Simd};
 use crate::params::{LrCheck, MatcherParams};
 use crate::post::{self, PostParams, FIXED_INVALID, SUBPIXEL_SCALE};
 use crate::prefilter;
-use crate::speckle::{filter_speckles_fixed, SpeckleScratch};
+use crate::speckle::{self, OpenEdges, SpeckleScratch};
 use crate::MatchError;
 
 /// A reusable matcher: the pool and all buffers are kept between frames, so after
@@ -26,6 +27,8 @@ pub struct BlockMatcher {
     right_pf: Vec<u8>,
     bands: Vec<BandScratch>,
     fixed: Vec<i16>,
+    /// One per band, and one for the seams.
+    band_speckle: Vec<SpeckleScratch>,
     speckle: SpeckleScratch,
 }
 
@@ -73,6 +76,7 @@ impl BlockMatcher {
             right_pf: Vec::new(),
             bands: Vec::new(),
             fixed: Vec::new(),
+            band_speckle: Vec::new(),
             speckle: SpeckleScratch::default(),
         })
     }
@@ -98,6 +102,11 @@ impl BlockMatcher {
             + 2 * self.fixed.capacity()
             + self.bands.iter().map(BandScratch::bytes).sum::<usize>()
             + self.speckle.bytes()
+            + self
+                .band_speckle
+                .iter()
+                .map(SpeckleScratch::bytes)
+                .sum::<usize>()
     }
 
     /// Full-frame disparity of the left image, in pixels; invalid = +inf.
@@ -120,21 +129,11 @@ impl BlockMatcher {
         out: &mut Image<f32>,
     ) -> Result<(), MatchError> {
         let h = left.height();
-        self.run_rows(left, right, 0..h)?;
+        self.run_rows(left, right, 0..h, true)?;
         if out.width() != left.width() || out.height() != h {
             *out = Image::new(left.width(), h, INVALID_DISPARITY);
         }
-        let (size, range) = (self.params.speckle_size, self.params.speckle_range_px);
-        filter_speckles_fixed(
-            &self.fixed[..left.width() * h],
-            left.width(),
-            h,
-            FIXED_INVALID,
-            size,
-            range,
-            &mut self.speckle,
-            out.data_mut(),
-        );
+        self.rows_to_float(left.width() * h, out.data_mut());
         Ok(())
     }
 
@@ -163,11 +162,50 @@ impl BlockMatcher {
         right: &GrayImage,
         rows: Range<usize>,
     ) -> Result<Image<f32>, MatchError> {
-        self.run_rows(left, right, rows.clone())?;
+        self.rows_image(left, right, rows, false)
+    }
+
+    /// [`BlockMatcher::compute_rows`] with the speckle filter applied to every region
+    /// that lies inside `rows`; regions reaching the first row (when `rows.start > 0`)
+    /// or the last row (when `rows.end < height`) are left as they are. Pasting the
+    /// bands of any split of the frame together and running
+    /// [`crate::filter_speckles_seams`] at the bands' first rows gives
+    /// [`BlockMatcher::compute`]'s map bit for bit (the distributed engine's split).
+    pub fn compute_rows_speckled(
+        &mut self,
+        left: &GrayImage,
+        right: &GrayImage,
+        rows: Range<usize>,
+    ) -> Result<Image<f32>, MatchError> {
+        self.rows_image(left, right, rows, true)
+    }
+
+    fn rows_image(
+        &mut self,
+        left: &GrayImage,
+        right: &GrayImage,
+        rows: Range<usize>,
+        speckle: bool,
+    ) -> Result<Image<f32>, MatchError> {
+        self.run_rows(left, right, rows.clone(), speckle)?;
         let w = left.width();
         let mut out = Image::new(w, rows.len(), INVALID_DISPARITY);
-        fixed_to_float(&self.fixed[..w * rows.len()], out.data_mut());
+        self.rows_to_float(w * rows.len(), out.data_mut());
         Ok(out)
+    }
+
+    /// The first `n` codes of `self.fixed` as pixels into `out`, on the pool.
+    fn rows_to_float(&self, n: usize, out: &mut [f32]) {
+        let fixed = &self.fixed[..n];
+        let chunk = n.div_ceil(self.workers).max(1);
+        match &self.pool {
+            Some(pool) => pool.install(|| {
+                out.par_chunks_mut(chunk)
+                    .zip(fixed.par_chunks(chunk))
+                    .for_each(|(o, f)| fixed_to_float(f, o))
+            }),
+            None => fixed_to_float(fixed, out),
+        }
     }
 
     fn check(
@@ -212,12 +250,14 @@ impl BlockMatcher {
         Ok(())
     }
 
-    /// Computes `rows` into `self.fixed[..rows.len() * width]`.
+    /// Computes `rows` into `self.fixed[..rows.len() * width]`; with `speckle`, also
+    /// the speckle filter of every region inside `rows` (see `compute_rows_speckled`).
     fn run_rows(
         &mut self,
         left: &GrayImage,
         right: &GrayImage,
         rows: Range<usize>,
+        speckle: bool,
     ) -> Result<(), MatchError> {
         self.check(left, right, &rows)?;
         let (w, h) = (left.width(), left.height());
@@ -231,6 +271,8 @@ impl BlockMatcher {
             self.right_pf = vec![0; stride * h];
             self.fixed = vec![FIXED_INVALID; w * h];
             self.bands.resize_with(self.workers, BandScratch::default);
+            self.band_speckle
+                .resize_with(self.workers, SpeckleScratch::default);
             for b in &mut self.bands {
                 b.prepare(&g);
             }
@@ -247,6 +289,8 @@ impl BlockMatcher {
         let pf_chunk = n_pf.div_ceil(self.workers);
         let (kind, size, cap) = (p.prefilter, p.prefilter_size, p.prefilter_cap);
         let post_params = PostParams::from_params(p);
+        let speckle_size = if speckle { p.speckle_size } else { 0 };
+        let speckle_thr = speckle::fixed_threshold(p.speckle_range_px);
         let simd = self.simd;
         let Self {
             pool,
@@ -254,6 +298,8 @@ impl BlockMatcher {
             right_pf,
             bands,
             fixed,
+            band_speckle,
+            speckle: seam_scratch,
             ..
         } = self;
 
@@ -290,7 +336,7 @@ impl BlockMatcher {
 
         let band_rows = rows.len().div_ceil(self.workers);
         let (lpf, rpf) = (&left_pf[..], &right_pf[..]);
-        let band_job = |(i, (out, band)): (usize, (&mut [i16], &mut BandScratch))| {
+        let band_job = |(i, (out, (band, sp))): BandJob<'_>| {
             let y0 = rows.start + i * band_rows;
             let y1 = (y0 + band_rows).min(rows.end);
             let frame = Frame {
@@ -303,24 +349,54 @@ impl BlockMatcher {
                 rpf,
             };
             run_band(&frame, y0..y1, band, out);
+            let open = OpenEdges {
+                top: y0 > 0,
+                bottom: y1 < h,
+            };
+            let (inv, thr) = (FIXED_INVALID, speckle_thr);
+            speckle::filter_band_fixed(out, w, y1 - y0, inv, speckle_size, thr, open, sp);
         };
         let out = &mut fixed[..rows.len() * w];
         match pool {
             Some(pool) => pool.install(|| {
                 out.par_chunks_mut(band_rows * w)
-                    .zip(bands.par_iter_mut())
+                    .zip(bands.par_iter_mut().zip(band_speckle.par_iter_mut()))
                     .enumerate()
                     .for_each(band_job)
             }),
             None => out
                 .chunks_mut(band_rows * w)
-                .zip(bands.iter_mut())
+                .zip(bands.iter_mut().zip(band_speckle.iter_mut()))
                 .enumerate()
                 .for_each(band_job),
+        }
+        if speckle_size > 0 && band_rows < rows.len() {
+            let seams = (band_rows..rows.len()).step_by(band_rows);
+            let open = OpenEdges {
+                top: rows.start > 0,
+                bottom: rows.end < h,
+            };
+            speckle::resolve_seams_fixed(
+                out,
+                w,
+                rows.len(),
+                seams,
+                open,
+                FIXED_INVALID,
+                speckle_size,
+                speckle_thr,
+                seam_scratch,
+            );
         }
         Ok(())
     }
 }
+
+/// One band work item: band index, its output rows, kernel and speckle scratch.
+type BandJob<'a> = (
+    usize,
+    (&'a mut [i16], (&'a mut BandScratch, &'a mut SpeckleScratch)),
+);
 
 /// One prefilter work item: chunk index, left and right row chunks, band scratch.
 type PrefilterJob<'a> = (usize, ((&'a mut [u8], &'a mut [u8]), &'a mut BandScratch));

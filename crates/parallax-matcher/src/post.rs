@@ -85,7 +85,8 @@ impl LrScratch {
 /// wins. A pixel fails when neither floor(d) nor ceil(d) of its sub-pixel disparity
 /// points at a right pixel whose winning claim lies within `lr_max_diff` of it.
 /// With the full check (SVS, [`LrCheck::Full`]) a pixel must first agree with the
-/// right image's own winner at x - d; rejected pixels do not claim.
+/// right image's own winner at x - d, unless that winner belongs to a left pixel that
+/// is not a confident match itself ([`rival_confident`]); rejected pixels do not claim.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn finish_row(
     simd: Simd,
@@ -116,10 +117,10 @@ pub(crate) fn finish_row(
             // Where the image edge truncates the search, a minimum whose right window
             // touches the edge (within `radius` of the largest searchable disparity)
             // may continue beyond it; the runner-up must be clearly worse and the
-            // right image's own winner must agree (the full left-right check).
+            // right image's own winner must be this very disparity.
             Some(t)
                 if i64::from(t) + g.radius as i64 >= t_max(g, x)
-                    || !right_agrees(g, p, row, x, t)
+                    || !right_confirms(g, p, row, x, t)
                     || !unique(row, x, BORDER_UNIQUENESS_FACTOR * p.uniqueness_ratio) =>
             {
                 FIXED_INVALID
@@ -140,7 +141,10 @@ pub(crate) fn finish_row(
             let xi = x + bits.trailing_zeros() as usize;
             bits &= bits - 1;
             let t = row.best[xi];
-            if !p.full_lr || right_agrees(g, p, row, xi, t) {
+            if !p.full_lr
+                || right_agrees(g, p, row, xi, t)
+                || !rival_confident(g, p, row, texture, xi, t)
+            {
                 out[xi] = accept(g, p, row, lr, xi, t);
             }
         }
@@ -325,13 +329,51 @@ fn right_agrees(g: &Geometry, p: &PostParams, row: &RowCosts, x: usize, t: u16) 
     }
 }
 
+/// Whether the full check's disagreement is evidence: the right winner at x - d points
+/// at another left pixel, and that pixel is a confident match (it passes the texture and
+/// uniqueness tests) whose own winner is the right winner's disparity. A right winner
+/// taken from an ambiguous or textureless left pixel says nothing about this one.
+fn rival_confident(
+    g: &Geometry,
+    p: &PostParams,
+    row: &RowCosts,
+    texture: &[u16],
+    x: usize,
+    t: u16,
+) -> bool {
+    let j = x as i64 - i64::from(g.min_disparity) - i64::from(t);
+    let Some(&tr) = usize::try_from(j).ok().and_then(|j| row.right.get(j)) else {
+        return true;
+    };
+    if tr == NONE {
+        return true;
+    }
+    let rival = j + i64::from(g.min_disparity) + i64::from(tr);
+    match usize::try_from(rival).ok().filter(|&r| r < g.width) {
+        Some(r) => pixel(p, row, texture, r)
+            .is_some_and(|t2| (i32::from(t2) - i32::from(tr)).abs() <= p.lr_max_diff),
+        None => true,
+    }
+}
+
+/// At the truncated left border: with the left-right check on, the right image's
+/// winner at x - d must exist and be t itself (there the left search cannot see
+/// every candidate, so only an exact confirmation counts).
+fn right_confirms(g: &Geometry, p: &PostParams, row: &RowCosts, x: usize, t: u16) -> bool {
+    if p.lr_max_diff < 0 {
+        return true;
+    }
+    let j = x as i64 - i64::from(g.min_disparity) - i64::from(t);
+    matches!(usize::try_from(j).ok().and_then(|j| row.right.get(j)), Some(&tr) if tr == t)
+}
+
 /// Largest disparity index searchable at column x (the right centre x - d >= 0).
 fn t_max(g: &Geometry, x: usize) -> i64 {
     (g.range as i64 - 1).min(x as i64 - i64::from(g.min_disparity))
 }
 
 /// Where the search is truncated, the uniqueness margin is this many times larger.
-const BORDER_UNIQUENESS_FACTOR: u32 = 2;
+const BORDER_UNIQUENESS_FACTOR: u32 = 3;
 
 /// The runner-up costs more than (1 + ratio/100) times the winner.
 fn unique(row: &RowCosts, x: usize, ratio: u32) -> bool {

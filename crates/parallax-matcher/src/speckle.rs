@@ -1,6 +1,13 @@
 //! Speckle filter (OpenCV `filterSpeckles` semantics): 4-connected regions whose
 //! neighbouring disparities differ by at most `max_diff` px, of at most `max_size`
-//! pixels, become invalid. Region-global, so it runs on whole (merged) frames.
+//! pixels, become invalid.
+//!
+//! Regions are global, yet the filter runs per band of rows: each band removes the
+//! small regions that do not reach an *open* edge (a row with another band beyond it),
+//! then [`filter_speckles_seams`] settles the regions that reach the rows beside each
+//! seam with size-bounded flood fills over the merged map. Connected components do not
+//! depend on the order they are found in, so the result equals [`filter_speckles`] on
+//! the whole frame bit for bit, for any split (threads, or hosts of the distributed engine).
 
 use parallax_image::{Image, INVALID_DISPARITY};
 
@@ -10,18 +17,34 @@ pub struct SpeckleScratch {
     visited: Vec<bool>,
     stack: Vec<u32>,
     region: Vec<u32>,
-    /// Fixed-point frame with a one-pixel invalid border (matcher path).
+    /// Fixed-point band with a one-pixel invalid border (matcher path).
     framed: Vec<i16>,
+    /// Seam pass: 0 unseen, 1 in the current fill, 2 part of a region that stays.
+    state: Vec<u8>,
 }
 
 impl SpeckleScratch {
     /// Heap bytes held.
     pub fn bytes(&self) -> usize {
         self.visited.capacity()
+            + self.state.capacity()
             + 4 * (self.stack.capacity() + self.region.capacity())
             + 2 * self.framed.capacity()
     }
 }
+
+/// Which edges of a band have another band beyond them: regions reaching an open edge
+/// may continue there, so the band alone cannot decide them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct OpenEdges {
+    pub top: bool,
+    pub bottom: bool,
+}
+
+/// Seam-pass states.
+const UNSEEN: u8 = 0;
+const FILLING: u8 = 1;
+const KEPT: u8 = 2;
 
 /// Removes small regions of similar disparity (they become [`INVALID_DISPARITY`]).
 /// Allocates its buffers; use [`filter_speckles_with`] to reuse them.
@@ -89,68 +112,242 @@ pub fn filter_speckles_with(
     }
 }
 
-/// The matcher's path: [`filter_speckles_with`] on the 1/8-px fixed-point frame
-/// `fixed` (`width` x `height`, invalid = `invalid`), written as pixels into `out`.
-/// Same result as converting first and filtering the f32 image: values are exact
-/// multiples of 1/8 px, so |a - b| <= max_diff (f32) is |a8 - b8| <= floor(8 max_diff).
-/// A one-pixel invalid border replaces the bounds tests and the index division.
+/// Finishes the speckle filter of a map merged from bands that were each filtered on
+/// their own ([`crate::BlockMatcher::compute_rows_speckled`]): `seams` are the first
+/// rows of the bands (seam `y` lies between rows `y - 1` and `y`; 0 and rows past the
+/// end are ignored). Every region reaching a row beside a seam becomes invalid when the
+/// whole region has at most `max_size` pixels. The result equals [`filter_speckles`]
+/// on the map the bands would have formed unfiltered, bit for bit; the cost is a
+/// bounded flood fill per seam pixel that starts a region not already settled.
+pub fn filter_speckles_seams(
+    disparity: &mut Image<f32>,
+    max_size: usize,
+    max_diff: f32,
+    seams: &[usize],
+    scratch: &mut SpeckleScratch,
+) {
+    let (w, h) = (disparity.width(), disparity.height());
+    let rule = Similarity {
+        valid: |v: f32| v.is_finite(),
+        similar: |a: f32, b: f32| (a - b).abs() <= max_diff,
+        invalid: INVALID_DISPARITY,
+    };
+    let seams = seams.iter().copied();
+    let map = disparity.data_mut();
+    resolve_seams(
+        map,
+        w,
+        h,
+        seams,
+        OpenEdges::default(),
+        max_size,
+        &rule,
+        scratch,
+    );
+}
+
+/// Largest |a - b| of 1/8-px codes that joins a region: values are exact multiples
+/// of 1/8 px, so |a - b| <= max_diff (px) is |a8 - b8| <= floor(8 max_diff).
+pub(crate) fn fixed_threshold(max_diff_px: f32) -> i32 {
+    let scale = f64::from(crate::post::SUBPIXEL_SCALE);
+    (f64::from(max_diff_px) * scale)
+        .floor()
+        .min(f64::from(1u32 << 20)) as i32
+}
+
+/// The matcher's band pass on 1/8-px codes (`width` x `rows`, invalid = `invalid`):
+/// every region of at most `max_size` pixels that does not reach an open edge becomes
+/// `invalid`. A one-pixel invalid border replaces the bounds tests and index division.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn filter_speckles_fixed(
-    fixed: &[i16],
+pub(crate) fn filter_band_fixed(
+    band: &mut [i16],
     width: usize,
-    height: usize,
+    rows: usize,
     invalid: i16,
     max_size: usize,
-    max_diff_px: f32,
+    thr: i32,
+    open: OpenEdges,
     scratch: &mut SpeckleScratch,
-    out: &mut [f32],
 ) {
-    let (w, h) = (width, height);
-    let fw = w + 2;
+    if max_size == 0 || width == 0 || rows == 0 {
+        return;
+    }
+    let (w, fw) = (width, width + 2);
     let framed = &mut scratch.framed;
     framed.clear();
-    framed.resize(fw * (h + 2), invalid);
-    for y in 0..h {
-        framed[(y + 1) * fw + 1..][..w].copy_from_slice(&fixed[y * w..(y + 1) * w]);
+    framed.resize(fw * (rows + 2), invalid);
+    for y in 0..rows {
+        framed[(y + 1) * fw + 1..][..w].copy_from_slice(&band[y * w..(y + 1) * w]);
     }
-    if max_size > 0 {
-        let scale = f64::from(crate::post::SUBPIXEL_SCALE);
-        let thr = (f64::from(max_diff_px) * scale)
-            .floor()
-            .min(f64::from(1u32 << 20)) as i32;
-        let bufs = (
-            &mut scratch.visited,
-            &mut scratch.stack,
-            &mut scratch.region,
-        );
-        label_framed(framed, fw, invalid, max_size, thr, bufs);
+    let bufs = (
+        &mut scratch.visited,
+        &mut scratch.stack,
+        &mut scratch.region,
+    );
+    label_framed(framed, fw, rows, invalid, max_size, thr, open, bufs);
+    for y in 0..rows {
+        band[y * w..(y + 1) * w].copy_from_slice(&framed[(y + 1) * fw + 1..][..w]);
     }
-    let inv_scale = 1.0 / crate::post::SUBPIXEL_SCALE as f32;
-    for y in 0..h {
-        let src = &framed[(y + 1) * fw + 1..][..w];
-        for (o, &v) in out[y * w..(y + 1) * w].iter_mut().zip(src) {
-            *o = if v == invalid {
-                INVALID_DISPARITY
-            } else {
-                f32::from(v) * inv_scale
+}
+
+/// [`filter_speckles_seams`] on 1/8-px codes of `width` x `rows`, whose own top and
+/// bottom edges may be open (the rows are one host's band of a distributed frame).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn resolve_seams_fixed(
+    codes: &mut [i16],
+    width: usize,
+    rows: usize,
+    seams: impl Iterator<Item = usize>,
+    open: OpenEdges,
+    invalid: i16,
+    max_size: usize,
+    thr: i32,
+    scratch: &mut SpeckleScratch,
+) {
+    let rule = Similarity {
+        valid: |v: i16| v != invalid,
+        similar: |a: i16, b: i16| (i32::from(a) - i32::from(b)).abs() <= thr,
+        invalid,
+    };
+    resolve_seams(codes, width, rows, seams, open, max_size, &rule, scratch);
+}
+
+/// When two neighbouring values join a region, and the value that removes a pixel.
+struct Similarity<T, V, S> {
+    valid: V,
+    similar: S,
+    invalid: T,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn resolve_seams<T: Copy, V: Fn(T) -> bool, S: Fn(T, T) -> bool>(
+    data: &mut [T],
+    w: usize,
+    h: usize,
+    seams: impl Iterator<Item = usize>,
+    open: OpenEdges,
+    max_size: usize,
+    rule: &Similarity<T, V, S>,
+    scratch: &mut SpeckleScratch,
+) {
+    let mut seams = seams.filter(|&y| y > 0 && y < h).peekable();
+    if max_size == 0 || w == 0 || seams.peek().is_none() {
+        return;
+    }
+    let SpeckleScratch {
+        state,
+        stack,
+        region,
+        ..
+    } = scratch;
+    state.clear();
+    state.resize(w * h, UNSEEN);
+    for seam in seams {
+        for start in (seam - 1) * w..(seam + 1) * w {
+            if state[start] != UNSEEN || !(rule.valid)(data[start]) {
+                continue;
+            }
+            let fill = BoundedFill {
+                w,
+                h,
+                open,
+                max_size,
             };
+            if fill.stays(data, start, rule, state, stack, region) {
+                for &p in region.iter() {
+                    state[p as usize] = KEPT;
+                }
+            } else {
+                for &p in region.iter() {
+                    data[p as usize] = rule.invalid;
+                }
+            }
         }
+    }
+}
+
+/// A flood fill that stops as soon as its region is known to stay.
+struct BoundedFill {
+    w: usize,
+    h: usize,
+    open: OpenEdges,
+    max_size: usize,
+}
+
+impl BoundedFill {
+    /// Whether the region of `start` stays: it has more than `max_size` pixels, joins a
+    /// region already kept, or reaches an open edge. `region` holds every pixel reached.
+    fn stays<T: Copy, V: Fn(T) -> bool, S: Fn(T, T) -> bool>(
+        &self,
+        data: &[T],
+        start: usize,
+        rule: &Similarity<T, V, S>,
+        state: &mut [u8],
+        stack: &mut Vec<u32>,
+        region: &mut Vec<u32>,
+    ) -> bool {
+        let (w, last_row) = (self.w, (self.h - 1) * self.w);
+        stack.clear();
+        region.clear();
+        state[start] = FILLING;
+        stack.push(start as u32);
+        region.push(start as u32);
+        while let Some(p) = stack.pop() {
+            let p = p as usize;
+            if (self.open.top && p < w) || (self.open.bottom && p >= last_row) {
+                return true;
+            }
+            let v = data[p];
+            let x = p % w;
+            let neighbours = [
+                (x > 0).then(|| p - 1),
+                (x + 1 < w).then(|| p + 1),
+                (p >= w).then(|| p - w),
+                (p < last_row).then(|| p + w),
+            ];
+            for q in neighbours.into_iter().flatten() {
+                let d = data[q];
+                if !(rule.valid)(d) || !(rule.similar)(d, v) {
+                    continue;
+                }
+                match state[q] {
+                    UNSEEN => {
+                        state[q] = FILLING;
+                        stack.push(q as u32);
+                        region.push(q as u32);
+                        if region.len() > self.max_size {
+                            return true;
+                        }
+                    }
+                    KEPT => return true,
+                    _ => {}
+                }
+            }
+        }
+        false
     }
 }
 
 /// Visited flags, flood-fill stack and region list.
 type FillBuffers<'a> = (&'a mut Vec<bool>, &'a mut Vec<u32>, &'a mut Vec<u32>);
 
-/// Flood fill of every region of the framed buffer; small ones become `invalid`.
+/// Flood fill of every region of the framed band (`rows` image rows); small ones that
+/// do not reach an open edge become `invalid`.
+#[allow(clippy::too_many_arguments)]
 fn label_framed(
     framed: &mut [i16],
     fw: usize,
+    rows: usize,
     invalid: i16,
     max_size: usize,
     thr: i32,
+    open: OpenEdges,
     (visited, stack, region): FillBuffers<'_>,
 ) {
     let n = framed.len();
+    // the band's first and last image rows are framed rows 1 and `rows`
+    let top_end = if open.top { 2 * fw } else { 0 };
+    let bottom_start = if open.bottom { rows * fw } else { n };
     // invalid pixels (the border included) never join a region: mark them visited
     visited.clear();
     visited.extend(framed.iter().map(|&v| v == invalid));
@@ -163,12 +360,14 @@ fn label_framed(
         visited[start] = true;
         stack.push(start as u32);
         let mut count = 0usize;
+        let mut reaches_open = false;
         while let Some(p) = stack.pop() {
             count += 1;
             if count <= max_size {
                 region.push(p);
             }
             let p = p as usize;
+            reaches_open |= p < top_end || p >= bottom_start;
             let v = i32::from(framed[p]);
             for q in [p - 1, p + 1, p - fw, p + fw] {
                 if !visited[q] && (i32::from(framed[q]) - v).abs() <= thr {
@@ -177,7 +376,7 @@ fn label_framed(
                 }
             }
         }
-        if count <= max_size {
+        if count <= max_size && !reaches_open {
             for &p in region.iter() {
                 framed[p as usize] = invalid;
             }
@@ -189,50 +388,118 @@ fn label_framed(
 mod tests {
     use super::*;
 
-    /// The fixed-point path equals converting to pixels and filtering the f32 image.
+    /// Random 1/8-px codes: `spread` small gives large regions, every fifth pixel invalid.
+    fn random_codes(w: usize, h: usize, spread: u64, seed: u64) -> Vec<i16> {
+        let mut s = seed | 1;
+        (0..w * h)
+            .map(|_| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                if s.is_multiple_of(5) {
+                    i16::MIN
+                } else {
+                    (s / 5 % spread) as i16 - 8
+                }
+            })
+            .collect()
+    }
+
+    fn to_float(codes: &[i16], w: usize, h: usize) -> Image<f32> {
+        Image::from_fn(w, h, |x, y| match codes[y * w + x] {
+            i16::MIN => INVALID_DISPARITY,
+            v => f32::from(v) / 8.0,
+        })
+    }
+
+    fn same(a: &Image<f32>, b: &Image<f32>) -> bool {
+        a.data()
+            .iter()
+            .zip(b.data())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    const CASES: usize = 60;
+    fn case_params(case: usize) -> (u64, usize, f32) {
+        (
+            [3u64, 12, 40, 200][case % 4],
+            [0usize, 1, 4, 30, 200][case % 5],
+            [0.0f32, 0.125, 0.3, 1.0, 2.0][case % 5 * 7 % 5],
+        )
+    }
+
+    /// The fixed-point band pass of a whole frame equals the f32 filter.
     #[test]
     fn fixed_path_equals_float_filter() {
         let (w, h) = (37usize, 23usize);
-        let mut s = 0x1234_5678_9abc_def1u64;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
-        for case in 0..40 {
-            let spread = [3u64, 12, 40, 200][case % 4];
-            let fixed: Vec<i16> = (0..w * h)
-                .map(|_| {
-                    let r = next();
-                    if r % 5 == 0 {
-                        i16::MIN
-                    } else {
-                        (r / 5 % spread) as i16 - 8
-                    }
-                })
-                .collect();
-            let (size, diff) = (
-                [0usize, 1, 4, 30][case % 4],
-                [0.0f32, 0.125, 0.3, 1.0, 2.0][case % 5],
-            );
-            let mut float = Image::from_fn(w, h, |x, y| {
-                let v = fixed[y * w + x];
-                if v == i16::MIN {
-                    INVALID_DISPARITY
-                } else {
-                    f32::from(v) / 8.0
-                }
-            });
+        for case in 0..CASES {
+            let (spread, size, diff) = case_params(case);
+            let mut codes = random_codes(w, h, spread, 0x1234_5678 + case as u64);
+            let mut float = to_float(&codes, w, h);
             filter_speckles(&mut float, size, diff);
-            let mut out = vec![0.0f32; w * h];
             let mut scratch = SpeckleScratch::default();
-            filter_speckles_fixed(&fixed, w, h, i16::MIN, size, diff, &mut scratch, &mut out);
-            let same = out
-                .iter()
-                .zip(float.data())
-                .all(|(a, b)| a == b || (!a.is_finite() && !b.is_finite()));
-            assert!(same, "case {case}: size {size} diff {diff}");
+            let thr = fixed_threshold(diff);
+            let closed = OpenEdges::default();
+            filter_band_fixed(&mut codes, w, h, i16::MIN, size, thr, closed, &mut scratch);
+            assert!(same(&to_float(&codes, w, h), &float), "case {case}");
+        }
+    }
+
+    /// Bands filtered on their own with open edges, then the seams settled, equal the
+    /// whole-frame filter, for the fixed-point and the f32 seam pass, and with bands
+    /// nested in bands (a host's rows split across its threads).
+    #[test]
+    fn bands_and_seams_equal_the_whole_frame() {
+        let (w, h) = (29usize, 31usize);
+        for case in 0..CASES {
+            let (spread, size, diff) = case_params(case);
+            let codes = random_codes(w, h, spread, 0x9abc_def1 + 7 * case as u64);
+            let mut truth = to_float(&codes, w, h);
+            filter_speckles(&mut truth, size, diff);
+            let thr = fixed_threshold(diff);
+            let mut scratch = SpeckleScratch::default();
+            // hosts split the frame at `outer`, each host's rows split again at `inner`
+            let outer = [0, 1 + case % 9, 12 + case % 5, h - 1 - case % 3, h];
+            let mut banded = codes.clone();
+            for host in outer.windows(2) {
+                let (a, b) = (host[0], host[1]);
+                let inner = [a, (a + b) / 2, ((a + b) / 2 + 1).min(b), b];
+                for t in inner.windows(2) {
+                    let (y0, y1) = (t[0], t[1]);
+                    let open = OpenEdges {
+                        top: y0 > 0,
+                        bottom: y1 < h,
+                    };
+                    let rows = &mut banded[y0 * w..y1 * w];
+                    filter_band_fixed(rows, w, y1 - y0, i16::MIN, size, thr, open, &mut scratch);
+                }
+                let open = OpenEdges {
+                    top: a > 0,
+                    bottom: b < h,
+                };
+                let seams = inner.iter().map(|&y| y - a);
+                let rows = &mut banded[a * w..b * w];
+                let n = b - a;
+                resolve_seams_fixed(rows, w, n, seams, open, i16::MIN, size, thr, &mut scratch);
+            }
+            let mut fixed = banded.clone();
+            let closed = OpenEdges::default();
+            let seams = outer.iter().copied();
+            resolve_seams_fixed(
+                &mut fixed,
+                w,
+                h,
+                seams,
+                closed,
+                i16::MIN,
+                size,
+                thr,
+                &mut scratch,
+            );
+            assert!(same(&to_float(&fixed, w, h), &truth), "fixed, case {case}");
+            let mut float = to_float(&banded, w, h);
+            filter_speckles_seams(&mut float, size, diff, &outer, &mut scratch);
+            assert!(same(&float, &truth), "f32, case {case}");
         }
     }
 
@@ -252,6 +519,28 @@ mod tests {
         let mut e = Image::from_fn(20, 10, |x, y| if y == 0 && x < 5 { 40.0 } else { 10.0 });
         filter_speckles(&mut e, 4, 1.0);
         assert_eq!(e.get(2, 0), 40.0);
+    }
+
+    /// A 3-pixel island cut by a seam is removed by the seam pass, not by either band.
+    #[test]
+    fn island_across_a_seam_is_removed_by_the_seam_pass() {
+        let mut d = Image::from_fn(8, 6, |x, y| {
+            if x == 4 && (2..5).contains(&y) {
+                30.0
+            } else {
+                5.0
+            }
+        });
+        let before = d.clone();
+        let mut scratch = SpeckleScratch::default();
+        filter_speckles_seams(&mut d, 3, 1.0, &[3], &mut scratch);
+        assert!(!d.get(4, 3).is_finite() && !d.get(4, 2).is_finite());
+        assert!(!d.get(4, 4).is_finite());
+        assert_eq!(d.get(0, 0), before.get(0, 0));
+        // with max_size 2 it stays
+        let mut e = before;
+        filter_speckles_seams(&mut e, 2, 1.0, &[3], &mut scratch);
+        assert_eq!(e.get(4, 3), 30.0);
     }
 
     #[test]

@@ -2,8 +2,8 @@
 
 use parallax_image::{load_gray, testdata::shared_data_or_skip, GrayImage, Image};
 use parallax_matcher::{
-    filter_speckles, BlockMatcher, LrCheck, MatchError, MatcherParams, Prefilter, Simd,
-    FIXED_INVALID,
+    filter_speckles, filter_speckles_seams, BlockMatcher, LrCheck, MatchError, MatcherParams,
+    Prefilter, Simd, SpeckleScratch, FIXED_INVALID,
 };
 use proptest::prelude::*;
 
@@ -288,4 +288,82 @@ fn real_pair_is_accurate_where_ground_truth_exists() {
     // measured (full LR check, default): density ~80 %, bad-2 est ~2.7 % (StereoBM: 73 %, 3.1 %)
     assert!(est * 100 > n * 75, "density {est} of {n}");
     assert!(bad * 100 < est * 5, "bad {bad} of {est}");
+}
+
+/// Left-shifted right view whose rectangle `x0..x1` x `y0..y1` is unrelated noise:
+/// matching there gives scattered disparities, so the speckle filter has work.
+fn half_garbage(left: &GrayImage, d: usize, seed: u64, rect: [usize; 4]) -> GrayImage {
+    let junk = noise(left.width(), left.height(), seed ^ 0x5555);
+    let [x0, x1, y0, y1] = rect;
+    Image::from_fn(left.width(), left.height(), |x, y| {
+        if (x0..x1).contains(&x) && (y0..y1).contains(&y) {
+            junk.get(x, y)
+        } else {
+            left.get((x + d).min(left.width() - 1), y)
+        }
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// The speckle filter runs per band (threads) and per host band (distributed split)
+    /// and still equals the whole-frame filter bit for bit.
+    #[test]
+    fn banded_speckle_filter_equals_whole_frame(
+        w in 40usize..90, h in 12usize..60, seed in any::<u64>(), threads in 1usize..5,
+        hosts in 1usize..4, size in prop::sample::select(vec![4usize, 30, 100, 400]),
+    ) {
+        let left = noise(w, h, seed);
+        let right = half_garbage(&left, 5, seed, [w / 4, w * 3 / 4, h / 5, h * 4 / 5]);
+        let p = MatcherParams {
+            threads,
+            speckle_size: size,
+            speckle_range_px: 1.0,
+            uniqueness_ratio: 0,
+            texture_threshold: 0,
+            ..params(7, 16)
+        };
+        let mut one = BlockMatcher::new(MatcherParams { threads: 1, ..p.clone() }).unwrap();
+        let mut truth = one.compute_rows(&left, &right, 0..h).unwrap();
+        let unfiltered = truth.clone();
+        filter_speckles(&mut truth, size, 1.0);
+        let mut m = BlockMatcher::new(p).unwrap();
+        let full = m.compute(&left, &right).unwrap();
+        prop_assert_eq!(&full, &truth);
+        // distributed split: bands pasted together, then the seams settled
+        let starts: Vec<usize> = (0..hosts).map(|i| i * h / hosts).collect();
+        let mut merged = unfiltered.clone();
+        for (i, &y0) in starts.iter().enumerate() {
+            let y1 = starts.get(i + 1).copied().unwrap_or(h);
+            let band = m.compute_rows_speckled(&left, &right, y0..y1).unwrap();
+            merged.data_mut()[y0 * w..y1 * w].copy_from_slice(band.data());
+        }
+        let mut scratch = SpeckleScratch::default();
+        filter_speckles_seams(&mut merged, size, 1.0, &starts, &mut scratch);
+        prop_assert_eq!(&merged, &truth);
+    }
+}
+
+/// The property above is not vacuous: on that scene the filter removes pixels.
+#[test]
+fn garbage_rectangle_gives_speckles() {
+    let left = noise(80, 48, 3);
+    let right = half_garbage(&left, 5, 3, [20, 60, 10, 38]);
+    let p = MatcherParams {
+        uniqueness_ratio: 0,
+        texture_threshold: 0,
+        speckle_size: 100,
+        ..params(7, 16)
+    };
+    let mut m = BlockMatcher::new(p).unwrap();
+    let raw = m.compute_rows(&left, &right, 0..48).unwrap();
+    let filtered = m.compute(&left, &right).unwrap();
+    let removed = raw
+        .data()
+        .iter()
+        .zip(filtered.data())
+        .filter(|(a, b)| a.is_finite() && !b.is_finite())
+        .count();
+    assert!(removed > 50, "{removed}");
 }

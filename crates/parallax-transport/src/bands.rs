@@ -1,14 +1,14 @@
 //! Splitting a frame into row bands, finishing a merged map, and the built-in test pair.
 //!
-//! The matcher guarantees that `BlockMatcher::compute_rows` over any rows is bit-identical to
-//! the same rows of a full-frame run except for the speckle filter, which is region-global:
-//! host 1 merges the bands and then runs [`finish_merged`], which applies exactly the
-//! post-processing that `BlockMatcher::compute` applies after its rows.
+//! The matcher guarantees that `BlockMatcher::compute_rows_speckled` over any rows is
+//! bit-identical to the same rows of a full-frame run except for the speckle regions that
+//! reach the band's edges: host 1 merges the bands and then runs [`finish_merged`], which
+//! settles those regions across the seams, so the merged map equals `BlockMatcher::compute`'s.
 
 use std::ops::Range;
 
 use parallax_image::{GrayImage, Image};
-use parallax_matcher::MatcherParams;
+use parallax_matcher::{MatcherParams, SpeckleScratch};
 
 /// `n` contiguous bands covering `0..height`, as equal as possible (the first ones one row
 /// longer when `height` is not a multiple of `n`). `n` = 0 is treated as 1.
@@ -27,10 +27,18 @@ pub fn split_rows(height: usize, n: usize) -> Vec<Range<usize>> {
         .collect()
 }
 
-/// The post-processing `BlockMatcher::compute` applies after computing all rows (the
-/// region-global speckle filter), applied to a merged map.
-pub fn finish_merged(params: &MatcherParams, merged: &mut Image<f32>) {
-    parallax_matcher::filter_speckles(merged, params.speckle_size, params.speckle_range_px);
+/// Finishes a map merged from bands computed with `BlockMatcher::compute_rows_speckled`:
+/// the speckle regions that reach a seam (`band_starts`: the first row of each band) are
+/// settled over the whole map. Serial, but it only floods regions from the seam rows, each
+/// fill bounded by the speckle size.
+pub fn finish_merged(
+    params: &MatcherParams,
+    merged: &mut Image<f32>,
+    band_starts: &[usize],
+    scratch: &mut SpeckleScratch,
+) {
+    let (size, range) = (params.speckle_size, params.speckle_range_px);
+    parallax_matcher::filter_speckles_seams(merged, size, range, band_starts, scratch);
 }
 
 /// Largest disparity of the built-in pair, px.

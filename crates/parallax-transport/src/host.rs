@@ -7,7 +7,7 @@ use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
-use parallax_matcher::{BlockMatcher, MatcherParams};
+use parallax_matcher::{BlockMatcher, MatcherParams, SpeckleScratch};
 use zenoh::bytes::ZBytes;
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
@@ -83,6 +83,8 @@ pub struct Host {
     rx: Receiver<Event>,
     pair_publisher: zenoh::pubsub::Publisher<'static>,
     matcher: BlockMatcher,
+    /// Buffers of the seam pass of the speckle filter over the merged map.
+    speckle: SpeckleScratch,
     live: BTreeSet<u64>,
     /// Workers that missed a deadline and have not been heard from since.
     suspects: BTreeSet<u64>,
@@ -140,6 +142,7 @@ impl Host {
             rx,
             pair_publisher,
             matcher,
+            speckle: SpeckleScratch::default(),
             live: BTreeSet::new(),
             suspects: BTreeSet::new(),
             drops: DropCounts::default(),
@@ -356,7 +359,9 @@ impl Host {
 
         let publish_ms = ms_since(t_publish);
         let t_own = Instant::now();
-        let own = self.matcher.compute_rows(left, right, own_rows.clone())?;
+        let own = self
+            .matcher
+            .compute_rows_speckled(left, right, own_rows.clone())?;
         let own_ms = t_own.elapsed().as_secs_f64() * 1e3;
         let mut reports = vec![BandReport {
             worker_id: None,
@@ -412,7 +417,9 @@ impl Host {
                 None => {
                     self.suspects.insert(worker);
                     let t = Instant::now();
-                    let band = self.matcher.compute_rows(left, right, rows.clone())?;
+                    let band = self
+                        .matcher
+                        .compute_rows_speckled(left, right, rows.clone())?;
                     let compute_ms = t.elapsed().as_secs_f64() * 1e3;
                     paste_rows(&mut merged, rows.start, &band);
                     recovered += 1;
@@ -426,7 +433,13 @@ impl Host {
                 }
             }
         }
-        finish_merged(&self.options.params, &mut merged);
+        let starts: Vec<usize> = bands.iter().map(|b| b.start).collect();
+        finish_merged(
+            &self.options.params,
+            &mut merged,
+            &starts,
+            &mut self.speckle,
+        );
         Ok(FrameOutcome {
             frame_id,
             disparity: merged,

@@ -209,7 +209,7 @@ impl Worker {
         params.threads = self.options.threads;
         let started = Instant::now();
         let band = match self.matcher_for(pair.params_json, params) {
-            Ok(m) => m.compute_rows(&left, &right, rows.clone()),
+            Ok(m) => m.compute_rows_speckled(&left, &right, rows.clone()),
             Err(e) => Err(e),
         };
         let band = match band {

@@ -224,7 +224,7 @@ struct Report {
     median_t_predicted_cpu_limited_ms: f64,
     single_host_t_stereo_ms: f64,
     single_host_t_stereo_min_ms: f64,
-    /// The speckle filter over the whole map: host 1 runs it after merging (not divided by N).
+    /// The seam pass of the speckle filter: host 1 runs it alone after merging.
     t_serial_ms: f64,
     /// One-way latency of the pair message (host 1 sends one copy per worker).
     t_pair_one_way_ms: f64,
@@ -306,7 +306,8 @@ fn ms(d: Duration) -> f64 {
 struct SingleHost {
     t_stereo_ms: f64,
     t_stereo_min_ms: f64,
-    /// The region-global speckle filter alone.
+    /// The seam pass of the speckle filter over a map merged from `hosts` bands: the part
+    /// of the stereo that host 1 runs alone after merging.
     t_serial_ms: f64,
     t_serial_min_ms: f64,
     reference: Image<f32>,
@@ -316,20 +317,34 @@ fn single_host(
     params: &MatcherParams,
     left: &GrayImage,
     right: &GrayImage,
+    hosts: usize,
     runs: usize,
 ) -> anyhow::Result<SingleHost> {
     let mut m = BlockMatcher::new(params.clone())?;
     let mut times = Vec::new();
     let mut serial = Vec::new();
     let mut reference = m.compute(left, right)?; // warm-up, also the reference
-    let rows = m.compute_rows(left, right, 0..left.height())?;
+                                                 // the map as host 1 merges it from `hosts` bands, before the seam pass
+    let bands = parallax_transport::split_rows(left.height(), hosts);
+    let starts: Vec<usize> = bands.iter().map(|b| b.start).collect();
+    let mut merged = Image::new(
+        left.width(),
+        left.height(),
+        parallax_image::INVALID_DISPARITY,
+    );
+    for rows in bands {
+        let band = m.compute_rows_speckled(left, right, rows.clone())?;
+        let w = left.width();
+        merged.data_mut()[rows.start * w..rows.end * w].copy_from_slice(band.data());
+    }
+    let mut scratch = parallax_matcher::SpeckleScratch::default();
     for _ in 0..runs.max(1) {
         let t = Instant::now();
         reference = m.compute(left, right)?;
         times.push(ms(t.elapsed()));
-        let mut unfiltered = rows.clone();
+        let mut unsettled = merged.clone();
         let t = Instant::now();
-        parallax_transport::finish_merged(params, &mut unfiltered);
+        parallax_transport::finish_merged(params, &mut unsettled, &starts, &mut scratch);
         serial.push(ms(t.elapsed()));
     }
     Ok(SingleHost {
@@ -430,7 +445,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         t_serial_ms,
         t_serial_min_ms,
         reference,
-    } = single_host(&params, &left, &right, args.baseline_runs)?;
+    } = single_host(&params, &left, &right, args.workers, args.baseline_runs)?;
     let deadline = args
         .deadline_ms
         .map(Duration::from_millis)
@@ -495,7 +510,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     });
     // Eq. 4; eq. 4 with at most `cores` hosts computing at once; and the model extended with
     // the terms eq. 4 leaves out, each measured on its own: host 1 sends the pair to each
-    // worker in turn, and the speckle filter runs once over the merged map.
+    // worker in turn, and the speckle filter's seam pass runs on host 1 after merging.
     // `best` uses the minima of every measurement (the paper's "100-best" method), else medians.
     let predict_with = |hosts: usize, best: bool| -> (f64, f64, f64) {
         let (t_stereo, t_serial, t_pair) = if best {
@@ -610,7 +625,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         report.min_t_response_ms, report.best_t_predicted_ms, report.best_t_predicted_cpu_limited_ms, report.best_t_model_ms
     );
     outln!(
-        "  speckle filter (serial) {:.3} ms; pair message {} B, one-way {:.3} ms",
+        "  speckle seam pass (serial) {:.3} ms; pair message {} B, one-way {:.3} ms",
         t_serial_ms,
         pair_bytes,
         t_pair_ms
