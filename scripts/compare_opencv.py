@@ -4,11 +4,12 @@
 Both get the same grey images (converted once with OpenCV), window, disparity range,
 prefilter, texture / uniqueness / left-right / speckle settings. Both maps are scored
 with shared/tools/eval_disparity.py (bad-2.0 all and est). Both are timed in the same
-run: median of --runs calls of the disparity stage (Parallax: `compute_into`, timed
+run: median of --repeats alternating blocks, each the median of --runs calls of the disparity
+stage (Parallax: `compute_into`, timed
 inside the example binary; OpenCV: `StereoBM.compute`), with 1 and 2 threads
 (cv2.setNumThreads). Prints markdown tables.
 
-  scripts/compare_opencv.py [--bin target/release/examples/match_pair] [--runs 11]
+  scripts/compare_opencv.py [--bin target/release/examples/match_pair] [--runs 11] [--repeats 3]
         [--window 9] [--uniqueness 15] [--texture 10] [--speckle-size 100]
         [--speckle-range 2] [--lr-max-diff 1] [--lr-check full|claims] [--prefilter xsobel] [--cap 31]
         [--only SUBSTRING] [--no-time] [--subpixel-study] [--json OUT.json]
@@ -163,6 +164,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "examples", "match_pair"))
     ap.add_argument("--runs", type=int, default=11)
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="alternating blocks of --runs calls per matcher; the median of the block medians is reported")
     ap.add_argument("--window", type=int, default=9)
     ap.add_argument("--prefilter", default="xsobel", choices=sorted(PREFILTER_CV))
     ap.add_argument("--prefilter-size", type=int, default=9)
@@ -203,9 +206,15 @@ def main():
             row = dict(name=name, width=gl.shape[1], height=gl.shape[0], ndisp=nd,
                        px=evaluate(par, gt, scale), cv=evaluate(ocv, gt, scale))
             if not a.no_time:
+                # --repeats blocks of --runs calls, the two matchers alternating block by
+                # block: a burst of load on the shared machine hits one block, not one side
                 for t in (1, 2):
-                    row[f"px_ms_{t}"] = parallax_cmd(a, pl, pr, par, nd, t, a.runs)["median_ms"]
-                    row[f"cv_ms_{t}"] = time_opencv(bm, gl, gr, t, a.runs)
+                    px, cv = [], []
+                    for _ in range(max(a.repeats, 1)):
+                        px.append(parallax_cmd(a, pl, pr, par, nd, t, a.runs)["median_ms"])
+                        cv.append(time_opencv(bm, gl, gr, t, a.runs))
+                    row[f"px_ms_{t}"] = statistics.median(px)
+                    row[f"cv_ms_{t}"] = statistics.median(cv)
             results.append(row)
             print(f"{name}: px {row['px']['bad2_all']:.2f}/{row['px']['bad2_est']:.2f} "
                   f"cv {row['cv']['bad2_all']:.2f}/{row['cv']['bad2_est']:.2f}", file=sys.stderr)

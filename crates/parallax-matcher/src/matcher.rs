@@ -180,6 +180,22 @@ impl BlockMatcher {
         self.rows_image(left, right, rows, true)
     }
 
+    /// [`BlockMatcher::compute_rows_speckled`] in SVS fixed point (i16, 1/8 px, invalid =
+    /// [`FIXED_INVALID`]): the matcher's own codes, no conversion (what a worker sends).
+    pub fn compute_rows_speckled_fixed(
+        &mut self,
+        left: &GrayImage,
+        right: &GrayImage,
+        rows: Range<usize>,
+    ) -> Result<Image<i16>, MatchError> {
+        self.run_rows(left, right, rows.clone(), true)?;
+        let w = left.width();
+        let mut out = Image::new(w, rows.len(), FIXED_INVALID);
+        out.data_mut()
+            .copy_from_slice(&self.fixed[..w * rows.len()]);
+        Ok(out)
+    }
+
     fn rows_image(
         &mut self,
         left: &GrayImage,

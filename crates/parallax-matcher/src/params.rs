@@ -1,5 +1,7 @@
 //! Matcher parameters (ROS `stereo_image_proc` names) and their validation.
 
+use std::ops::Range;
+
 use serde::{Deserialize, Serialize};
 
 use crate::MatchError;
@@ -178,5 +180,30 @@ impl MatcherParams {
     /// Window radius (half side, rounded down).
     pub fn radius(&self) -> usize {
         self.correlation_window_size / 2
+    }
+
+    /// Rows of the prefilter's support above and below its centre row.
+    pub fn prefilter_radius(&self) -> usize {
+        match self.prefilter {
+            Prefilter::Xsobel => 1,
+            Prefilter::Normalized => self.prefilter_size / 2,
+            // 5x5 Gaussian of rows y - 1 ..= y + 1 (the Laplacian's neighbours)
+            Prefilter::Log => 3,
+        }
+    }
+
+    /// The image rows that computing disparity rows `rows` of an image `height` rows tall
+    /// reads: the window's and the prefilter's margins (and at least a window's height,
+    /// so the rows alone pass the size checks). Matching the crop of these rows, with
+    /// `rows` shifted by its start, gives the same disparities bit for bit: this is what
+    /// a distributed host sends each worker instead of the whole pair.
+    pub fn input_rows(&self, rows: Range<usize>, height: usize) -> Range<usize> {
+        let margin = self.radius() + 1 + self.prefilter_radius();
+        let end = (rows.end + margin).min(height);
+        let start = rows.start.saturating_sub(margin).min(end);
+        let short = self.correlation_window_size.saturating_sub(end - start);
+        let end = (end + short).min(height);
+        let start = start.saturating_sub(self.correlation_window_size.saturating_sub(end - start));
+        start..end
     }
 }

@@ -367,3 +367,46 @@ fn garbage_rectangle_gives_speckles() {
         .count();
     assert!(removed > 50, "{removed}");
 }
+
+/// The rows `r` of `img` as an image of their own.
+fn crop_rows(img: &GrayImage, r: std::ops::Range<usize>) -> GrayImage {
+    Image::from_fn(img.width(), r.len(), |x, y| img.get(x, y + r.start))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Matching only `input_rows` of the pair (a distributed worker's crop) gives the rows'
+    /// disparities bit for bit, with every prefilter and window, speckled or not.
+    #[test]
+    fn input_rows_crop_gives_the_same_rows(
+        seed in any::<u64>(), h in 13usize..50, y0 in 0usize..50, len in 1usize..20,
+        window in prop::sample::select(vec![5usize, 9, 13]),
+        prefilter in prop::sample::select(vec![Prefilter::Xsobel, Prefilter::Normalized, Prefilter::Log]),
+        prefilter_size in prop::sample::select(vec![5usize, 9, 21]),
+    ) {
+        let w = 64;
+        let y0 = y0 % h;
+        let rows = y0..(y0 + len).min(h);
+        let left = noise(w, h, seed);
+        let right = half_garbage(&left, 5, seed, [10, 40, h / 4, h * 3 / 4]);
+        let p = MatcherParams {
+            prefilter,
+            prefilter_size,
+            uniqueness_ratio: 5,
+            ..params(window, 16)
+        };
+        let mut m = BlockMatcher::new(p.clone()).unwrap();
+        let crop = p.input_rows(rows.clone(), h);
+        prop_assert!(crop.start <= rows.start && rows.end <= crop.end && crop.end <= h);
+        prop_assert!(crop.len() >= window.min(h));
+        let (lc, rc) = (crop_rows(&left, crop.clone()), crop_rows(&right, crop.clone()));
+        let local = rows.start - crop.start..rows.end - crop.start;
+        let full = m.compute_rows_speckled(&left, &right, rows.clone()).unwrap();
+        let part = m.compute_rows_speckled(&lc, &rc, local.clone()).unwrap();
+        prop_assert_eq!(&part, &full);
+        let full = m.compute_rows(&left, &right, rows).unwrap();
+        let part = m.compute_rows(&lc, &rc, local).unwrap();
+        prop_assert_eq!(&part, &full);
+    }
+}

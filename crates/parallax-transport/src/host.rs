@@ -81,7 +81,8 @@ pub struct Host {
     session: zenoh::Session,
     options: HostOptions,
     rx: Receiver<Event>,
-    pair_publisher: zenoh::pubsub::Publisher<'static>,
+    /// One publisher per worker: each gets only the rows of the pair its band reads.
+    pair_publishers: BTreeMap<u64, zenoh::pubsub::Publisher<'static>>,
     matcher: BlockMatcher,
     /// Buffers of the seam pass of the speckle filter over the merged map.
     speckle: SpeckleScratch,
@@ -129,18 +130,12 @@ impl Host {
             })
             .wait()
             .map_err(|e| TransportError::zenoh("subscribing to worker liveliness", e))?;
-        let pair_publisher = session
-            .declare_publisher(keys.pair())
-            .congestion_control(CongestionControl::Block)
-            .express(true)
-            .wait()
-            .map_err(|e| TransportError::zenoh("declaring the pair publisher", e))?;
         let matcher = BlockMatcher::new(options.params.clone())?;
         Ok(Self {
             session: session.clone(),
             options,
             rx,
-            pair_publisher,
+            pair_publishers: BTreeMap::new(),
             matcher,
             speckle: SpeckleScratch::default(),
             live: BTreeSet::new(),
@@ -348,10 +343,20 @@ impl Host {
             received: BTreeMap::new(),
         });
         let t_publish = Instant::now();
-        if !assignments.is_empty() {
-            let message =
-                wire::encode_pair(frame_id, &self.options.params, &assignments, left, right)?;
-            self.pair_publisher
+        for a in &assignments {
+            let image_rows = self
+                .options
+                .params
+                .input_rows(a.rows.clone(), left.height());
+            let message = wire::encode_pair(
+                frame_id,
+                &self.options.params,
+                std::slice::from_ref(a),
+                left,
+                right,
+                image_rows,
+            )?;
+            self.pair_publisher(a.worker_id)?
                 .put(message)
                 .wait()
                 .map_err(|e| TransportError::zenoh("publishing the pair", e))?;
@@ -449,6 +454,28 @@ impl Host {
             workers_used: workers,
             bands: reports,
         })
+    }
+}
+
+impl Host {
+    /// The publisher of worker `id`'s pair messages, declared on first use.
+    fn pair_publisher(
+        &mut self,
+        id: u64,
+    ) -> Result<&zenoh::pubsub::Publisher<'static>, TransportError> {
+        if !self.pair_publishers.contains_key(&id) {
+            let publisher = self
+                .session
+                .declare_publisher(self.options.keys.pair(id))
+                .congestion_control(CongestionControl::Block)
+                .express(true)
+                .wait()
+                .map_err(|e| TransportError::zenoh("declaring a pair publisher", e))?;
+            self.pair_publishers.insert(id, publisher);
+        }
+        self.pair_publishers
+            .get(&id)
+            .ok_or_else(|| TransportError::Invalid(format!("no pair publisher for worker {id}")))
     }
 }
 

@@ -24,9 +24,9 @@ impl Keys {
     pub fn prefix(&self) -> &str {
         &self.prefix
     }
-    /// Host 1 publishes each stereo pair here.
-    pub fn pair(&self) -> String {
-        format!("{}/pair", self.prefix)
+    /// Host 1 publishes worker `id`'s rows of each stereo pair here.
+    pub fn pair(&self, id: u64) -> String {
+        format!("{}/pair/{id}", self.prefix)
     }
     /// Worker `id` publishes its bands here.
     pub fn band(&self, id: u64) -> String {

@@ -13,9 +13,11 @@
 //! | 20..20+B | body (per kind, below) |
 //! | 20+B..24+B | CRC-32 (IEEE) of bytes 0..20+B |
 //!
-//! Pair body: width u32, height u32, params length u32 + `MatcherParams` as JSON, assignment
-//! count u16 + (worker id u64, first row u32, end row u32) each, left pixels, right pixels
-//! (width·height bytes each, row-major). Band body: worker id u64, first row u32, end row u32,
+//! Pair body: width u32, frame height u32, params length u32 + `MatcherParams` as JSON,
+//! assignment count u16 + (worker id u64, first row u32, end row u32) each, first image row
+//! u32 and image row count u32 of the rows carried, then the left and the right pixels of those
+//! rows (width·count bytes each, row-major). Host 1 sends each worker only the rows its band
+//! reads (`MatcherParams::input_rows`), not the whole pair. Band body: worker id u64, first row u32, end row u32,
 //! width u32, encoding u8 (0 f32, 1 fixed-point i16 in 1/8 px with `i16::MIN` = invalid; used
 //! only when it reproduces every f32 bit for bit), 3 reserved bytes, worker compute time u32 µs,
 //! then the rows. Probe body: worker id u64, then any payload (echoed back unchanged).
@@ -32,7 +34,7 @@ use parallax_matcher::MatcherParams;
 /// The four bytes every message starts with.
 pub const MAGIC: [u8; 4] = *b"PLXS";
 /// The version of this format; messages of any other version are dropped.
-pub const FORMAT_VERSION: u16 = 1;
+pub const FORMAT_VERSION: u16 = 2;
 /// Bytes before the body.
 pub const HEADER_BYTES: usize = 20;
 /// Bytes after the body (the checksum).
@@ -146,7 +148,10 @@ impl BandEncoding {
 pub struct PairView<'a> {
     pub frame_id: u64,
     pub width: usize,
+    /// Rows of the whole frame (assignments are in frame rows).
     pub height: usize,
+    /// The frame rows whose pixels the message carries.
+    pub image_rows: Range<usize>,
     pub params_json: &'a [u8],
     pub assignments: Vec<Assignment>,
     pub left: &'a [u8],
@@ -170,10 +175,12 @@ impl PairView<'_> {
             .map(|a| a.rows.clone())
     }
 
-    /// Owned images (the one copy, into the matcher's input type).
+    /// Owned images of the rows carried, [`PairView::image_rows`] (the one copy, into the
+    /// matcher's input type).
     pub fn images(&self) -> Result<(GrayImage, GrayImage), WireError> {
+        let rows = self.image_rows.len();
         let to_image = |px: &[u8]| {
-            GrayImage::from_vec(self.width, self.height, px.to_vec()).map_err(|e| WireError::Body {
+            GrayImage::from_vec(self.width, rows, px.to_vec()).map_err(|e| WireError::Body {
                 kind: "pair",
                 reason: e.to_string(),
             })
@@ -301,13 +308,15 @@ fn u32_field(kind: &'static str, name: &str, v: usize) -> Result<u32, WireError>
     })
 }
 
-/// Encodes a stereo pair with its matcher parameters and row assignments.
+/// Encodes rows `image_rows` of a stereo pair with its matcher parameters and row
+/// assignments (frame rows; each must lie inside `image_rows`).
 pub fn encode_pair(
     frame_id: u64,
     params: &MatcherParams,
     assignments: &[Assignment],
     left: &GrayImage,
     right: &GrayImage,
+    image_rows: Range<usize>,
 ) -> Result<Vec<u8>, WireError> {
     if !left.same_size(right) {
         return Err(WireError::Body {
@@ -329,7 +338,29 @@ pub fn encode_pair(
         kind: "pair",
         reason: format!("{} assignments (at most 65535)", assignments.len()),
     })?;
-    let body_len = 12 + params_json.len() + 2 + assignments.len() * 16 + 2 * left.len();
+    let h = left.height();
+    if image_rows.start > image_rows.end || image_rows.end > h {
+        return Err(WireError::Body {
+            kind: "pair",
+            reason: format!("image rows {image_rows:?} outside 0..{h}"),
+        });
+    }
+    if let Some(a) = assignments
+        .iter()
+        .find(|a| a.rows.start < image_rows.start || a.rows.end > image_rows.end)
+    {
+        return Err(WireError::Body {
+            kind: "pair",
+            reason: format!(
+                "worker {}'s rows {:?} are not inside the rows carried {image_rows:?}",
+                a.worker_id, a.rows
+            ),
+        });
+    }
+    let w = left.width();
+    let (px_start, px_end) = (image_rows.start * w, image_rows.end * w);
+    let body_len =
+        12 + params_json.len() + 2 + assignments.len() * 16 + 8 + 2 * (px_end - px_start);
     let mut m = start_message(Kind::Pair, frame_id, body_len);
     m.extend_from_slice(&u32_field("pair", "width", left.width())?.to_le_bytes());
     m.extend_from_slice(&u32_field("pair", "height", left.height())?.to_le_bytes());
@@ -341,8 +372,10 @@ pub fn encode_pair(
         m.extend_from_slice(&u32_field("pair", "row", a.rows.start)?.to_le_bytes());
         m.extend_from_slice(&u32_field("pair", "row", a.rows.end)?.to_le_bytes());
     }
-    m.extend_from_slice(left.data());
-    m.extend_from_slice(right.data());
+    m.extend_from_slice(&u32_field("pair", "row", image_rows.start)?.to_le_bytes());
+    m.extend_from_slice(&u32_field("pair", "row", image_rows.len())?.to_le_bytes());
+    m.extend_from_slice(&left.data()[px_start..px_end]);
+    m.extend_from_slice(&right.data()[px_start..px_end]);
     Ok(finish_message(m))
 }
 
@@ -361,25 +394,70 @@ pub fn encode_band(
     } else {
         BandEncoding::F32
     };
-    let body_len = BAND_FIXED_HEADER_BYTES + band.len() * encoding.bytes_per_px();
-    let mut m = start_message(Kind::Band, frame_id, body_len);
-    m.extend_from_slice(&worker_id.to_le_bytes());
-    // Row counts come from images that exist in memory: they fit in 32 bits.
-    m.extend_from_slice(&(first_row as u32).to_le_bytes());
-    m.extend_from_slice(&((first_row + band.height()) as u32).to_le_bytes());
-    m.extend_from_slice(&(band.width() as u32).to_le_bytes());
-    m.extend_from_slice(&[encoding as u8, 0, 0, 0]);
-    m.extend_from_slice(&compute_us.to_le_bytes());
+    let id = BandId {
+        frame_id,
+        worker_id,
+        first_row,
+        compute_us,
+    };
+    let mut m = start_band(&id, band.width(), band.height(), encoding);
     match codes {
-        Some(codes) => codes
-            .iter()
-            .for_each(|c| m.extend_from_slice(&c.to_le_bytes())),
-        None => band
-            .data()
-            .iter()
-            .for_each(|v| m.extend_from_slice(&v.to_le_bytes())),
+        Some(codes) => extend_le(&mut m, &codes, i16::to_le_bytes),
+        None => extend_le(&mut m, band.data(), f32::to_le_bytes),
     }
     finish_message(m)
+}
+
+/// Encodes a band already in the wire's fixed-point codes (i16 in 1/8 px, [`FIXED_INVALID`]
+/// = invalid), as `BlockMatcher::compute_rows_speckled_fixed` returns them: no conversion,
+/// and the same message as [`encode_band`] of the same disparities in pixels.
+pub fn encode_band_fixed(
+    frame_id: u64,
+    worker_id: u64,
+    first_row: usize,
+    band: &Image<i16>,
+    compute_us: u32,
+) -> Vec<u8> {
+    let id = BandId {
+        frame_id,
+        worker_id,
+        first_row,
+        compute_us,
+    };
+    let mut m = start_band(&id, band.width(), band.height(), BandEncoding::Fixed16);
+    extend_le(&mut m, band.data(), i16::to_le_bytes);
+    finish_message(m)
+}
+
+/// Who sent a band, for which frame and rows.
+struct BandId {
+    frame_id: u64,
+    worker_id: u64,
+    first_row: usize,
+    compute_us: u32,
+}
+
+/// A band message up to its rows.
+fn start_band(id: &BandId, width: usize, rows: usize, encoding: BandEncoding) -> Vec<u8> {
+    let body_len = BAND_FIXED_HEADER_BYTES + width * rows * encoding.bytes_per_px();
+    let mut m = start_message(Kind::Band, id.frame_id, body_len);
+    m.extend_from_slice(&id.worker_id.to_le_bytes());
+    // Row counts come from images that exist in memory: they fit in 32 bits.
+    m.extend_from_slice(&(id.first_row as u32).to_le_bytes());
+    m.extend_from_slice(&((id.first_row + rows) as u32).to_le_bytes());
+    m.extend_from_slice(&(width as u32).to_le_bytes());
+    m.extend_from_slice(&[encoding as u8, 0, 0, 0]);
+    m.extend_from_slice(&id.compute_us.to_le_bytes());
+    m
+}
+
+/// Appends `values` little-endian (sized once, so the loop compiles to plain stores).
+fn extend_le<T: Copy, const N: usize>(m: &mut Vec<u8>, values: &[T], le: fn(T) -> [u8; N]) {
+    let start = m.len();
+    m.resize(start + N * values.len(), 0);
+    for (o, &v) in m[start..].chunks_exact_mut(N).zip(values) {
+        o.copy_from_slice(&le(v));
+    }
 }
 
 /// The encoded size of a band of `rows` x `width` (fixed-point when exact), bytes.
@@ -535,9 +613,24 @@ fn decode_pair(frame_id: u64, body: &[u8]) -> Result<PairView<'_>, WireError> {
             rows: start..end,
         });
     }
+    let first = r.u32("first image row")?;
+    let count = r.u32("image row count")?;
+    let image_rows = first..first.saturating_add(count);
+    if image_rows.end > height {
+        return Err(r.bad(format!("image rows {image_rows:?} outside 0..{height}")));
+    }
+    if let Some(a) = assignments
+        .iter()
+        .find(|a| a.rows.start < image_rows.start || a.rows.end > image_rows.end)
+    {
+        return Err(r.bad(format!(
+            "rows {:?} are not inside the rows carried {image_rows:?}",
+            a.rows
+        )));
+    }
     let px = width
-        .checked_mul(height)
-        .ok_or_else(|| r.bad(format!("{width}x{height} overflows")))?;
+        .checked_mul(count)
+        .ok_or_else(|| r.bad(format!("{width}x{count} overflows")))?;
     let left = r.take(px, "left image")?;
     let right = r.take(px, "right image")?;
     r.end()?;
@@ -545,6 +638,7 @@ fn decode_pair(frame_id: u64, body: &[u8]) -> Result<PairView<'_>, WireError> {
         frame_id,
         width,
         height,
+        image_rows,
         params_json,
         assignments,
         left,
@@ -626,7 +720,7 @@ mod tests {
             rows: 2..5,
         }];
         let params = MatcherParams::default();
-        let m = encode_pair(42, &params, &a, &l, &r).unwrap();
+        let m = encode_pair(42, &params, &a, &l, &r, 0..5).unwrap();
         let Message::Pair(p) = decode(&m).unwrap() else {
             panic!("not a pair")
         };
@@ -640,6 +734,30 @@ mod tests {
             serde_json::to_vec(&p.params().unwrap()).unwrap(),
             serde_json::to_vec(&params).unwrap()
         );
+    }
+
+    #[test]
+    fn pair_carries_only_the_rows_asked_for() {
+        let (l, r) = pair();
+        let a = vec![Assignment {
+            worker_id: 3,
+            rows: 2..3,
+        }];
+        let params = MatcherParams::default();
+        let m = encode_pair(7, &params, &a, &l, &r, 1..4).unwrap();
+        let full = encode_pair(7, &params, &a, &l, &r, 0..5).unwrap();
+        assert_eq!(full.len() - m.len(), 2 * 2 * l.width());
+        let Message::Pair(p) = decode(&m).unwrap() else {
+            panic!("not a pair")
+        };
+        assert_eq!((p.height, p.image_rows.clone()), (5, 1..4));
+        let (l2, r2) = p.images().unwrap();
+        assert_eq!(l2.height(), 3);
+        assert_eq!(l2.row(0), l.row(1));
+        assert_eq!(r2.row(2), r.row(3));
+        // an assignment outside the rows carried, or rows outside the frame, are refused
+        assert!(encode_pair(7, &params, &a, &l, &r, 3..5).is_err());
+        assert!(encode_pair(7, &params, &[], &l, &r, 2..6).is_err());
     }
 
     #[test]
@@ -676,6 +794,22 @@ mod tests {
     }
 
     #[test]
+    fn fixed_band_encodes_like_its_pixels() {
+        let codes = Image::from_fn(6, 3, |x, y| {
+            if x == y {
+                FIXED_INVALID
+            } else {
+                (x as i16 - 2) * 9 + y as i16
+            }
+        });
+        let pixels = codes.map(fixed_to_f32);
+        assert_eq!(
+            encode_band_fixed(4, 2, 7, &codes, 11),
+            encode_band(4, 2, 7, &pixels, 11)
+        );
+    }
+
+    #[test]
     fn negative_zero_and_out_of_range_fall_back_to_f32() {
         assert_eq!(f32_to_fixed(-0.0), None);
         assert_eq!(f32_to_fixed(5000.0), None);
@@ -687,7 +821,7 @@ mod tests {
     #[test]
     fn corrupted_messages_are_refused_by_cause() {
         let (l, r) = pair();
-        let good = encode_pair(1, &MatcherParams::default(), &[], &l, &r).unwrap();
+        let good = encode_pair(1, &MatcherParams::default(), &[], &l, &r, 0..5).unwrap();
         let mut counts = DropCounts::default();
 
         let e = decode(&good[..good.len() - 1]).unwrap_err();
@@ -698,12 +832,12 @@ mod tests {
         counts.record(&e);
 
         let mut v = good.clone();
-        v[4] = 2;
+        v[4] = 1; // the previous format (whole pairs only)
         let e = decode(&v).unwrap_err();
         assert_eq!(
             e,
             WireError::Version {
-                found: 2,
+                found: 1,
                 expected: FORMAT_VERSION
             }
         );

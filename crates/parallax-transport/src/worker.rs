@@ -78,13 +78,14 @@ impl Worker {
         let (tx, rx) = channel();
         let keys = &options.keys;
         let tx_pair = tx.clone();
+        let pair_key = keys.pair(options.id);
         let pair_sub = session
-            .declare_subscriber(keys.pair())
+            .declare_subscriber(&pair_key)
             .callback(move |s| {
                 let _ = tx_pair.send(Event::Pair(s.payload().clone()));
             })
             .wait()
-            .map_err(|e| TransportError::zenoh(format!("subscribing to {}", keys.pair()), e))?;
+            .map_err(|e| TransportError::zenoh(format!("subscribing to {pair_key}"), e))?;
         let probe_sub = session
             .declare_subscriber(keys.probe(options.id))
             .callback(move |s| {
@@ -208,8 +209,11 @@ impl Worker {
         };
         params.threads = self.options.threads;
         let started = Instant::now();
+        // the message carries only the rows the band reads: match in their coordinates
+        let first = pair.image_rows.start;
+        let local = rows.start - first..rows.end - first;
         let band = match self.matcher_for(pair.params_json, params) {
-            Ok(m) => m.compute_rows_speckled(&left, &right, rows.clone()),
+            Ok(m) => m.compute_rows_speckled_fixed(&left, &right, local),
             Err(e) => Err(e),
         };
         let band = match band {
@@ -222,7 +226,7 @@ impl Worker {
             }
         };
         let compute_us = u32::try_from(started.elapsed().as_micros()).unwrap_or(u32::MAX);
-        let message = wire::encode_band(
+        let message = wire::encode_band_fixed(
             pair.frame_id,
             self.options.id,
             rows.start,

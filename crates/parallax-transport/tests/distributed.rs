@@ -196,7 +196,7 @@ fn garbage_on_the_wire_is_dropped_and_counted() {
     ];
     for g in &garbage {
         vandal.put(keys.band(21), g.clone()).wait().unwrap();
-        vandal.put(keys.pair(), g.clone()).wait().unwrap();
+        vandal.put(keys.pair(21), g.clone()).wait().unwrap();
     }
     // Let them arrive, then run a frame: it must still be complete and exact.
     std::thread::sleep(Duration::from_millis(300));

@@ -156,7 +156,8 @@ pub struct Args {
     /// Frames to run.
     #[arg(long, default_value_t = 10)]
     pub frames: usize,
-    /// Single-host runs used to measure T_stereo (median) and the reference map.
+    /// Single-host runs used to measure T_stereo (median) and the reference map before the
+    /// frames; one more single-host run precedes every frame and feeds its prediction.
     #[arg(long, default_value_t = 5)]
     pub baseline_runs: usize,
     /// Probe round trips per band size used to measure T_network (median).
@@ -190,6 +191,8 @@ struct FrameJson {
     hosts: usize,
     workers_used: Vec<u64>,
     t_response_ms: f64,
+    /// Single-host T_stereo measured right before this frame (the prediction's input).
+    t_stereo_ms: f64,
     t_predicted_ms: f64,
     t_predicted_cpu_limited_ms: f64,
     /// Eq. 4 extended with measured terms it leaves out (see `predict`).
@@ -226,7 +229,8 @@ struct Report {
     single_host_t_stereo_min_ms: f64,
     /// The seam pass of the speckle filter: host 1 runs it alone after merging.
     t_serial_ms: f64,
-    /// One-way latency of the pair message (host 1 sends one copy per worker).
+    /// One-way latency of a pair message: the rows one worker's band reads (host 1 sends one
+    /// per worker; the largest of the split).
     t_pair_one_way_ms: f64,
     pair_message_bytes: usize,
     median_t_model_ms: f64,
@@ -446,6 +450,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         t_serial_min_ms,
         reference,
     } = single_host(&params, &left, &right, args.workers, args.baseline_runs)?;
+    // ... and measured again before every frame: this shared machine's speed drifts by tens
+    // of percent over seconds, so each frame's prediction uses a T_stereo taken next to it.
+    let mut baseline = BlockMatcher::new(params.clone())?;
+    let mut baseline_out = Image::new(
+        left.width(),
+        left.height(),
+        parallax_image::INVALID_DISPARITY,
+    );
+    baseline.compute_into(&left, &right, &mut baseline_out)?;
     let deadline = args
         .deadline_ms
         .map(Duration::from_millis)
@@ -490,7 +503,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             t_network_ms: hosts as f64 * t_band,
         });
     }
-    let pair_bytes = wire::encode_pair(0, &params, &[], &left, &right)?.len();
+    // what host 1 sends each worker: the rows its band reads (the largest of the split)
+    let mut pair_bytes = 0;
+    for rows in parallax_transport::split_rows(left.height(), args.workers)
+        .into_iter()
+        .skip(1)
+    {
+        let carried = params.input_rows(rows, left.height());
+        let m = wire::encode_pair(0, &params, &[], &left, &right, carried)?;
+        pair_bytes = pair_bytes.max(m.len());
+    }
     let (t_pair_ms, t_pair_min_ms) = if args.workers > 1 {
         let lat = host.probe(
             joined[0],
@@ -512,11 +534,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // the terms eq. 4 leaves out, each measured on its own: host 1 sends the pair to each
     // worker in turn, and the speckle filter's seam pass runs on host 1 after merging.
     // `best` uses the minima of every measurement (the paper's "100-best" method), else medians.
-    let predict_with = |hosts: usize, best: bool| -> (f64, f64, f64) {
-        let (t_stereo, t_serial, t_pair) = if best {
-            (t_stereo_min_ms, t_serial_min_ms, t_pair_min_ms)
+    let predict_with = |hosts: usize, best: bool, t_stereo: f64| -> (f64, f64, f64) {
+        let (t_serial, t_pair) = if best {
+            (t_serial_min_ms, t_pair_min_ms)
         } else {
-            (t_stereo_ms, t_serial_ms, t_pair_ms)
+            (t_serial_ms, t_pair_ms)
         };
         let t_net = network.iter().find(|n| n.hosts == hosts).map_or(0.0, |n| {
             let one_way = if best {
@@ -532,7 +554,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let model = (k - 1.0) * t_pair + t_serial + (t_stereo - t_serial) / parallel + net;
         (t_stereo / k + net, t_stereo / parallel + net, model)
     };
-    let predict = |hosts: usize| predict_with(hosts, false);
 
     outln!(
         "{:>5} {:>3} {:>14} {:>10} {:>17} {:>15} {:>9}",
@@ -545,15 +566,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "recovered"
     );
     let mut frames = Vec::new();
+    let mut t_stereo_all = Vec::new();
     for f in 0..args.frames {
+        let t = Instant::now();
+        baseline.compute_into(&left, &right, &mut baseline_out)?;
+        let t_stereo_frame = ms(t.elapsed());
+        t_stereo_all.push(t_stereo_frame);
         let out: FrameOutcome = host.run_frame(f as u64, &left, &right)?;
         let hosts = out.workers_used.len() + 1;
-        let (pred, pred_cpu, model) = predict(hosts);
+        let (pred, pred_cpu, model) = predict_with(hosts, false, t_stereo_frame);
         let frame = FrameJson {
             frame_id: out.frame_id,
             hosts,
             workers_used: out.workers_used.clone(),
             t_response_ms: ms(out.t_response),
+            t_stereo_ms: t_stereo_frame,
             t_predicted_ms: pred,
             t_predicted_cpu_limited_ms: pred_cpu,
             t_model_ms: model,
@@ -581,6 +608,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let col = |f: fn(&FrameJson) -> f64| frames.iter().map(f).collect::<Vec<f64>>();
     let t_resp = col(|f| f.t_response_ms);
+    // the interleaved single-host runs are T_stereo measurements like the first ones
+    let t_stereo_min_ms = t_stereo_all.iter().copied().fold(t_stereo_min_ms, f64::min);
+    let t_stereo_ms = if t_stereo_all.is_empty() {
+        t_stereo_ms
+    } else {
+        median(&t_stereo_all)
+    };
+    let best = predict_with(args.workers, true, t_stereo_min_ms);
     let report = Report {
         workers: args.workers,
         width: left.width(),
@@ -597,9 +632,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         t_pair_one_way_ms: t_pair_ms,
         pair_message_bytes: pair_bytes,
         median_t_model_ms: median(&col(|f| f.t_model_ms)),
-        best_t_predicted_ms: predict_with(args.workers, true).0,
-        best_t_predicted_cpu_limited_ms: predict_with(args.workers, true).1,
-        best_t_model_ms: predict_with(args.workers, true).2,
+        best_t_predicted_ms: best.0,
+        best_t_predicted_cpu_limited_ms: best.1,
+        best_t_model_ms: best.2,
         network,
         recovered_bands_total: frames.iter().map(|f| f.recovered_bands).sum(),
         identical_to_single_host: frames.iter().all(|f| f.identical_to_single_host),
