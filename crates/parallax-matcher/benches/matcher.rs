@@ -39,7 +39,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.measurement_time(MEASURE);
     g.warm_up_time(WARM_UP);
-    for simd in [Simd::Scalar, Simd::Sse41, Simd::Avx2] {
+    for simd in [Simd::Scalar, Simd::Portable, Simd::Sse41, Simd::Avx2] {
         if !simd.is_supported() {
             continue;
         }

@@ -68,6 +68,7 @@ fn main() -> Res<()> {
             "simd" => {
                 simd = match v.as_str() {
                     "scalar" => Simd::Scalar,
+                    "portable" => Simd::Portable,
                     "sse41" => Simd::Sse41,
                     "avx2" => Simd::Avx2,
                     _ => return Err(format!("--simd: unknown {v:?}").into()),

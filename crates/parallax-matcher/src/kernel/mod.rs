@@ -5,9 +5,11 @@
 //! reversed disparities (lane `k` <-> d = min + lanes - 1 - k) so that the right
 //! pixels of one column are contiguous.
 //!
-//! [`scalar`] defines the truth; [`x86`] holds AVX2 and SSE4.1 versions that must
-//! produce the same integers, bit for bit.
+//! [`scalar`] defines the truth; [`x86`] holds AVX2 and SSE4.1 versions and [`portable`]
+//! a compiler-vectorised version (NEON on aarch64) that must produce the same integers,
+//! bit for bit.
 
+pub(crate) mod portable;
 pub(crate) mod scalar;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod x86;
@@ -24,6 +26,9 @@ pub(crate) const LANE_GROUP: usize = 16;
 pub enum Simd {
     /// Portable scalar code: the reference.
     Scalar,
+    /// Portable lane-group loops that the compiler vectorises for the target's baseline
+    /// SIMD (NEON on aarch64, SSE2 on x86_64): the default without a `std::arch` kernel.
+    Portable,
     /// x86_64 SSE4.1 (two 128-bit halves per 16 disparities).
     Sse41,
     /// x86_64 AVX2 (16 disparities per register).
@@ -40,7 +45,7 @@ impl Simd {
     /// Whether this CPU can run `self`.
     pub fn is_supported(self) -> bool {
         match self {
-            Simd::Scalar => true,
+            Simd::Scalar | Simd::Portable => true,
             #[cfg(target_arch = "x86_64")]
             Simd::Sse41 => std::arch::is_x86_feature_detected!("sse4.1"),
             #[cfg(target_arch = "x86_64")]
@@ -55,7 +60,7 @@ fn probe() -> Simd {
     [Simd::Avx2, Simd::Sse41]
         .into_iter()
         .find(|s| s.is_supported())
-        .unwrap_or(Simd::Scalar)
+        .unwrap_or(Simd::Portable)
 }
 
 /// Sizes shared by the kernel and its buffers for one frame geometry.
@@ -294,6 +299,7 @@ pub(crate) fn add_row(simd: Simd, g: &Geometry, l: &[u8], r: &[u8], hsad: &mut [
             // SAFETY: as above, for SSE4.1.
             unsafe { x86::add_row_sse41(g, l, r, hsad) }
         }
+        Simd::Portable => portable::add_row(g, l, r, hsad),
         _ => scalar::add_row(g, l, r, hsad),
     }
 }
@@ -316,6 +322,7 @@ pub(crate) fn match_row(simd: Simd, g: &Geometry, rows: &RowPair<'_>, s: &mut Ba
             // SAFETY: as above, for SSE4.1.
             unsafe { x86::match_row_sse41(g, rows, s) }
         }
+        Simd::Portable => portable::match_row(g, rows, s),
         _ => scalar::match_row(g, rows, s),
     }
 }
@@ -361,7 +368,7 @@ mod tests {
     #[test]
     fn simd_kernels_equal_scalar_kernel_on_random_rows() {
         let mut rng = Rng(0x2545_F491_4F6C_DD1D);
-        let simds: Vec<Simd> = [Simd::Sse41, Simd::Avx2]
+        let simds: Vec<Simd> = [Simd::Portable, Simd::Sse41, Simd::Avx2]
             .into_iter()
             .filter(|s| s.is_supported())
             .collect();
