@@ -4,12 +4,15 @@
 Both get the same grey images (converted once with OpenCV), window, disparity range,
 prefilter, texture / uniqueness / left-right / speckle settings. Both maps are scored
 with shared/tools/eval_disparity.py (bad-2.0 all and est). Both are timed in the same
-run: median of --repeats alternating blocks, each the median of --runs calls of the disparity
-stage (Parallax: `compute_into`, timed
+run: --repeats alternating blocks per matcher, each the median of --runs calls of the
+disparity stage; the table gives the median block time, and the verdict is the median of
+the ratios of adjacent blocks (a burst of load on the shared machine hits a block pair, not
+one side). The 1-thread runs of both are pinned to one core (--pin-cpu). Parallax:
+`compute_into`, timed
 inside the example binary; OpenCV: `StereoBM.compute`), with 1 and 2 threads
 (cv2.setNumThreads). Prints markdown tables.
 
-  scripts/compare_opencv.py [--bin target/release/examples/match_pair] [--runs 11] [--repeats 3]
+  scripts/compare_opencv.py [--bin target/release/examples/match_pair] [--runs 11] [--repeats 5]
         [--window 9] [--uniqueness 15] [--texture 10] [--speckle-size 100]
         [--speckle-range 2] [--lr-max-diff 1] [--lr-check full|claims] [--prefilter xsobel] [--cap 31]
         [--only SUBSTRING] [--no-time] [--subpixel-study] [--json OUT.json]
@@ -109,6 +112,19 @@ def opencv_bm(a, nd):
     return bm
 
 
+def pinned(cpus):
+    """Context: this process (and the children it starts) on `cpus` only, if given."""
+    class Pin:
+        def __enter__(self):
+            self.before = os.sched_getaffinity(0)
+            if cpus:
+                os.sched_setaffinity(0, cpus)
+
+        def __exit__(self, *exc):
+            os.sched_setaffinity(0, self.before)
+    return Pin()
+
+
 def parallax_cmd(a, left, right, out, nd, threads, runs, extra=()):
     cmd = [a.bin, left, right, out, "--window", str(a.window), "--disparity_range", str(nd),
            "--threads", str(threads), "--prefilter", a.prefilter, "--prefilter_size", str(a.prefilter_size),
@@ -164,7 +180,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "examples", "match_pair"))
     ap.add_argument("--runs", type=int, default=11)
-    ap.add_argument("--repeats", type=int, default=3,
+    ap.add_argument("--pin-cpu", type=int, default=1,
+                    help="core that both matchers' 1-thread runs are pinned to (-1: none)")
+    ap.add_argument("--repeats", type=int, default=5,
                     help="alternating blocks of --runs calls per matcher; the median of the block medians is reported")
     ap.add_argument("--window", type=int, default=9)
     ap.add_argument("--prefilter", default="xsobel", choices=sorted(PREFILTER_CV))
@@ -210,11 +228,16 @@ def main():
                 # block: a burst of load on the shared machine hits one block, not one side
                 for t in (1, 2):
                     px, cv = [], []
+                    # 1 thread: both on the same core (the VM's cores are not equally loaded)
+                    cpus = {a.pin_cpu} if t == 1 and a.pin_cpu in os.sched_getaffinity(0) else None
                     for _ in range(max(a.repeats, 1)):
-                        px.append(parallax_cmd(a, pl, pr, par, nd, t, a.runs)["median_ms"])
-                        cv.append(time_opencv(bm, gl, gr, t, a.runs))
+                        with pinned(cpus):
+                            px.append(parallax_cmd(a, pl, pr, par, nd, t, a.runs)["median_ms"])
+                            cv.append(time_opencv(bm, gl, gr, t, a.runs))
                     row[f"px_ms_{t}"] = statistics.median(px)
                     row[f"cv_ms_{t}"] = statistics.median(cv)
+                    # the verdict: each Parallax block against the StereoBM block next to it
+                    row[f"ratio_{t}"] = statistics.median(p / c for p, c in zip(px, cv))
             results.append(row)
             print(f"{name}: px {row['px']['bad2_all']:.2f}/{row['px']['bad2_est']:.2f} "
                   f"cv {row['cv']['bad2_all']:.2f}/{row['cv']['bad2_est']:.2f}", file=sys.stderr)
@@ -223,6 +246,11 @@ def main():
     if a.json:
         with open(a.json, "w") as f:
             json.dump(dict(args=vars(a), results=results, subpixel=sub), f, indent=1)
+
+
+def ratio(r, t):
+    """Parallax / StereoBM time with t threads: the median over adjacent block pairs."""
+    return r.get(f"ratio_{t}", r[f"px_ms_{t}"] / r[f"cv_ms_{t}"])
 
 
 def print_tables(a, results):
@@ -245,18 +273,18 @@ def print_tables(a, results):
           f"{mean('px', 'bad2_est'):.2f} | {mean('cv', 'bad2_est'):.2f} | {mean('px', 'density'):.1f} / {mean('cv', 'density'):.1f} |")
     print(f"\nParallax no worse on both metrics: {wins} of {n} pairs.")
     if results and "px_ms_1" in results[0]:
-        print("\n| pair | Parallax 1 thr (ms) | StereoBM 1 thr (ms) | Parallax 2 thr (ms) | StereoBM 2 thr (ms) | Parallax G pd/s (1 thr) | StereoBM G pd/s (1 thr) |")
-        print("|---|---|---|---|---|---|---|")
+        print("\n| pair | Parallax 1 thr (ms) | StereoBM 1 thr (ms) | ratio 1 thr | Parallax 2 thr (ms) | StereoBM 2 thr (ms) | ratio 2 thr | Parallax G pd/s (1 thr) | StereoBM G pd/s (1 thr) |")
+        print("|---|---|---|---|---|---|---|---|---|")
         faster = 0
         for r in results:
             pd = r["width"] * r["height"] * r["ndisp"] / 1e9
-            ok = r["px_ms_1"] <= r["cv_ms_1"] and r["px_ms_2"] <= r["cv_ms_2"]
+            ok = ratio(r, 1) <= 1.0 and ratio(r, 2) <= 1.0
             faster += ok
-            print(f"| {r['name']}{'' if ok else ' **(slower)**'} | {r['px_ms_1']:.2f} | {r['cv_ms_1']:.2f} | {r['px_ms_2']:.2f} | "
-                  f"{r['cv_ms_2']:.2f} | {pd / r['px_ms_1'] * 1e3:.2f} | {pd / r['cv_ms_1'] * 1e3:.2f} |")
+            print(f"| {r['name']}{'' if ok else ' **(slower)**'} | {r['px_ms_1']:.2f} | {r['cv_ms_1']:.2f} | {ratio(r, 1):.2f} | "
+                  f"{r['px_ms_2']:.2f} | {r['cv_ms_2']:.2f} | {ratio(r, 2):.2f} | {pd / r['px_ms_1'] * 1e3:.2f} | {pd / r['cv_ms_1'] * 1e3:.2f} |")
         print(f"\nParallax no slower with 1 and 2 threads: {faster} of {n} pairs.")
         for t in (1, 2):
-            ratios = [r[f"px_ms_{t}"] / r[f"cv_ms_{t}"] for r in results]
+            ratios = [ratio(r, t) for r in results]
             ok_t = sum(q <= 1.0 for q in ratios)
             print(f"{t} thread(s): no slower on {ok_t} of {n} pairs; time ratio Parallax / StereoBM "
                   f"median {statistics.median(ratios):.2f} (min {min(ratios):.2f}, max {max(ratios):.2f}).")
