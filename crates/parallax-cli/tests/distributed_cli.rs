@@ -48,7 +48,11 @@ fn run_ok(args: &[&str]) -> String {
 }
 
 fn check_spawned(hosts: usize) {
-    let dir = Scratch::new(&format!("spawned{hosts}"));
+    check_spawned_with(hosts, &[]);
+}
+
+fn check_spawned_with(hosts: usize, extra: &[&str]) {
+    let dir = Scratch::new(&format!("spawned{hosts}{}", extra.len()));
     let out = dir.path().join("d.json");
     let n = hosts.to_string();
     let mut args = vec![
@@ -64,10 +68,12 @@ fn check_spawned(hosts: usize) {
         "3",
     ];
     args.extend(SMALL_PAIR);
+    args.extend(extra);
     args.extend(["--json", out.to_str().unwrap()]);
     run_ok(&args);
     let r = json(&out);
     assert_eq!(r["workers"], hosts);
+    assert_eq!(r["pair_at_workers"], extra.contains(&"--pair-at-workers"));
     assert_eq!(r["identical_to_single_host"], true);
     let frames = r["frames"].as_array().unwrap();
     assert_eq!(frames.len(), 3);
@@ -94,6 +100,12 @@ fn two_hosts_spawned_equal_single_host() {
 #[test]
 fn three_hosts_spawned_equal_single_host() {
     check_spawned(3);
+}
+
+/// The paper's Figure 1: every host holds the pair, host 1 sends only triggers.
+#[test]
+fn three_hosts_holding_the_pair_equal_single_host() {
+    check_spawned_with(3, &["--pair-at-workers"]);
 }
 
 #[test]

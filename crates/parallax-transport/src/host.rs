@@ -15,7 +15,7 @@ use zenoh::Wait;
 
 use crate::bands::{finish_merged, split_rows};
 use crate::keys::{id_of_key, Keys};
-use crate::wire::{self, Assignment, DropCounts, Message};
+use crate::wire::{self, Assignment, DropCounts, Message, PairRows};
 use crate::TransportError;
 
 /// Host 1's settings.
@@ -27,6 +27,9 @@ pub struct HostOptions {
     /// A band not received this long after the frame started is recomputed by host 1.
     pub deadline: Duration,
     pub params: MatcherParams,
+    /// The workers hold the pair themselves (the paper's Figure 1: every host receives it
+    /// from the cameras): host 1 sends triggers with the pair's digest instead of pixels.
+    pub pair_at_workers: bool,
 }
 
 /// One band of one frame.
@@ -343,18 +346,26 @@ impl Host {
             received: BTreeMap::new(),
         });
         let t_publish = Instant::now();
+        let digest = (self.options.pair_at_workers && !assignments.is_empty())
+            .then(|| wire::pair_digest(left, right));
         for a in &assignments {
-            let image_rows = self
-                .options
-                .params
-                .input_rows(a.rows.clone(), left.height());
+            let rows = match digest {
+                Some(digest) => PairRows::Trigger { digest },
+                None => {
+                    let carried = self
+                        .options
+                        .params
+                        .input_rows(a.rows.clone(), left.height());
+                    PairRows::Carried(carried)
+                }
+            };
             let message = wire::encode_pair(
                 frame_id,
                 &self.options.params,
                 std::slice::from_ref(a),
                 left,
                 right,
-                image_rows,
+                rows,
             )?;
             self.pair_publisher(a.worker_id)?
                 .put(message)

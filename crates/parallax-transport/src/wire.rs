@@ -15,9 +15,13 @@
 //!
 //! Pair body: width u32, frame height u32, params length u32 + `MatcherParams` as JSON,
 //! assignment count u16 + (worker id u64, first row u32, end row u32) each, first image row
-//! u32 and image row count u32 of the rows carried, then the left and the right pixels of those
-//! rows (width·count bytes each, row-major). Host 1 sends each worker only the rows its band
-//! reads (`MatcherParams::input_rows`), not the whole pair. Band body: worker id u64, first row u32, end row u32,
+//! u32 and image row count u32 of the rows carried, pair digest u32, then the left and the
+//! right pixels of those rows (width·count bytes each, row-major). Host 1 sends each worker
+//! only the rows its band reads (`MatcherParams::input_rows`), not the whole pair; a pair
+//! message that carries no rows is a *trigger* for a worker that has its own copy of the pair
+//! (the paper's Figure 1, where every host receives the pair from the cameras), and its digest
+//! ([`pair_digest`]) lets the worker check that its copy is the same pair (0 when rows are
+//! carried). Band body: worker id u64, first row u32, end row u32,
 //! width u32, encoding u8 (0 f32, 1 fixed-point i16 in 1/8 px with `i16::MIN` = invalid; used
 //! only when it reproduces every f32 bit for bit), 3 reserved bytes, worker compute time u32 µs,
 //! then the rows. Probe body: worker id u64, then any payload (echoed back unchanged).
@@ -74,6 +78,8 @@ pub struct DropCounts {
     pub malformed: u64,
     /// Well-formed but for another frame, an unknown worker or an unassigned row range.
     pub stale: u64,
+    /// A trigger for a pair this worker does not hold (no local pair, or another digest).
+    pub not_held: u64,
 }
 
 impl DropCounts {
@@ -91,7 +97,12 @@ impl DropCounts {
 
     /// All drops.
     pub fn total(&self) -> u64 {
-        self.truncated + self.wrong_version + self.bad_checksum + self.malformed + self.stale
+        self.truncated
+            + self.wrong_version
+            + self.bad_checksum
+            + self.malformed
+            + self.stale
+            + self.not_held
     }
 }
 
@@ -150,8 +161,11 @@ pub struct PairView<'a> {
     pub width: usize,
     /// Rows of the whole frame (assignments are in frame rows).
     pub height: usize,
-    /// The frame rows whose pixels the message carries.
+    /// The frame rows whose pixels the message carries (empty: a trigger, see
+    /// [`PairView::is_trigger`]).
     pub image_rows: Range<usize>,
+    /// [`pair_digest`] of the whole pair for a trigger, 0 otherwise.
+    pub digest: u32,
     pub params_json: &'a [u8],
     pub assignments: Vec<Assignment>,
     pub left: &'a [u8],
@@ -165,6 +179,12 @@ impl PairView<'_> {
             kind: "pair",
             reason: format!("matcher params: {e}"),
         })
+    }
+
+    /// No pixels: the worker computes on its own copy of the pair, whose [`pair_digest`]
+    /// must equal [`PairView::digest`].
+    pub fn is_trigger(&self) -> bool {
+        self.image_rows.is_empty()
     }
 
     /// The rows assigned to `worker_id`, if any.
@@ -308,16 +328,37 @@ fn u32_field(kind: &'static str, name: &str, v: usize) -> Result<u32, WireError>
     })
 }
 
-/// Encodes rows `image_rows` of a stereo pair with its matcher parameters and row
-/// assignments (frame rows; each must lie inside `image_rows`).
+/// The CRC-32 (IEEE) of a pair's pixels, left then right.
+pub fn pair_digest(left: &GrayImage, right: &GrayImage) -> u32 {
+    let mut h = crc32fast::Hasher::new();
+    h.update(left.data());
+    h.update(right.data());
+    h.finalize()
+}
+
+/// What a pair message carries: rows of the images, or none (a trigger).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PairRows {
+    /// These frame rows of both images (every assignment must lie inside them).
+    Carried(Range<usize>),
+    /// No pixels; the workers hold the pair whose [`pair_digest`] this is.
+    Trigger { digest: u32 },
+}
+
+/// Encodes a stereo pair message with its matcher parameters and row assignments (frame
+/// rows): the pixels of `rows`, or a trigger.
 pub fn encode_pair(
     frame_id: u64,
     params: &MatcherParams,
     assignments: &[Assignment],
     left: &GrayImage,
     right: &GrayImage,
-    image_rows: Range<usize>,
+    rows: PairRows,
 ) -> Result<Vec<u8>, WireError> {
+    let (image_rows, digest) = match rows {
+        PairRows::Carried(r) => (r, 0),
+        PairRows::Trigger { digest } => (0..0, digest),
+    };
     if !left.same_size(right) {
         return Err(WireError::Body {
             kind: "pair",
@@ -345,10 +386,10 @@ pub fn encode_pair(
             reason: format!("image rows {image_rows:?} outside 0..{h}"),
         });
     }
-    if let Some(a) = assignments
-        .iter()
-        .find(|a| a.rows.start < image_rows.start || a.rows.end > image_rows.end)
-    {
+    if let Some(a) = assignments.iter().find(|a| {
+        !image_rows.is_empty() && (a.rows.start < image_rows.start || a.rows.end > image_rows.end)
+            || a.rows.end > h
+    }) {
         return Err(WireError::Body {
             kind: "pair",
             reason: format!(
@@ -360,7 +401,7 @@ pub fn encode_pair(
     let w = left.width();
     let (px_start, px_end) = (image_rows.start * w, image_rows.end * w);
     let body_len =
-        12 + params_json.len() + 2 + assignments.len() * 16 + 8 + 2 * (px_end - px_start);
+        12 + params_json.len() + 2 + assignments.len() * 16 + 12 + 2 * (px_end - px_start);
     let mut m = start_message(Kind::Pair, frame_id, body_len);
     m.extend_from_slice(&u32_field("pair", "width", left.width())?.to_le_bytes());
     m.extend_from_slice(&u32_field("pair", "height", left.height())?.to_le_bytes());
@@ -374,6 +415,7 @@ pub fn encode_pair(
     }
     m.extend_from_slice(&u32_field("pair", "row", image_rows.start)?.to_le_bytes());
     m.extend_from_slice(&u32_field("pair", "row", image_rows.len())?.to_le_bytes());
+    m.extend_from_slice(&digest.to_le_bytes());
     m.extend_from_slice(&left.data()[px_start..px_end]);
     m.extend_from_slice(&right.data()[px_start..px_end]);
     Ok(finish_message(m))
@@ -615,13 +657,14 @@ fn decode_pair(frame_id: u64, body: &[u8]) -> Result<PairView<'_>, WireError> {
     }
     let first = r.u32("first image row")?;
     let count = r.u32("image row count")?;
+    let digest = r.u32("pair digest")? as u32;
     let image_rows = first..first.saturating_add(count);
     if image_rows.end > height {
         return Err(r.bad(format!("image rows {image_rows:?} outside 0..{height}")));
     }
     if let Some(a) = assignments
         .iter()
-        .find(|a| a.rows.start < image_rows.start || a.rows.end > image_rows.end)
+        .find(|a| count > 0 && (a.rows.start < image_rows.start || a.rows.end > image_rows.end))
     {
         return Err(r.bad(format!(
             "rows {:?} are not inside the rows carried {image_rows:?}",
@@ -639,6 +682,7 @@ fn decode_pair(frame_id: u64, body: &[u8]) -> Result<PairView<'_>, WireError> {
         width,
         height,
         image_rows,
+        digest,
         params_json,
         assignments,
         left,
@@ -720,7 +764,7 @@ mod tests {
             rows: 2..5,
         }];
         let params = MatcherParams::default();
-        let m = encode_pair(42, &params, &a, &l, &r, 0..5).unwrap();
+        let m = encode_pair(42, &params, &a, &l, &r, PairRows::Carried(0..5)).unwrap();
         let Message::Pair(p) = decode(&m).unwrap() else {
             panic!("not a pair")
         };
@@ -744,8 +788,8 @@ mod tests {
             rows: 2..3,
         }];
         let params = MatcherParams::default();
-        let m = encode_pair(7, &params, &a, &l, &r, 1..4).unwrap();
-        let full = encode_pair(7, &params, &a, &l, &r, 0..5).unwrap();
+        let m = encode_pair(7, &params, &a, &l, &r, PairRows::Carried(1..4)).unwrap();
+        let full = encode_pair(7, &params, &a, &l, &r, PairRows::Carried(0..5)).unwrap();
         assert_eq!(full.len() - m.len(), 2 * 2 * l.width());
         let Message::Pair(p) = decode(&m).unwrap() else {
             panic!("not a pair")
@@ -756,8 +800,31 @@ mod tests {
         assert_eq!(l2.row(0), l.row(1));
         assert_eq!(r2.row(2), r.row(3));
         // an assignment outside the rows carried, or rows outside the frame, are refused
-        assert!(encode_pair(7, &params, &a, &l, &r, 3..5).is_err());
-        assert!(encode_pair(7, &params, &[], &l, &r, 2..6).is_err());
+        assert!(encode_pair(7, &params, &a, &l, &r, PairRows::Carried(3..5)).is_err());
+        assert!(encode_pair(7, &params, &[], &l, &r, PairRows::Carried(2..6)).is_err());
+    }
+
+    #[test]
+    fn trigger_carries_no_pixels_and_the_digest() {
+        let (l, r) = pair();
+        let a = vec![Assignment {
+            worker_id: 3,
+            rows: 2..5,
+        }];
+        let digest = pair_digest(&l, &r);
+        let params = MatcherParams::default();
+        let m = encode_pair(8, &params, &a, &l, &r, PairRows::Trigger { digest }).unwrap();
+        let Message::Pair(p) = decode(&m).unwrap() else {
+            panic!("not a pair")
+        };
+        assert!(p.is_trigger());
+        assert_eq!(
+            (p.digest, p.rows_for(3), p.left.len()),
+            (digest, Some(2..5), 0)
+        );
+        let mut other = l.clone();
+        other.data_mut()[0] ^= 1;
+        assert_ne!(pair_digest(&other, &r), digest);
     }
 
     #[test]
@@ -821,7 +888,15 @@ mod tests {
     #[test]
     fn corrupted_messages_are_refused_by_cause() {
         let (l, r) = pair();
-        let good = encode_pair(1, &MatcherParams::default(), &[], &l, &r, 0..5).unwrap();
+        let good = encode_pair(
+            1,
+            &MatcherParams::default(),
+            &[],
+            &l,
+            &r,
+            PairRows::Carried(0..5),
+        )
+        .unwrap();
         let mut counts = DropCounts::default();
 
         let e = decode(&good[..good.len() - 1]).unwrap_err();

@@ -4,6 +4,7 @@
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
+use parallax_image::GrayImage;
 use parallax_matcher::BlockMatcher;
 use zenoh::bytes::ZBytes;
 use zenoh::qos::CongestionControl;
@@ -30,6 +31,9 @@ pub struct WorkerOptions {
     pub threads: usize,
     pub keys: Keys,
     pub fault: Option<WorkerFault>,
+    /// This host's own copy of the pair (left, right), for host 1's triggers (the paper's
+    /// Figure 1: every host receives the pair from the cameras, not over the network).
+    pub local_pair: Option<(GrayImage, GrayImage)>,
 }
 
 /// What the worker did so far.
@@ -64,9 +68,18 @@ pub struct Worker {
     band_key: String,
     probe_reply_key: String,
     matcher: Option<(Vec<u8>, BlockMatcher)>,
+    /// `WorkerOptions::local_pair` with its digest.
+    local: Option<LocalPair>,
     stats: WorkerStats,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
     _token: zenoh::liveliness::LivelinessToken,
+}
+
+/// A worker's own copy of the pair.
+struct LocalPair {
+    left: GrayImage,
+    right: GrayImage,
+    digest: u32,
 }
 
 /// Slice of time between checks of the stop condition.
@@ -74,7 +87,10 @@ const STOP_POLL: Duration = Duration::from_millis(50);
 
 impl Worker {
     /// Subscribes to pairs and probes and declares the liveliness token.
-    pub fn start(session: &zenoh::Session, options: WorkerOptions) -> Result<Self, TransportError> {
+    pub fn start(
+        session: &zenoh::Session,
+        mut options: WorkerOptions,
+    ) -> Result<Self, TransportError> {
         let (tx, rx) = channel();
         let keys = &options.keys;
         let tx_pair = tx.clone();
@@ -98,6 +114,11 @@ impl Worker {
             .declare_token(keys.worker(options.id))
             .wait()
             .map_err(|e| TransportError::zenoh("declaring the worker's liveliness token", e))?;
+        let local = options.local_pair.take().map(|(left, right)| LocalPair {
+            digest: wire::pair_digest(&left, &right),
+            left,
+            right,
+        });
         Ok(Self {
             session: session.clone(),
             band_key: keys.band(options.id),
@@ -105,6 +126,7 @@ impl Worker {
             options,
             rx,
             matcher: None,
+            local,
             stats: WorkerStats::default(),
             _subscribers: vec![pair_sub, probe_sub],
             _token: token,
@@ -197,23 +219,59 @@ impl Worker {
                 }));
             }
         }
-        let decoded = pair
-            .params()
-            .and_then(|p| pair.images().map(|imgs| (p, imgs)));
-        let (mut params, (left, right)) = match decoded {
-            Ok(v) => v,
+        let mut params = match pair.params() {
+            Ok(p) => p,
             Err(e) => {
                 self.stats.drops.record(&e);
                 return Ok(None);
             }
         };
         params.threads = self.options.threads;
+        let carried;
+        let (left, right, local) = if pair.is_trigger() {
+            // our own copy of the pair, if it is the one host 1 means
+            match &self.local {
+                Some(l)
+                    if l.digest == pair.digest
+                        && l.left.width() == pair.width
+                        && l.left.height() == pair.height =>
+                {
+                    (&l.left, &l.right, rows.clone())
+                }
+                held => {
+                    if self.stats.drops.not_held == 0 {
+                        eprintln!(
+                            "worker {}: frame {}: host 1 sends no pixels (pair digest {:08x}, {}x{}) and this worker {}; start it with --local-pair and the same input as host 1",
+                            self.options.id,
+                            pair.frame_id,
+                            pair.digest,
+                            pair.width,
+                            pair.height,
+                            match held {
+                                Some(l) => format!("holds another pair (digest {:08x}, {}x{})", l.digest, l.left.width(), l.left.height()),
+                                None => "holds none".to_string(),
+                            }
+                        );
+                    }
+                    self.stats.drops.not_held += 1;
+                    return Ok(None);
+                }
+            }
+        } else {
+            carried = match pair.images() {
+                Ok(imgs) => imgs,
+                Err(e) => {
+                    self.stats.drops.record(&e);
+                    return Ok(None);
+                }
+            };
+            // the message carries only the rows the band reads: match in their coordinates
+            let first = pair.image_rows.start;
+            (&carried.0, &carried.1, rows.start - first..rows.end - first)
+        };
         let started = Instant::now();
-        // the message carries only the rows the band reads: match in their coordinates
-        let first = pair.image_rows.start;
-        let local = rows.start - first..rows.end - first;
-        let band = match self.matcher_for(pair.params_json, params) {
-            Ok(m) => m.compute_rows_speckled_fixed(&left, &right, local),
+        let band = match Self::matcher_for(&mut self.matcher, pair.params_json, params) {
+            Ok(m) => m.compute_rows_speckled_fixed(left, right, local),
             Err(e) => Err(e),
         };
         let band = match band {
@@ -238,15 +296,16 @@ impl Worker {
         Ok(None)
     }
 
-    fn matcher_for(
-        &mut self,
+    /// The cached matcher if the parameters are the same, else a new one.
+    fn matcher_for<'m>(
+        cache: &'m mut Option<(Vec<u8>, BlockMatcher)>,
         params_json: &[u8],
         params: parallax_matcher::MatcherParams,
-    ) -> Result<&mut BlockMatcher, parallax_matcher::MatchError> {
-        let cached = match self.matcher.take() {
+    ) -> Result<&'m mut BlockMatcher, parallax_matcher::MatchError> {
+        let cached = match cache.take() {
             Some((json, m)) if json.as_slice() == params_json => (json, m),
             _ => (params_json.to_vec(), BlockMatcher::new(params)?),
         };
-        Ok(&mut self.matcher.insert(cached).1)
+        Ok(&mut cache.insert(cached).1)
     }
 }

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use parallax_image::Image;
+use parallax_image::{GrayImage, Image};
 use parallax_matcher::{BlockMatcher, MatcherParams};
 use parallax_transport::{
     builtin_pair, Host, HostOptions, Keys, ServeOutcome, SessionOptions, Worker, WorkerFault,
@@ -37,6 +37,16 @@ struct WorkerThread {
 
 /// A worker that connects to `endpoint`; after a fault it stays connected but silent.
 fn spawn_worker(endpoint: &str, id: u64, fault: Option<WorkerFault>) -> WorkerThread {
+    spawn_worker_holding(endpoint, id, fault, None)
+}
+
+/// [`spawn_worker`] with its own copy of a pair.
+fn spawn_worker_holding(
+    endpoint: &str,
+    id: u64,
+    fault: Option<WorkerFault>,
+    local_pair: Option<(GrayImage, GrayImage)>,
+) -> WorkerThread {
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
     let endpoint = endpoint.to_string();
@@ -47,6 +57,7 @@ fn spawn_worker(endpoint: &str, id: u64, fault: Option<WorkerFault>) -> WorkerTh
             threads: 1,
             keys: Keys::default(),
             fault,
+            local_pair,
         };
         let mut worker = Worker::start(&session, options).unwrap();
         let outcome = worker.serve(|| s.load(Ordering::Relaxed)).unwrap();
@@ -68,6 +79,15 @@ impl WorkerThread {
 }
 
 fn host(endpoint: &str, max_workers: usize, deadline: Duration) -> (zenoh::Session, Host) {
+    host_with(endpoint, max_workers, deadline, false)
+}
+
+fn host_with(
+    endpoint: &str,
+    max_workers: usize,
+    deadline: Duration,
+    pair_at_workers: bool,
+) -> (zenoh::Session, Host) {
     let session = SessionOptions::peer_listening(endpoint).open().unwrap();
     let host = Host::new(
         &session,
@@ -76,6 +96,7 @@ fn host(endpoint: &str, max_workers: usize, deadline: Duration) -> (zenoh::Sessi
             max_workers,
             deadline,
             params: params(),
+            pair_at_workers,
         },
     )
     .unwrap();
@@ -111,6 +132,7 @@ fn merged_map_of_two_and_three_hosts_equals_single_host() {
             max_workers: 1,
             deadline: Duration::from_secs(20),
             params: params(),
+            pair_at_workers: false,
         },
     )
     .unwrap();
@@ -217,4 +239,41 @@ fn garbage_on_the_wire_is_dropped_and_counted() {
     assert_eq!(d.wrong_version, 1);
     assert_eq!(d.stale, 1);
     worker.finish();
+}
+
+/// With the pair at every host (paper Figure 1), host 1 sends triggers: workers holding the
+/// same pair give the exact map; one holding another pair refuses (counted) and host 1
+/// recomputes its band at the deadline.
+#[test]
+fn triggers_use_the_workers_own_pair_and_a_foreign_pair_is_refused() {
+    let (left, right) = builtin_pair(80, 61);
+    let single = BlockMatcher::new(params())
+        .unwrap()
+        .compute(&left, &right)
+        .unwrap();
+    let endpoint = "tcp/127.0.0.1:27441";
+    let (_session, mut host) = host_with(endpoint, 2, Duration::from_millis(1500), true);
+    let same = Some((left.clone(), right.clone()));
+    let (other_left, other_right) = builtin_pair(80, 61);
+    let mut other_left = other_left;
+    other_left.data_mut()[100] ^= 0x55;
+    let workers = [
+        spawn_worker_holding(endpoint, 31, None, same),
+        spawn_worker_holding(endpoint, 32, None, Some((other_left, other_right))),
+    ];
+    host.wait_for_workers(2, JOIN_TIMEOUT).unwrap();
+    let out = host.run_frame(0, &left, &right).unwrap();
+    assert_eq!(bits(&out.disparity), bits(&single));
+    assert_eq!(out.recovered_bands, 1, "worker 32 holds another pair");
+    let recovered: Vec<_> = out.bands.iter().filter(|b| b.recovered).collect();
+    assert_eq!(recovered.len(), 1);
+    assert_eq!(recovered[0].worker_id, Some(32));
+    // worker 31's band came over the network, computed on its own copy
+    assert!(out
+        .bands
+        .iter()
+        .any(|b| b.worker_id == Some(31) && !b.recovered));
+    for w in workers {
+        assert_eq!(w.finish(), ServeOutcome::Stopped);
+    }
 }

@@ -17,8 +17,10 @@ use parallax_transport::{
     split_rows, wire, FrameOutcome, Host, HostOptions, Keys, Mode, SessionOptions,
 };
 use serde::Serialize;
+use wire::PairRows;
 
 use super::matcher_args::MatcherArgs;
+use super::pair_input::PairInputArgs;
 
 /// Zenoh session flags (one session per process; endpoints are explicit).
 #[derive(clap::Args, Clone, Debug)]
@@ -114,15 +116,6 @@ impl Drop for Children {
     }
 }
 
-/// Which built-in pair to use without --left/--right.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BuiltinScene {
-    /// The synthetic rock field of `parallax render` (parallax-scene).
-    Rocks,
-    /// A procedural value-noise texture shifted by a known disparity field (cheap).
-    Texture,
-}
-
 /// Arguments of `parallax distributed`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -132,27 +125,8 @@ pub struct Args {
     /// Start the N − 1 workers as local processes (stopped at the end).
     #[arg(long)]
     pub spawn: bool,
-    /// Left image (rectified unless --calib is given).
-    #[arg(long, requires = "right")]
-    pub left: Option<PathBuf>,
-    /// Right image.
-    #[arg(long, requires = "left")]
-    pub right: Option<PathBuf>,
-    /// Calibration (one file, or LEFT.yaml,RIGHT.yaml): host 1 rectifies before publishing.
-    #[arg(long, value_delimiter = ',', requires = "left")]
-    pub calib: Vec<PathBuf>,
-    /// Rectification scaling (-1 OpenCV default, 0 valid pixels only, 1 all pixels).
-    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
-    pub alpha: f64,
-    /// Built-in pair used without --left/--right.
-    #[arg(long, value_enum, default_value_t = BuiltinScene::Rocks)]
-    pub scene: BuiltinScene,
-    /// Width of the built-in pair, px.
-    #[arg(long, default_value_t = 320)]
-    pub width: usize,
-    /// Height of the built-in pair, px.
-    #[arg(long, default_value_t = 240)]
-    pub height: usize,
+    #[command(flatten)]
+    pub input: PairInputArgs,
     /// Frames to run.
     #[arg(long, default_value_t = 10)]
     pub frames: usize,
@@ -173,6 +147,11 @@ pub struct Args {
     /// Matcher threads of each spawned worker.
     #[arg(long, default_value_t = 1)]
     pub worker_threads: usize,
+    /// Every host holds the pair itself, as in the paper's Figure 1 (each host receives it
+    /// from the cameras): host 1 sends triggers with the pair's digest instead of pixels.
+    /// Workers must be started with `--local-pair` and the same input flags (--spawn does).
+    #[arg(long)]
+    pub pair_at_workers: bool,
     /// CPU cores shared by all hosts, for the CPU-limited prediction (default: this machine's).
     #[arg(long)]
     pub cores: Option<usize>,
@@ -216,6 +195,8 @@ struct NetworkJson {
 #[derive(Serialize)]
 struct Report {
     workers: usize,
+    /// The workers held the pair (triggers, no pixels over the network: eq. 4's assumption).
+    pair_at_workers: bool,
     width: usize,
     height: usize,
     scene: String,
@@ -243,50 +224,6 @@ struct Report {
     identical_to_single_host: bool,
     dropped_messages: wire::DropCounts,
     deadline_ms: f64,
-}
-
-fn load_input(args: &Args) -> anyhow::Result<(String, GrayImage, GrayImage)> {
-    if let (Some(l), Some(r)) = (&args.left, &args.right) {
-        let calib = if args.calib.is_empty() {
-            None
-        } else {
-            Some(
-                parallax_stereo::load_calibration(&args.calib)
-                    .context("cannot load calibration")?,
-            )
-        };
-        let pair = parallax_stereo::source::load_pair(l, r, calib.as_ref(), 1)?;
-        let (left, right) = match &pair.calibration {
-            Some(c) => {
-                let rect = parallax_stereo::Rectifier::new(c, args.alpha)?
-                    .rectify(&pair.left, &pair.right)?;
-                (rect.left, rect.right)
-            }
-            None => (pair.left, pair.right),
-        };
-        return Ok((pair.name, left, right));
-    }
-    match args.scene {
-        BuiltinScene::Rocks => {
-            let s = parallax_scene::builtin_scene(args.width, args.height)
-                .context("rendering the built-in scene")?;
-            Ok((
-                format!("builtin rocks {}x{}", args.width, args.height),
-                s.left,
-                s.right,
-            ))
-        }
-        BuiltinScene::Texture => {
-            parallax_transport::check_builtin_size(args.width, args.height)
-                .context("--width/--height")?;
-            let (l, r) = parallax_transport::builtin_pair(args.width, args.height);
-            Ok((
-                format!("builtin texture {}x{}", args.width, args.height),
-                l,
-                r,
-            ))
-        }
-    }
 }
 
 fn same_bits(a: &Image<f32>, b: &Image<f32>) -> bool {
@@ -372,8 +309,11 @@ fn spawn_workers(args: &Args, connect: &str, count: usize) -> anyhow::Result<Chi
                 &args.worker_threads.to_string(),
                 "--id",
                 &(i + 1).to_string(),
-            ])
-            .stdin(Stdio::null())
+            ]);
+        if args.pair_at_workers {
+            cmd.arg("--local-pair").args(args.input.to_flags());
+        }
+        cmd.stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit());
         children.0.push(
@@ -425,7 +365,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     validate(&args)?;
     let params = args.matcher.params();
     params.validate()?;
-    let (scene, left, right) = load_input(&args)?;
+    let (scene, left, right) = args.input.load()?;
     let mut session_args = args.session.clone();
     let mut children = Children::default();
     if args.spawn && args.workers > 1 && session_args.listen.is_empty() {
@@ -470,6 +410,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             max_workers: args.workers - 1,
             deadline,
             params: params.clone(),
+            pair_at_workers: args.pair_at_workers,
         },
     )?;
     let joined = host.wait_for_workers(
@@ -503,14 +444,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             t_network_ms: hosts as f64 * t_band,
         });
     }
-    // what host 1 sends each worker: the rows its band reads (the largest of the split)
+    // what host 1 sends each worker: the rows its band reads (the largest of the split), or
+    // a trigger when the workers hold the pair
     let mut pair_bytes = 0;
     for rows in parallax_transport::split_rows(left.height(), args.workers)
         .into_iter()
         .skip(1)
     {
-        let carried = params.input_rows(rows, left.height());
-        let m = wire::encode_pair(0, &params, &[], &left, &right, carried)?;
+        let what = if args.pair_at_workers {
+            PairRows::Trigger { digest: 0 }
+        } else {
+            PairRows::Carried(params.input_rows(rows, left.height()))
+        };
+        let m = wire::encode_pair(0, &params, &[], &left, &right, what)?;
         pair_bytes = pair_bytes.max(m.len());
     }
     let (t_pair_ms, t_pair_min_ms) = if args.workers > 1 {
@@ -618,6 +564,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let best = predict_with(args.workers, true, t_stereo_min_ms);
     let report = Report {
         workers: args.workers,
+        pair_at_workers: args.pair_at_workers,
         width: left.width(),
         height: left.height(),
         scene,

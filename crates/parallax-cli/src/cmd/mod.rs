@@ -14,6 +14,7 @@ pub mod distributed;
 pub mod fidelity;
 pub mod fit;
 pub mod matcher_args;
+pub mod pair_input;
 pub mod preprocess_args;
 pub mod rectify;
 pub mod render;

@@ -5,6 +5,7 @@ use anyhow::Context;
 use parallax_transport::{ServeOutcome, Worker, WorkerFault, WorkerOptions};
 
 use super::distributed::{flush_stdout, SessionArgs};
+use super::pair_input::PairInputArgs;
 
 /// What a worker does when its injected fault fires (tests of host 1's recovery).
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -29,6 +30,13 @@ pub struct Args {
     /// Worker id, unique among host 1's workers (default: from the process id and clock).
     #[arg(long)]
     pub id: Option<u64>,
+    /// Hold the pair given by the input flags below and compute on it when host 1 sends
+    /// triggers (`parallax distributed --pair-at-workers`): the paper's Figure 1, where every
+    /// host receives the pair from the cameras. Pairs that carry pixels are served as usual.
+    #[arg(long)]
+    pub local_pair: bool,
+    #[command(flatten, next_help_heading = "Local pair (with --local-pair)")]
+    pub input: PairInputArgs,
     /// Test hook: after serving this many frames, on the next assigned pair apply --fault-action.
     #[arg(long, hide = true)]
     pub fault_after_frames: Option<u64>,
@@ -51,6 +59,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .open()
         .context("cannot open the worker's Zenoh session")?;
     let id = args.id.unwrap_or_else(default_id);
+    let local_pair = if args.local_pair {
+        let (name, left, right) = args
+            .input
+            .load()
+            .context("loading the worker's local pair")?;
+        outln!(
+            "worker {id}: holds {name} ({}x{}, digest {:08x})",
+            left.width(),
+            left.height(),
+            parallax_transport::wire::pair_digest(&left, &right)
+        );
+        Some((left, right))
+    } else {
+        None
+    };
     let mut worker = Worker::start(
         &session,
         WorkerOptions {
@@ -58,6 +81,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             threads: args.threads,
             keys: args.session.keys(),
             fault: args.fault_after_frames.map(WorkerFault::StopAfterFrames),
+            local_pair,
         },
     )?;
     outln!(
