@@ -298,3 +298,39 @@ fn a_closed_stdout_is_not_a_panic() {
         assert!(out.status.success(), "{args:?}: {err}");
     }
 }
+
+/// A result file is checked before the work: a folder given as the file is refused at
+/// once, and a missing folder is created (nothing is lost after a long run).
+#[test]
+fn result_files_are_checked_before_the_work() {
+    let dir = Scratch::new("outputs");
+    assert_fails_with(
+        &["bench", "stereo", "--runs", "1", "--json", s(dir.path())],
+        &["--json", "is a folder"],
+    );
+    let nested = dir.join("new/deeper/bench.json");
+    let out = parallax(&[
+        "bench",
+        "stereo",
+        "--runs",
+        "1",
+        "--sizes",
+        "80x60",
+        "--json",
+        s(&nested),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(nested.is_file());
+}
+
+/// A robot file without a required key names the key, its range and the file.
+#[test]
+fn robot_file_missing_a_key_names_the_file() {
+    let dir = Scratch::new("robot_missing");
+    let robot = dir.join("empty.toml");
+    std::fs::write(&robot, "").expect("write robot");
+    assert_fails_with(
+        &["design", "--robot", s(&robot)],
+        &["missing key `robot.velocity_m_s`", "empty.toml"],
+    );
+}

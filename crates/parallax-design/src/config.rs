@@ -214,7 +214,24 @@ pub fn load_robot(
     for set in sets {
         loader.set(set)?;
     }
-    let robot = loader.build()?;
+    let robot = loader.build().map_err(|e| match e {
+        // name the sources a missing key was looked for in
+        DesignError::Missing { key, hint } => {
+            let mut sources: Vec<String> = vec![match robot_file {
+                Some(path) => path.display().to_string(),
+                None => format!("preset `{preset}`"),
+            }];
+            sources.extend(profiles.iter().map(|p| format!("profile {}", p.display())));
+            if !sets.is_empty() {
+                sources.push("--set".into());
+            }
+            DesignError::Missing {
+                key,
+                hint: format!("{hint}; not in {}", sources.join(", ")),
+            }
+        }
+        other => other,
+    })?;
     Ok((robot, loader.warnings().to_vec()))
 }
 

@@ -76,13 +76,35 @@ pub fn luma_601(r: u8, g: u8, b: u8) -> u8 {
     ((sum + (1 << (LUMA_SHIFT - 1))) >> LUMA_SHIFT) as u8
 }
 
+/// Fewest grey levels a 16-bit image must keep in 8 bits to be worth matching.
+const MIN_LEVELS_FROM_16_BIT: u16 = 16;
+
 /// Loads any supported image (PNG, PGM/PPM, JPEG; 8 or 16 bit; grey or colour) as
 /// 8-bit grey. Colour becomes luminance (Rec. 601, exactly as OpenCV's `cvtColor`);
-/// 16-bit images keep their top 8 bits.
+/// 16-bit images keep their top 8 bits (v >> 8, as OpenCV's `imread` in grey), and one whose data
+/// would keep fewer than 16 levels (10- or 12-bit sensor data stored in 16 bits) is an
+/// error that says how to scale it, not a textureless image.
 pub fn load_gray(path: impl AsRef<Path>) -> Result<GrayImage, ImageError> {
     let path = path.as_ref();
     let image = open(path)?;
     let (w, h) = (image.width() as usize, image.height() as usize);
+    if let image::DynamicImage::ImageLuma16(luma) = &image {
+        let max = luma.as_raw().iter().copied().max().unwrap_or(0);
+        let levels = (max >> 8) + 1;
+        if max > 0 && levels < MIN_LEVELS_FROM_16_BIT {
+            let bits = 16 - max.leading_zeros();
+            return Err(ImageError::LowRange16 {
+                path: path.to_path_buf(),
+                max,
+                levels,
+                bits,
+                shift: 16 - bits,
+            });
+        }
+        // OpenCV's imread(IMREAD_GRAYSCALE) keeps the top 8 bits (v >> 8)
+        let grey = luma.as_raw().iter().map(|&v| (v >> 8) as u8).collect();
+        return Image::from_vec(w, h, grey);
+    }
     if image.color().has_color() {
         let rgb = image.into_rgb8();
         let grey = rgb
@@ -228,6 +250,36 @@ mod tests {
         let bytes = std::fs::read(&p).unwrap();
         std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
         assert!(load_gray(&p).is_err());
+    }
+
+    fn save_u16(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> u16) {
+        let buf: ImageBuffer<Luma<u16>, Vec<u16>> =
+            ImageBuffer::from_fn(w, h, |x, y| Luma([f(x, y)]));
+        buf.save(path).unwrap();
+    }
+
+    /// Full-range 16-bit data keep their top 8 bits; 12-bit data stored in 16 bits would
+    /// keep 16 levels at most, so it is an error that says how to scale.
+    #[test]
+    fn sixteen_bit_images_keep_the_top_bits_or_are_refused_when_that_leaves_no_texture() {
+        let dir = tempfile::tempdir().unwrap();
+        let full = dir.path().join("full.png");
+        save_u16(&full, 8, 4, |x, y| (x * 8000 + y * 300) as u16);
+        let g = load_gray(&full).unwrap();
+        // as cv2.imread(IMREAD_GRAYSCALE): 56900 -> 222, 383 -> 1
+        assert_eq!(g.get(7, 3), ((7 * 8000 + 3 * 300) >> 8) as u8);
+        assert_eq!(g.get(7, 3), 222);
+        let twelve = dir.path().join("twelve.png");
+        save_u16(&twelve, 8, 4, |x, y| (x * 500 + y * 7) as u16);
+        let e = load_gray(&twelve).unwrap_err().to_string();
+        assert!(
+            e.contains("twelve.png") && e.contains("12-bit") && e.contains("2^4"),
+            "{e}"
+        );
+        // an all-zero 16-bit image is just black (no error)
+        let black = dir.path().join("black.png");
+        save_u16(&black, 4, 4, |_, _| 0);
+        assert!(load_gray(&black).unwrap().data().iter().all(|&v| v == 0));
     }
 
     #[test]

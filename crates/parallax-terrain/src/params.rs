@@ -107,6 +107,21 @@ impl TerrainParams {
         positive("max_slope_deg", self.max_slope_deg)?;
         positive("max_step_m", self.max_step_m)?;
         positive("max_roughness_m", self.max_roughness_m)?;
+        // a robot-sized patch larger than the map would fit one plane to everything
+        if self.patch_m > self.width_m.min(self.depth_m) {
+            return Err(TerrainError::InvalidParam {
+                name: "patch_m",
+                value: f64::from(self.patch_m),
+                expected: "at most the map's width and depth (--width-m, --depth-m)",
+            });
+        }
+        if self.patch_m < self.cell_m {
+            return Err(TerrainError::InvalidParam {
+                name: "patch_m",
+                value: f64::from(self.patch_m),
+                expected: "at least one cell (--cell-m)",
+            });
+        }
         if self.max_slope_deg >= 90.0 {
             return Err(TerrainError::InvalidParam {
                 name: "max_slope_deg",

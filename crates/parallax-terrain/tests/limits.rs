@@ -68,3 +68,17 @@ fn max_height_must_be_above_the_ground() {
     };
     assert!(keep_all.validate().is_ok());
 }
+
+#[test]
+fn patch_must_fit_the_map_and_hold_a_cell() {
+    let d = TerrainParams::default();
+    for bad in [1000.0, d.width_m.min(d.depth_m) * 1.01, d.cell_m * 0.5] {
+        let params = TerrainParams {
+            patch_m: bad,
+            ..TerrainParams::default()
+        };
+        let err = params.validate().unwrap_err().to_string();
+        assert!(err.contains("patch_m"), "{err}");
+    }
+    assert!(d.validate().is_ok());
+}

@@ -269,6 +269,8 @@ fn plot(
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::out::prepare_optional_output("--json", args.json.as_deref())?;
+    super::out::prepare_optional_output("--plot", args.plot.as_deref())?;
     if args.echo {
         return run_echo(&args);
     }

@@ -106,6 +106,7 @@ struct Input {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::out::prepare_optional_output("--json", args.json.as_deref())?;
     if args.runs == 0 {
         bail!("--runs must be at least 1 (the paper used 100)");
     }

@@ -362,6 +362,7 @@ fn validate(args: &Args) -> anyhow::Result<()> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::out::prepare_optional_output("--json", args.json.as_deref())?;
     validate(&args)?;
     let params = args.matcher.params();
     params.validate()?;

@@ -152,6 +152,7 @@ fn summary(results: &[FidelityResult]) -> Vec<serde_json::Value> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::out::prepare_optional_output("--json", args.json.as_deref())?;
     let sizes = args
         .sizes
         .iter()

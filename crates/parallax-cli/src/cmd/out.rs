@@ -54,3 +54,32 @@ macro_rules! out {
         $crate::cmd::out::write(format_args!($($arg)*), false)?
     };
 }
+
+/// Makes sure a result file given with `flag` can be written, before any long work: its
+/// folder is created if missing, and a path that is a folder is refused. Without this a
+/// 15-second benchmark would end with "No such file or directory" and nothing saved.
+pub fn prepare_output_file(flag: &str, path: &std::path::Path) -> anyhow::Result<()> {
+    use anyhow::Context;
+    if path.is_dir() {
+        anyhow::bail!(
+            "{flag} {}: is a folder, expected a file name",
+            path.display()
+        );
+    }
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => std::fs::create_dir_all(dir)
+            .with_context(|| {
+                format!(
+                    "{flag} {}: cannot create its folder {}",
+                    path.display(),
+                    dir.display()
+                )
+            }),
+        _ => Ok(()),
+    }
+}
+
+/// [`prepare_output_file`] for an optional flag.
+pub fn prepare_optional_output(flag: &str, path: Option<&std::path::Path>) -> anyhow::Result<()> {
+    path.map_or(Ok(()), |p| prepare_output_file(flag, p))
+}
