@@ -299,7 +299,6 @@ pub(crate) fn add_row(simd: Simd, g: &Geometry, l: &[u8], r: &[u8], hsad: &mut [
             // SAFETY: as above, for SSE4.1.
             unsafe { x86::add_row_sse41(g, l, r, hsad) }
         }
-        Simd::Portable => portable::add_row(g, l, r, hsad),
         _ => scalar::add_row(g, l, r, hsad),
     }
 }

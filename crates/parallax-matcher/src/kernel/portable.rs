@@ -3,58 +3,17 @@
 //! turns into the target's baseline SIMD (NEON on aarch64, SSE2 on x86_64) with no
 //! `unsafe` and no feature detection. It is the default where no `std::arch` kernel
 //! exists (aarch64 robot computers: Raspberry Pi 5, Jetson) and is tested against
-//! [`super::scalar`] bit for bit on every machine.
+//! [`super::scalar`] bit for bit on every machine. The column update and row start are the
+//! scalar kernel's own (already branch-free lane loops); what differs is the per-pixel part.
 
-use super::scalar::flush_right;
+use super::scalar::{flush_right, start_row, update_column};
 use super::{BandScratch, Geometry, RowPair, LANE_GROUP, NONE};
-
-/// hsad += |L - R| of one row pair.
-pub(crate) fn add_row(g: &Geometry, l: &[u8], r: &[u8], hsad: &mut [u16]) {
-    let lanes = g.lanes;
-    let rad = g.radius as isize;
-    for c in -rad..g.width as isize + rad {
-        let lv = l[g.left_index(c)];
-        let rr = &r[g.right_base(c)..][..lanes];
-        let col = &mut hsad[(c + rad) as usize * lanes..][..lanes];
-        for (h, &rv) in col.iter_mut().zip(rr) {
-            *h = h.wrapping_add(u16::from(lv.abs_diff(rv)));
-        }
-    }
-}
-
-/// Vertical update of column `c`: + new row, - old row.
-#[inline]
-fn update_column(g: &Geometry, rows: &RowPair<'_>, c: isize, hsad: &mut [u16]) {
-    let lanes = g.lanes;
-    let rad = g.radius as isize;
-    let li = g.left_index(c);
-    let (ln, lo) = (rows.lnew[li], rows.lold[li]);
-    let base = g.right_base(c);
-    let rn = &rows.rnew[base..][..lanes];
-    let ro = &rows.rold[base..][..lanes];
-    let col = &mut hsad[(c + rad) as usize * lanes..][..lanes];
-    for ((h, &n), &o) in col.iter_mut().zip(rn).zip(ro) {
-        let add = u16::from(ln.abs_diff(n));
-        let sub = u16::from(lo.abs_diff(o));
-        *h = h.wrapping_add(add).wrapping_sub(sub);
-    }
-}
 
 pub(crate) fn match_row(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
     let lanes = g.lanes;
     let rad = g.radius as isize;
     let w = g.width;
-    s.sums.fill(0);
-    for c in -rad..rad {
-        update_column(g, rows, c, &mut s.hsad);
-        let col = &s.hsad[(c + rad) as usize * lanes..][..lanes];
-        for (sum, &h) in s.sums.iter_mut().zip(col) {
-            *sum = sum.wrapping_add(h);
-        }
-    }
-    s.rmin.fill(NONE);
-    s.ridx.fill(NONE);
-    s.row.right.fill(NONE);
+    start_row(g, rows, s);
     for x in 0..w {
         let c = x as isize + rad;
         update_column(g, rows, c, &mut s.hsad);

@@ -16,7 +16,8 @@ pub(crate) fn add_row(g: &Geometry, l: &[u8], r: &[u8], hsad: &mut [u16]) {
 }
 
 /// Vertical update of column `c`: + new row, - old row.
-fn update_column(g: &Geometry, rows: &RowPair<'_>, c: isize, hsad: &mut [u16]) {
+#[inline]
+pub(crate) fn update_column(g: &Geometry, rows: &RowPair<'_>, c: isize, hsad: &mut [u16]) {
     let lanes = g.lanes;
     let rad = g.radius as isize;
     let li = g.left_index(c);
@@ -25,17 +26,18 @@ fn update_column(g: &Geometry, rows: &RowPair<'_>, c: isize, hsad: &mut [u16]) {
     let rn = &rows.rnew[base..][..lanes];
     let ro = &rows.rold[base..][..lanes];
     let col = &mut hsad[(c + rad) as usize * lanes..][..lanes];
-    for k in 0..lanes {
-        let add = u16::from(ln.abs_diff(rn[k]));
-        let sub = u16::from(lo.abs_diff(ro[k]));
-        col[k] = col[k].wrapping_add(add).wrapping_sub(sub);
+    for ((h, &n), &o) in col.iter_mut().zip(rn).zip(ro) {
+        let add = u16::from(ln.abs_diff(n));
+        let sub = u16::from(lo.abs_diff(o));
+        *h = h.wrapping_add(add).wrapping_sub(sub);
     }
 }
 
-pub(crate) fn match_row(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
+/// Starts a row: the columns left of x = 0 enter the box sums, the right-image winner
+/// state is reset.
+pub(crate) fn start_row(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
     let lanes = g.lanes;
     let rad = g.radius as isize;
-    let w = g.width;
     s.sums.fill(0);
     for c in -rad..rad {
         update_column(g, rows, c, &mut s.hsad);
@@ -47,6 +49,13 @@ pub(crate) fn match_row(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
     s.rmin.fill(NONE);
     s.ridx.fill(NONE);
     s.row.right.fill(NONE);
+}
+
+pub(crate) fn match_row(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
+    let lanes = g.lanes;
+    let rad = g.radius as isize;
+    let w = g.width;
+    start_row(g, rows, s);
     for x in 0..w {
         let c = x as isize + rad;
         update_column(g, rows, c, &mut s.hsad);
