@@ -4,7 +4,9 @@
 //!
 //! API: [`MatcherParams`], [`BlockMatcher::new`], [`BlockMatcher::compute`],
 //! [`BlockMatcher::compute_rows`] (bit-identical to the same rows of a full frame,
-//! before the region-global [`filter_speckles`]), [`BlockMatcher::compute_fixed`]
+//! before the region-global [`filter_speckles`]), [`BlockMatcher::compute_rows_speckled`]
+//! (with the speckle regions inside the rows filtered; [`filter_speckles_seams`] finishes a
+//! map pasted from such bands), [`MatcherParams::input_rows`], [`BlockMatcher::compute_fixed`]
 //! (i16, 1/8 px), [`MatchError`]. Output: disparity of the left image in pixels,
 //! invalid = `+inf`.
 

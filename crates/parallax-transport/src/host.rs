@@ -1,5 +1,7 @@
-//! Host 1 of the paper's Figure 1: publishes each pair once, computes its own band, merges
-//! the workers' bands, and recomputes any band that misses its deadline.
+//! Host 1 of the paper's Figure 1: sends each worker the rows of the pair its band reads (or
+//! a trigger, when the workers hold the pair), computes its own band, merges the workers'
+//! bands, settles the speckle regions across the seams, and recomputes any band that misses
+//! its deadline.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::ops::Range;
