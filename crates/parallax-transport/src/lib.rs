@@ -2,7 +2,7 @@
 //! network benchmark (its Figure 4): sessions with explicit endpoints ([`session`]), the
 //! versioned, checksummed message format ([`wire`]), host 1 ([`host`]) and the workers
 //! ([`worker`]), row bands and the built-in pair ([`bands`]), and ping-pong latency over
-//! Zenoh and raw TCP ([`bench`]).
+//! Zenoh and raw TCP ([`bench`](mod@bench)).
 
 pub mod bands;
 pub mod bench;
