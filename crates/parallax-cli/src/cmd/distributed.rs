@@ -264,8 +264,9 @@ fn single_host(
     let mut m = BlockMatcher::new(params.clone())?;
     let mut times = Vec::new();
     let mut serial = Vec::new();
-    let mut reference = m.compute(left, right)?; // warm-up, also the reference
-                                                 // the map as host 1 merges it from `hosts` bands, before the seam pass
+    // warm-up, also the reference
+    let mut reference = m.compute(left, right)?;
+    // the map as host 1 merges it from `hosts` bands, before the seam pass
     let bands = parallax_transport::split_rows(left.height(), hosts);
     let starts: Vec<usize> = bands.iter().map(|b| b.start).collect();
     let mut merged = Image::new(
