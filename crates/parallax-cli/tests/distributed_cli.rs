@@ -108,6 +108,54 @@ fn three_hosts_holding_the_pair_equal_single_host() {
     check_spawned_with(3, &["--pair-at-workers"]);
 }
 
+/// A worker that does not hold the pair host 1 triggers refuses at once, host 1 says why
+/// (stderr and JSON) and recovers the band long before the deadline.
+#[test]
+fn worker_without_the_pair_refuses_and_host_says_why() {
+    let endpoint = "tcp/127.0.0.1:27561";
+    let dir = Scratch::new("refused");
+    let out = dir.path().join("d.json");
+    let mut worker = Command::new(EXE)
+        .args(["worker", "--connect", endpoint, "--id", "4"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut args = vec![
+        "distributed",
+        "--workers",
+        "2",
+        "--listen",
+        endpoint,
+        "--pair-at-workers",
+        "--frames",
+        "2",
+        "--baseline-runs",
+        "1",
+        "--probe-runs",
+        "2",
+        "--deadline-ms",
+        "30000",
+    ];
+    args.extend(SMALL_PAIR);
+    args.extend(["--json", out.to_str().unwrap()]);
+    let host = Command::new(EXE).args(&args).output().unwrap();
+    worker.kill().unwrap();
+    worker.wait().unwrap();
+    let err = String::from_utf8_lossy(&host.stderr);
+    assert!(host.status.success(), "{err}");
+    assert!(
+        err.contains("worker 4 refused frame 0") && err.contains("--local-pair"),
+        "{err}"
+    );
+    let r = json(&out);
+    assert_eq!(r["identical_to_single_host"], true);
+    let first = &r["frames"][0];
+    assert_eq!(first["recovered_bands"], 1);
+    assert_eq!(first["refusals"][0]["worker_id"], 4);
+    assert!(first["t_response_ms"].as_f64().unwrap() < 20_000.0);
+}
+
 #[test]
 fn worker_killed_mid_frame_is_recovered_and_later_frames_skip_it() {
     let endpoint = "tcp/127.0.0.1:27531";

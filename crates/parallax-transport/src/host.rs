@@ -63,6 +63,8 @@ pub struct FrameOutcome {
     /// Workers the frame was split over (host 1 not included).
     pub workers_used: Vec<u64>,
     pub bands: Vec<BandReport>,
+    /// Workers that refused their band this frame, and why (their bands were recovered).
+    pub refusals: Vec<(u64, String)>,
 }
 
 /// The frame being merged.
@@ -72,6 +74,8 @@ struct FrameState {
     merged: Image<f32>,
     /// Worker → (its compute time ms, when its band was merged).
     received: BTreeMap<u64, (f64, Instant)>,
+    /// Worker → why it refused this frame.
+    refused: BTreeMap<u64, String>,
 }
 
 enum Event {
@@ -198,6 +202,16 @@ impl Host {
         let bytes = payload.to_bytes();
         let band = match wire::decode(&bytes) {
             Ok(Message::Band(b)) => b,
+            Ok(Message::Refusal(r)) => {
+                // no sign of life for the suspects list: the worker cannot serve
+                match self.current_frame.as_mut() {
+                    Some(f) if f.id == r.frame_id && f.assigned.contains_key(&r.worker_id) => {
+                        f.refused.insert(r.worker_id, r.reason);
+                    }
+                    _ => self.drops.stale += 1,
+                }
+                return;
+            }
             Ok(_) => {
                 self.drops.stale += 1;
                 return;
@@ -346,6 +360,7 @@ impl Host {
             assigned: assigned.clone(),
             merged: Image::new(left.width(), left.height(), INVALID_DISPARITY),
             received: BTreeMap::new(),
+            refused: BTreeMap::new(),
         });
         let t_publish = Instant::now();
         let digest = (self.options.pair_at_workers && !assignments.is_empty())
@@ -396,7 +411,11 @@ impl Host {
             let outstanding = match &self.current_frame {
                 Some(f) => assigned
                     .keys()
-                    .filter(|w| !f.received.contains_key(w) && self.live.contains(w))
+                    .filter(|w| {
+                        !f.received.contains_key(w)
+                            && !f.refused.contains_key(w)
+                            && self.live.contains(w)
+                    })
                     .count(),
                 None => 0,
             };
@@ -414,6 +433,7 @@ impl Host {
         let Some(FrameState {
             mut merged,
             received,
+            refused,
             ..
         }) = self.current_frame.take()
         else {
@@ -466,6 +486,7 @@ impl Host {
             recovered_bands: recovered,
             workers_used: workers,
             bands: reports,
+            refusals: refused.into_iter().collect(),
         })
     }
 }

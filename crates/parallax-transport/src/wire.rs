@@ -6,7 +6,7 @@
 //! |---|---|
 //! | 0..4 | magic `PLXS` |
 //! | 4..6 | format version (u16) |
-//! | 6 | kind: 1 pair, 2 band, 3 probe, 4 probe reply |
+//! | 6 | kind: 1 pair, 2 band, 3 probe, 4 probe reply, 5 refusal |
 //! | 7 | reserved, 0 |
 //! | 8..16 | frame id (u64; the sequence number for probes) |
 //! | 16..20 | body length B (u32) |
@@ -25,6 +25,8 @@
 //! width u32, encoding u8 (0 f32, 1 fixed-point i16 in 1/8 px with `i16::MIN` = invalid; used
 //! only when it reproduces every f32 bit for bit), 3 reserved bytes, worker compute time u32 µs,
 //! then the rows. Probe body: worker id u64, then any payload (echoed back unchanged).
+//! Refusal body (a worker that cannot serve a frame it was assigned, sent on its band key):
+//! worker id u64, then the reason as UTF-8 text.
 //!
 //! Decoding borrows from the received buffer (no copy of pixels or rows until they are written
 //! into their destination image); any malformed, truncated, wrong-version or wrong-checksum
@@ -114,6 +116,7 @@ pub enum Kind {
     Band = 2,
     Probe = 3,
     ProbeReply = 4,
+    Refusal = 5,
 }
 
 impl Kind {
@@ -123,6 +126,7 @@ impl Kind {
             2 => Ok(Kind::Band),
             3 => Ok(Kind::Probe),
             4 => Ok(Kind::ProbeReply),
+            5 => Ok(Kind::Refusal),
             other => Err(WireError::UnknownKind(other)),
         }
     }
@@ -277,6 +281,15 @@ pub enum Message<'a> {
     Band(BandView<'a>),
     Probe(ProbeView<'a>),
     ProbeReply(ProbeView<'a>),
+    Refusal(RefusalView),
+}
+
+/// A worker's refusal of one frame, and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RefusalView {
+    pub frame_id: u64,
+    pub worker_id: u64,
+    pub reason: String,
 }
 
 fn fixed_to_f32(code: i16) -> f32 {
@@ -518,6 +531,32 @@ pub fn encode_probe(sequence: u64, worker_id: u64, payload: &[u8], reply: bool) 
     finish_message(m)
 }
 
+/// Encodes worker `worker_id`'s refusal of frame `frame_id` (host 1 recomputes the band at
+/// once instead of waiting for its deadline).
+pub fn encode_refusal(frame_id: u64, worker_id: u64, reason: &str) -> Vec<u8> {
+    let mut m = start_message(Kind::Refusal, frame_id, 8 + reason.len());
+    m.extend_from_slice(&worker_id.to_le_bytes());
+    m.extend_from_slice(reason.as_bytes());
+    finish_message(m)
+}
+
+fn decode_refusal(frame_id: u64, body: &[u8]) -> Result<RefusalView, WireError> {
+    let mut r = Reader {
+        kind: "refusal",
+        buf: body,
+        pos: 0,
+    };
+    let worker_id = r.u64("worker id")?;
+    let reason = std::str::from_utf8(r.rest())
+        .map_err(|e| r.bad(format!("reason is not UTF-8: {e}")))?
+        .to_string();
+    Ok(RefusalView {
+        frame_id,
+        worker_id,
+        reason,
+    })
+}
+
 /// A bounds-checked reader over a body.
 struct Reader<'a> {
     kind: &'static str,
@@ -628,6 +667,7 @@ pub fn decode(bytes: &[u8]) -> Result<Message<'_>, WireError> {
         Kind::Band => decode_band(frame_id, body).map(Message::Band),
         Kind::Probe => decode_probe(frame_id, body, "probe").map(Message::Probe),
         Kind::ProbeReply => decode_probe(frame_id, body, "probe reply").map(Message::ProbeReply),
+        Kind::Refusal => decode_refusal(frame_id, body).map(Message::Refusal),
     }
 }
 
@@ -858,6 +898,18 @@ mod tests {
             let bits = |i: &Image<f32>| i.data().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&back), bits(&band));
         }
+    }
+
+    #[test]
+    fn refusal_round_trips() {
+        let m = encode_refusal(12, 7, "holds another pair");
+        let Message::Refusal(r) = decode(&m).unwrap() else {
+            panic!("not a refusal")
+        };
+        assert_eq!(
+            (r.frame_id, r.worker_id, r.reason.as_str()),
+            (12, 7, "holds another pair")
+        );
     }
 
     #[test]

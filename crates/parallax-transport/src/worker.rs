@@ -239,21 +239,33 @@ impl Worker {
                     (&l.left, &l.right, rows.clone())
                 }
                 held => {
+                    let reason = format!(
+                        "host 1 sends no pixels (pair digest {:08x}, {}x{}) and worker {} {}; \
+                         start it with --local-pair and the same input as host 1",
+                        pair.digest,
+                        pair.width,
+                        pair.height,
+                        self.options.id,
+                        match held {
+                            Some(l) => format!(
+                                "holds another pair (digest {:08x}, {}x{})",
+                                l.digest,
+                                l.left.width(),
+                                l.left.height()
+                            ),
+                            None => "holds none".to_string(),
+                        }
+                    );
                     if self.stats.drops.not_held == 0 {
                         eprintln!(
-                            "worker {}: frame {}: host 1 sends no pixels (pair digest {:08x}, {}x{}) and this worker {}; start it with --local-pair and the same input as host 1",
-                            self.options.id,
-                            pair.frame_id,
-                            pair.digest,
-                            pair.width,
-                            pair.height,
-                            match held {
-                                Some(l) => format!("holds another pair (digest {:08x}, {}x{})", l.digest, l.left.width(), l.left.height()),
-                                None => "holds none".to_string(),
-                            }
+                            "worker {}: frame {}: {reason}",
+                            self.options.id, pair.frame_id
                         );
                     }
                     self.stats.drops.not_held += 1;
+                    // tell host 1 now, so it recomputes the band without waiting for the deadline
+                    let refusal = wire::encode_refusal(pair.frame_id, self.options.id, &reason);
+                    self.put(&self.band_key, refusal)?;
                     return Ok(None);
                 }
             }

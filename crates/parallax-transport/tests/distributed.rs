@@ -242,8 +242,8 @@ fn garbage_on_the_wire_is_dropped_and_counted() {
 }
 
 /// With the pair at every host (paper Figure 1), host 1 sends triggers: workers holding the
-/// same pair give the exact map; one holding another pair refuses (counted) and host 1
-/// recomputes its band at the deadline.
+/// same pair give the exact map; one holding another pair refuses, says why, and host 1
+/// recomputes its band at once (long before the 20 s deadline).
 #[test]
 fn triggers_use_the_workers_own_pair_and_a_foreign_pair_is_refused() {
     let (left, right) = builtin_pair(80, 61);
@@ -252,7 +252,7 @@ fn triggers_use_the_workers_own_pair_and_a_foreign_pair_is_refused() {
         .compute(&left, &right)
         .unwrap();
     let endpoint = "tcp/127.0.0.1:27441";
-    let (_session, mut host) = host_with(endpoint, 2, Duration::from_millis(1500), true);
+    let (_session, mut host) = host_with(endpoint, 2, Duration::from_secs(20), true);
     let same = Some((left.clone(), right.clone()));
     let (other_left, other_right) = builtin_pair(80, 61);
     let mut other_left = other_left;
@@ -268,6 +268,18 @@ fn triggers_use_the_workers_own_pair_and_a_foreign_pair_is_refused() {
     let recovered: Vec<_> = out.bands.iter().filter(|b| b.recovered).collect();
     assert_eq!(recovered.len(), 1);
     assert_eq!(recovered[0].worker_id, Some(32));
+    assert_eq!(out.refusals.len(), 1);
+    assert_eq!(out.refusals[0].0, 32);
+    assert!(
+        out.refusals[0].1.contains("another pair"),
+        "{}",
+        out.refusals[0].1
+    );
+    assert!(
+        out.t_response < Duration::from_secs(10),
+        "{:?}",
+        out.t_response
+    );
     // worker 31's band came over the network, computed on its own copy
     assert!(out
         .bands

@@ -180,6 +180,14 @@ struct FrameJson {
     recovered_bands: usize,
     identical_to_single_host: bool,
     bands: Vec<parallax_transport::BandReport>,
+    /// Workers that refused their band (it was recovered), and why.
+    refusals: Vec<RefusalJson>,
+}
+
+#[derive(Serialize)]
+struct RefusalJson {
+    worker_id: u64,
+    reason: String,
 }
 
 #[derive(Serialize)]
@@ -515,12 +523,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     let mut frames = Vec::new();
     let mut t_stereo_all = Vec::new();
+    let mut warned = std::collections::BTreeSet::new();
     for f in 0..args.frames {
         let t = Instant::now();
         baseline.compute_into(&left, &right, &mut baseline_out)?;
         let t_stereo_frame = ms(t.elapsed());
         t_stereo_all.push(t_stereo_frame);
         let out: FrameOutcome = host.run_frame(f as u64, &left, &right)?;
+        for (worker, reason) in &out.refusals {
+            if warned.insert(*worker) {
+                eprintln!("warning: worker {worker} refused frame {f}: {reason}");
+            }
+        }
         let hosts = out.workers_used.len() + 1;
         let (pred, pred_cpu, model) = predict_with(hosts, false, t_stereo_frame);
         let frame = FrameJson {
@@ -536,6 +550,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             recovered_bands: out.recovered_bands,
             identical_to_single_host: same_bits(&out.disparity, &reference),
             bands: out.bands,
+            refusals: out
+                .refusals
+                .into_iter()
+                .map(|(worker_id, reason)| RefusalJson { worker_id, reason })
+                .collect(),
         };
         outln!(
             "{:>5} {:>3} {:>14.2} {:>10.2} {:>17.2} {:>15.2} {:>9}{}",
