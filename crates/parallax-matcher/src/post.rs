@@ -107,19 +107,17 @@ pub(crate) fn finish_row(
     // replicated pixels: they are left invalid.
     let x_end = w.saturating_sub(g.radius);
     let x_begin = g.radius.min(x_end);
-    // first column where the search range is not cut by the left edge
-    let x_full = (g.range as i64 - 1 + i64::from(g.min_disparity)).clamp(0, w as i64) as usize;
-    let x_mid = x_full.clamp(x_begin, x_end);
+    let x_mid = g.border_end().clamp(x_begin, x_end);
     out[..x_begin].fill(FIXED_INVALID);
     out[x_end..w].fill(FIXED_INVALID);
     for (x, o) in out.iter_mut().enumerate().take(x_mid).skip(x_begin) {
         *o = match pixel(p, row, texture, x) {
-            // Where the image edge truncates the search, a minimum whose right window
-            // touches the edge (within `radius` of the largest searchable disparity)
-            // may continue beyond it; the runner-up must be clearly worse and the
+            // A minimum whose right window touches the left edge may continue
+            // beyond the searchable range (or was found on replicated columns);
+            // elsewhere in the border the runner-up must be clearly worse and the
             // right image's own winner must be this very disparity.
             Some(t)
-                if i64::from(t) + g.radius as i64 >= t_max(g, x)
+                if right_window_touches_edge(g, x, t)
                     || !right_confirms(g, p, row, x, t)
                     || !unique(row, x, BORDER_UNIQUENESS_FACTOR * p.uniqueness_ratio) =>
             {
@@ -367,9 +365,10 @@ fn right_confirms(g: &Geometry, p: &PostParams, row: &RowCosts, x: usize, t: u16
     matches!(usize::try_from(j).ok().and_then(|j| row.right.get(j)), Some(&tr) if tr == t)
 }
 
-/// Largest disparity index searchable at column x (the right centre x - d >= 0).
-fn t_max(g: &Geometry, x: usize) -> i64 {
-    (g.range as i64 - 1).min(x as i64 - i64::from(g.min_disparity))
+/// The right window of candidate t at column x reaches the left image edge
+/// (its centre x - d is within `radius` of column 0).
+fn right_window_touches_edge(g: &Geometry, x: usize, t: u16) -> bool {
+    x as i64 - i64::from(g.min_disparity) - i64::from(t) <= g.radius as i64
 }
 
 /// Where the search is truncated, the uniqueness margin is this many times larger.

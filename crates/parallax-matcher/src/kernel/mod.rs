@@ -144,15 +144,27 @@ impl Geometry {
         (kmin.clamp(-1, lanes) as i32, kmax.clamp(-1, lanes) as i32)
     }
 
+    /// First column where no candidate's right window reaches past the left edge;
+    /// before it the search range is cut (or its last disparities compare
+    /// replicated columns) and the border rules apply.
+    pub fn border_end(&self) -> usize {
+        let x = self.range as i64 - 1 + i64::from(self.min_disparity) + self.radius as i64;
+        x.clamp(0, self.width as i64) as usize
+    }
+
     /// Columns x in [0, this) run the right-image winner search: every column for
     /// the full left-right check, otherwise enough for every right pixel that a left
-    /// pixel of the truncated left border can point at.
+    /// pixel of the border ([`Self::border_end`]) can point at (right pixel j needs
+    /// the left columns up to j + min + range - 1).
     #[inline]
     pub fn right_columns(&self) -> usize {
         if self.full_right {
             return self.width;
         }
-        let cols = self.range as i64 + i64::from(self.min_disparity) + self.lanes as i64;
+        let cols = self.range as i64
+            + i64::from(self.min_disparity)
+            + self.lanes as i64
+            + self.radius as i64;
         cols.clamp(0, self.width as i64) as usize
     }
 
@@ -418,6 +430,28 @@ mod tests {
                 assert!(
                     run(simd) == truth,
                     "case {case} {simd:?} {g:?}: SIMD differs from scalar"
+                );
+            }
+            // Without the full check, the right winners the border can point at
+            // are still complete.
+            if !g.full_right {
+                let full = {
+                    let mut s = BandScratch::default();
+                    let gf = g.with_full_right(true);
+                    s.prepare(&gf);
+                    for (l, r) in &init {
+                        add_row(Simd::Scalar, &gf, l, r, &mut s.hsad);
+                    }
+                    match_row(Simd::Scalar, &gf, &pair, &mut s);
+                    s.row.right
+                };
+                let reach =
+                    (g.border_end() as i64 - i64::from(g.min_disparity)).clamp(0, width as i64);
+                let reach = reach as usize;
+                assert_eq!(
+                    truth.1[5][..reach],
+                    full[..reach],
+                    "case {case} {g:?}: border right winners incomplete"
                 );
             }
         }
