@@ -3,7 +3,7 @@
 //! match_pair LEFT RIGHT OUT.pfm [--key value ...] [--runs N]
 //! Keys are MatcherParams field names (window, min_disparity, disparity_range,
 //! threads, prefilter, prefilter_size, prefilter_cap, texture_threshold,
-//! uniqueness_ratio, speckle_size, speckle_range, lr_max_diff, lr_check, subpixel, simd).
+//! uniqueness_ratio, speckle_size, speckle_range, lr_max_diff, lr_check, subpixel, refine_edges, simd).
 //! With --runs N it prints the median time of N `compute` calls as JSON.
 
 use std::time::Instant;
@@ -65,6 +65,7 @@ fn main() -> Res<()> {
                     _ => return Err(format!("--subpixel: unknown {v:?}").into()),
                 }
             }
+            "refine_edges" => p.refine_edges = parse(&key, v)?,
             "simd" => {
                 simd = match v.as_str() {
                     "scalar" => Simd::Scalar,

@@ -10,6 +10,7 @@
 //! (i16, 1/8 px), [`MatchError`]. Output: disparity of the left image in pixels,
 //! invalid = `+inf`.
 
+mod edges;
 mod error;
 mod kernel;
 mod matcher;
@@ -18,6 +19,7 @@ mod post;
 mod prefilter;
 mod speckle;
 
+pub use edges::{EDGE_JUMP_PX, RUN_GAP};
 pub use error::MatchError;
 pub use kernel::Simd;
 pub use matcher::BlockMatcher;

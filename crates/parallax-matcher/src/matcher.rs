@@ -7,6 +7,7 @@ use std::ops::Range;
 use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
 use rayon::prelude::*;
 
+use crate::edges;
 use crate::kernel::{self, BandScratch, Geometry, RowPair, Simd};
 use crate::params::{LrCheck, MatcherParams};
 use crate::post::{self, PostParams, FIXED_INVALID, SUBPIXEL_SCALE};
@@ -468,6 +469,24 @@ fn run_band(f: &Frame<'_>, rows: Range<usize>, s: &mut BandScratch, out: &mut [i
             &mut s.lr,
             &mut out[i * g.width..(i + 1) * g.width],
         );
+        if f.post.refine_edges {
+            let evidence = edges::RowEvidence {
+                hsad: &s.hsad,
+                tex: &s.tex,
+                left: [
+                    f.row(f.lpf, y as isize - 1),
+                    f.row(f.lpf, y as isize),
+                    f.row(f.lpf, y as isize + 1),
+                ],
+                cap: f.cap,
+            };
+            edges::refine_row(
+                g,
+                &evidence,
+                &mut s.edges,
+                &mut out[i * g.width..(i + 1) * g.width],
+            );
+        }
     }
 }
 

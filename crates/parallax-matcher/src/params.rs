@@ -99,6 +99,10 @@ pub struct MatcherParams {
     pub lr_check: LrCheck,
     /// Sub-pixel interpolation.
     pub subpixel: Subpixel,
+    /// Edge refinement against foreground fattening (see the `edges` module): pixels
+    /// next to a depth edge or a run end that the evidence of their own columns does
+    /// not support become invalid. Off gives the plain SVS / StereoBM filters.
+    pub refine_edges: bool,
 }
 
 impl Default for MatcherParams {
@@ -118,6 +122,7 @@ impl Default for MatcherParams {
             lr_max_diff: 1,
             lr_check: LrCheck::Full,
             subpixel: Subpixel::Equiangular,
+            refine_edges: true,
         }
     }
 }

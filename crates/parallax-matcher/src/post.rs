@@ -20,6 +20,7 @@ pub(crate) struct PostParams {
     /// The right image's own winner must agree everywhere (not only at the border).
     pub full_lr: bool,
     pub subpixel: Subpixel,
+    pub refine_edges: bool,
 }
 
 impl PostParams {
@@ -30,6 +31,7 @@ impl PostParams {
             lr_max_diff: p.lr_max_diff,
             full_lr: p.lr_max_diff >= 0 && p.lr_check == LrCheck::Full,
             subpixel: p.subpixel,
+            refine_edges: p.refine_edges,
         }
     }
 }
@@ -565,6 +567,7 @@ mod tests {
                 lr_max_diff: 1,
                 full_lr: true,
                 subpixel: Subpixel::Equiangular,
+                refine_edges: true,
             };
             assert_eq!(
                 accept_bits(Simd::Avx2, &p, &row, &texture, 0, n),

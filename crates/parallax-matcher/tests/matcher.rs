@@ -410,3 +410,95 @@ proptest! {
         prop_assert_eq!(&part, &full);
     }
 }
+
+/// A high-contrast foreground strip (disparity 20, left columns 60..100) in front of
+/// a background (disparity 4) that is faint noise or flat grey.
+fn strip_scene(flat_background: bool) -> (GrayImage, GrayImage, impl Fn(usize) -> f32) {
+    let (w, h) = (160, 48);
+    let (d_fg, d_bg, fg_cols) = (20usize, 4usize, 60..100usize);
+    let strong = noise(w + 32, h, 11);
+    let faint = noise(w + 32, h, 23);
+    let bg = move |u: usize, y: usize| {
+        if flat_background {
+            128
+        } else {
+            120 + faint.get(u, y) / 16
+        }
+    };
+    let fg = move |u: usize, y: usize| strong.get(u, y);
+    let cols = fg_cols.clone();
+    let left = Image::from_fn(w, h, |x, y| {
+        if cols.contains(&x) {
+            fg(x, y)
+        } else {
+            bg(x, y)
+        }
+    });
+    let cols = fg_cols.clone();
+    let right = Image::from_fn(w, h, |x, y| {
+        if cols.contains(&(x + d_fg)) {
+            fg(x + d_fg, y)
+        } else {
+            bg(x + d_bg, y)
+        }
+    });
+    let truth = move |x: usize| {
+        if fg_cols.contains(&x) {
+            d_fg as f32
+        } else {
+            d_bg as f32
+        }
+    };
+    (left, right, truth)
+}
+
+/// Edge refinement removes most of the foreground fattened into the background,
+/// whether the background is matched (a depth edge) or rejected (flat: run ends).
+#[test]
+fn edge_refinement_removes_foreground_fattening() {
+    for flat in [false, true] {
+        let (left, right, truth) = strip_scene(flat);
+        let count = |refine_edges: bool| {
+            let p = MatcherParams {
+                refine_edges,
+                speckle_size: 0,
+                ..params(9, 32)
+            };
+            let d = BlockMatcher::new(p)
+                .unwrap()
+                .compute(&left, &right)
+                .unwrap();
+            let (mut fattened, mut bad, mut valid) = (0usize, 0usize, 0usize);
+            for y in 0..d.height() {
+                for x in 0..d.width() {
+                    let v = d.get(x, y);
+                    if !v.is_finite() {
+                        continue;
+                    }
+                    valid += 1;
+                    let t = truth(x);
+                    bad += usize::from((v - t).abs() > 2.0);
+                    // foreground disparity two or more pixels outside the strip
+                    let outside = x + 2 <= 60 || x >= 101;
+                    fattened += usize::from(outside && t < 10.0 && (v - 20.0).abs() <= 2.0);
+                }
+            }
+            (fattened, bad, valid)
+        };
+        let (off, on) = (count(false), count(true));
+        // (fattened 2+ px outside the strip, bad, valid)
+        assert!(
+            off.0 >= 100,
+            "flat {flat}: the scene should fatten: {off:?}"
+        );
+        assert!(
+            on.0 * 2 <= off.0,
+            "flat {flat}: fattening off {off:?} on {on:?}"
+        );
+        let (removed, fixed) = (off.2.saturating_sub(on.2), off.1.saturating_sub(on.1));
+        assert!(
+            fixed * 2 >= removed,
+            "flat {flat}: most removed pixels must have been wrong: off {off:?} on {on:?}"
+        );
+    }
+}

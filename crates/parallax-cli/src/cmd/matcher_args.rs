@@ -101,6 +101,11 @@ pub struct MatcherArgs {
     /// Sub-pixel interpolation of the cost minimum (output in 1/8 px).
     #[arg(long, value_enum, default_value_t = SubpixelArg::Equiangular)]
     pub subpixel: SubpixelArg,
+    /// Edge refinement against foreground fattening: pixels next to a depth edge
+    /// (a step of 4+ px) or at the end of a run that their own columns do not
+    /// support become invalid (`false` = the plain SVS / StereoBM filters).
+    #[arg(long, default_value_t = DEFAULTS.refine_edges, action = clap::ArgAction::Set)]
+    pub refine_edges: bool,
 }
 
 impl MatcherArgs {
@@ -130,6 +135,7 @@ impl MatcherArgs {
                 SubpixelArg::Parabola => Subpixel::Parabola,
                 SubpixelArg::Equiangular => Subpixel::Equiangular,
             },
+            refine_edges: self.refine_edges,
         }
     }
 }
@@ -152,5 +158,12 @@ mod tests {
         let got = serde_json::to_value(cli.matcher.params()).unwrap();
         let want = serde_json::to_value(MatcherParams::default()).unwrap();
         assert_eq!(got, want);
+    }
+
+    #[test]
+    fn refine_edges_can_be_turned_off() {
+        let cli = Cli::try_parse_from(["parallax", "--refine-edges", "false"]).unwrap();
+        assert!(!cli.matcher.params().refine_edges);
+        assert!(Cli::try_parse_from(["parallax", "--refine-edges", "maybe"]).is_err());
     }
 }

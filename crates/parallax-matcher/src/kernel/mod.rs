@@ -226,6 +226,7 @@ pub(crate) struct BandScratch {
     pub row: RowCosts,
     pub prefilter: crate::prefilter::PrefilterScratch,
     pub lr: crate::post::LrScratch,
+    pub edges: crate::edges::EdgeScratch,
 }
 
 impl BandScratch {
@@ -279,6 +280,7 @@ impl BandScratch {
             + r.right.capacity())
             + self.prefilter.bytes()
             + self.lr.bytes()
+            + self.edges.bytes()
     }
 }
 
