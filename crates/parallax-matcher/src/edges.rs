@@ -77,6 +77,12 @@ pub(crate) fn refine_row(g: &Geometry, ev: &RowEvidence<'_>, s: &mut EdgeScratch
     // grows a foreground.
     let in_front =
         |x: usize, other: Option<usize>| other.is_none_or(|o| step(d, o, x) >= JUMP_FIXED);
+    // Run ends the image makes (its edges, or where the run's disparity would
+    // need right pixels past the left edge) are not texture gaps: left alone.
+    let x_end = w.saturating_sub(g.radius);
+    let image_cut_start =
+        |b: usize| b <= g.radius || g.right_window_touches_edge(b - 1, disparity_index(g, d[b]));
+    let image_cut_end = |a: usize| a + 1 >= x_end;
     let mut prev: Option<usize> = None;
     let mut b = 0;
     while b < w {
@@ -92,10 +98,10 @@ pub(crate) fn refine_row(g: &Geometry, ev: &RowEvidence<'_>, s: &mut EdgeScratch
             Some(_) => {}
             None => {
                 // b starts a run; the run before it (if any) ended at prev
-                if in_front(b, prev) {
+                if in_front(b, prev) && !image_cut_start(b) {
                     trim_run_end(g, ev, d, b, reach, Direction::Right, out);
                 }
-                if let Some(a) = prev.filter(|&a| in_front(a, Some(b))) {
+                if let Some(a) = prev.filter(|&a| in_front(a, Some(b)) && !image_cut_end(a)) {
                     trim_run_end(g, ev, d, a, reach, Direction::Left, out);
                 }
             }
@@ -107,7 +113,7 @@ pub(crate) fn refine_row(g: &Geometry, ev: &RowEvidence<'_>, s: &mut EdgeScratch
         }
         prev = Some(b - 1);
     }
-    if let Some(a) = prev {
+    if let Some(a) = prev.filter(|&a| !image_cut_end(a)) {
         trim_run_end(g, ev, d, a, reach, Direction::Left, out);
     }
 }

@@ -119,7 +119,7 @@ pub(crate) fn finish_row(
             // elsewhere in the border the runner-up must be clearly worse and the
             // right image's own winner must be this very disparity.
             Some(t)
-                if right_window_touches_edge(g, x, t)
+                if g.right_window_touches_edge(x, usize::from(t))
                     || !right_confirms(g, p, row, x, t)
                     || !unique(row, x, BORDER_UNIQUENESS_FACTOR * p.uniqueness_ratio) =>
             {
@@ -365,12 +365,6 @@ fn right_confirms(g: &Geometry, p: &PostParams, row: &RowCosts, x: usize, t: u16
     }
     let j = x as i64 - i64::from(g.min_disparity) - i64::from(t);
     matches!(usize::try_from(j).ok().and_then(|j| row.right.get(j)), Some(&tr) if tr == t)
-}
-
-/// The right window of candidate t at column x reaches the left image edge
-/// (its centre x - d is within `radius` of column 0).
-fn right_window_touches_edge(g: &Geometry, x: usize, t: u16) -> bool {
-    x as i64 - i64::from(g.min_disparity) - i64::from(t) <= g.radius as i64
 }
 
 /// Where the search is truncated, the uniqueness margin is this many times larger.

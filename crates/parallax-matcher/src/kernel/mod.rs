@@ -152,6 +152,12 @@ impl Geometry {
         x.clamp(0, self.width as i64) as usize
     }
 
+    /// The right window of candidate t at column x reaches the left image edge
+    /// (its centre x - d is within `radius` of column 0).
+    pub fn right_window_touches_edge(&self, x: usize, t: usize) -> bool {
+        x as i64 - i64::from(self.min_disparity) - t as i64 <= self.radius as i64
+    }
+
     /// Columns x in [0, this) run the right-image winner search: every column for
     /// the full left-right check, otherwise enough for every right pixel that a left
     /// pixel of the border ([`Self::border_end`]) can point at (right pixel j needs
