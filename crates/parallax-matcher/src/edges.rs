@@ -343,16 +343,19 @@ mod tests {
         for c in 10..14 {
             r.left[pad + c] = 31;
         }
-        let d = row(&[(12..24, 12)]);
+        let d = row(&[(12..24, 6)]);
         let mut want = d.clone();
         // 12 is weak (11..13 flat); 13's neighbourhood holds column 14 (textured):
         // 1/3 of the texture of a full window, below 60 %
         want[12..14].fill(FIXED_INVALID);
         assert_eq!(r.run(&d), want);
-        // across the gap lies a nearer surface (20 px): the run 12.. is behind it,
+        // across the gap lies a nearer surface (14 px): the run 12.. is behind it,
         // so its weak start is not fattening and stays
-        let d = row(&[(2..8, 20), (12..24, 12)]);
-        let want = d.clone();
-        assert_eq!(r.run(&d), want);
+        let d = row(&[(2..8, 14), (12..24, 6)]);
+        assert_eq!(r.run(&d), d);
+        // a run that starts where its disparity leaves the image on the left
+        // (11 - 12 < radius) was cut by the image, not by a texture gap
+        let d = row(&[(12..24, 12)]);
+        assert_eq!(r.run(&d), d);
     }
 }
