@@ -78,6 +78,31 @@ fn no_worse_than_stereobm_on_middlebury_pairs() {
             "3",
             "80",
         ),
+        // the pairs that lost on bad-2 est before the edge refinement
+        (
+            "middlebury2006_thirdsize/Flowerpots",
+            "view1.png",
+            "view5.png",
+            "disp1.png",
+            "3",
+            "80",
+        ),
+        (
+            "middlebury2006_thirdsize/Midd2",
+            "view1.png",
+            "view5.png",
+            "disp1.png",
+            "3",
+            "80",
+        ),
+        (
+            "middlebury2006_thirdsize/Monopoly",
+            "view1.png",
+            "view5.png",
+            "disp1.png",
+            "3",
+            "80",
+        ),
     ];
     if !python_has_opencv() {
         return;
