@@ -1,6 +1,7 @@
 //! `parallax-image` owns the one image type of Parallax and its file formats:
 //! 8/16-bit grey loading (luminance), PFM float maps (Middlebury 2014), 16-bit
-//! KITTI-style disparity PNGs, and decimation.
+//! KITTI-style disparity PNGs, decimation, and the camera/ground frame conventions
+//! ([`frames`]).
 //!
 //! Disparity convention everywhere in Parallax: an `Image<f32>` in pixels,
 //! `d = x_left - x_right`, and a non-finite value (`f32::INFINITY`, see
@@ -8,6 +9,7 @@
 
 mod decimate;
 mod error;
+pub mod frames;
 mod image;
 mod io;
 mod pfm;

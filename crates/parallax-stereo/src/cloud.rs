@@ -112,10 +112,11 @@ impl GroundPose {
     }
 
     /// `point_in_ground` from `point_in_camera` (optical frame).
+    /// (The transform of [`parallax_image::frames`], shared with the terrain mapper.)
     pub fn ground_from_camera(&self, p: [f64; 3]) -> [f64; 3] {
-        let (s, c) = self.tilt_deg.to_radians().sin_cos();
-        let [x, y, z] = p;
-        [x, c * z - s * y, self.camera_height_m - s * z - c * y]
+        let r = parallax_image::frames::ground_rotation_from_tilt(self.tilt_deg);
+        let dot = |row: &[f64; 3]| row[0] * p[0] + row[1] * p[1] + row[2] * p[2];
+        [dot(&r[0]), dot(&r[1]), dot(&r[2]) + self.camera_height_m]
     }
 }
 

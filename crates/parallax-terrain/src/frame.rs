@@ -1,15 +1,6 @@
-//! Camera optical frame → ground frame ([`GroundFromCamera`]).
-//!
-//! Camera optical frame: x right, y down, z forward (SPEC). Ground frame: x right,
-//! y forward, z up, origin on the ground directly below the camera centre. With the camera
-//! at height H and pitched **down** by the tilt θ (θ > 0 looks at the ground), a camera
-//! point (x_c, y_c, z_c) maps to
-//!
-//! ```text
-//! x = x_c
-//! y =  z_c·cos θ − y_c·sin θ
-//! z =  H − y_c·cos θ − z_c·sin θ
-//! ```
+//! Camera optical frame → ground frame ([`GroundFromCamera`]); the frames and the
+//! height/tilt transform are defined once in [`parallax_image::frames`] (the stereo
+//! engine's `GroundPose` uses the same function).
 
 use crate::TerrainError;
 
@@ -39,9 +30,9 @@ impl GroundFromCamera {
                 expected: "a pitch between -90 and 90 degrees (positive looks down)",
             });
         }
-        let (s, c) = tilt_deg.to_radians().sin_cos();
+        let r = parallax_image::frames::ground_rotation_from_tilt(f64::from(tilt_deg));
         Ok(Self {
-            rotation: [[1.0, 0.0, 0.0], [0.0, -s, c], [0.0, -c, -s]],
+            rotation: r.map(|row| row.map(|v| v as f32)),
             height_m,
         })
     }
