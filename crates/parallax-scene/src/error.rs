@@ -6,6 +6,8 @@ use std::path::PathBuf;
 pub enum SceneError {
     #[error(transparent)]
     Image(#[from] parallax_image::ImageError),
+    #[error(transparent)]
+    Calibration(#[from] parallax_stereo::CalibError),
     #[error("{path}: {source}")]
     Io {
         path: PathBuf,

@@ -73,103 +73,39 @@ pub fn calib_text(c: &SceneCalib) -> String {
     s
 }
 
-fn parse_matrix(text: &str, path: &Path, line: usize) -> Result<[f64; 9], SceneError> {
-    let err = |m: String| SceneError::Calib {
-        path: path.to_path_buf(),
-        line,
-        message: m,
-    };
-    let inner = text
-        .trim()
-        .strip_prefix('[')
-        .and_then(|t| t.strip_suffix(']'))
-        .ok_or_else(|| {
-            err(format!(
-                "expected a 3x3 matrix \"[f 0 cx; 0 f cy; 0 0 1]\", found {text:?}"
-            ))
-        })?;
-    let values: Vec<f64> = inner
-        .split(|ch: char| ch == ';' || ch.is_whitespace())
-        .filter(|t| !t.is_empty())
-        .map(|t| {
-            t.parse::<f64>()
-                .map_err(|_| err(format!("matrix entry {t:?} is not a number")))
-        })
-        .collect::<Result<_, _>>()?;
-    values
-        .try_into()
-        .map_err(|v: Vec<f64>| err(format!("expected 9 matrix entries, found {}", v.len())))
-}
-
-/// Parses a Middlebury 2014 / ETH3D `calib.txt`. Unknown keys are ignored;
-/// `camera_height_m` and `tilt_deg` are read when present.
+/// Parses a Middlebury 2014 / ETH3D `calib.txt` with the stereo engine's reader (the
+/// same checks as `parallax disparity`); `ndisp`, `camera_height_m` and `tilt_deg` are
+/// read when present.
 pub fn parse_calib(text: &str, path: &Path) -> Result<SceneCalib, SceneError> {
-    let mut cam0 = None;
-    let mut cam1 = None;
-    let (mut doffs, mut baseline_mm, mut width, mut height, mut ndisp) =
-        (None, None, None, None, None);
-    let (mut cam_h, mut tilt) = (None, None);
-    for (k, raw) in text.lines().enumerate() {
-        let line = k + 1;
-        let raw = raw.trim();
-        if raw.is_empty() || raw.starts_with('#') {
-            continue;
-        }
-        let Some((key, value)) = raw.split_once('=') else {
-            continue;
-        };
-        let (key, value) = (key.trim(), value.trim());
-        let num = |v: &str| {
-            v.parse::<f64>().map_err(|_| SceneError::Calib {
-                path: path.to_path_buf(),
-                line,
-                message: format!("{key}: {v:?} is not a number"),
-            })
-        };
-        match key {
-            "cam0" => cam0 = Some(parse_matrix(value, path, line)?),
-            "cam1" => cam1 = Some(parse_matrix(value, path, line)?),
-            "doffs" => doffs = Some(num(value)?),
-            "baseline" => baseline_mm = Some(num(value)?),
-            "width" => width = Some(num(value)? as usize),
-            "height" => height = Some(num(value)? as usize),
-            "ndisp" => ndisp = Some(num(value)? as usize),
-            "camera_height_m" => cam_h = Some(num(value)?),
-            "tilt_deg" => tilt = Some(num(value)?),
-            _ => {}
-        }
-    }
-    let missing = |what: &str| SceneError::Missing {
-        path: path.to_path_buf(),
-        what: format!("key {what}"),
-    };
-    let cam0 = cam0.ok_or_else(|| missing("cam0"))?;
-    let baseline_mm = baseline_mm.ok_or_else(|| missing("baseline"))?;
-    let positive = |v: f64| v.is_finite() && v > 0.0;
-    if !positive(baseline_mm) || !positive(cam0[0]) {
-        return Err(SceneError::Calib {
+    let file = parallax_stereo::calib::parse_middlebury(path, text)?;
+    let g = file
+        .calibration
+        .geometry()
+        .ok_or_else(|| SceneError::Missing {
             path: path.to_path_buf(),
-            line: 0,
-            message: format!(
-                "focal {} px and baseline {baseline_mm} mm must be positive",
-                cam0[0]
-            ),
-        });
-    }
-    let doffs = doffs
-        .or_else(|| cam1.map(|c| c[2] - cam0[2]))
-        .unwrap_or(0.0);
+            what: "a rectified geometry".into(),
+        })?;
+    let count = |key: &str| -> Result<usize, SceneError> {
+        match file.number(key)? {
+            None => Ok(0),
+            Some(v) if v.is_finite() && v >= 0.0 && v.fract() == 0.0 => Ok(v as usize),
+            Some(v) => Err(SceneError::Invalid {
+                path: path.to_path_buf(),
+                message: format!("{key} = {v}: expected a whole number >= 0"),
+            }),
+        }
+    };
     Ok(SceneCalib {
-        width: width.unwrap_or(0),
-        height: height.unwrap_or(0),
-        focal_px: cam0[0],
-        cx_px: cam0[2],
-        cy_px: cam0[5],
-        doffs_px: doffs,
-        baseline_m: baseline_mm / 1000.0,
-        ndisp: ndisp.unwrap_or(0),
-        camera_height_m: cam_h,
-        tilt_deg: tilt,
+        width: g.width,
+        height: g.height,
+        focal_px: g.f_px,
+        cx_px: g.cx_px,
+        cy_px: g.cy_px,
+        doffs_px: g.doffs_px,
+        baseline_m: g.baseline_m,
+        ndisp: count("ndisp")?,
+        camera_height_m: file.number("camera_height_m")?,
+        tilt_deg: file.number("tilt_deg")?,
     })
 }
 

@@ -164,14 +164,24 @@ fn bad_calib_and_bad_params_are_errors_naming_the_problem() {
     )
     .unwrap();
     let e = load_scene(dir.path()).unwrap_err().to_string();
-    assert!(e.contains("calib.txt:1") && e.contains("\"x\""), "{e}");
+    assert!(
+        e.contains("calib.txt: line 1") && e.contains("\"x\""),
+        "{e}"
+    );
     std::fs::write(
         dir.path().join("calib.txt"),
-        "cam0=[100 0 1; 0 100 59.5; 0 0 1]\n",
+        "cam0=[100 0 1; 0 100 59.5; 0 0 1]\ncam1=[100 0 1; 0 100 59.5; 0 0 1]\n",
     )
     .unwrap();
     let e = load_scene(dir.path()).unwrap_err().to_string();
     assert!(e.contains("baseline"), "{e}");
+    std::fs::write(
+        dir.path().join("calib.txt"),
+        "cam0=[100 0 1; 0 100 59.5; 0 0 1]\ncam1=[100 0 1; 0 100 59.5; 0 0 1]\nbaseline=60\nndisp=6.5\n",
+    )
+    .unwrap();
+    let e = load_scene(dir.path()).unwrap_err().to_string();
+    assert!(e.contains("ndisp"), "{e}");
     let e = render_scene(&SceneParams {
         supersample: 2,
         ..small(1)

@@ -35,16 +35,17 @@ fn parse_matrix(
             line,
             message: format!("{key}: expected [a b c; d e f; g h i]"),
         })?;
-    let values: Result<Vec<f64>, _> = inner
+    let values = inner
         .split(|c: char| c == ';' || c.is_whitespace())
         .filter(|t| !t.is_empty())
-        .map(str::parse::<f64>)
-        .collect();
-    let values = values.map_err(|e| CalibError::Syntax {
-        path: path.to_path_buf(),
-        line,
-        message: format!("{key}: {e}"),
-    })?;
+        .map(|t| {
+            t.parse::<f64>().map_err(|_| CalibError::Syntax {
+                path: path.to_path_buf(),
+                line,
+                message: format!("{key}: matrix entry {t:?} is not a number"),
+            })
+        })
+        .collect::<Result<Vec<f64>, _>>()?;
     if values.len() != 9 {
         return Err(CalibError::Syntax {
             path: path.to_path_buf(),
@@ -57,6 +58,43 @@ fn parse_matrix(
 
 /// Parses a `calib.txt`.
 pub(crate) fn parse(path: &Path, text: &str) -> Result<StereoCalibration, CalibError> {
+    parse_middlebury(path, text).map(|f| f.calibration)
+}
+
+/// A parsed Middlebury 2014 / ETH3D `calib.txt`: the calibration, and every key of the
+/// file for the extras other tools add (`ndisp`, Parallax's `camera_height_m`, ...).
+#[derive(Clone, Debug)]
+pub struct MiddleburyFile {
+    pub calibration: StereoCalibration,
+    path: std::path::PathBuf,
+    /// key -> (line, value)
+    keys: HashMap<String, (usize, String)>,
+}
+
+impl MiddleburyFile {
+    /// The number under `key`, `None` when absent; an error names the file and line.
+    pub fn number(&self, key: &str) -> Result<Option<f64>, CalibError> {
+        number_of(&self.keys, &self.path, key)
+    }
+}
+
+fn number_of(
+    keys: &HashMap<String, (usize, String)>,
+    path: &Path,
+    key: &str,
+) -> Result<Option<f64>, CalibError> {
+    match keys.get(key) {
+        None => Ok(None),
+        Some((line, v)) => v.parse::<f64>().map(Some).map_err(|e| CalibError::Syntax {
+            path: path.to_path_buf(),
+            line: *line,
+            message: format!("{key}: {e}"),
+        }),
+    }
+}
+
+/// Parses a `calib.txt` and keeps its keys (see [`MiddleburyFile::number`]).
+pub fn parse_middlebury(path: &Path, text: &str) -> Result<MiddleburyFile, CalibError> {
     let mut scalars: HashMap<String, (usize, String)> = HashMap::new();
     for (i, raw) in text.lines().enumerate() {
         let line = raw.trim();
@@ -75,16 +113,7 @@ pub(crate) fn parse(path: &Path, text: &str) -> Result<StereoCalibration, CalibE
             .get(key)
             .ok_or_else(|| CalibError::missing(path, key))
     };
-    let number = |key: &str| -> Result<Option<f64>, CalibError> {
-        match scalars.get(key) {
-            None => Ok(None),
-            Some((line, v)) => v.parse::<f64>().map(Some).map_err(|e| CalibError::Syntax {
-                path: path.to_path_buf(),
-                line: *line,
-                message: format!("{key}: {e}"),
-            }),
-        }
-    };
+    let number = |key: &str| number_of(&scalars, path, key);
     let (l0, v0) = get("cam0")?;
     let k0 = parse_matrix(path, "cam0", *l0, v0)?;
     let (l1, v1) = get("cam1")?;
@@ -130,7 +159,11 @@ pub(crate) fn parse(path: &Path, text: &str) -> Result<StereoCalibration, CalibE
         notes,
     );
     calib.validate(path)?;
-    Ok(calib)
+    Ok(MiddleburyFile {
+        calibration: calib,
+        path: path.to_path_buf(),
+        keys: scalars,
+    })
 }
 
 /// The smallest range (m) the written `ndisp` should reach: a hint for matchers.

@@ -24,7 +24,7 @@ use crate::error::CalibError;
 
 pub use detect::{load_calibration, CalibFormat};
 pub use kitti::{load_kitti_cam_to_cam, load_kitti_projections};
-pub use middlebury::geometry_to_middlebury;
+pub use middlebury::{geometry_to_middlebury, parse_middlebury, MiddleburyFile};
 pub use toml_format::calibration_to_toml;
 
 /// Lens distortion model, named as in ROS `camera_info`.
