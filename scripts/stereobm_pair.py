@@ -3,8 +3,8 @@
 
   stereobm_pair.py LEFT RIGHT OUT.pfm --num-disparities N [--window 9]
 
-The grey conversion is cvtColor(BGR2GRAY) (Rec. 601), exactly what `parallax disparity`
-uses, so both matchers see the same pixels. Invalid pixels become inf. Used by the CI test
+The grey image is OpenCV's imread(IMREAD_GRAYSCALE), exactly what `parallax disparity`
+loads (libpng's conversion for colour PNGs), so both matchers see the same pixels. Invalid pixels become inf. Used by the CI test
 crates/parallax-cli/tests/opencv_compat.rs; needs numpy and opencv-python-headless.
 """
 import argparse
@@ -14,13 +14,9 @@ import numpy as np
 
 
 def grey(path):
-    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    img = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
     if img is None:
         raise SystemExit(f"{path}: cannot read image")
-    if img.ndim == 3:
-        img = cv2.cvtColor(img[..., :3], cv2.COLOR_BGR2GRAY)
-    if img.dtype != np.uint8:
-        img = (img >> 8).astype(np.uint8)
     return img
 
 

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use image::{DynamicImage, ImageBuffer, Luma, Rgb};
+use image::{DynamicImage, ImageBuffer, ImageFormat, Luma, Rgb};
 
 use crate::{GrayImage, Image, ImageError};
 
@@ -40,13 +40,18 @@ impl RgbImage {
 }
 
 fn open(path: &Path) -> Result<DynamicImage, ImageError> {
+    open_with_format(path).map(|(image, _)| image)
+}
+
+/// The decoded image and the format its bytes were recognised as.
+fn open_with_format(path: &Path) -> Result<(DynamicImage, Option<ImageFormat>), ImageError> {
     if !path.exists() {
         return Err(ImageError::Io {
             path: path.to_path_buf(),
             source: std::io::Error::new(std::io::ErrorKind::NotFound, "file not found"),
         });
     }
-    image::ImageReader::open(path)
+    let reader = image::ImageReader::open(path)
         .map_err(|e| ImageError::Io {
             path: path.to_path_buf(),
             source: e,
@@ -55,16 +60,17 @@ fn open(path: &Path) -> Result<DynamicImage, ImageError> {
         .map_err(|e| ImageError::Io {
             path: path.to_path_buf(),
             source: e,
-        })?
-        .decode()
-        .map_err(|e| ImageError::Decode {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+        })?;
+    let format = reader.format();
+    let image = reader.decode().map_err(|e| ImageError::Decode {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    Ok((image, format))
 }
 
 /// Rec. 601 luma weights in OpenCV's 14-bit fixed point (`cvtColor(…, COLOR_RGB2GRAY)`),
-/// so a colour pair becomes exactly the grey pair OpenCV's matchers would see.
+/// for colour formats other than PNG.
 const LUMA_R: u32 = 4899;
 const LUMA_G: u32 = 9617;
 const LUMA_B: u32 = 1868;
@@ -76,17 +82,35 @@ pub fn luma_601(r: u8, g: u8, b: u8) -> u8 {
     ((sum + (1 << (LUMA_SHIFT - 1))) >> LUMA_SHIFT) as u8
 }
 
+/// libpng's `png_set_rgb_to_gray(…, 0.299, 0.587)` weights in 15-bit fixed point, as
+/// OpenCV's `imread(…, IMREAD_GRAYSCALE)` asks libpng to convert a colour PNG
+/// (29900 · 2^15 / 10^5 truncated, the same for green, blue the rest; no rounding).
+const PNG_GREY_R: u32 = 9797;
+const PNG_GREY_G: u32 = 19234;
+const PNG_GREY_B: u32 = (1 << PNG_GREY_SHIFT) - PNG_GREY_R - PNG_GREY_G;
+const PNG_GREY_SHIFT: u32 = 15;
+
+/// Grey level of one RGB pixel of a colour PNG, exactly as OpenCV's `imread` in grey
+/// mode gives it (libpng's conversion; it differs from `cvtColor` by one level on
+/// about half the pixels of a photograph).
+pub fn luma_png(r: u8, g: u8, b: u8) -> u8 {
+    let sum = PNG_GREY_R * u32::from(r) + PNG_GREY_G * u32::from(g) + PNG_GREY_B * u32::from(b);
+    (sum >> PNG_GREY_SHIFT) as u8
+}
+
 /// Fewest grey levels a 16-bit image must keep in 8 bits to be worth matching.
 const MIN_LEVELS_FROM_16_BIT: u16 = 16;
 
 /// Loads any supported image (PNG, PGM/PPM, JPEG; 8 or 16 bit; grey or colour) as
-/// 8-bit grey. Colour becomes luminance (Rec. 601, exactly as OpenCV's `cvtColor`);
-/// 16-bit images keep their top 8 bits (v >> 8, as OpenCV's `imread` in grey), and one whose data
+/// 8-bit grey, the grey image OpenCV's `imread(…, IMREAD_GRAYSCALE)` gives: a colour PNG
+/// through libpng's conversion ([`luma_png`]; 16-bit channels keep their top 8 bits
+/// first), other colour formats as Rec. 601 luminance rounded as `cvtColor`
+/// ([`luma_601`]); 16-bit grey images keep their top 8 bits (v >> 8), and one whose data
 /// would keep fewer than 16 levels (10- or 12-bit sensor data stored in 16 bits) is an
 /// error that says how to scale it, not a textureless image.
 pub fn load_gray(path: impl AsRef<Path>) -> Result<GrayImage, ImageError> {
     let path = path.as_ref();
-    let image = open(path)?;
+    let (image, format) = open_with_format(path)?;
     let (w, h) = (image.width() as usize, image.height() as usize);
     if let image::DynamicImage::ImageLuma16(luma) = &image {
         let max = luma.as_raw().iter().copied().max().unwrap_or(0);
@@ -103,6 +127,25 @@ pub fn load_gray(path: impl AsRef<Path>) -> Result<GrayImage, ImageError> {
         }
         // OpenCV's imread(IMREAD_GRAYSCALE) keeps the top 8 bits (v >> 8)
         let grey = luma.as_raw().iter().map(|&v| (v >> 8) as u8).collect();
+        return Image::from_vec(w, h, grey);
+    }
+    if image.color().has_color() && format == Some(ImageFormat::Png) {
+        // libpng strips 16-bit channels to their top byte before converting
+        let rgb: Vec<[u8; 3]> = match image {
+            DynamicImage::ImageRgb16(_) | DynamicImage::ImageRgba16(_) => image
+                .into_rgb16()
+                .as_raw()
+                .chunks_exact(3)
+                .map(|p| [p[0], p[1], p[2]].map(|v| (v >> 8) as u8))
+                .collect(),
+            _ => image
+                .into_rgb8()
+                .as_raw()
+                .chunks_exact(3)
+                .map(|p| [p[0], p[1], p[2]])
+                .collect(),
+        };
+        let grey = rgb.iter().map(|p| luma_png(p[0], p[1], p[2])).collect();
         return Image::from_vec(w, h, grey);
     }
     if image.color().has_color() {
@@ -298,7 +341,19 @@ mod tests {
             data: vec![200, 100, 50, 0, 255, 0],
         };
         save_rgb_png(&p, &rgb).unwrap();
-        assert_eq!(load_gray(&p).unwrap().data(), &[124, 150]);
+        // a PNG goes through libpng's conversion, as OpenCV's imread in grey mode:
+        // pure green is 149 there (19234 * 255 >> 15), 150 with cvtColor
+        assert_eq!(luma_png(0, 255, 0), 149);
+        assert_eq!(luma_png(255, 255, 255), 255);
+        assert_eq!(luma_png(200, 100, 50), 124);
+        assert_eq!(load_gray(&p).unwrap().data(), &[124, 149]);
+        // other formats: cvtColor's rounding
+        let ppm = dir.path().join("c.ppm");
+        image::RgbImage::from_raw(2, 1, rgb.data.clone())
+            .unwrap()
+            .save(&ppm)
+            .unwrap();
+        assert_eq!(load_gray(&ppm).unwrap().data(), &[124, 150]);
     }
 
     #[test]

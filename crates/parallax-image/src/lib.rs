@@ -19,7 +19,7 @@ pub use decimate::{decimate_gray, decimate_mean_f32};
 pub use error::ImageError;
 pub use image::Image;
 pub use io::{
-    load_gray, load_gray_u16, load_rgb, luma_601, read_disparity_png16, save_gray_png,
+    load_gray, load_gray_u16, load_rgb, luma_601, luma_png, read_disparity_png16, save_gray_png,
     save_rgb_png, write_disparity_png16, RgbImage,
 };
 pub use pfm::{read_pfm, write_pfm};
