@@ -102,10 +102,11 @@ pub fn luma_png(r: u8, g: u8, b: u8) -> u8 {
 const MIN_LEVELS_FROM_16_BIT: u16 = 16;
 
 /// Loads any supported image (PNG, PGM/PPM, JPEG; 8 or 16 bit; grey or colour) as
-/// 8-bit grey, the grey image OpenCV's `imread(…, IMREAD_GRAYSCALE)` gives: a colour PNG
-/// through libpng's conversion ([`luma_png`]; 16-bit channels keep their top 8 bits
-/// first), other colour formats as Rec. 601 luminance rounded as `cvtColor`
-/// ([`luma_601`]); 16-bit grey images keep their top 8 bits (v >> 8), and one whose data
+/// 8-bit grey. A colour PNG becomes exactly the grey image OpenCV's
+/// `imread(…, IMREAD_GRAYSCALE)` gives (libpng's conversion, [`luma_png`]; 16-bit channels
+/// keep their top 8 bits first); other colour formats become Rec. 601 luminance rounded
+/// as `cvtColor` ([`luma_601`]; `imread` may differ there, e.g. libjpeg's own conversion);
+/// 16-bit grey images keep their top 8 bits (v >> 8, as `imread`), and one whose data
 /// would keep fewer than 16 levels (10- or 12-bit sensor data stored in 16 bits) is an
 /// error that says how to scale it, not a textureless image.
 pub fn load_gray(path: impl AsRef<Path>) -> Result<GrayImage, ImageError> {
