@@ -3,24 +3,44 @@
 use std::path::PathBuf;
 
 /// Everything that can go wrong reading results, fitting them or writing a profile.
+///
+/// A variant either keeps its cause as the [`source`](std::error::Error::source) (and its
+/// own message leaves it out) or has no source, so a chain printer shows every cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
-    #[error("{path}: {source}")]
+    /// Reading or writing the file failed; the OS error is the source.
+    #[error("{path}")]
     Io {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
+    /// The file is not result JSON. serde_json's message (key, line and column) is the
+    /// diagnosis and is kept as text.
     #[error("{path}: not a benchmark result JSON: {message}")]
     Parse { path: PathBuf, message: String },
     #[error("{path}: {message}")]
     Invalid { path: PathBuf, message: String },
-    #[error("size {text:?} is not COLUMNSxROWS (e.g. 320x240) or `native`")]
+    /// One entry of a result file (`at`, e.g. `results[2] (320x240 disparity)`) is refused;
+    /// why is the source.
+    #[error("{path}: {at}")]
+    Entry {
+        path: PathBuf,
+        at: String,
+        #[source]
+        source: Box<BenchError>,
+    },
+    #[error("size {text:?} is not COLUMNSxROWS (e.g. 320x240), /FACTOR (a power of two, e.g. /2) or `native`")]
     Size { text: String },
     #[error("{0}")]
     Fit(String),
-    #[error("cannot encode {what}: {message}")]
-    Encode { what: &'static str, message: String },
+    /// Serializing `what` failed; the serializer's error is the source.
+    #[error("cannot encode {what}")]
+    Encode {
+        what: &'static str,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
 }
 
 impl BenchError {

@@ -5,6 +5,7 @@
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 
+use crate::stats::{least_squares, LineFit};
 use crate::{
     BenchError, BenchReport, ImageSize, STAGE_STEREO, STAGE_TERRAIN, STAGE_TOTAL, STEREO_STAGES,
 };
@@ -66,43 +67,6 @@ impl ClockedReport {
     fn name(&self) -> String {
         self.path.display().to_string()
     }
-}
-
-/// A straight line fitted by least squares.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LineFit {
-    pub slope: f64,
-    pub intercept: f64,
-    /// Root-mean-square residual, in the units of y.
-    pub residual_rms: f64,
-    pub points: usize,
-}
-
-/// Least-squares line through `points` (x, y); `None` with fewer than two distinct x.
-pub fn least_squares(points: &[(f64, f64)]) -> Option<LineFit> {
-    let n = points.len();
-    if n < 2 {
-        return None;
-    }
-    let mean_x = points.iter().map(|p| p.0).sum::<f64>() / n as f64;
-    let mean_y = points.iter().map(|p| p.1).sum::<f64>() / n as f64;
-    let sxx: f64 = points.iter().map(|p| (p.0 - mean_x).powi(2)).sum();
-    let sxy: f64 = points.iter().map(|p| (p.0 - mean_x) * (p.1 - mean_y)).sum();
-    if sxx <= f64::EPSILON * mean_x.abs().max(1.0) {
-        return None;
-    }
-    let slope = sxy / sxx;
-    let intercept = mean_y - slope * mean_x;
-    let ss: f64 = points
-        .iter()
-        .map(|p| (p.1 - (slope * p.0 + intercept)).powi(2))
-        .sum();
-    Some(LineFit {
-        slope,
-        intercept,
-        residual_rms: (ss / n as f64).sqrt(),
-        points: n,
-    })
 }
 
 /// α and β of one size and stage.

@@ -64,11 +64,7 @@ pub fn summarize(size: ImageSize, stage: &str, samples: &[StageSample]) -> Optio
     }
     ms.sort_by(f64::total_cmp);
     let n = ms.len();
-    let median_ms = if n % 2 == 1 {
-        ms[n / 2]
-    } else {
-        0.5 * (ms[n / 2 - 1] + ms[n / 2])
-    };
+    let median_ms = crate::stats::median_of_sorted(&ms);
     Some(StageResult {
         size: size.to_string(),
         columns: size.columns,

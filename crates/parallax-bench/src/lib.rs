@@ -13,14 +13,14 @@ mod machine;
 mod profile;
 mod result;
 mod size;
+pub mod stats;
 pub mod table2;
 
 pub use error::BenchError;
 pub use fit::{
     check_consistent, choose_reference, distinct_clocks_ns, fit_all, fit_clock,
-    fit_clock_beta_zero, fit_scaling, fitted_stages, least_squares, terrain_factor, AlphaBetaMode,
-    ClockedReport, FitInput, FitReport, LineFit, ScalingFit, StageFit, TerrainFactor,
-    EQ8_TOLERANCE, PAPER_REFERENCE_SIZE,
+    fit_clock_beta_zero, fit_scaling, fitted_stages, terrain_factor, AlphaBetaMode, ClockedReport,
+    FitInput, FitReport, ScalingFit, StageFit, TerrainFactor, EQ8_TOLERANCE, PAPER_REFERENCE_SIZE,
 };
 pub use harness::{summarize, Harness, StageSample};
 pub use machine::{cpuinfo_field, MachineInfo};
@@ -30,3 +30,4 @@ pub use result::{
     STAGE_TERRAIN, STAGE_TOTAL, STEREO_STAGES,
 };
 pub use size::{ImageSize, SizeSpec};
+pub use stats::{least_squares, median, LineFit};

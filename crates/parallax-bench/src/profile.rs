@@ -73,7 +73,7 @@ impl ComputeProfile {
         let alpha = rounded(row.alpha_ms_per_ns, COEFFICIENT_DECIMALS);
         if !(alpha.is_finite() && alpha >= 0.0) {
             return Err(BenchError::Fit(format!(
-                "fitted alpha = {:.4} ms/ns for `{}` at {reference_size} is negative: the measured time grows as the clock rises (clocks {} MHz of {}); check each file's machine.clock_mhz (or --clock-mhz, given in file order) and its timings",
+                "fitted alpha = {:.4} ms/ns for `{}` at {reference_size} is negative: the measured time grows as the clock rises (clocks {} MHz of {}); check each file's machine.clock_mhz (or the clock_mhz given for it) and its timings",
                 row.alpha_ms_per_ns,
                 row.stage,
                 fit.inputs
@@ -176,13 +176,13 @@ impl ComputeProfile {
         if let Some(m) = &self.machine {
             let value = Value::try_from(m).map_err(|e| BenchError::Encode {
                 what: "machine section",
-                message: e.to_string(),
+                source: Box::new(e),
             })?;
             root.insert("machine".into(), value);
         }
         let body = toml::to_string(&root).map_err(|e| BenchError::Encode {
             what: "profile",
-            message: e.to_string(),
+            source: Box::new(e),
         })?;
         let terrain_note = if self.terrain_factor.is_some() {
             "terrain_factor = (stereo + terrain) / stereo, measured (replaces eq. 18's 3)"

@@ -77,7 +77,7 @@ impl BenchReport {
     pub fn save(&self, path: &Path) -> Result<(), BenchError> {
         let text = serde_json::to_string_pretty(self).map_err(|e| BenchError::Encode {
             what: "benchmark result",
-            message: e.to_string(),
+            source: Box::new(e),
         })?;
         std::fs::write(path, text + "\n").map_err(|source| BenchError::Io {
             path: PathBuf::from(path),
@@ -103,8 +103,11 @@ impl BenchReport {
         let mut seen = std::collections::BTreeSet::new();
         for (i, r) in self.results.iter().enumerate() {
             let at = format!("results[{i}] ({} {})", r.size, r.stage);
-            let parsed = ImageSize::parse(&r.size)
-                .map_err(|e| BenchError::invalid(path, format!("{at}: {e}")))?;
+            let parsed = ImageSize::parse(&r.size).map_err(|e| BenchError::Entry {
+                path: path.to_path_buf(),
+                at: at.clone(),
+                source: Box::new(e),
+            })?;
             if parsed != r.image_size() {
                 return Err(BenchError::invalid(
                     path,
@@ -204,5 +207,24 @@ impl BenchReport {
     fn sum_of(&self, size: ImageSize, stage: &str, f: impl Fn(&StageResult) -> f64) -> Option<f64> {
         let rows = self.rows_of(size, stage);
         (!rows.is_empty()).then(|| rows.iter().map(|r| f(r)).sum())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::error::Error as _;
+
+    use super::*;
+
+    #[test]
+    fn a_bad_size_names_file_and_entry_and_keeps_the_size_error_as_its_source() {
+        let text = r#"{"machine": {}, "runs": 1, "threads": 1,
+            "results": [{"size": "big", "columns": 320, "rows": 240,
+            "stage": "disparity", "min_ms": 1.0, "median_ms": 1.0, "max_ms": 1.0,
+            "min_cycles": null}]}"#;
+        let err = BenchReport::from_json(text, Path::new("r.json")).unwrap_err();
+        assert_eq!(err.to_string(), "r.json: results[0] (big disparity)");
+        let cause = err.source().map(ToString::to_string).unwrap_or_default();
+        assert!(cause.starts_with("size \"big\" is not"), "{cause}");
     }
 }

@@ -2,7 +2,11 @@
 
 use clap::{Parser, Subcommand};
 
+#[macro_use]
+mod out;
+mod args;
 mod cmd;
+mod spawn;
 
 /// Parallax — stereo perception for mobile robots, after Wagner et al., "Principles of
 /// Computer System Design for Stereo Perception" (CMU-RI-TR-02-01, 2002).
@@ -77,7 +81,7 @@ fn main() -> std::process::ExitCode {
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) if cmd::out::is_broken_pipe(&e) => std::process::ExitCode::SUCCESS,
+        Err(e) if out::is_broken_pipe(&e) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", error_chain(&e));
             std::process::ExitCode::from(2)
@@ -85,22 +89,10 @@ fn main() -> std::process::ExitCode {
     }
 }
 
-/// The error and its causes joined by `: `, leaving out a cause whose text the message
-/// already contains (library errors often print their source as part of their own text,
-/// which `{:#}` would repeat: "x.png: file not found: file not found").
+/// The error and its causes joined by `: ` (anyhow's `{:#}`). Every library error keeps its
+/// cause either as its source or in its own text, never both, so each cause is printed once.
 fn error_chain(e: &anyhow::Error) -> String {
-    let mut text = String::new();
-    for cause in e.chain() {
-        let part = cause.to_string();
-        if part.is_empty() || text.contains(&part) {
-            continue;
-        }
-        if !text.is_empty() {
-            text.push_str(": ");
-        }
-        text.push_str(&part);
-    }
-    text
+    format!("{e:#}")
 }
 
 #[cfg(test)]
@@ -108,12 +100,15 @@ mod tests {
     use super::error_chain;
 
     #[test]
-    fn error_chain_drops_causes_already_in_the_message() {
+    fn error_chain_joins_every_cause_once_in_order() {
         let io = std::io::Error::new(std::io::ErrorKind::NotFound, "file not found");
-        let inner = anyhow::Error::new(io).context("x.png: file not found");
+        let inner = anyhow::Error::new(io).context("x.png");
         let e = inner.context("loading scene s");
         assert_eq!(error_chain(&e), "loading scene s: x.png: file not found");
         let plain = anyhow::anyhow!("disk full").context("writing y.pfm");
         assert_eq!(error_chain(&plain), "writing y.pfm: disk full");
+        // Nothing is matched or dropped: a cause that repeats its context shows as it is.
+        let twice = anyhow::anyhow!("x.png").context("x.png");
+        assert_eq!(error_chain(&twice), "x.png: x.png");
     }
 }

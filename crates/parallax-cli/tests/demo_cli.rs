@@ -39,6 +39,31 @@ fn demo_runs_the_whole_story_and_writes_its_files() {
         .and_then(|v| v.parse().ok())
         .expect("a bad-2.0 percentage");
     assert!(bad2 < 30.0, "{line}");
+    // ... and the printed score is the files' own: recount bad-2 over the GT pixels here.
+    let estimate = parallax_image::read_pfm(out.join("disparity.pfm")).unwrap();
+    let truth = parallax_image::read_pfm(out.join("scene/disp0GT.pfm")).unwrap();
+    let (mut gt_pixels, mut good) = (0usize, 0usize);
+    for (d, t) in estimate.data().iter().zip(truth.data()) {
+        if t.is_finite() {
+            gt_pixels += 1;
+            good += usize::from(d.is_finite() && (d - t).abs() <= 2.0);
+        }
+    }
+    let recount = 100.0 - 100.0 * good as f64 / gt_pixels as f64;
+    assert!(
+        (recount - bad2).abs() < 0.051,
+        "printed {bad2}, files say {recount:.2}"
+    );
+    // The terrain line's counts are map.json's.
+    let map: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("terrain/map.json")).unwrap())
+            .unwrap();
+    let safe = map["counts"]["safe"].as_u64().unwrap();
+    assert!(
+        text.contains(&format!(": {safe} safe,")),
+        "{text}\n{}",
+        map["counts"]
+    );
 }
 
 #[test]

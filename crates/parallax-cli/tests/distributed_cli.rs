@@ -77,11 +77,34 @@ fn check_spawned_with(hosts: usize, extra: &[&str]) {
     assert_eq!(r["identical_to_single_host"], true);
     let frames = r["frames"].as_array().unwrap();
     assert_eq!(frames.len(), 3);
+    // Eq. 4 worked out here from the report's own measurements: T_stereo / N +
+    // T_network (N − 1) / N, with T_network = N × the median one-way latency of one band.
+    let n_hosts = hosts as f64;
+    let t_network = r["network"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|n| n["hosts"] == hosts)
+        .map_or(0.0, |n| n_hosts * n["t_band_one_way_ms"].as_f64().unwrap());
+    let cores = r["cores"].as_f64().unwrap();
     for f in frames {
         assert_eq!(f["recovered_bands"], 0);
         assert_eq!(f["workers_used"].as_array().unwrap().len(), hosts - 1);
         assert!(f["t_response_ms"].as_f64().unwrap() > 0.0);
-        assert!(f["t_predicted_ms"].as_f64().unwrap() > 0.0);
+        let t_stereo = f["t_stereo_ms"].as_f64().unwrap();
+        let eq4 = t_stereo / n_hosts + t_network * (n_hosts - 1.0) / n_hosts;
+        let predicted = f["t_predicted_ms"].as_f64().unwrap();
+        assert!(
+            (predicted - eq4).abs() <= 1e-9 * eq4.max(1.0),
+            "{predicted} vs eq. 4 {eq4}"
+        );
+        let parallel = n_hosts.min(cores);
+        let cpu = t_stereo / parallel + t_network * (n_hosts - 1.0) / n_hosts;
+        let cpu_limited = f["t_predicted_cpu_limited_ms"].as_f64().unwrap();
+        assert!(
+            (cpu_limited - cpu).abs() <= 1e-9 * cpu.max(1.0),
+            "{cpu_limited} vs {cpu}"
+        );
     }
     for key in [
         "median_t_response_ms",

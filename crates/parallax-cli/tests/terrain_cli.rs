@@ -230,26 +230,8 @@ fn kitti_road_ahead_is_safe_from_ground_truth_disparity() {
     );
 }
 
-#[test]
-fn terrain_and_stereo_crates_share_one_ground_frame_convention() {
-    for (h, tilt) in [(1.65f32, 0.0f32), (1.44, 15.0), (0.5, -7.5), (2.0, 60.0)] {
-        let ours = parallax_terrain::GroundFromCamera::from_height_tilt(h, tilt).unwrap();
-        let theirs = parallax_stereo::GroundPose {
-            camera_height_m: f64::from(h),
-            tilt_deg: f64::from(tilt),
-        };
-        for p in [[0.3f32, 1.2, 4.0], [-2.0, -0.5, 12.0], [0.0, 0.0, 1.0]] {
-            let a = ours.apply(p);
-            let b = theirs.ground_from_camera(p.map(f64::from));
-            for k in 0..3 {
-                assert!(
-                    (f64::from(a[k]) - b[k]).abs() < 1e-5,
-                    "h={h} tilt={tilt} {p:?}: {a:?} vs {b:?}"
-                );
-            }
-        }
-    }
-}
+// The camera → ground convention is one type now (`parallax_geometry::GroundFromCamera`),
+// tested there against the frame equations written out by hand.
 
 #[test]
 fn eth3d_grass_is_safe_with_a_fitted_ground_plane() {

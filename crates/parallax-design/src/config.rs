@@ -37,8 +37,7 @@ enum Strictness {
 impl RobotLoader {
     /// Starts from an in-code robot (e.g. a preset); `label` names it in messages.
     pub fn from_robot(robot: &Robot, label: &str) -> Result<Self, DesignError> {
-        let table =
-            toml::Table::try_from(robot).map_err(|e| DesignError::Internal(e.to_string()))?;
+        let table = toml::Table::try_from(robot).map_err(DesignError::Serialize)?;
         let mut loader = Self::default();
         loader.merge(table, None, label, Strictness::Strict)?;
         Ok(loader)

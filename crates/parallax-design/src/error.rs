@@ -4,6 +4,9 @@
 use std::path::PathBuf;
 
 /// Errors of loading, validating, sweeping and plotting.
+///
+/// A variant either keeps its cause as the [`source`](std::error::Error::source) (and its own
+/// message leaves it out) or has no source, so a chain printer shows every cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum DesignError {
     /// Malformed TOML (syntax or type), with the position toml reported.
@@ -67,14 +70,20 @@ pub enum DesignError {
     #[error("--set `{0}`: expected SECTION.KEY=VALUE, e.g. camera.columns=80")]
     BadAssignment(String),
     /// A preset name that does not exist.
-    #[error("unknown preset `{0}` (known: {known})", known = crate::presets::NAMES.join(", "))]
-    UnknownPreset(String),
+    #[error("unknown preset `{name}` (known: {known})")]
+    UnknownPreset {
+        /// The name asked for.
+        name: String,
+        /// The preset names that exist, comma-separated.
+        known: String,
+    },
     /// A file that cannot be read or written.
-    #[error("{path}: {error}")]
+    #[error("{path}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The OS error.
+        #[source]
         error: std::io::Error,
     },
     /// A CPU catalog entry that is not usable.
@@ -87,6 +96,17 @@ pub enum DesignError {
         /// What is wrong.
         message: String,
     },
+    /// A CPU catalog entry that gives a robot this crate refuses; the refusal is the source.
+    #[error("{file}: catalog entry `{entry}`")]
+    CatalogEntry {
+        /// The catalog file.
+        file: String,
+        /// The entry's name.
+        entry: String,
+        /// Why the configured robot is refused.
+        #[source]
+        source: Box<DesignError>,
+    },
     /// Drawing a plot failed.
     #[error("plot {path}: {message}")]
     Plot {
@@ -98,6 +118,9 @@ pub enum DesignError {
     /// A bug: a state the crate should never reach.
     #[error("internal error: {0}")]
     Internal(String),
+    /// A bug: a robot that cannot be written as TOML; the serializer's error is the source.
+    #[error("internal error")]
+    Serialize(#[source] toml::ser::Error),
 }
 
 /// 1-based (line, column) of byte `offset` in `text`.

@@ -6,14 +6,12 @@
 //! - [`evaluate`] → [`DesignReport`]: all performance parameters of one configuration;
 //! - [`presets::hyperion`]: the paper's robot;
 //! - [`sweep`]: CPU catalog × CPU count × resolution, feasibility and the Pareto front;
-//! - [`plot`]: the paper's Figures 6 and 7 and power against response distance;
 //! - [`acuity`]: detection range under measured disparity noise.
 
 pub mod acuity;
 pub mod config;
 pub mod equations;
 pub mod error;
-pub mod plot;
 pub mod presets;
 pub mod report;
 pub mod robot;

@@ -24,6 +24,15 @@ pub const HYPERION_MANEUVER_LATENCY_S_ASSUMED: f64 = 0.5;
 pub const HYPERION_NETWORK_MS: f64 = 46.0;
 /// Hyperion's 500 MHz Mobile Pentium III board under normal load (Section 7), W.
 pub const HYPERION_BOARD_POWER_W: f64 = 21.0;
+/// H, Hyperion's camera height above the ground (SPEC case study), m.
+pub const HYPERION_CAMERA_HEIGHT_M: f64 = 1.44;
+/// b, Hyperion's stereo baseline (SPEC case study), m.
+pub const HYPERION_BASELINE_M: f64 = 0.20;
+/// Γ, Hyperion's horizontal field of view as the paper states it, deg: eq. 20 (eq. 9 with
+/// D_response = 0, the widest case) rounded to 0.1°. The preset leaves `camera.fov_deg`
+/// unset, so `parallax design` uses the unrounded eq. 9 value; renderers of Hyperion's view
+/// use this one.
+pub const HYPERION_FOV_DEG: f64 = 62.6;
 
 /// The Hyperion robot of the paper's case study.
 pub fn hyperion() -> Robot {
@@ -39,8 +48,8 @@ pub fn hyperion() -> Robot {
             maneuver_latency_s: Some(HYPERION_MANEUVER_LATENCY_S_ASSUMED),
         },
         camera: Camera {
-            height_m: 1.44,
-            baseline_m: 0.20,
+            height_m: HYPERION_CAMERA_HEIGHT_M,
+            baseline_m: HYPERION_BASELINE_M,
             columns: PAPER_REFERENCE_COLUMNS,
             rows: 240,
             fov_deg: None,
@@ -68,6 +77,9 @@ pub fn hyperion() -> Robot {
 pub fn by_name(name: &str) -> Result<Robot, DesignError> {
     match name {
         "hyperion" => Ok(hyperion()),
-        other => Err(DesignError::UnknownPreset(other.to_string())),
+        other => Err(DesignError::UnknownPreset {
+            name: other.to_string(),
+            known: NAMES.join(", "),
+        }),
     }
 }

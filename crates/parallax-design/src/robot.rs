@@ -133,17 +133,9 @@ impl Camera {
 }
 
 impl Robot {
-    /// Checks every key against its allowed range ([`crate::schema`]) and the rules that tie
-    /// keys together; the error names the key and the allowed range.
-    pub fn validate(&self) -> Result<(), DesignError> {
-        let table =
-            toml::Table::try_from(self).map_err(|e| DesignError::Internal(e.to_string()))?;
-        crate::schema::check_table(&table, &|_key| "value".to_string())?;
-        crate::schema::check_rules(self)
-    }
-
-    /// This robot as TOML text (the format `--robot` reads).
+    /// This robot as TOML text (the format `--robot` reads). Checking it against the
+    /// schema is [`Robot::validate`] (in [`crate::schema`], which owns the ranges).
     pub fn to_toml_string(&self) -> Result<String, DesignError> {
-        toml::to_string_pretty(self).map_err(|e| DesignError::Internal(e.to_string()))
+        toml::to_string_pretty(self).map_err(DesignError::Serialize)
     }
 }

@@ -2,6 +2,7 @@
 //! physically allowed range. Validation of files, profiles, `--set` and in-code robots all go
 //! through [`check_table`] and [`check_rules`], so each range is written once.
 
+use crate::equations;
 use crate::error::DesignError;
 use crate::robot::Robot;
 
@@ -458,6 +459,17 @@ pub fn check_table(
     Ok(())
 }
 
+impl Robot {
+    /// Checks every key against its allowed range ([`KEYS`], via [`check_table`]) and the
+    /// rules that tie keys together ([`check_rules`]); the error names the key and the
+    /// allowed range.
+    pub fn validate(&self) -> Result<(), DesignError> {
+        let table = toml::Table::try_from(self).map_err(DesignError::Serialize)?;
+        check_table(&table, &|_key| "value".to_string())?;
+        check_rules(self)
+    }
+}
+
 /// Rules that tie keys together: power given exactly one way, and a positive stereo time.
 pub fn check_rules(robot: &Robot) -> Result<(), DesignError> {
     let compute = &robot.compute;
@@ -476,7 +488,7 @@ pub fn check_rules(robot: &Robot) -> Result<(), DesignError> {
         }
         _ => {}
     }
-    let t_stereo_ref_ms = crate::equations::stereo_time_ms(
+    let t_stereo_ref_ms = equations::stereo_time_ms(
         compute.alpha_ms_per_ns,
         compute.clock_period_ns(),
         compute.beta_ms,

@@ -116,14 +116,14 @@ impl SweepSpace {
     pub fn validate(&self, catalog_len: usize) -> Result<(), DesignError> {
         if self.max_cpus == 0 || self.max_cpus > crate::schema::MAX_CPUS {
             return Err(DesignError::Rule(format!(
-                "sweep: max_cpus (--max-cpus) = {}: allowed 1..={}",
+                "sweep: max_cpus = {}: allowed 1..={}",
                 self.max_cpus,
                 crate::schema::MAX_CPUS
             )));
         }
         if self.columns.is_empty() {
             return Err(DesignError::Rule(
-                "sweep: no image widths (--columns) to sweep".into(),
+                "sweep: no image widths (columns) to sweep".into(),
             ));
         }
         let count = catalog_len
@@ -131,7 +131,7 @@ impl SweepSpace {
             .saturating_mul(self.max_cpus as usize);
         if count > MAX_CONFIGURATIONS {
             return Err(DesignError::Rule(format!(
-                "sweep: {catalog_len} catalog CPUs x {} widths (--columns) x {} CPU counts (--max-cpus) = {count} configurations, more than {MAX_CONFIGURATIONS}: sweep fewer widths or CPUs",
+                "sweep: {catalog_len} catalog CPUs x {} widths (columns) x {} CPU counts (max_cpus) = {count} configurations, more than {MAX_CONFIGURATIONS}: sweep fewer widths or CPUs",
                 self.columns.len(),
                 self.max_cpus
             )));
@@ -283,11 +283,13 @@ pub fn sweep(
         for &columns in &space.columns {
             for cpus in 1..=space.max_cpus {
                 let configured = configure(robot, entry, cpus, columns);
-                configured.validate().map_err(|e| DesignError::Catalog {
-                    file: catalog_file.to_string(),
-                    entry: entry.name.clone(),
-                    message: e.to_string(),
-                })?;
+                configured
+                    .validate()
+                    .map_err(|source| DesignError::CatalogEntry {
+                        file: catalog_file.to_string(),
+                        entry: entry.name.clone(),
+                        source: Box::new(source),
+                    })?;
                 configurations.push(point(entry, &evaluate(&configured), limits));
             }
         }

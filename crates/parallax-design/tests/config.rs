@@ -212,7 +212,9 @@ fn unknown_preset_and_missing_file() {
         .to_string()
         .contains("hyperion"));
     let err = RobotLoader::from_file(std::path::Path::new("/nonexistent/robot.toml")).unwrap_err();
-    assert!(err.to_string().contains("/nonexistent/robot.toml"));
+    // The file is the message, the OS error its source (a chain prints each once).
+    assert_eq!(err.to_string(), "/nonexistent/robot.toml");
+    assert!(std::error::Error::source(&err).is_some());
 }
 
 #[test]

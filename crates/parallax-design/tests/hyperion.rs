@@ -16,10 +16,48 @@ fn hyperion_with(sets: &[&str]) -> parallax_design::DesignReport {
     evaluate(&loader.build().unwrap())
 }
 
+/// One row of Table 2.
+struct Table2Row {
+    clock_mhz: f64,
+    /// T_clk as the paper prints it, ns.
+    clock_period_ns: f64,
+    /// (cycles, ms) of pre-processing, disparity and point cloud.
+    stages: [(u64, f64); 3],
+    /// (cycles, ms) of the total.
+    total: (u64, f64),
+}
+
+const TABLE2: [Table2Row; 2] = [
+    Table2Row {
+        clock_mhz: 700.0,
+        clock_period_ns: 1.43,
+        stages: [(3_522_037, 5.0), (32_097_136, 45.9), (18_949_254, 27.1)],
+        total: (54_568_427, 78.0),
+    },
+    Table2Row {
+        clock_mhz: 1000.0,
+        clock_period_ns: 1.00,
+        stages: [(4_357_789, 4.4), (32_862_091, 32.9), (19_393_974, 19.4)],
+        total: (56_613_854, 56.7),
+    },
+];
+
 #[test]
-fn table2_stage_times_sum_to_total() {
-    assert_eq!(round(5.0 + 45.9 + 27.1, 1), 78.0);
-    assert_eq!(round(4.4 + 32.9 + 19.4, 1), 56.7);
+fn table2_cycles_at_the_clock_period_give_the_stage_times() {
+    for row in TABLE2 {
+        let mhz = row.clock_mhz;
+        let (stages, (total_cycles, total_ms)) = (row.stages, row.total);
+        let t_ns = eq::clock_period_ns(mhz);
+        assert_eq!(round(t_ns, 2), row.clock_period_ns, "{mhz} MHz");
+        let ms = |cycles: u64| cycles as f64 * t_ns / 1e6;
+        for (cycles, stage_ms) in stages {
+            assert_eq!(round(ms(cycles), 1), stage_ms, "{mhz} MHz, {cycles} cycles");
+        }
+        assert_eq!(stages.iter().map(|s| s.0).sum::<u64>(), total_cycles);
+        // The paper's total is the sum of its rounded stage times; the cycle count agrees
+        // to that rounding (77.95 ms and 56.61 ms).
+        assert!((ms(total_cycles) - total_ms).abs() < 0.1, "{mhz} MHz");
+    }
 }
 
 #[test]
@@ -112,19 +150,54 @@ fn t_stereo_80x60() {
 
 #[test]
 fn power_examples_of_section_6_3() {
-    // χ = P · T_clk, and eq. 15 gives the power back at that clock.
-    for (mhz, watts) in [(800.0, 9.8), (866.0, 19.5), (500.0, 21.0)] {
-        let t_ns = eq::clock_period_ns(mhz);
-        let chi = eq::power_coefficient_w_ns(watts, t_ns);
-        assert!((eq::cpu_power_w(chi, t_ns) - watts).abs() < 1e-9);
+    // χ = P_cpu · T_clk, by hand: 9.8 W · 1.25 ns; 19.5 W · (1000 / 866) ns; 21 W · 2 ns.
+    for (mhz, watts, chi_by_hand) in [
+        (800.0, 9.8, 12.25),
+        (866.0, 19.5, 22.517_321),
+        (500.0, 21.0, 42.0),
+    ] {
+        let chi = eq::power_coefficient_w_ns(watts, eq::clock_period_ns(mhz));
+        assert!((chi - chi_by_hand).abs() < 1e-6, "{mhz} MHz: χ = {chi}");
     }
+    // Eq. 14-16, P_computing = χ N / T_clk, against values worked by hand.
+    for (chi, cpus, mhz, watts_by_hand) in [
+        (42.0, 1, 500.0, 21.0),       // Hyperion's board
+        (42.0, 4, 500.0, 84.0),       // four of them
+        (42.0, 2, 1000.0, 84.0),      // two at twice the clock
+        (12.25, 3, 800.0, 29.4),      // three 800 MHz Mobile PIIIs
+        (12.25, 1, 400.0, 4.9),       // one clocked down to 400 MHz
+        (22.517_321, 2, 866.0, 39.0), // two 866 MHz Mobile PIIIs
+    ] {
+        let p = eq::computing_power_w(chi, cpus, eq::clock_period_ns(mhz));
+        assert!(
+            (p - watts_by_hand).abs() < 1e-5,
+            "χ {chi}, N {cpus}, {mhz} MHz: {p} W"
+        );
+    }
+    // The same through the design report: Hyperion's χ = 42 W·ns on two CPUs at 1 GHz.
+    let r = hyperion_with(&[
+        "compute.chi_w_ns=42",
+        "compute.clock_mhz=1000",
+        "compute.cpus=2",
+    ]);
+    assert!((r.power_cpu_w - 42.0).abs() < 1e-9, "{}", r.power_cpu_w);
+    assert!((r.power_w - 84.0).abs() < 1e-9, "{}", r.power_w);
+}
+
+#[test]
+fn rig_constants_are_the_case_study_values() {
+    // SPEC: H = 1.44 m, b = 0.20 m (the preset is built from these; the preset file is
+    // checked against the preset below).
+    assert_eq!(presets::HYPERION_CAMERA_HEIGHT_M, 1.44);
+    assert_eq!(presets::HYPERION_BASELINE_M, 0.20);
+    // The stated field of view is eq. 20 (eq. 9, D_response = 0) at the paper's rounding.
+    let r = evaluate(&presets::hyperion());
     assert_eq!(
-        round(
-            eq::power_coefficient_w_ns(9.8, eq::clock_period_ns(800.0)),
-            2
-        ),
-        12.25
+        round(r.fov_min_width_static_deg, 1),
+        presets::HYPERION_FOV_DEG
     );
+    let by_hand = 2.0 * (1.75f64 / (2.0 * 1.44)).atan().to_degrees();
+    assert!((r.fov_min_width_static_deg - by_hand).abs() < 1e-9);
 }
 
 #[test]

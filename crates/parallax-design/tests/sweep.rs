@@ -1,9 +1,18 @@
-//! The shipped CPU catalog, the sweep, its Pareto front, and the plots.
+//! The shipped CPU catalog, the sweep and its Pareto front (the plots are
+//! `parallax-lab`'s: `crates/parallax-lab/tests/design_plots.rs`).
 
 use parallax_design::presets;
 use parallax_design::sweep::{sweep, Catalog, SweepLimits, SweepSpace};
 
 const CATALOG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/catalog/cpus.toml");
+
+/// The error and its causes joined by `: `, as the CLI prints them.
+fn chain(e: &dyn std::error::Error) -> String {
+    std::iter::successors(Some(e), |e| e.source())
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(": ")
+}
 
 fn catalog() -> Catalog {
     Catalog::from_file(std::path::Path::new(CATALOG)).unwrap()
@@ -107,54 +116,15 @@ fn bad_catalogs_are_reported() {
         &SweepSpace::default(),
         &SweepLimits::default(),
     )
-    .unwrap_err()
-    .to_string();
+    .unwrap_err();
+    // The entry is named by the error, the refused key by its cause.
+    assert_eq!(err.to_string(), "c.toml: catalog entry `zero`");
+    let err = chain(&err);
     assert!(
-        err.contains("`zero`") && err.contains("compute.clock_mhz"),
+        err.starts_with("c.toml: catalog entry `zero`: `compute.clock_mhz`"),
         "{err}"
     );
     assert!(Catalog::from_toml_str("cpu = []\n", "c.toml").is_err());
-}
-
-#[test]
-fn plots_are_written_as_png_and_svg() {
-    let robot = presets::hyperion();
-    let result = sweep(
-        &robot,
-        &catalog(),
-        CATALOG,
-        &SweepSpace::default(),
-        &SweepLimits::default(),
-    )
-    .unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let files = parallax_design::plot::write_plots(&robot, Some(&result), dir.path()).unwrap();
-    assert_eq!(files.len(), 6);
-    for file in files {
-        let bytes = std::fs::read(&file).unwrap();
-        assert!(bytes.len() > 1000, "{} is tiny", file.display());
-        if file.extension().is_some_and(|e| e == "png") {
-            assert_eq!(&bytes[1..4], b"PNG");
-        } else {
-            let text = String::from_utf8(bytes).unwrap();
-            assert!(text.contains("<svg"), "{}", file.display());
-            if file.ends_with("power_vs_dresponse.svg") {
-                assert!(text.contains("Pareto front"));
-            }
-        }
-    }
-}
-
-#[test]
-fn figure6_data_matches_eq12() {
-    let chart = parallax_design::plot::figure6(&presets::hyperion());
-    let eighty = chart.lines.iter().find(|s| s.label == "80x60").unwrap();
-    let at_0_1 = eighty
-        .points
-        .iter()
-        .find(|p| (p.0 - 0.1).abs() < 1e-9)
-        .unwrap();
-    assert!((at_0_1.1 - 2.9).abs() < 0.05, "{at_0_1:?}");
 }
 
 #[test]
@@ -176,13 +146,13 @@ fn a_sweep_too_large_or_empty_is_an_error_before_any_work() {
         .to_string()
     };
     let err = run(vec![320], 0);
-    assert!(err.contains("--max-cpus") && err.contains("= 0"), "{err}");
+    assert!(err.contains("max_cpus = 0"), "{err}");
     let err = run(vec![320], 1_000_000_000);
     assert!(
-        err.contains("--max-cpus") && err.contains("1000000000"),
+        err.contains("max_cpus = 1000000000") && !err.contains("--"),
         "{err}"
     );
-    assert!(run(vec![], 8).contains("--columns"));
+    assert!(run(vec![], 8).contains("(columns)"));
     // Within the per-value ranges but too many combinations together.
     let widths: Vec<u32> = (1..=2000).collect();
     let err = run(widths, 4096);

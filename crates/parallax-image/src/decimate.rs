@@ -1,4 +1,5 @@
-use crate::{GrayImage, Image, ImageError};
+use crate::error::ImageError;
+use crate::image::{GrayImage, Image};
 
 fn check_factor(width: usize, height: usize, factor: usize) -> Result<(), ImageError> {
     if !matches!(factor, 1 | 2 | 4) {

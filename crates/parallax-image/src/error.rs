@@ -1,16 +1,25 @@
 use std::path::PathBuf;
 
 /// Everything that can go wrong reading or writing an image; each variant names the file.
+///
+/// A variant either keeps its cause as the [`source`](std::error::Error::source) (and its
+/// own message leaves it out) or prints it in its message (and has no source), so a chain
+/// printer shows every cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {
-    #[error("{path}: {source}")]
+    /// Opening, reading or writing the file failed; the OS error is the source.
+    #[error("{path}")]
     Io {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
+    /// The `image` crate could not decode the file. Its message is kept as text, not as a
+    /// source: `image`'s errors print their own cause and return it as their source too, so
+    /// a chain would show it twice.
     #[error("{path}: cannot decode image: {message}")]
     Decode { path: PathBuf, message: String },
+    /// The `image` crate could not encode the file (message kept as text, as for `Decode`).
     #[error("{path}: cannot encode image: {message}")]
     Encode { path: PathBuf, message: String },
     #[error("{path}: bad PFM: {message}")]
@@ -35,6 +44,8 @@ pub enum ImageError {
         bits: u32,
         shift: u32,
     },
+    #[error("{path}: expected a disparity map ending in .pfm or .png (16-bit KITTI)")]
+    DisparityFormat { path: PathBuf },
     #[error("decimation factor {0} is not supported (use 1, 2 or 4)")]
     DecimationFactor(usize),
     #[error("image of {width}x{height} is too small to decimate by {factor}")]

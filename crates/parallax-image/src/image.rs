@@ -1,4 +1,9 @@
-use crate::ImageError;
+use crate::error::ImageError;
+
+/// Grey 8-bit image, row-major, `width * height` bytes.
+pub type GrayImage = Image<u8>;
+/// Float image (disparity, height, goodness layers).
+pub type FloatImage = Image<f32>;
 
 /// A row-major single-channel image. One type for every pixel kind Parallax uses.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,7 +4,8 @@ use std::path::Path;
 
 use image::{DynamicImage, ImageBuffer, ImageFormat, Luma, Rgb};
 
-use crate::{GrayImage, Image, ImageError};
+use crate::error::ImageError;
+use crate::image::{GrayImage, Image};
 
 /// An interleaved 8-bit RGB image (for overlays and colour maps).
 #[derive(Clone, Debug, PartialEq)]
@@ -286,8 +287,11 @@ mod tests {
     fn missing_and_truncated_files_are_errors() {
         let dir = tempfile::tempdir().unwrap();
         let missing = dir.path().join("nope.png");
-        let e = load_gray(&missing).unwrap_err().to_string();
-        assert!(e.contains("nope.png"), "{e}");
+        let err = load_gray(&missing).unwrap_err();
+        // The file is the message, the OS error its source: a chain prints each once.
+        assert_eq!(err.to_string(), missing.display().to_string());
+        let cause = std::error::Error::source(&err).map(ToString::to_string);
+        assert_eq!(cause.as_deref(), Some("file not found"));
         let p = dir.path().join("t.png");
         let img = GrayImage::new(16, 16, 7);
         save_gray_png(&p, &img).unwrap();

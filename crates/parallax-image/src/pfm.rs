@@ -4,7 +4,8 @@
 use std::io::{BufRead, BufReader, Read, Write};
 use std::path::Path;
 
-use crate::{Image, ImageError};
+use crate::error::ImageError;
+use crate::image::Image;
 
 fn pfm_err(path: &Path, message: impl Into<String>) -> ImageError {
     ImageError::Pfm {

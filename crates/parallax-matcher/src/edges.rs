@@ -22,8 +22,9 @@
 //! itself, so any split of the image into bands gives the same result. Steps
 //! smaller than [`EDGE_JUMP_PX`] are left alone: their fattening error is that small.
 
-use crate::kernel::Geometry;
-use crate::post::{texture_value, FIXED_INVALID, SUBPIXEL_SCALE};
+use crate::codes::{INVALID_CODE, SUBPIXEL_SCALE};
+use crate::geometry::Geometry;
+use crate::texture::texture_value;
 
 /// Disparity step (pixels) between neighbours that counts as a depth edge.
 pub const EDGE_JUMP_PX: i32 = 4;
@@ -86,7 +87,7 @@ pub(crate) fn refine_row(g: &Geometry, ev: &RowEvidence<'_>, s: &mut EdgeScratch
     let mut prev: Option<usize> = None;
     let mut b = 0;
     while b < w {
-        if d[b] == FIXED_INVALID {
+        if d[b] == INVALID_CODE {
             b += 1;
             continue;
         }
@@ -108,7 +109,7 @@ pub(crate) fn refine_row(g: &Geometry, ev: &RowEvidence<'_>, s: &mut EdgeScratch
         }
         // skip the smooth rest of the run
         b += 1;
-        while b < w && d[b] != FIXED_INVALID && step(d, b - 1, b).abs() < JUMP_FIXED {
+        while b < w && d[b] != INVALID_CODE && step(d, b - 1, b).abs() < JUMP_FIXED {
             b += 1;
         }
         prev = Some(b - 1);
@@ -143,7 +144,7 @@ fn run_columns(
             Direction::Left => start.checked_sub(i),
         })
         .take_while(move |c| {
-            c.is_some_and(|c| d[c] != FIXED_INVALID && step(d, start, c).abs() < JUMP_FIXED)
+            c.is_some_and(|c| d[c] != INVALID_CODE && step(d, start, c).abs() < JUMP_FIXED)
         })
         .flatten()
 }
@@ -172,7 +173,7 @@ fn trim_run_end(
         if 100 * side * side * own >= 9 * percent * u32::from(ev.tex[c]) {
             break;
         }
-        out[c] = FIXED_INVALID;
+        out[c] = INVALID_CODE;
     }
 }
 
@@ -217,7 +218,7 @@ fn split_at_edge(
         }
     }
     for c in run_columns(d, fg, best.1, dir) {
-        out[c] = FIXED_INVALID;
+        out[c] = INVALID_CODE;
     }
 }
 
@@ -278,7 +279,7 @@ mod tests {
 
     /// Disparity `px` (whole pixels) on columns `cols`, invalid elsewhere.
     fn row(runs: &[(std::ops::Range<usize>, i16)]) -> Vec<i16> {
-        let mut d = vec![FIXED_INVALID; W];
+        let mut d = vec![INVALID_CODE; W];
         for (cols, px) in runs {
             d[cols.clone()].fill(px * SUBPIXEL_SCALE as i16);
         }
@@ -298,7 +299,7 @@ mod tests {
         }
         let out = r.run(&d);
         let mut want = d.clone();
-        want[12..14].fill(FIXED_INVALID);
+        want[12..14].fill(INVALID_CODE);
         assert_eq!(out, want);
 
         // the same with the foreground on the left: its last columns go
@@ -311,7 +312,7 @@ mod tests {
         }
         let out = r.run(&d);
         let mut want = d.clone();
-        want[10..12].fill(FIXED_INVALID);
+        want[10..12].fill(INVALID_CODE);
         assert_eq!(out, want);
     }
 
@@ -347,7 +348,7 @@ mod tests {
         let mut want = d.clone();
         // 12 is weak (11..13 flat); 13's neighbourhood holds column 14 (textured):
         // 1/3 of the texture of a full window, below 60 %
-        want[12..14].fill(FIXED_INVALID);
+        want[12..14].fill(INVALID_CODE);
         assert_eq!(r.run(&d), want);
         // across the gap lies a nearer surface (14 px): the run 12.. is behind it,
         // so its weak start is not fattening and stays

@@ -7,25 +7,38 @@
 //! before the region-global [`filter_speckles`]), [`BlockMatcher::compute_rows_speckled`]
 //! (with the speckle regions inside the rows filtered; [`filter_speckles_seams`] finishes a
 //! map pasted from such bands), [`MatcherParams::input_rows`], [`BlockMatcher::compute_fixed`]
-//! (i16, 1/8 px), [`MatchError`]. Output: disparity of the left image in pixels,
+//! (i16, 1/8 px: the [`codes`]), [`split_rows`] (the row bands of the threads and of the
+//! distributed engine), [`MatchError`]. Output: disparity of the left image in pixels,
 //! invalid = `+inf`.
+//!
+//! Files import downwards only: `matcher` → `band` → {`kernel` → `kernel::{x86, portable}`
+//! → `kernel::scalar` → `kernel::scratch`; `post`; `edges` → `texture`; `prefilter`}, and
+//! `matcher` → {`speckle`, `split`}; at the bottom `geometry`, `simd`, `codes`,
+//! `params` → `error`.
 
+mod band;
+pub mod codes;
 mod edges;
 mod error;
+mod geometry;
 mod kernel;
 mod matcher;
 mod params;
 mod post;
 mod prefilter;
+mod simd;
 mod speckle;
+mod split;
+mod texture;
 
 pub use edges::{EDGE_JUMP_PX, RUN_GAP};
 pub use error::MatchError;
-pub use kernel::Simd;
 pub use matcher::BlockMatcher;
 pub use params::{
     LrCheck, MatcherParams, Prefilter, Subpixel, DISPARITY_ABS_MAX, PREFILTER_CAP_MAX,
     PREFILTER_SIZE_MAX, PREFILTER_SIZE_MIN, THREADS_MAX, WINDOW_MAX, WINDOW_MIN,
 };
-pub use post::{subpixel_offset_eighths, FIXED_INVALID, SUBPIXEL_SCALE};
+pub use post::subpixel_offset_eighths;
+pub use simd::Simd;
 pub use speckle::{filter_speckles, filter_speckles_seams, filter_speckles_with, SpeckleScratch};
+pub use split::{row_band, split_rows};

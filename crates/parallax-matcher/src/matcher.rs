@@ -7,13 +7,16 @@ use std::ops::Range;
 use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
 use rayon::prelude::*;
 
-use crate::edges;
-use crate::kernel::{self, BandScratch, Geometry, RowPair, Simd};
+use crate::band::{run_band, BandScratch, Frame};
+use crate::codes::{code_to_px, px_to_code, INVALID_CODE};
+use crate::error::MatchError;
+use crate::geometry::Geometry;
 use crate::params::{LrCheck, MatcherParams};
-use crate::post::{self, PostParams, FIXED_INVALID, SUBPIXEL_SCALE};
+use crate::post::PostParams;
 use crate::prefilter;
+use crate::simd::Simd;
 use crate::speckle::{self, OpenEdges, SpeckleScratch};
-use crate::MatchError;
+use crate::split::{band_chunks_mut, par_band_chunks_mut, row_band};
 
 /// A reusable matcher: the pool and all buffers are kept between frames, so after
 /// the first frame of a given size no memory is allocated (except the returned
@@ -138,20 +141,14 @@ impl BlockMatcher {
         Ok(())
     }
 
-    /// Full-frame disparity in SVS fixed point: i16, 1/8 px, invalid = [`FIXED_INVALID`].
+    /// Full-frame disparity in SVS fixed point: i16, 1/8 px, invalid = [`INVALID_CODE`].
     pub fn compute_fixed(
         &mut self,
         left: &GrayImage,
         right: &GrayImage,
     ) -> Result<Image<i16>, MatchError> {
         let d = self.compute(left, right)?;
-        Ok(d.map(|v| {
-            if v.is_finite() {
-                (v * SUBPIXEL_SCALE as f32) as i16
-            } else {
-                FIXED_INVALID
-            }
-        }))
+        Ok(d.map(px_to_code))
     }
 
     /// Disparity of rows `rows` only (the full images are given so the window's
@@ -182,7 +179,7 @@ impl BlockMatcher {
     }
 
     /// [`BlockMatcher::compute_rows_speckled`] in SVS fixed point (i16, 1/8 px, invalid =
-    /// [`FIXED_INVALID`]): the matcher's own codes, no conversion (what a worker sends).
+    /// [`INVALID_CODE`]): the matcher's own codes, no conversion (what a worker sends).
     pub fn compute_rows_speckled_fixed(
         &mut self,
         left: &GrayImage,
@@ -191,7 +188,7 @@ impl BlockMatcher {
     ) -> Result<Image<i16>, MatchError> {
         self.run_rows(left, right, rows.clone(), true)?;
         let w = left.width();
-        let mut out = Image::new(w, rows.len(), FIXED_INVALID);
+        let mut out = Image::new(w, rows.len(), INVALID_CODE);
         out.data_mut()
             .copy_from_slice(&self.fixed[..w * rows.len()]);
         Ok(out)
@@ -286,7 +283,7 @@ impl BlockMatcher {
             let stride = g.stride();
             self.left_pf = vec![0; stride * h];
             self.right_pf = vec![0; stride * h];
-            self.fixed = vec![FIXED_INVALID; w * h];
+            self.fixed = vec![INVALID_CODE; w * h];
             self.bands.resize_with(self.workers, BandScratch::default);
             self.band_speckle
                 .resize_with(self.workers, SpeckleScratch::default);
@@ -303,7 +300,7 @@ impl BlockMatcher {
         let yhi = (rows.end as isize - 1 + rad).min(h as isize - 1) as usize;
         let stride = g.stride();
         let n_pf = yhi + 1 - ylo;
-        let pf_chunk = n_pf.div_ceil(self.workers);
+        let workers = self.workers;
         let (kind, size, cap) = (p.prefilter, p.prefilter_size, p.prefilter_cap);
         let post_params = PostParams::from_params(p);
         let speckle_size = if speckle { p.speckle_size } else { 0 };
@@ -327,8 +324,9 @@ impl BlockMatcher {
             pad: g.pad,
         };
         let pf_job = |(i, ((lc, rc), band)): PrefilterJob<'_>| {
+            let y0 = ylo + row_band(n_pf, workers, i).start;
             for (k, (lrow, rrow)) in lc.chunks_mut(stride).zip(rc.chunks_mut(stride)).enumerate() {
-                let y = ylo + i * pf_chunk + k;
+                let y = y0 + k;
                 prefilter::prefilter_row(&spec, left, y, lrow, &mut band.prefilter);
                 prefilter::prefilter_row(&spec, right, y, rrow, &mut band.prefilter);
             }
@@ -337,25 +335,23 @@ impl BlockMatcher {
         let rpf = &mut right_pf[ylo * stride..(yhi + 1) * stride];
         match pool {
             Some(pool) => pool.install(|| {
-                lpf.par_chunks_mut(pf_chunk * stride)
-                    .zip(rpf.par_chunks_mut(pf_chunk * stride))
+                par_band_chunks_mut(lpf, stride, workers)
+                    .zip(par_band_chunks_mut(rpf, stride, workers))
                     .zip(bands.par_iter_mut())
                     .enumerate()
                     .for_each(pf_job)
             }),
-            None => lpf
-                .chunks_mut(pf_chunk * stride)
-                .zip(rpf.chunks_mut(pf_chunk * stride))
+            None => band_chunks_mut(lpf, stride, workers)
+                .zip(band_chunks_mut(rpf, stride, workers))
                 .zip(bands.iter_mut())
                 .enumerate()
                 .for_each(pf_job),
         }
 
-        let band_rows = rows.len().div_ceil(self.workers);
         let (lpf, rpf) = (&left_pf[..], &right_pf[..]);
         let band_job = |(i, (out, (band, sp))): BandJob<'_>| {
-            let y0 = rows.start + i * band_rows;
-            let y1 = (y0 + band_rows).min(rows.end);
+            let r = row_band(rows.len(), workers, i);
+            let (y0, y1) = (rows.start + r.start, rows.start + r.end);
             let frame = Frame {
                 simd,
                 g: &g,
@@ -370,25 +366,26 @@ impl BlockMatcher {
                 top: y0 > 0,
                 bottom: y1 < h,
             };
-            let (inv, thr) = (FIXED_INVALID, speckle_thr);
+            let (inv, thr) = (INVALID_CODE, speckle_thr);
             speckle::filter_band_fixed(out, w, y1 - y0, inv, speckle_size, thr, open, sp);
         };
         let out = &mut fixed[..rows.len() * w];
         match pool {
             Some(pool) => pool.install(|| {
-                out.par_chunks_mut(band_rows * w)
+                par_band_chunks_mut(out, w, workers)
                     .zip(bands.par_iter_mut().zip(band_speckle.par_iter_mut()))
                     .enumerate()
                     .for_each(band_job)
             }),
-            None => out
-                .chunks_mut(band_rows * w)
+            None => band_chunks_mut(out, w, workers)
                 .zip(bands.iter_mut().zip(band_speckle.iter_mut()))
                 .enumerate()
                 .for_each(band_job),
         }
-        if speckle_size > 0 && band_rows < rows.len() {
-            let seams = (band_rows..rows.len()).step_by(band_rows);
+        if speckle_size > 0 {
+            // the bands' first rows; empty bands (fewer rows than workers) start at the
+            // end and are no seam
+            let seams = (1..workers).map(|i| row_band(rows.len(), workers, i).start);
             let open = OpenEdges {
                 top: rows.start > 0,
                 bottom: rows.end < h,
@@ -399,7 +396,7 @@ impl BlockMatcher {
                 rows.len(),
                 seams,
                 open,
-                FIXED_INVALID,
+                INVALID_CODE,
                 speckle_size,
                 speckle_thr,
                 seam_scratch,
@@ -415,87 +412,11 @@ type BandJob<'a> = (
     (&'a mut [i16], (&'a mut BandScratch, &'a mut SpeckleScratch)),
 );
 
-/// One prefilter work item: chunk index, left and right row chunks, band scratch.
+/// One prefilter work item: band index, left and right row chunks, band scratch.
 type PrefilterJob<'a> = (usize, ((&'a mut [u8], &'a mut [u8]), &'a mut BandScratch));
-
-/// Read-only inputs of one frame shared by all bands.
-struct Frame<'a> {
-    simd: Simd,
-    g: &'a Geometry,
-    height: usize,
-    cap: u8,
-    post: &'a PostParams,
-    lpf: &'a [u8],
-    rpf: &'a [u8],
-}
-
-impl Frame<'_> {
-    fn row<'b>(&self, buf: &'b [u8], y: isize) -> &'b [u8] {
-        let y = y.clamp(0, self.height as isize - 1) as usize;
-        let s = self.g.stride();
-        &buf[y * s..(y + 1) * s]
-    }
-}
-
-/// One band of rows: column sums started from scratch (so any band split gives
-/// the same integers), then one kernel step per row.
-fn run_band(f: &Frame<'_>, rows: Range<usize>, s: &mut BandScratch, out: &mut [i16]) {
-    let g = f.g;
-    let rad = g.radius as isize;
-    let y0 = rows.start as isize;
-    s.hsad.fill(0);
-    s.htex.fill(0);
-    for yy in (y0 - 1 - rad)..=(y0 - 1 + rad) {
-        let l = f.row(f.lpf, yy);
-        kernel::add_row(f.simd, g, l, f.row(f.rpf, yy), &mut s.hsad);
-        post::texture_add_row(g, f.cap, l, &mut s.htex);
-    }
-    for (i, y) in rows.enumerate() {
-        let (yn, yo) = (y as isize + rad, y as isize - rad - 1);
-        let pair = RowPair {
-            lnew: f.row(f.lpf, yn),
-            rnew: f.row(f.rpf, yn),
-            lold: f.row(f.lpf, yo),
-            rold: f.row(f.rpf, yo),
-        };
-        kernel::match_row(f.simd, g, &pair, s);
-        post::texture_row(g, f.cap, pair.lnew, pair.lold, &mut s.htex, &mut s.tex);
-        post::finish_row(
-            f.simd,
-            g,
-            f.post,
-            &s.row,
-            &s.tex,
-            &mut s.lr,
-            &mut out[i * g.width..(i + 1) * g.width],
-        );
-        if f.post.refine_edges {
-            let evidence = edges::RowEvidence {
-                hsad: &s.hsad,
-                tex: &s.tex,
-                left: [
-                    f.row(f.lpf, y as isize - 1),
-                    f.row(f.lpf, y as isize),
-                    f.row(f.lpf, y as isize + 1),
-                ],
-                cap: f.cap,
-            };
-            edges::refine_row(
-                g,
-                &evidence,
-                &mut s.edges,
-                &mut out[i * g.width..(i + 1) * g.width],
-            );
-        }
-    }
-}
 
 fn fixed_to_float(fixed: &[i16], out: &mut [f32]) {
     for (o, &v) in out.iter_mut().zip(fixed) {
-        *o = if v == FIXED_INVALID {
-            INVALID_DISPARITY
-        } else {
-            f32::from(v) / SUBPIXEL_SCALE as f32
-        };
+        *o = code_to_px(v);
     }
 }

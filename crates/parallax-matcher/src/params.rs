@@ -4,7 +4,7 @@ use std::ops::Range;
 
 use serde::{Deserialize, Serialize};
 
-use crate::MatchError;
+use crate::error::MatchError;
 
 /// Most matcher threads accepted: a typo like `--threads 100000` must not spawn a pool
 /// of that size.

@@ -1,13 +1,11 @@
 //! Per-row post-processing shared by every kernel: texture, uniqueness and
 //! left-right filters, sub-pixel interpolation to 1/8 px (i16 fixed point).
 
-use crate::kernel::{Geometry, RowCosts, Simd, NONE};
+use crate::codes::{INVALID_CODE, SUBPIXEL_SCALE};
+use crate::geometry::{Geometry, RowCosts, NONE};
 use crate::params::{LrCheck, MatcherParams, Subpixel};
+use crate::simd::Simd;
 
-/// Fixed-point scale of the i16 output: 1/8 pixel, as SVS.
-pub const SUBPIXEL_SCALE: i32 = 8;
-/// Value of an invalid pixel in the i16 fixed-point output.
-pub const FIXED_INVALID: i16 = i16::MIN;
 /// Percent base of the uniqueness ratio.
 const PERCENT: u32 = 100;
 
@@ -43,10 +41,7 @@ pub fn subpixel_offset_eighths(kind: Subpixel, cm: u16, c0: u16, cp: u16) -> i32
         return 0;
     }
     let (cm, c0, cp) = (i32::from(cm), i32::from(c0), i32::from(cp));
-    let den = match kind {
-        Subpixel::Parabola => 2 * (cm + cp - 2 * c0),
-        Subpixel::Equiangular => 2 * (cm.max(cp) - c0),
-    };
+    let den = subpixel_denominator(kind == Subpixel::Parabola, cm, c0, cp);
     if den <= 0 {
         return 0;
     }
@@ -57,6 +52,17 @@ pub fn subpixel_offset_eighths(kind: Subpixel, cm: u16, c0: u16, cp: u16) -> i32
     let rounded = (f64::from(2 * num + num.signum() * den) / f64::from(2 * den)) as i32;
     let half = SUBPIXEL_SCALE / 2;
     rounded.clamp(-half, half)
+}
+
+/// Twice the curvature of the fitted model (the sub-pixel quotient's denominator): the
+/// parabola's, or the equiangular "V"'s steeper slope.
+#[inline(always)]
+fn subpixel_denominator(parabola: bool, cm: i32, c0: i32, cp: i32) -> i32 {
+    if parabola {
+        2 * (cm + cp - 2 * c0)
+    } else {
+        2 * (cm.max(cp) - c0)
+    }
 }
 
 /// Scratch of the left-right check of one row.
@@ -110,8 +116,8 @@ pub(crate) fn finish_row(
     let x_end = w.saturating_sub(g.radius);
     let x_begin = g.radius.min(x_end);
     let x_mid = g.border_end().clamp(x_begin, x_end);
-    out[..x_begin].fill(FIXED_INVALID);
-    out[x_end..w].fill(FIXED_INVALID);
+    out[..x_begin].fill(INVALID_CODE);
+    out[x_end..w].fill(INVALID_CODE);
     for (x, o) in out.iter_mut().enumerate().take(x_mid).skip(x_begin) {
         *o = match pixel(p, row, texture, x) {
             // A minimum whose right window touches the left edge may continue
@@ -123,10 +129,10 @@ pub(crate) fn finish_row(
                     || !right_confirms(g, p, row, x, t)
                     || !unique(row, x, BORDER_UNIQUENESS_FACTOR * p.uniqueness_ratio) =>
             {
-                FIXED_INVALID
+                INVALID_CODE
             }
             Some(t) => accept(g, p, row, lr, x, t),
-            None => FIXED_INVALID,
+            None => INVALID_CODE,
         };
     }
     // The rest: the texture and uniqueness tests of 16 columns at a time give a
@@ -135,7 +141,7 @@ pub(crate) fn finish_row(
     let mut x = x_mid;
     while x < x_end {
         let n = (x_end - x).min(ACCEPT_BLOCK);
-        out[x..x + n].fill(FIXED_INVALID);
+        out[x..x + n].fill(INVALID_CODE);
         let mut bits = accept_bits(simd, p, row, texture, x, n);
         while bits != 0 {
             let xi = x + bits.trailing_zeros() as usize;
@@ -154,7 +160,7 @@ pub(crate) fn finish_row(
         return;
     }
     for (x, o) in out.iter_mut().enumerate().take(w) {
-        if *o == FIXED_INVALID {
+        if *o == INVALID_CODE {
             continue;
         }
         let d8 = i32::from(*o);
@@ -170,7 +176,7 @@ pub(crate) fn finish_row(
             }
         };
         if fails(lo) && fails(hi) {
-            *o = FIXED_INVALID;
+            *o = INVALID_CODE;
         }
     }
 }
@@ -182,11 +188,7 @@ pub(crate) fn finish_row(
 fn subpixel_branch_free(parabola: bool, cm: u16, c0: u16, cp: u16) -> i32 {
     let missing = cm == NONE || cp == NONE;
     let (cm, c0, cp) = (i32::from(cm), i32::from(c0), i32::from(cp));
-    let den = if parabola {
-        2 * (cm + cp - 2 * c0)
-    } else {
-        2 * (cm.max(cp) - c0)
-    };
+    let den = subpixel_denominator(parabola, cm, c0, cp);
     let ok = !missing & (den > 0);
     let num = SUBPIXEL_SCALE * (cm - cp);
     let big = 2 * num.abs() + den;
@@ -216,7 +218,7 @@ fn accept(
     t: u16,
 ) -> i16 {
     if p.lr_max_diff >= 0 {
-        let j = x as i64 - i64::from(g.min_disparity) - i64::from(t);
+        let j = right_pixel(g, x, t);
         if let Ok(j) = usize::try_from(j) {
             if j < g.width && row.cost[x] < lr.cost[j] {
                 lr.cost[j] = row.cost[x];
@@ -273,7 +275,10 @@ unsafe fn accept_bits_avx2(
 ) -> u32 {
     use std::arch::x86_64::*;
     let ld = |v: &[u16], half: usize| {
-        _mm256_cvtepu16_epi32(_mm_loadu_si128(v.as_ptr().add(8 * half) as *const __m128i))
+        // SAFETY: the caller asserted that every slice holds the 16 values read, and
+        // half < 2, so the 8 values at 8 * half lie inside it.
+        let lo = unsafe { _mm_loadu_si128(v.as_ptr().add(8 * half) as *const __m128i) };
+        _mm256_cvtepu16_epi32(lo)
     };
     let sign = _mm256_set1_epi32(i32::MIN);
     // unsigned a > b
@@ -317,12 +322,18 @@ const DIV100_MAGIC: u32 = 0x51EB_851F;
 #[cfg(target_arch = "x86_64")]
 const DIV100_SHIFT: i32 = 37;
 
+/// The right pixel x - d that column x matches at disparity index t (may lie outside the image).
+#[inline(always)]
+fn right_pixel(g: &Geometry, x: usize, t: u16) -> i64 {
+    x as i64 - i64::from(g.min_disparity) - i64::from(t)
+}
+
 /// The right image's winner at x - d is within `lr_max_diff` of t (always true when off).
 fn right_agrees(g: &Geometry, p: &PostParams, row: &RowCosts, x: usize, t: u16) -> bool {
     if p.lr_max_diff < 0 {
         return true;
     }
-    let j = x as i64 - i64::from(g.min_disparity) - i64::from(t);
+    let j = right_pixel(g, x, t);
     match usize::try_from(j).ok().and_then(|j| row.right.get(j)) {
         Some(&tr) if tr != NONE => (i32::from(tr) - i32::from(t)).abs() <= p.lr_max_diff,
         _ => true,
@@ -341,7 +352,7 @@ fn rival_confident(
     x: usize,
     t: u16,
 ) -> bool {
-    let j = x as i64 - i64::from(g.min_disparity) - i64::from(t);
+    let j = right_pixel(g, x, t);
     let Some(&tr) = usize::try_from(j).ok().and_then(|j| row.right.get(j)) else {
         return true;
     };
@@ -363,7 +374,7 @@ fn right_confirms(g: &Geometry, p: &PostParams, row: &RowCosts, x: usize, t: u16
     if p.lr_max_diff < 0 {
         return true;
     }
-    let j = x as i64 - i64::from(g.min_disparity) - i64::from(t);
+    let j = right_pixel(g, x, t);
     matches!(usize::try_from(j).ok().and_then(|j| row.right.get(j)), Some(&tr) if tr == t)
 }
 
@@ -386,50 +397,11 @@ fn pixel(p: &PostParams, row: &RowCosts, texture: &[u16], x: usize) -> Option<u1
     if p.texture_threshold > 0 && u32::from(texture[x]) < p.texture_threshold {
         return None;
     }
-    let c0 = u32::from(row.cost[x]);
-    let second = u32::from(row.second[x]);
     // A distant disparity as good as the winner is always ambiguous.
-    if second <= c0 || second <= c0 + c0 * p.uniqueness_ratio / PERCENT {
+    if !unique(row, x, p.uniqueness_ratio) {
         return None;
     }
     Some(t)
-}
-
-/// |prefiltered - cap| summed over the window: the texture of a pixel.
-#[inline]
-pub(crate) fn texture_value(v: u8, cap: u8) -> u16 {
-    u16::from(v.abs_diff(cap))
-}
-
-/// Updates the column texture sums by one row and writes the row's window texture.
-pub(crate) fn texture_row(
-    g: &Geometry,
-    cap: u8,
-    lnew: &[u8],
-    lold: &[u8],
-    htex: &mut [u16],
-    tex: &mut [u16],
-) {
-    let rad = g.radius;
-    for (c, h) in htex.iter_mut().enumerate() {
-        let i = g.pad - rad + c;
-        *h = h
-            .wrapping_add(texture_value(lnew[i], cap))
-            .wrapping_sub(texture_value(lold[i], cap));
-    }
-    let mut sum: u16 = htex[..2 * rad].iter().fold(0, |a, &b| a.wrapping_add(b));
-    for (x, t) in tex.iter_mut().enumerate().take(g.width) {
-        sum = sum.wrapping_add(htex[x + 2 * rad]);
-        *t = sum;
-        sum = sum.wrapping_sub(htex[x]);
-    }
-}
-
-/// Adds one row to the column texture sums (band start).
-pub(crate) fn texture_add_row(g: &Geometry, cap: u8, l: &[u8], htex: &mut [u16]) {
-    for (c, h) in htex.iter_mut().enumerate() {
-        *h = h.wrapping_add(texture_value(l[g.pad - g.radius + c], cap));
-    }
 }
 
 #[cfg(test)]
@@ -484,19 +456,20 @@ mod tests {
 
     #[test]
     fn branch_free_subpixel_equals_subpixel_offset() {
+        let check = |cm: u16, c0: u16, cp: u16| {
+            for (k, parabola) in [(Subpixel::Parabola, true), (Subpixel::Equiangular, false)] {
+                assert_eq!(
+                    subpixel_branch_free(parabola, cm, c0, cp),
+                    subpixel_offset_eighths(k, cm, c0, cp),
+                    "{k:?} {cm} {c0} {cp}"
+                );
+            }
+        };
         // dense near the minimum, where the offset takes every value in -4..=4
         for cm in 0..120u16 {
             for cp in 0..120u16 {
                 for c0 in (0..=cm.min(cp)).step_by(3) {
-                    for (k, parabola) in
-                        [(Subpixel::Parabola, true), (Subpixel::Equiangular, false)]
-                    {
-                        assert_eq!(
-                            subpixel_branch_free(parabola, cm, c0, cp),
-                            subpixel_offset_eighths(k, cm, c0, cp),
-                            "{k:?} {cm} {c0} {cp}"
-                        );
-                    }
+                    check(cm, c0, cp);
                 }
             }
         }
@@ -504,15 +477,7 @@ mod tests {
         for &cm in &vals {
             for &c0 in &vals {
                 for &cp in &vals {
-                    for (k, parabola) in
-                        [(Subpixel::Parabola, true), (Subpixel::Equiangular, false)]
-                    {
-                        assert_eq!(
-                            subpixel_branch_free(parabola, cm, c0, cp),
-                            subpixel_offset_eighths(k, cm, c0, cp),
-                            "{k:?} {cm} {c0} {cp}"
-                        );
-                    }
+                    check(cm, c0, cp);
                 }
             }
         }

@@ -11,6 +11,8 @@
 
 use parallax_image::{Image, INVALID_DISPARITY};
 
+use crate::codes::SUBPIXEL_SCALE;
+
 /// Buffers of the speckle filter, kept between frames.
 #[derive(Default)]
 pub struct SpeckleScratch {
@@ -149,7 +151,7 @@ pub fn filter_speckles_seams(
 /// Largest |a - b| of 1/8-px codes that joins a region: values are exact multiples
 /// of 1/8 px, so |a - b| <= max_diff (px) is |a8 - b8| <= floor(8 max_diff).
 pub(crate) fn fixed_threshold(max_diff_px: f32) -> i32 {
-    let scale = f64::from(crate::post::SUBPIXEL_SCALE);
+    let scale = f64::from(SUBPIXEL_SCALE);
     (f64::from(max_diff_px) * scale)
         .floor()
         .min(f64::from(1u32 << 20)) as i32
@@ -387,6 +389,7 @@ fn label_framed(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::codes::{code_to_px, INVALID_CODE as INV};
 
     /// Random 1/8-px codes: `spread` small gives large regions, every fifth pixel invalid.
     fn random_codes(w: usize, h: usize, spread: u64, seed: u64) -> Vec<i16> {
@@ -397,7 +400,7 @@ mod tests {
                 s ^= s >> 7;
                 s ^= s << 17;
                 if s.is_multiple_of(5) {
-                    i16::MIN
+                    INV
                 } else {
                     (s / 5 % spread) as i16 - 8
                 }
@@ -406,10 +409,7 @@ mod tests {
     }
 
     fn to_float(codes: &[i16], w: usize, h: usize) -> Image<f32> {
-        Image::from_fn(w, h, |x, y| match codes[y * w + x] {
-            i16::MIN => INVALID_DISPARITY,
-            v => f32::from(v) / 8.0,
-        })
+        Image::from_fn(w, h, |x, y| code_to_px(codes[y * w + x]))
     }
 
     fn same(a: &Image<f32>, b: &Image<f32>) -> bool {
@@ -440,7 +440,7 @@ mod tests {
             let mut scratch = SpeckleScratch::default();
             let thr = fixed_threshold(diff);
             let closed = OpenEdges::default();
-            filter_band_fixed(&mut codes, w, h, i16::MIN, size, thr, closed, &mut scratch);
+            filter_band_fixed(&mut codes, w, h, INV, size, thr, closed, &mut scratch);
             assert!(same(&to_float(&codes, w, h), &float), "case {case}");
         }
     }
@@ -471,7 +471,7 @@ mod tests {
                         bottom: y1 < h,
                     };
                     let rows = &mut banded[y0 * w..y1 * w];
-                    filter_band_fixed(rows, w, y1 - y0, i16::MIN, size, thr, open, &mut scratch);
+                    filter_band_fixed(rows, w, y1 - y0, INV, size, thr, open, &mut scratch);
                 }
                 let open = OpenEdges {
                     top: a > 0,
@@ -480,7 +480,7 @@ mod tests {
                 let seams = inner.iter().map(|&y| y - a);
                 let rows = &mut banded[a * w..b * w];
                 let n = b - a;
-                resolve_seams_fixed(rows, w, n, seams, open, i16::MIN, size, thr, &mut scratch);
+                resolve_seams_fixed(rows, w, n, seams, open, INV, size, thr, &mut scratch);
             }
             let mut fixed = banded.clone();
             let closed = OpenEdges::default();
@@ -491,7 +491,7 @@ mod tests {
                 h,
                 seams,
                 closed,
-                i16::MIN,
+                INV,
                 size,
                 thr,
                 &mut scratch,

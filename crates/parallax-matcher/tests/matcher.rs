@@ -1,9 +1,10 @@
 //! Behaviour of the block matcher on small synthetic images (fast) and one real pair.
 
 use parallax_image::{load_gray, testdata::shared_data_or_skip, GrayImage, Image};
+use parallax_matcher::codes::INVALID_CODE;
 use parallax_matcher::{
     filter_speckles, filter_speckles_seams, BlockMatcher, LrCheck, MatchError, MatcherParams,
-    Prefilter, Simd, SpeckleScratch, FIXED_INVALID,
+    Prefilter, Simd, SpeckleScratch,
 };
 use proptest::prelude::*;
 
@@ -92,7 +93,7 @@ fn no_valid_pixel_is_zero_as_invalid_and_fixed_matches_float() {
         if a.is_finite() {
             assert_eq!(*a * 8.0, f32::from(*b));
         } else {
-            assert_eq!(*b, FIXED_INVALID);
+            assert_eq!(*b, INVALID_CODE);
         }
     }
     assert!(d.data().iter().filter(|v| v.is_finite()).count() > 1000);

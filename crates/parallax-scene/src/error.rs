@@ -1,14 +1,17 @@
 use std::path::PathBuf;
 
 /// Everything that can go wrong rendering, writing or loading a scene; each variant
-/// names the file (and line or key) and what was expected.
+/// names the file (and line or key) and what was expected. A variant either keeps its
+/// cause as the [`source`](std::error::Error::source) (and its own message leaves it out)
+/// or has no source, so a chain printer shows every cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     #[error(transparent)]
     Image(#[from] parallax_image::ImageError),
     #[error(transparent)]
     Calibration(#[from] parallax_stereo::CalibError),
-    #[error("{path}: {source}")]
+    /// Reading or writing the file failed; the OS error is the source.
+    #[error("{path}")]
     Io {
         path: PathBuf,
         #[source]
@@ -20,8 +23,13 @@ pub enum SceneError {
         line: usize,
         message: String,
     },
-    #[error("{path}: {message}")]
-    Json { path: PathBuf, message: String },
+    /// A JSON file could not be read or written; serde_json's error is the source.
+    #[error("{path}")]
+    Serde {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
     #[error("{path}: missing {what}")]
     Missing { path: PathBuf, what: String },
     #[error("{path}: {message}")]

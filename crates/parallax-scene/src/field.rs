@@ -39,11 +39,15 @@ pub struct Rock {
     pub height_m: f64,
 }
 
-/// Geometry of a height grid: sample (column i, row j) lies at
+/// The lattice of a height grid's samples: sample (column i, row j) lies at
 /// x = x_min_m + i·cell_m, y = y_max_m − j·cell_m (row 0 is the far edge, so a PFM
 /// viewer shows "forward" up). Between samples the surface is bilinear.
+///
+/// Samples are points (`columns` of them span (columns − 1)·cell_m), not the cells of a
+/// terrain map (`parallax_terrain::GridGeometry`: `cols` areas spanning cols·cell_m, in
+/// f32, from the near edge). `heightGT.json` stores these fields as they are.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct GridGeometry {
+pub struct SampleGrid {
     pub x_min_m: f64,
     pub y_max_m: f64,
     pub cell_m: f64,
@@ -51,7 +55,7 @@ pub struct GridGeometry {
     pub rows: usize,
 }
 
-impl GridGeometry {
+impl SampleGrid {
     pub fn x_max_m(&self) -> f64 {
         self.x_min_m + (self.columns.saturating_sub(1)) as f64 * self.cell_m
     }
@@ -73,7 +77,7 @@ impl GridGeometry {
 /// A true height field on a grid (metres, ground frame).
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeightGrid {
-    pub geometry: GridGeometry,
+    pub geometry: SampleGrid,
     /// `rows × columns`, row-major, heights z in metres.
     pub heights_m: Vec<f32>,
 }
@@ -130,7 +134,7 @@ pub struct FieldParams {
     pub rocks: usize,
     pub rock_height_m: (f64, f64),
     pub ground_roughness_m: f64,
-    pub geometry: GridGeometry,
+    pub geometry: SampleGrid,
     /// Where rocks may be placed: forward range and |x| ≤ `x_per_y` · y.
     pub rock_y_range_m: (f64, f64),
     pub rock_x_per_y: f64,
@@ -343,7 +347,7 @@ mod tests {
             rocks,
             rock_height_m: (0.05, 0.45),
             ground_roughness_m: 0.03,
-            geometry: GridGeometry {
+            geometry: SampleGrid {
                 x_min_m: -3.0,
                 y_max_m: 6.0,
                 cell_m: 0.02,

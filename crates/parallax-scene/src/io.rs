@@ -8,7 +8,11 @@ use std::path::Path;
 use parallax_image::{load_gray, read_pfm, save_gray_png, write_pfm, Image};
 use serde::{Deserialize, Serialize};
 
-use crate::{GridGeometry, HeightGrid, Rock, Scene, SceneCalib, SceneError};
+use crate::camera::SceneCalib;
+use crate::error::SceneError;
+use crate::field::{HeightGrid, Rock, SampleGrid};
+// `Scene` is defined in lib.rs, which re-exports this module: the one edge back to the root.
+use crate::Scene;
 
 pub const LEFT_FILE: &str = "im0.png";
 pub const RIGHT_FILE: &str = "im1.png";
@@ -27,7 +31,7 @@ struct RocksFile {
 #[derive(Serialize, Deserialize)]
 struct HeightMeta {
     #[serde(flatten)]
-    geometry: GridGeometry,
+    geometry: SampleGrid,
     #[serde(default)]
     convention: String,
 }
@@ -41,10 +45,10 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SceneError + '_ {
     }
 }
 
-fn json_err(path: &Path, e: impl std::fmt::Display) -> SceneError {
-    SceneError::Json {
+fn json_err(path: &Path) -> impl FnOnce(serde_json::Error) -> SceneError + '_ {
+    move |source| SceneError::Serde {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        source,
     }
 }
 
@@ -125,7 +129,7 @@ pub fn write_scene(scene: &Scene, dir: impl AsRef<Path>) -> Result<(), SceneErro
         let text = serde_json::to_string_pretty(&RocksFile {
             rocks: rocks.clone(),
         })
-        .map_err(|e| json_err(&p, e))?;
+        .map_err(json_err(&p))?;
         std::fs::write(&p, text).map_err(io_err(&p))?;
     }
     if let Some(h) = &scene.height_gt {
@@ -137,7 +141,7 @@ pub fn write_scene(scene: &Scene, dir: impl AsRef<Path>) -> Result<(), SceneErro
             geometry: g.clone(),
             convention: HEIGHT_CONVENTION.to_string(),
         };
-        let text = serde_json::to_string_pretty(&meta).map_err(|e| json_err(&p, e))?;
+        let text = serde_json::to_string_pretty(&meta).map_err(json_err(&p))?;
         std::fs::write(&p, text).map_err(io_err(&p))?;
     }
     Ok(())
@@ -145,7 +149,7 @@ pub fn write_scene(scene: &Scene, dir: impl AsRef<Path>) -> Result<(), SceneErro
 
 fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, SceneError> {
     let text = std::fs::read_to_string(path).map_err(io_err(path))?;
-    serde_json::from_str(&text).map_err(|e| json_err(path, e))
+    serde_json::from_str(&text).map_err(json_err(path))
 }
 
 /// Loads a directory in the layout: `im0.png`, `im1.png`, `calib.txt` are required;
@@ -196,9 +200,9 @@ pub fn load_scene(dir: impl AsRef<Path>) -> Result<Scene, SceneError> {
         let meta: HeightMeta = read_json(&hm)?;
         let img = read_pfm(&hp)?;
         if img.width() != meta.geometry.columns || img.height() != meta.geometry.rows {
-            return Err(json_err(
-                &hm,
-                format!(
+            return Err(SceneError::Invalid {
+                path: hm.clone(),
+                message: format!(
                     "geometry says {}x{} but {} is {}x{}",
                     meta.geometry.columns,
                     meta.geometry.rows,
@@ -206,7 +210,7 @@ pub fn load_scene(dir: impl AsRef<Path>) -> Result<Scene, SceneError> {
                     img.width(),
                     img.height()
                 ),
-            ));
+            });
         }
         Some(HeightGrid {
             geometry: meta.geometry,
@@ -304,4 +308,28 @@ pub fn load_kitti_scene(dir: &Path) -> Result<Scene, SceneError> {
         rocks: None,
         height_gt: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::error::Error as _;
+
+    use super::*;
+
+    #[test]
+    fn bad_json_names_the_file_and_keeps_serde_json_error_as_its_source() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(ROCKS_FILE);
+        std::fs::write(&path, "{ \"rocks\": [1, 2").unwrap();
+        let err = read_json::<RocksFile>(&path).err().unwrap();
+        assert!(matches!(err, SceneError::Serde { .. }), "{err:?}");
+        assert_eq!(err.to_string(), path.display().to_string());
+        let cause = err.source().map(ToString::to_string).unwrap_or_default();
+        assert!(cause.contains("line 1"), "{cause}");
+        let missing = read_json::<RocksFile>(&dir.path().join("none.json"))
+            .err()
+            .unwrap();
+        assert!(matches!(missing, SceneError::Io { .. }), "{missing:?}");
+        assert!(missing.source().is_some());
+    }
 }

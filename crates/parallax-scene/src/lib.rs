@@ -1,16 +1,16 @@
 //! `parallax-scene` owns synthetic stereo scenes with exact ground truth: a rock
 //! field (fBm ground plus rocks of known position, radius and height) rendered by
 //! ray casting from a Hyperion-like rectified stereo rig, written to and read from
-//! the Middlebury 2014 / ETH3D directory layout, and the terrain-fidelity study
-//! that scores maps built from those scenes against the truth.
+//! the Middlebury 2014 / ETH3D directory layout. The terrain-fidelity study that
+//! scores maps built from these scenes against their truth is `parallax_lab::fidelity`.
 
 mod camera;
 mod error;
-pub mod fidelity;
 mod field;
 mod io;
 pub mod noise;
 mod render;
+pub mod texture;
 
 use std::path::PathBuf;
 
@@ -18,7 +18,7 @@ use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
 
 pub use camera::{focal_from_fov, RigCamera, SceneCalib};
 pub use error::SceneError;
-pub use field::{build_field, FieldParams, GridGeometry, HeightGrid, Rock, RockField};
+pub use field::{build_field, FieldParams, HeightGrid, Rock, RockField, SampleGrid};
 pub use io::{
     calib_text, load_kitti_scene, load_scene, parse_calib, write_scene, CALIB_FILE, DISPARITY_FILE,
     HEIGHT_FILE, HEIGHT_META_FILE, LEFT_FILE, RIGHT_FILE, ROCKS_FILE,
@@ -26,9 +26,10 @@ pub use io::{
 pub use render::{render_view, Hit, Lighting, View};
 
 /// Hyperion's rig (paper Section 5 / SPEC): Γ = 62.6°, H = 1.44 m, b = 0.20 m.
-pub const HYPERION_FOV_DEG: f64 = 62.6;
-pub const HYPERION_CAMERA_HEIGHT_M: f64 = 1.44;
-pub const HYPERION_BASELINE_M: f64 = 0.20;
+/// Hyperion's rig (Γ, H, b): one home, `parallax-design`'s preset.
+pub use parallax_design::presets::{
+    HYPERION_BASELINE_M, HYPERION_CAMERA_HEIGHT_M, HYPERION_FOV_DEG,
+};
 /// Default downward pitch of the rig.
 pub const DEFAULT_TILT_DEG: f64 = 25.0;
 /// Default rock count and the range of rock heights (the paper's obstacles were 10-30 cm).
@@ -248,7 +249,7 @@ pub fn render_scene(p: &SceneParams) -> Result<Scene, SceneError> {
     validate(p)?;
     let columns = (2.0 * p.grid_half_width_m / p.grid_cell_m).round() as usize + 1;
     let rows = (p.grid_forward_m / p.grid_cell_m).round() as usize + 1;
-    let geometry = GridGeometry {
+    let geometry = SampleGrid {
         x_min_m: -p.grid_half_width_m,
         y_max_m: p.grid_forward_m,
         cell_m: p.grid_cell_m,

@@ -3,6 +3,7 @@
 //! camera) for a camera at a height, pitched down by a tilt. Clouds are organised (one
 //! point per pixel); invalid pixels are NaN and skipped by the PLY writer.
 
+use parallax_geometry::{GroundFromCamera, GroundPose};
 use parallax_image::{GrayImage, Image};
 
 use crate::calib::RectifiedGeometry;
@@ -78,48 +79,6 @@ impl PointCloud {
     }
 }
 
-/// Camera pose over flat ground: height of the left camera's optical centre and its
-/// downward pitch.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct GroundPose {
-    pub camera_height_m: f64,
-    /// Downward pitch of the optical axis, degrees (0 = horizontal, 90 = straight down).
-    pub tilt_deg: f64,
-}
-
-/// Largest |tilt| of a [`GroundPose`], degrees: beyond straight down the camera is upside down.
-pub const MAX_TILT_DEG: f64 = 90.0;
-
-impl GroundPose {
-    /// Errors unless the height is finite and positive and the tilt is finite and within
-    /// ±[`MAX_TILT_DEG`].
-    pub fn validate(&self) -> Result<(), StereoError> {
-        if !(self.camera_height_m.is_finite() && self.camera_height_m > 0.0) {
-            return Err(StereoError::Param {
-                name: "camera_height_m",
-                value: self.camera_height_m.to_string(),
-                allowed: "a finite height above the ground > 0 m".into(),
-            });
-        }
-        if !(self.tilt_deg.is_finite() && self.tilt_deg.abs() <= MAX_TILT_DEG) {
-            return Err(StereoError::Param {
-                name: "tilt_deg",
-                value: self.tilt_deg.to_string(),
-                allowed: format!("a downward pitch in [-{MAX_TILT_DEG}, {MAX_TILT_DEG}] degrees"),
-            });
-        }
-        Ok(())
-    }
-
-    /// `point_in_ground` from `point_in_camera` (optical frame).
-    /// (The transform of [`parallax_image::frames`], shared with the terrain mapper.)
-    pub fn ground_from_camera(&self, p: [f64; 3]) -> [f64; 3] {
-        let r = parallax_image::frames::ground_rotation_from_tilt(self.tilt_deg);
-        let dot = |row: &[f64; 3]| row[0] * p[0] + row[1] * p[1] + row[2] * p[2];
-        [dot(&r[0]), dot(&r[1]), dot(&r[2]) + self.camera_height_m]
-    }
-}
-
 const NAN3: [f32; 3] = [f32::NAN; 3];
 
 /// Reprojects a disparity map (left image, pixels, non-finite = none) into the left camera
@@ -179,15 +138,17 @@ pub fn disparity_to_points_camera(
     })
 }
 
-/// Converts a camera-frame cloud to the ground frame.
-pub fn camera_to_ground(cloud: &PointCloud, pose: &GroundPose) -> PointCloud {
+/// The ground-frame cloud of a camera-frame cloud (computed in f64).
+pub fn ground_cloud_from_camera(
+    cloud: &PointCloud,
+    ground_from_camera: &GroundFromCamera,
+) -> PointCloud {
     let points = cloud
         .points
         .iter()
         .map(|p| {
             if p.iter().all(|v| v.is_finite()) {
-                let g =
-                    pose.ground_from_camera([f64::from(p[0]), f64::from(p[1]), f64::from(p[2])]);
+                let g = ground_from_camera.apply(p.map(f64::from));
                 [g[0] as f32, g[1] as f32, g[2] as f32]
             } else {
                 NAN3
@@ -201,16 +162,16 @@ pub fn camera_to_ground(cloud: &PointCloud, pose: &GroundPose) -> PointCloud {
     }
 }
 
-/// [`disparity_to_points_camera`] followed by [`camera_to_ground`].
+/// [`disparity_to_points_camera`] followed by [`ground_cloud_from_camera`].
 pub fn disparity_to_points_ground(
     disparity: &Image<f32>,
     geometry: &RectifiedGeometry,
     pose: &GroundPose,
     intensity: Option<&GrayImage>,
 ) -> Result<PointCloud, StereoError> {
-    Ok(camera_to_ground(
+    Ok(ground_cloud_from_camera(
         &disparity_to_points_camera(disparity, geometry, intensity)?,
-        pose,
+        &GroundFromCamera::from_pose(pose)?,
     ))
 }
 
@@ -247,26 +208,26 @@ mod tests {
     }
 
     #[test]
-    fn ground_frame_puts_the_optical_axis_forward_and_down() {
-        let level = GroundPose {
-            camera_height_m: 1.5,
-            tilt_deg: 0.0,
-        };
-        let g = level.ground_from_camera([0.0, 0.0, 4.0]);
-        assert!((g[1] - 4.0).abs() < 1e-12 && (g[2] - 1.5).abs() < 1e-12);
-        let down = GroundPose {
-            camera_height_m: 1.5,
-            tilt_deg: 90.0,
-        };
-        let g = down.ground_from_camera([0.0, 0.0, 1.5]);
-        assert!(g[1].abs() < 1e-12 && g[2].abs() < 1e-12, "{g:?}");
-        // A ground point seen with a 30° tilt lands at z = 0.
-        let tilted = GroundPose {
+    fn ground_cloud_keeps_invalid_points_invalid_and_moves_the_rest() {
+        let mut d = Image::new(4, 3, f32::INFINITY);
+        d.set(2, 1, 5.0);
+        let pose = GroundPose {
             camera_height_m: 1.0,
             tilt_deg: 30.0,
         };
-        let range = 1.0 / 30f64.to_radians().sin();
-        let g = tilted.ground_from_camera([0.0, 0.0, range]);
-        assert!(g[2].abs() < 1e-12 && (g[1] - range * 30f64.to_radians().cos()).abs() < 1e-12);
+        let c = disparity_to_points_ground(&d, &geometry(), &pose, None).unwrap();
+        assert_eq!(c.frame, CloudFrame::Ground);
+        assert_eq!(c.valid_count(), 1);
+        // The principal point at 2 m range, pitched 30° down from 1 m: y = 2 cos 30°, z = 0.
+        let p = c.points[4 + 2];
+        assert!(
+            (p[1] - 3f32.sqrt()).abs() < 1e-6 && p[2].abs() < 1e-6,
+            "{p:?}"
+        );
+        let bad = GroundPose {
+            camera_height_m: -1.0,
+            tilt_deg: 0.0,
+        };
+        assert!(disparity_to_points_ground(&d, &geometry(), &bad, None).is_err());
     }
 }

@@ -8,7 +8,9 @@ use parallax_image::{Image, INVALID_DISPARITY};
 use parallax_matcher::{BlockMatcher, MatcherParams};
 
 use crate::calib::{RectifiedGeometry, StereoCalibration};
-use crate::cloud::{camera_to_ground, disparity_to_points_camera, GroundPose, PointCloud};
+use parallax_geometry::{GroundFromCamera, GroundPose};
+
+use crate::cloud::{disparity_to_points_camera, ground_cloud_from_camera, PointCloud};
 use crate::error::StereoError;
 use crate::instrument::{
     Instrument, StageTiming, STAGE_DISPARITY, STAGE_POINT_CLOUD, STAGE_RECTIFY,
@@ -61,6 +63,8 @@ pub struct StereoEngine {
     config: EngineConfig,
     matcher: BlockMatcher,
     rectifier: Option<Rectifier>,
+    /// The config's pose as a transform, validated once.
+    ground_from_camera: Option<GroundFromCamera>,
 }
 
 impl StereoEngine {
@@ -68,14 +72,17 @@ impl StereoEngine {
     /// bad option fails before any work, whether or not the pair needs rectifying.
     pub fn new(config: EngineConfig) -> Result<Self, StereoError> {
         validate_alpha(config.alpha)?;
-        if let Some(pose) = &config.ground {
-            pose.validate()?;
-        }
+        let ground_from_camera = config
+            .ground
+            .as_ref()
+            .map(GroundFromCamera::from_pose)
+            .transpose()?;
         let matcher = BlockMatcher::new(config.matcher.clone())?;
         Ok(Self {
             config,
             matcher,
             rectifier: None,
+            ground_from_camera,
         })
     }
 
@@ -162,8 +169,8 @@ impl StereoEngine {
     ) -> Result<PointCloud, StereoError> {
         let intensity = self.config.cloud_intensity.then_some(&rectified.left);
         let cloud = disparity_to_points_camera(disparity, geometry, intensity)?;
-        Ok(match &self.config.ground {
-            Some(pose) => camera_to_ground(&cloud, pose),
+        Ok(match &self.ground_from_camera {
+            Some(ground_from_camera) => ground_cloud_from_camera(&cloud, ground_from_camera),
             None => cloud,
         })
     }

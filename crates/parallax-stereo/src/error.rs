@@ -7,9 +7,13 @@ use parallax_image::ImageError;
 use parallax_matcher::MatchError;
 
 /// A calibration file could not be used. Every variant names the file.
+///
+/// A variant either keeps its cause as the [`source`](std::error::Error::source) (and its
+/// own message leaves it out) or has no source, so a chain printer shows every cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum CalibError {
-    #[error("{path}: {source}")]
+    /// Reading the file failed; the OS error is the source.
+    #[error("{path}")]
     Io {
         path: PathBuf,
         #[source]
@@ -30,6 +34,30 @@ pub enum CalibError {
         path: PathBuf,
         line: usize,
         message: String,
+    },
+    /// The YAML parser refused the file; its error (with byte, line and column) is the source.
+    #[error("{path}: line {line}")]
+    Yaml {
+        path: PathBuf,
+        line: usize,
+        #[source]
+        source: yaml_rust2::ScanError,
+    },
+    /// The value of `key` on `line` is not a number; the parse error is the source.
+    #[error("{path}: line {line}: {key}")]
+    Number {
+        path: PathBuf,
+        line: usize,
+        key: String,
+        #[source]
+        source: std::num::ParseFloatError,
+    },
+    /// The calibration could not be written as TOML; the serializer's error is the source.
+    #[error("{path}")]
+    Encode {
+        path: PathBuf,
+        #[source]
+        source: toml::ser::Error,
     },
     #[error("{path}: matrix `{key}` is singular or not a valid camera matrix: {message}")]
     Singular {
@@ -76,7 +104,11 @@ pub enum StereoError {
     Calib(#[from] CalibError),
     #[error(transparent)]
     Image(#[from] ImageError),
-    #[error("matcher: {0}")]
+    /// A camera pose the frames cannot represent.
+    #[error(transparent)]
+    Geometry(#[from] parallax_geometry::GeometryError),
+    /// The matcher refused its parameters or the pair; its error is the source.
+    #[error("matcher")]
     Match(#[from] MatchError),
     #[error("left image {left} is {lw}x{lh} but right image {right} is {rw}x{rh}")]
     PairSize {
@@ -106,7 +138,8 @@ pub enum StereoError {
     Dataset { path: PathBuf, message: String },
     #[error("{path}: PLY: {message}")]
     Ply { path: PathBuf, message: String },
-    #[error("{path}: {source}")]
+    /// Reading or writing the file failed; the OS error is the source.
+    #[error("{path}")]
     Io {
         path: PathBuf,
         #[source]
@@ -118,4 +151,26 @@ pub enum StereoError {
         value: String,
         allowed: String,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use std::error::Error as _;
+
+    use super::*;
+
+    #[test]
+    fn a_matcher_error_is_the_source_not_part_of_the_message() {
+        let err = StereoError::from(MatchError::Rows {
+            start: 0,
+            end: 5,
+            height: 3,
+        });
+        assert_eq!(err.to_string(), "matcher");
+        let cause = err.source().map(ToString::to_string);
+        assert_eq!(
+            cause.as_deref(),
+            Some("rows 0..5 are outside the image height 3")
+        );
+    }
 }

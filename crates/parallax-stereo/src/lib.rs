@@ -17,10 +17,13 @@ pub use calib::{
     load_calibration, CalibFormat, CameraIntrinsics, Distortion, DistortionModel, Extrinsics,
     ImageSize, Rectification, RectifiedGeometry, StereoCalibration,
 };
-pub use cloud::{disparity_to_points_camera, disparity_to_points_ground, GroundPose, PointCloud};
+pub use cloud::{
+    disparity_to_points_camera, disparity_to_points_ground, ground_cloud_from_camera, PointCloud,
+};
 pub use engine::{EngineConfig, Frame, StereoEngine};
 pub use error::{CalibError, StereoError};
 pub use instrument::{Instrument, StageTiming};
+pub use parallax_geometry::{GroundFromCamera, GroundPose};
 pub use ply::{read_ply, write_ply, PlyFormat};
 pub use rectify::{RectifiedPair, Rectifier, RemapTable};
 pub use source::{DatasetSource, FilePairSource, StereoPair, StereoSource};

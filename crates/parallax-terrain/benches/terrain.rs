@@ -16,12 +16,13 @@ const FOV_DEG: f32 = 62.6;
 fn frame_cloud(width: usize, height: usize) -> Vec<[f32; 3]> {
     let f = width as f32 / (2.0 * (FOV_DEG.to_radians() / 2.0).tan());
     let (cx, cy) = (width as f32 / 2.0, height as f32 / 2.0);
-    let t = GroundFromCamera::from_height_tilt(CAMERA_HEIGHT_M, TILT_DEG).unwrap();
+    let t = GroundFromCamera::from_height_tilt(f64::from(CAMERA_HEIGHT_M), f64::from(TILT_DEG))
+        .unwrap();
     let mut out = Vec::with_capacity(width * height);
     for v in 0..height {
         for u in 0..width {
             let ray = [(u as f32 - cx) / f, (v as f32 - cy) / f, 1.0];
-            let g = t.apply(ray);
+            let g = t.apply_f32(ray);
             let drop = CAMERA_HEIGHT_M - g[2]; // metres fallen per unit of ray
             if drop <= 1e-3 {
                 out.push([f32::NAN; 3]);

@@ -4,7 +4,9 @@ use std::path::PathBuf;
 
 use parallax_image::ImageError;
 
-/// Everything that can go wrong building, rendering or writing a terrain map.
+/// Everything that can go wrong building, rendering or writing a terrain map. A variant
+/// either keeps its cause as the [`source`](std::error::Error::source) (and its own message
+/// leaves it out) or has no source, so a chain printer shows every cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum TerrainError {
     /// A parameter is out of its valid range.
@@ -39,8 +41,11 @@ pub enum TerrainError {
     /// Reading or writing a raster failed.
     #[error(transparent)]
     Image(#[from] ImageError),
-    /// Any other file-system failure, naming the file.
-    #[error("{path}: {source}")]
+    /// A camera pose or ground plane the frames cannot represent.
+    #[error(transparent)]
+    Geometry(#[from] parallax_geometry::GeometryError),
+    /// Any other file-system failure, naming the file; the OS error is the source.
+    #[error("{path}")]
     Io {
         path: PathBuf,
         #[source]

@@ -197,7 +197,10 @@ pub fn fit_ground_plane(
     }
     let d = -(n[0] * mean[0] + n[1] * mean[1] + n[2] * mean[2]);
     let (n, d) = orient_up(n, d);
-    GroundFromCamera::from_ground_plane(n.map(|x| x as f32), d as f32)
+    Ok(GroundFromCamera::from_ground_plane(
+        n.map(|x| x as f32),
+        d as f32,
+    )?)
 }
 
 #[cfg(test)]
@@ -208,9 +211,10 @@ mod tests {
     fn finds_height_and_tilt_of_a_floor_with_clutter() {
         let truth = GroundFromCamera::from_height_tilt(1.2, 17.0).unwrap();
         // Camera-frame points: invert the transform (R is orthonormal: p_c = Rᵀ (g − t)).
-        let r = truth.rotation;
+        let r = truth.rotation().map(|row| row.map(|v| v as f32));
+        let h = truth.camera_height_m() as f32;
         let to_camera = |g: [f32; 3]| {
-            let q = [g[0], g[1], g[2] - truth.height_m];
+            let q = [g[0], g[1], g[2] - h];
             [0, 1, 2].map(|k| r[0][k] * q[0] + r[1][k] * q[1] + r[2][k] * q[2])
         };
         let mut pts = Vec::new();
@@ -227,9 +231,9 @@ mod tests {
             }
         }
         let fit = fit_ground_plane(&pts, &GroundFitParams::default()).unwrap();
-        assert!((fit.height_m - 1.2).abs() < 1e-3, "{fit:?}");
+        assert!((fit.camera_height_m() - 1.2).abs() < 1e-3, "{fit:?}");
         assert!((fit.tilt_deg() - 17.0).abs() < 0.05, "{}", fit.tilt_deg());
-        let g = fit.apply(to_camera([0.5, 3.0, 0.0]));
+        let g = fit.apply_f32(to_camera([0.5, 3.0, 0.0]));
         assert!(g[2].abs() < 1e-3 && (g[1] - 3.0).abs() < 1e-3, "{g:?}");
         assert!(fit_ground_plane(&pts[..10], &GroundFitParams::default()).is_err());
     }

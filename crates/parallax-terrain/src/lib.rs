@@ -11,7 +11,6 @@
 
 mod binning;
 mod error;
-mod frame;
 mod geometry;
 mod goodness;
 mod ground_fit;
@@ -24,13 +23,13 @@ mod render;
 mod sliding;
 
 pub use error::TerrainError;
-pub use frame::GroundFromCamera;
 pub use geometry::{GridGeometry, MAX_CELLS};
 pub use goodness::{goodness, hazard, PlaneFit, MIN_PLANE_POINTS, PLANE_DEGENERACY};
 pub use ground_fit::{fit_ground_plane, GroundFitParams, MIN_GROUND_POINTS};
 pub use map::{CellClass, ClassCounts, Layer, TerrainMap};
 pub use mapper::TerrainMapper;
 pub use output::{map_json, write_map_files, MapFiles};
+pub use parallax_geometry::{GroundFromCamera, GroundPose};
 pub use params::*;
 pub use render::{
     overlay_classes, render_top_down, RenderOptions, DEFAULT_PX_PER_CELL, MAX_RENDER_PIXELS,

@@ -112,14 +112,14 @@ impl TerrainParams {
             return Err(TerrainError::InvalidParam {
                 name: "patch_m",
                 value: f64::from(self.patch_m),
-                expected: "at most the map's width and depth (--width-m, --depth-m)",
+                expected: "at most the map's width and depth (width_m, depth_m)",
             });
         }
         if self.patch_m < self.cell_m {
             return Err(TerrainError::InvalidParam {
                 name: "patch_m",
                 value: f64::from(self.patch_m),
-                expected: "at least one cell (--cell-m)",
+                expected: "at least one cell (cell_m)",
             });
         }
         if self.max_slope_deg >= 90.0 {

@@ -162,15 +162,16 @@ fn tilted_camera_sees_a_flat_floor_as_flat() {
         .collect();
     // The floor in front is below the optical axis (positive camera y) near the robot.
     assert!(in_camera.iter().any(|p| p[1] > 0.5));
-    let to_ground = GroundFromCamera::from_height_tilt(height_m, tilt_deg).unwrap();
-    let back: Vec<[f32; 3]> = in_camera.iter().map(|&p| to_ground.apply(p)).collect();
+    let to_ground =
+        GroundFromCamera::from_height_tilt(f64::from(height_m), f64::from(tilt_deg)).unwrap();
+    let back: Vec<[f32; 3]> = in_camera.iter().map(|&p| to_ground.apply_f32(p)).collect();
     let map = map_of(TerrainParams::default(), &back);
     assert_eq!(map.class_counts().safe, map.geometry().len());
     assert!(map.layer(Layer::Slope).iter().all(|&s| s < 0.05));
     assert!(map.layer(Layer::MeanHeight).iter().all(|&z| z.abs() < 1e-3));
     // The wrong tilt makes the floor a ramp of the tilt error: the test can fail.
-    let wrong = GroundFromCamera::from_height_tilt(height_m, 0.0).unwrap();
-    let tilted: Vec<[f32; 3]> = in_camera.iter().map(|&p| wrong.apply(p)).collect();
+    let wrong = GroundFromCamera::from_height_tilt(f64::from(height_m), 0.0).unwrap();
+    let tilted: Vec<[f32; 3]> = in_camera.iter().map(|&p| wrong.apply_f32(p)).collect();
     let map = map_of(TerrainParams::default(), &tilted);
     let slopes: Vec<f32> = map
         .layer(Layer::Slope)

@@ -7,11 +7,11 @@ use std::net::{TcpListener, TcpStream};
 use std::time::{Duration, Instant};
 
 use zenoh::bytes::ZBytes;
-use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
+use crate::error::TransportError;
 use crate::keys::Keys;
-use crate::TransportError;
+use crate::session::express_publisher;
 
 /// The paper's message sizes, bytes.
 pub const PAPER_SIZES_BYTES: [usize; 6] = [100, 1_000, 10_000, 100_000, 1_000_000, 10_000_000];
@@ -23,8 +23,8 @@ pub const ECHO_TIMEOUT: Duration = Duration::from_secs(90);
 pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
 const TCP_LEN_BYTES: usize = 8;
 /// Largest message measured (and echoed): 256 MiB, 25x the paper's largest. A bigger
-/// `--sizes` is an error and a bigger length from the wire ends the echo, rather than an
-/// allocation that aborts the process.
+/// entry of `BenchOptions::sizes_bytes` is an error and a bigger length from the wire ends
+/// the echo, rather than an allocation that aborts the process.
 pub const MAX_MESSAGE_BYTES: usize = 256 << 20;
 
 /// Which transport is measured.
@@ -75,33 +75,43 @@ impl BenchOptions {
     /// [`MIN_MESSAGE_BYTES`] is measured, and reported, as that),
     /// at least one run, a positive time budget and (when given) a positive link rate.
     pub fn validate(&self) -> Result<(), TransportError> {
-        let invalid = |m: String| Err(TransportError::Invalid(m));
+        let invalid = |field: &'static str, problem: String| {
+            Err(TransportError::InvalidOption { field, problem })
+        };
         if self.sizes_bytes.is_empty() {
-            return invalid("--sizes is empty: give message sizes in bytes".into());
+            return invalid(
+                "sizes_bytes",
+                "is empty: give message sizes in bytes".into(),
+            );
         }
         if let Some(bad) = self
             .sizes_bytes
             .iter()
             .find(|&&b| !(1..=MAX_MESSAGE_BYTES).contains(&b))
         {
-            return invalid(format!(
-                "--sizes {bad}: a message size must be 1..={MAX_MESSAGE_BYTES} bytes"
-            ));
+            return invalid(
+                "sizes_bytes",
+                format!("{bad}: a message size must be 1..={MAX_MESSAGE_BYTES} bytes"),
+            );
         }
         if self.runs == 0 {
-            return invalid("--runs 0: at least 1 round trip per size".into());
+            return invalid("runs", "0: at least 1 round trip per size".into());
         }
         if !(self.max_seconds_per_size.is_finite() && self.max_seconds_per_size > 0.0) {
-            return invalid(format!(
-                "--max-seconds-per-size {}: expected a finite number of seconds > 0",
-                self.max_seconds_per_size
-            ));
+            return invalid(
+                "max_seconds_per_size",
+                format!(
+                    "{}: expected a finite number of seconds > 0",
+                    self.max_seconds_per_size
+                ),
+            );
         }
         if let Some(rate) = self.link_mbit_s {
             if !(rate.is_finite() && rate > 0.0) {
-                return invalid(format!(
-                    "--link-mbit {rate}: expected a finite link rate > 0 Mbit/s"
-                ));
+                return invalid(
+                    "link_mbit_s",
+                    format!("{rate}: expected a finite link rate > 0 Mbit/s"),
+                );
             }
         }
         Ok(())
@@ -315,12 +325,7 @@ pub fn zenoh_echo(
     keys: &Keys,
     stop: impl Fn() -> bool,
 ) -> Result<(), TransportError> {
-    let pong = session
-        .declare_publisher(keys.pong())
-        .congestion_control(CongestionControl::Block)
-        .express(true)
-        .wait()
-        .map_err(|e| TransportError::zenoh("declaring the pong publisher", e))?;
+    let pong = express_publisher(session, keys.pong(), "the pong publisher")?;
     let _sub = session
         .declare_subscriber(keys.ping())
         .callback(move |s| {
@@ -347,12 +352,7 @@ pub fn zenoh_ping(
     options: &BenchOptions,
 ) -> Result<Vec<SizeResult>, TransportError> {
     options.validate()?;
-    let ping = session
-        .declare_publisher(keys.ping())
-        .congestion_control(CongestionControl::Block)
-        .express(true)
-        .wait()
-        .map_err(|e| TransportError::zenoh("declaring the ping publisher", e))?;
+    let ping = express_publisher(session, keys.ping(), "the ping publisher")?;
     let pong = session
         .declare_subscriber(keys.pong())
         .wait()
@@ -472,61 +472,66 @@ mod tests {
                     sizes_bytes: vec![],
                     ..good.clone()
                 },
-                "--sizes",
+                "sizes_bytes",
             ),
             (
                 BenchOptions {
                     sizes_bytes: vec![0],
                     ..good.clone()
                 },
-                "--sizes 0",
+                "sizes_bytes 0",
             ),
             (
                 BenchOptions {
                     sizes_bytes: vec![MAX_MESSAGE_BYTES + 1],
                     ..good.clone()
                 },
-                "--sizes",
+                "sizes_bytes",
             ),
             (
                 BenchOptions {
                     runs: 0,
                     ..good.clone()
                 },
-                "--runs",
+                "runs 0",
             ),
             (
                 BenchOptions {
                     max_seconds_per_size: f64::NAN,
                     ..good.clone()
                 },
-                "--max-seconds-per-size",
+                "max_seconds_per_size",
             ),
             (
                 BenchOptions {
                     max_seconds_per_size: 0.0,
                     ..good.clone()
                 },
-                "--max-seconds-per-size",
+                "max_seconds_per_size",
             ),
             (
                 BenchOptions {
                     link_mbit_s: Some(0.0),
                     ..good.clone()
                 },
-                "--link-mbit",
+                "link_mbit_s",
             ),
             (
                 BenchOptions {
                     link_mbit_s: Some(f64::NAN),
                     ..good.clone()
                 },
-                "--link-mbit",
+                "link_mbit_s",
             ),
         ];
-        for (options, flag) in cases {
-            let err = options.validate().unwrap_err().to_string();
-            assert!(err.contains(flag), "{err}");
+        for (options, field) in cases {
+            let err = options.validate().unwrap_err();
+            assert!(
+                matches!(&err, TransportError::InvalidOption { field: f, .. } if field.starts_with(f)),
+                "{err:?}"
+            );
+            let err = err.to_string();
+            assert!(err.contains(field) && !err.contains("--"), "{err}");
         }
     }
 

@@ -38,6 +38,14 @@ pub enum TransportError {
     /// The caller asked for something inconsistent.
     #[error("invalid argument: {0}")]
     Invalid(String),
+    /// A field of an options struct (e.g. [`crate::bench::BenchOptions`]) is out of range:
+    /// `field` is its name, `problem` its value and what is expected (a CLI maps the field
+    /// to its flag).
+    #[error("invalid argument: {field} {problem}")]
+    InvalidOption {
+        field: &'static str,
+        problem: String,
+    },
 }
 
 impl TransportError {

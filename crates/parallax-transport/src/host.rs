@@ -11,14 +11,14 @@ use std::time::{Duration, Instant};
 use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
 use parallax_matcher::{BlockMatcher, MatcherParams, SpeckleScratch};
 use zenoh::bytes::ZBytes;
-use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 use zenoh::Wait;
 
 use crate::bands::{finish_merged, split_rows};
+use crate::error::TransportError;
 use crate::keys::{id_of_key, Keys};
+use crate::session::{express_publisher, express_put};
 use crate::wire::{self, Assignment, DropCounts, Message, PairRows};
-use crate::TransportError;
 
 /// Host 1's settings.
 #[derive(Clone, Debug)]
@@ -290,12 +290,7 @@ impl Host {
             let message = wire::encode_probe(seq, worker, &payload, false);
             self.probe_replies.clear();
             let sent = Instant::now();
-            self.session
-                .put(&key, message)
-                .congestion_control(CongestionControl::Block)
-                .express(true)
-                .wait()
-                .map_err(|e| TransportError::zenoh(format!("publishing on {key}"), e))?;
+            express_put(&self.session, &key, message)?;
             let until = sent + timeout;
             loop {
                 if let Some(&(_, _, at)) = self
@@ -498,13 +493,8 @@ impl Host {
         id: u64,
     ) -> Result<&zenoh::pubsub::Publisher<'static>, TransportError> {
         if !self.pair_publishers.contains_key(&id) {
-            let publisher = self
-                .session
-                .declare_publisher(self.options.keys.pair(id))
-                .congestion_control(CongestionControl::Block)
-                .express(true)
-                .wait()
-                .map_err(|e| TransportError::zenoh("declaring a pair publisher", e))?;
+            let key = self.options.keys.pair(id);
+            let publisher = express_publisher(&self.session, key, "a pair publisher")?;
             self.pair_publishers.insert(id, publisher);
         }
         self.pair_publishers

@@ -1,8 +1,12 @@
 //! `parallax-transport` owns distributed stereo over Zenoh (the paper's Figure 1) and the
 //! network benchmark (its Figure 4): sessions with explicit endpoints ([`session`]), the
 //! versioned, checksummed message format ([`wire`]), host 1 ([`host`]) and the workers
-//! ([`worker`]), row bands and the built-in pair ([`bands`]), and ping-pong latency over
-//! Zenoh and raw TCP ([`bench`](mod@bench)).
+//! ([`worker`]), row bands ([`bands`]: the matcher's split and the seam pass), and ping-pong
+//! latency over Zenoh and raw TCP ([`bench`](mod@bench)). The built-in textured pair is
+//! `parallax_scene::texture`.
+//!
+//! Files import downwards only: `host` → {`bands`, `keys`, `wire`, `error`}, `worker` →
+//! {`keys`, `wire`, `error`}, `bench` → {`keys`, `error`}, `session` → `error` → `wire`.
 
 pub mod bands;
 pub mod bench;
@@ -13,7 +17,7 @@ pub mod session;
 pub mod wire;
 pub mod worker;
 
-pub use bands::{builtin_pair, check_builtin_size, finish_merged, split_rows, BUILTIN_SIDE_PX};
+pub use bands::{finish_merged, split_rows};
 pub use error::TransportError;
 pub use host::{BandReport, FrameOutcome, Host, HostOptions};
 pub use keys::Keys;

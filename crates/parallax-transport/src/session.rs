@@ -6,9 +6,10 @@
 //! transfer without closing the transport, and the batching/buffer settings tuned in
 //! `docs/network-results.md`.
 
+use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
-use crate::TransportError;
+use crate::error::TransportError;
 
 /// How long a blocked, non-droppable message may wait before Zenoh closes the transport, µs.
 /// The default (5 s) closes the link while a 10 MB message crosses a 10 Mbit/s link (8.5 s).
@@ -207,6 +208,35 @@ pub fn close(session: zenoh::Session) -> Result<(), TransportError> {
         .close()
         .wait()
         .map_err(|e| TransportError::zenoh("closing the session", e))
+}
+
+/// A publisher on `key` as every message of this crate is sent: blocking (never dropped
+/// under congestion) and express (not batched). `what` names it in the error.
+pub(crate) fn express_publisher(
+    session: &zenoh::Session,
+    key: String,
+    what: &str,
+) -> Result<zenoh::pubsub::Publisher<'static>, TransportError> {
+    session
+        .declare_publisher(key)
+        .congestion_control(CongestionControl::Block)
+        .express(true)
+        .wait()
+        .map_err(|e| TransportError::zenoh(format!("declaring {what}"), e))
+}
+
+/// Publishes one message on `key`, blocking and express as [`express_publisher`]'s.
+pub(crate) fn express_put(
+    session: &zenoh::Session,
+    key: &str,
+    message: Vec<u8>,
+) -> Result<(), TransportError> {
+    session
+        .put(key, message)
+        .congestion_control(CongestionControl::Block)
+        .express(true)
+        .wait()
+        .map_err(|e| TransportError::zenoh(format!("publishing on {key}"), e))
 }
 
 #[cfg(test)]

@@ -22,19 +22,22 @@
 //! (the paper's Figure 1, where every host receives the pair from the cameras), and its digest
 //! ([`pair_digest`]) lets the worker check that its copy is the same pair (0 when rows are
 //! carried). Band body: worker id u64, first row u32, end row u32,
-//! width u32, encoding u8 (0 f32, 1 fixed-point i16 in 1/8 px with `i16::MIN` = invalid; used
-//! only when it reproduces every f32 bit for bit), 3 reserved bytes, worker compute time u32 µs,
+//! width u32, encoding u8 (0 f32, 1 the matcher's fixed-point codes, i16 in 1/8 px with
+//! `i16::MIN` = invalid ([`parallax_matcher::codes`]); used only when it reproduces every f32
+//! bit for bit), 3 reserved bytes, worker compute time u32 µs,
 //! then the rows. Probe body: worker id u64, then any payload (echoed back unchanged).
 //! Refusal body (a worker that cannot serve a frame it was assigned, sent on its band key):
 //! worker id u64, then the reason as UTF-8 text.
 //!
 //! Decoding borrows from the received buffer (no copy of pixels or rows until they are written
 //! into their destination image); any malformed, truncated, wrong-version or wrong-checksum
-//! message is an error value, never a panic.
+//! message is an error value, never a panic (`tests/wire.rs` decodes every truncation and
+//! random corruptions of every message kind).
 
 use std::ops::Range;
 
 use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
+use parallax_matcher::codes::{code_to_px, exact_code};
 use parallax_matcher::MatcherParams;
 
 /// The four bytes every message starts with.
@@ -45,10 +48,6 @@ pub const FORMAT_VERSION: u16 = 2;
 pub const HEADER_BYTES: usize = 20;
 /// Bytes after the body (the checksum).
 pub const TRAILER_BYTES: usize = 4;
-/// Sub-pixel steps per pixel of the fixed-point band encoding (SVS's 1/8 px).
-pub const FIXED_STEPS_PER_PX: f32 = 8.0;
-/// The fixed-point code of an invalid disparity.
-pub const FIXED_INVALID: i16 = i16::MIN;
 
 const BAND_FIXED_HEADER_BYTES: usize = 8 + 4 + 4 + 4 + 4 + 4;
 
@@ -144,7 +143,8 @@ pub struct Assignment {
 pub enum BandEncoding {
     /// 4 bytes per pixel, the f32 bits.
     F32 = 0,
-    /// 2 bytes per pixel, i16 in 1/8 px, `FIXED_INVALID` = invalid.
+    /// 2 bytes per pixel, the matcher's codes: i16 in 1/8 px,
+    /// [`parallax_matcher::codes::INVALID_CODE`] = invalid.
     Fixed16 = 1,
 }
 
@@ -242,7 +242,19 @@ impl BandView<'_> {
             });
         }
         let start = self.rows.start * self.width;
-        let out = &mut merged.data_mut()[start..start + self.rows.len() * self.width];
+        self.decode_into(&mut merged.data_mut()[start..start + self.rows.len() * self.width]);
+        Ok(())
+    }
+
+    /// The band as its own image of `rows.len()` rows.
+    pub fn to_image(&self) -> Result<Image<f32>, WireError> {
+        let mut band = Image::new(self.width, self.rows.len(), INVALID_DISPARITY);
+        self.decode_into(band.data_mut());
+        Ok(band)
+    }
+
+    /// The band's pixels into `out` (`rows.len() * width` values).
+    fn decode_into(&self, out: &mut [f32]) {
         match self.encoding {
             BandEncoding::F32 => {
                 for (o, b) in out.iter_mut().zip(self.data.chunks_exact(4)) {
@@ -251,18 +263,10 @@ impl BandView<'_> {
             }
             BandEncoding::Fixed16 => {
                 for (o, b) in out.iter_mut().zip(self.data.chunks_exact(2)) {
-                    *o = fixed_to_f32(i16::from_le_bytes([b[0], b[1]]));
+                    *o = code_to_px(i16::from_le_bytes([b[0], b[1]]));
                 }
             }
         }
-        Ok(())
-    }
-
-    /// The band as its own image of `rows.len()` rows.
-    pub fn to_image(&self) -> Result<Image<f32>, WireError> {
-        let mut full = Image::new(self.width, self.rows.end, INVALID_DISPARITY);
-        self.write_into(&mut full)?;
-        Ok(full.crop_rows(self.rows.start, self.rows.end))
     }
 }
 
@@ -290,31 +294,6 @@ pub struct RefusalView {
     pub frame_id: u64,
     pub worker_id: u64,
     pub reason: String,
-}
-
-fn fixed_to_f32(code: i16) -> f32 {
-    if code == FIXED_INVALID {
-        INVALID_DISPARITY
-    } else {
-        f32::from(code) / FIXED_STEPS_PER_PX
-    }
-}
-
-/// The fixed-point code of `v` if it reproduces `v` bit for bit.
-fn f32_to_fixed(v: f32) -> Option<i16> {
-    if v.to_bits() == INVALID_DISPARITY.to_bits() {
-        return Some(FIXED_INVALID);
-    }
-    let q = v * FIXED_STEPS_PER_PX;
-    if !q.is_finite()
-        || q.fract() != 0.0
-        || q <= f32::from(FIXED_INVALID)
-        || q > f32::from(i16::MAX)
-    {
-        return None;
-    }
-    let code = q as i16;
-    (fixed_to_f32(code).to_bits() == v.to_bits()).then_some(code)
 }
 
 fn start_message(kind: Kind, frame_id: u64, body_len: usize) -> Vec<u8> {
@@ -443,7 +422,7 @@ pub fn encode_band(
     band: &Image<f32>,
     compute_us: u32,
 ) -> Vec<u8> {
-    let codes: Option<Vec<i16>> = band.data().iter().map(|&v| f32_to_fixed(v)).collect();
+    let codes: Option<Vec<i16>> = band.data().iter().map(|&v| exact_code(v)).collect();
     let encoding = if codes.is_some() {
         BandEncoding::Fixed16
     } else {
@@ -463,8 +442,7 @@ pub fn encode_band(
     finish_message(m)
 }
 
-/// Encodes a band already in the wire's fixed-point codes (i16 in 1/8 px, [`FIXED_INVALID`]
-/// = invalid), as `BlockMatcher::compute_rows_speckled_fixed` returns them: no conversion,
+/// Encodes a band already in the matcher's fixed-point codes ([`parallax_matcher::codes`]), as `BlockMatcher::compute_rows_speckled_fixed` returns them: no conversion,
 /// and the same message as [`encode_band`] of the same disparities in pixels.
 pub fn encode_band_fixed(
     frame_id: u64,
@@ -517,7 +495,7 @@ fn extend_le<T: Copy, const N: usize>(m: &mut Vec<u8>, values: &[T], le: fn(T) -
 
 /// The encoded size of a band of `rows` x `width` (fixed-point when exact), bytes.
 pub fn band_message_bytes(band: &Image<f32>) -> usize {
-    let fixed = band.data().iter().all(|&v| f32_to_fixed(v).is_some());
+    let fixed = band.data().iter().all(|&v| exact_code(v).is_some());
     let bpp = if fixed { 2 } else { 4 };
     HEADER_BYTES + BAND_FIXED_HEADER_BYTES + band.len() * bpp + TRAILER_BYTES
 }
@@ -541,11 +519,7 @@ pub fn encode_refusal(frame_id: u64, worker_id: u64, reason: &str) -> Vec<u8> {
 }
 
 fn decode_refusal(frame_id: u64, body: &[u8]) -> Result<RefusalView, WireError> {
-    let mut r = Reader {
-        kind: "refusal",
-        buf: body,
-        pos: 0,
-    };
+    let mut r = Reader::new("refusal", body);
     let worker_id = r.u64("worker id")?;
     let reason = std::str::from_utf8(r.rest())
         .map_err(|e| r.bad(format!("reason is not UTF-8: {e}")))?
@@ -565,6 +539,9 @@ struct Reader<'a> {
 }
 
 impl<'a> Reader<'a> {
+    fn new(kind: &'static str, buf: &'a [u8]) -> Self {
+        Self { kind, buf, pos: 0 }
+    }
     fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], WireError> {
         let end = self.pos.checked_add(n).filter(|&e| e <= self.buf.len());
         match end {
@@ -672,11 +649,7 @@ pub fn decode(bytes: &[u8]) -> Result<Message<'_>, WireError> {
 }
 
 fn decode_pair(frame_id: u64, body: &[u8]) -> Result<PairView<'_>, WireError> {
-    let mut r = Reader {
-        kind: "pair",
-        buf: body,
-        pos: 0,
-    };
+    let mut r = Reader::new("pair", body);
     let width = r.u32("width")?;
     let height = r.u32("height")?;
     let params_len = r.u32("params length")?;
@@ -731,11 +704,7 @@ fn decode_pair(frame_id: u64, body: &[u8]) -> Result<PairView<'_>, WireError> {
 }
 
 fn decode_band(frame_id: u64, body: &[u8]) -> Result<BandView<'_>, WireError> {
-    let mut r = Reader {
-        kind: "band",
-        buf: body,
-        pos: 0,
-    };
+    let mut r = Reader::new("band", body);
     let worker_id = r.u64("worker id")?;
     let start = r.u32("first row")?;
     let end = r.u32("end row")?;
@@ -772,11 +741,7 @@ fn decode_probe<'a>(
     body: &'a [u8],
     kind: &'static str,
 ) -> Result<ProbeView<'a>, WireError> {
-    let mut r = Reader {
-        kind,
-        buf: body,
-        pos: 0,
-    };
+    let mut r = Reader::new(kind, body);
     let worker_id = r.u64("worker id")?;
     let payload = r.rest();
     Ok(ProbeView {
@@ -789,6 +754,7 @@ fn decode_probe<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use parallax_matcher::codes::INVALID_CODE;
 
     fn pair() -> (GrayImage, GrayImage) {
         let l = GrayImage::from_fn(7, 5, |x, y| (x * 31 + y * 7) as u8);
@@ -916,12 +882,12 @@ mod tests {
     fn fixed_band_encodes_like_its_pixels() {
         let codes = Image::from_fn(6, 3, |x, y| {
             if x == y {
-                FIXED_INVALID
+                INVALID_CODE
             } else {
                 (x as i16 - 2) * 9 + y as i16
             }
         });
-        let pixels = codes.map(fixed_to_f32);
+        let pixels = codes.map(code_to_px);
         assert_eq!(
             encode_band_fixed(4, 2, 7, &codes, 11),
             encode_band(4, 2, 7, &pixels, 11)
@@ -929,16 +895,7 @@ mod tests {
     }
 
     #[test]
-    fn negative_zero_and_out_of_range_fall_back_to_f32() {
-        assert_eq!(f32_to_fixed(-0.0), None);
-        assert_eq!(f32_to_fixed(5000.0), None);
-        assert_eq!(f32_to_fixed(0.1), None);
-        assert_eq!(f32_to_fixed(-3.5), Some(-28));
-        assert_eq!(f32_to_fixed(f32::NEG_INFINITY), None);
-    }
-
-    #[test]
-    fn corrupted_messages_are_refused_by_cause() {
+    fn corrupted_messages_are_counted_by_cause() {
         let (l, r) = pair();
         let good = encode_pair(
             1,

@@ -7,12 +7,12 @@ use std::time::{Duration, Instant};
 use parallax_image::GrayImage;
 use parallax_matcher::BlockMatcher;
 use zenoh::bytes::ZBytes;
-use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
+use crate::error::TransportError;
 use crate::keys::Keys;
+use crate::session::express_put;
 use crate::wire::{self, DropCounts, Message};
-use crate::TransportError;
 
 /// Deliberate faults, for tests of host 1's recovery (hidden CLI flags).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -142,12 +142,7 @@ impl Worker {
     }
 
     fn put(&self, key: &str, message: Vec<u8>) -> Result<(), TransportError> {
-        self.session
-            .put(key, message)
-            .congestion_control(CongestionControl::Block)
-            .express(true)
-            .wait()
-            .map_err(|e| TransportError::zenoh(format!("publishing on {key}"), e))
+        express_put(&self.session, key, message)
     }
 
     /// Serves pairs and probes until `stop()` is true or the configured fault is reached.

@@ -9,8 +9,7 @@ use std::time::Duration;
 use parallax_image::{GrayImage, Image};
 use parallax_matcher::{BlockMatcher, MatcherParams};
 use parallax_transport::{
-    builtin_pair, Host, HostOptions, Keys, ServeOutcome, SessionOptions, Worker, WorkerFault,
-    WorkerOptions,
+    Host, HostOptions, Keys, ServeOutcome, SessionOptions, Worker, WorkerFault, WorkerOptions,
 };
 use zenoh::Wait;
 
@@ -24,6 +23,21 @@ fn params() -> MatcherParams {
         threads: 1,
         ..MatcherParams::default()
     }
+}
+
+/// The textured test pair of `width` x `height`.
+fn builtin_pair(width: usize, height: usize) -> (GrayImage, GrayImage) {
+    parallax_scene::texture::texture_pair(width, height).unwrap()
+}
+
+/// The textured pair and its single-host disparity map (what every merged map must equal).
+fn pair_and_single_host_map(width: usize, height: usize) -> (GrayImage, GrayImage, Image<f32>) {
+    let (left, right) = builtin_pair(width, height);
+    let single = BlockMatcher::new(params())
+        .unwrap()
+        .compute(&left, &right)
+        .unwrap();
+    (left, right, single)
 }
 
 fn bits(d: &Image<f32>) -> Vec<u32> {
@@ -105,11 +119,7 @@ fn host_with(
 
 #[test]
 fn merged_map_of_two_and_three_hosts_equals_single_host() {
-    let (left, right) = builtin_pair(80, 61);
-    let single = BlockMatcher::new(params())
-        .unwrap()
-        .compute(&left, &right)
-        .unwrap();
+    let (left, right, single) = pair_and_single_host_map(80, 61);
     let endpoint = "tcp/127.0.0.1:27411";
     let (session, mut host) = host(endpoint, 2, Duration::from_secs(20));
     let workers = [
@@ -153,11 +163,7 @@ fn merged_map_of_two_and_three_hosts_equals_single_host() {
 
 #[test]
 fn stalled_worker_is_recovered_by_deadline_and_late_joiner_is_used_next_frame() {
-    let (left, right) = builtin_pair(64, 40);
-    let single = BlockMatcher::new(params())
-        .unwrap()
-        .compute(&left, &right)
-        .unwrap();
+    let (left, right, single) = pair_and_single_host_map(64, 40);
     let endpoint = "tcp/127.0.0.1:27421";
     let (_session, mut host) = host(endpoint, 2, Duration::from_millis(700));
     let stalling = spawn_worker(endpoint, 11, Some(WorkerFault::StopAfterFrames(1)));
@@ -189,11 +195,7 @@ fn stalled_worker_is_recovered_by_deadline_and_late_joiner_is_used_next_frame() 
 
 #[test]
 fn garbage_on_the_wire_is_dropped_and_counted() {
-    let (left, right) = builtin_pair(48, 32);
-    let single = BlockMatcher::new(params())
-        .unwrap()
-        .compute(&left, &right)
-        .unwrap();
+    let (left, right, single) = pair_and_single_host_map(48, 32);
     let endpoint = "tcp/127.0.0.1:27431";
     let (_session, mut host) = host(endpoint, 1, Duration::from_secs(20));
     let worker = spawn_worker(endpoint, 21, None);
@@ -246,11 +248,7 @@ fn garbage_on_the_wire_is_dropped_and_counted() {
 /// recomputes its band at once (long before the 20 s deadline).
 #[test]
 fn triggers_use_the_workers_own_pair_and_a_foreign_pair_is_refused() {
-    let (left, right) = builtin_pair(80, 61);
-    let single = BlockMatcher::new(params())
-        .unwrap()
-        .compute(&left, &right)
-        .unwrap();
+    let (left, right, single) = pair_and_single_host_map(80, 61);
     let endpoint = "tcp/127.0.0.1:27441";
     let (_session, mut host) = host_with(endpoint, 2, Duration::from_secs(20), true);
     let same = Some((left.clone(), right.clone()));

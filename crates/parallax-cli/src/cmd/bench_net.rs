@@ -3,18 +3,20 @@
 //! when the link rate is known and a log-log plot.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use anyhow::{bail, Context};
+use parallax_lab::net_plot::{write_net_plot, LatencySeries};
 use parallax_transport::bench::{
     self, BenchOptions, BenchTransport, SizeResult, CONNECT_TIMEOUT, PAPER_SIZES_BYTES,
 };
 use parallax_transport::session::socket_addr_of;
+use parallax_transport::TransportError;
 use serde::Serialize;
 
-use super::distributed::{free_loopback_port, Children, SessionArgs};
+use crate::args::session::SessionArgs;
+use crate::spawn::{free_loopback_port, Children};
 
 /// Arguments of `parallax bench net`.
 #[derive(clap::Args)]
@@ -99,16 +101,14 @@ fn spawn_echo(
     session: &SessionArgs,
     connect: &str,
 ) -> anyhow::Result<Children> {
-    let exe = std::env::current_exe().context("locating the parallax executable")?;
-    let child = Command::new(exe)
-        .args(["bench", "net", "--echo", "--transport", transport.as_str()])
-        .args(session.child_flags(connect))
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .context("starting the echo process")?;
-    Ok(Children(vec![child]))
+    let mut flags: Vec<std::ffi::OsString> = ["bench", "net", "--echo", "--transport"]
+        .map(Into::into)
+        .to_vec();
+    flags.push(transport.as_str().into());
+    flags.extend(session.child_flags(connect).into_iter().map(Into::into));
+    let mut children = Children::default();
+    children.spawn_parallax(&flags, "the echo process")?;
+    Ok(children)
 }
 
 fn measure(
@@ -163,114 +163,26 @@ fn unreachable_endpoints<T>() -> anyhow::Result<T> {
     bail!("no endpoint: give --listen or --connect, or neither to start a local echo")
 }
 
-/// DejaVu Sans (the design crate's copy; Bitstream Vera licence beside it).
-static FONT_TTF: &[u8] = include_bytes!("../../../parallax-design/assets/DejaVuSans.ttf");
-/// Plot size, px.
-const PLOT_SIZE_PX: (u32, u32) = (900, 600);
-
-fn register_font() -> anyhow::Result<()> {
-    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let ok = *REGISTERED.get_or_init(|| {
-        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT_TTF)
-            .is_ok()
-    });
-    if !ok {
-        bail!("the embedded DejaVu font is invalid");
-    }
-    Ok(())
-}
-
-/// Figure 4 style: log-log one-way latency against message size, one line per transport,
-/// and the link's 100 % line when its rate is known.
+/// Figure 4 style: `parallax_lab::net_plot` draws it; the flag name is said here.
 fn plot(
     path: &Path,
     title: &str,
     runs: &[TransportResults],
     link_mbit: Option<f64>,
 ) -> anyhow::Result<()> {
-    use plotters::prelude::*;
-    use plotters::style::full_palette::{BLUE_700, GREY_500, ORANGE_700, RED_700};
-    register_font()?;
-    let colours = [BLUE_700, RED_700, ORANGE_700];
-    let points = |r: &TransportResults| {
-        r.results
-            .iter()
-            .map(|s| (s.bytes as f64, s.median_us))
-            .collect::<Vec<_>>()
-    };
-    let all: Vec<(f64, f64)> = runs.iter().flat_map(points).collect();
-    let x0 = all.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
-    let x1 = all.iter().map(|p| p.0).fold(0.0, f64::max);
-    let mut y0 = all.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
-    let mut y1 = all.iter().map(|p| p.1).fold(0.0, f64::max);
-    if let Some(m) = link_mbit {
-        y0 = y0.min(x0 * 8.0 / m);
-        y1 = y1.max(x1 * 8.0 / m);
-    }
-    if !(x0 > 0.0 && x1 > x0 && y0 > 0.0 && y1 > y0) {
-        bail!("--plot: need at least two sizes with positive latencies");
-    }
-    let err = |e: &dyn std::fmt::Display| anyhow::anyhow!("drawing {}: {e}", path.display());
-    let root = BitMapBackend::new(path, PLOT_SIZE_PX).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(72)
-        .build_cartesian_2d(
-            (x0 / 1.5..x1 * 1.5).log_scale(),
-            (y0 / 1.5..y1 * 1.5).log_scale(),
-        )
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("message size (bytes)")
-        .y_desc("one-way latency (µs)")
-        .x_label_formatter(&|v| format!("{v:.0e}"))
-        .y_label_formatter(&|v| format!("{v:.0e}"))
-        .label_style(("sans-serif", 15))
-        .draw()
-        .map_err(|e| err(&e))?;
-    for (i, r) in runs.iter().enumerate() {
-        let c = colours[i % colours.len()];
-        let p = points(r);
-        chart
-            .draw_series(LineSeries::new(p.clone(), c.stroke_width(2)))
-            .map_err(|e| err(&e))?
-            .label(format!("{} (median)", r.transport))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-        chart
-            .draw_series(p.into_iter().map(|xy| Circle::new(xy, 4, c.filled())))
-            .map_err(|e| err(&e))?;
-    }
-    if let Some(m) = link_mbit {
-        chart
-            .draw_series(LineSeries::new(
-                vec![(x0, x0 * 8.0 / m), (x1, x1 * 8.0 / m)],
-                GREY_500.stroke_width(1),
-            ))
-            .map_err(|e| err(&e))?
-            .label(format!("{m} Mbit/s at 100 %"))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], GREY_500.stroke_width(1))
-            });
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
+    let series: Vec<LatencySeries> = runs
+        .iter()
+        .map(|r| LatencySeries {
+            transport: r.transport.to_string(),
+            points: r.results.iter().map(|s| (s.bytes, s.median_us)).collect(),
+        })
+        .collect();
+    write_net_plot(path, title, &series, link_mbit).map_err(|e| anyhow::anyhow!("--plot: {e}"))
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    super::out::prepare_optional_output("--json", args.json.as_deref())?;
-    super::out::prepare_optional_output("--plot", args.plot.as_deref())?;
+    crate::out::prepare_optional_output("--json", args.json.as_deref())?;
+    crate::out::prepare_optional_output("--plot", args.plot.as_deref())?;
     if args.echo {
         return run_echo(&args);
     }
@@ -290,7 +202,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         max_seconds_per_size: args.max_seconds_per_size,
         link_mbit_s: args.link_mbit,
     };
-    options.validate()?;
+    options.validate().map_err(|e| match e {
+        // The library names its fields; say them as the flags they came from.
+        TransportError::InvalidOption { field, problem } => {
+            let flag = match field {
+                "sizes_bytes" => "--sizes",
+                "runs" => "--runs",
+                "warmup" => "--warmup",
+                "max_seconds_per_size" => "--max-seconds-per-size",
+                "link_mbit_s" => "--link-mbit",
+                other => other,
+            };
+            anyhow::anyhow!("invalid argument: {flag} {problem}")
+        }
+        other => other.into(),
+    })?;
     let mut all = Vec::new();
     for &t in &args.transport {
         let results =

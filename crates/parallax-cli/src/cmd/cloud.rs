@@ -4,33 +4,23 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use parallax_stereo::{
-    load_calibration, source::load_pair, write_ply, EngineConfig, GroundPose, PlyFormat,
-    StereoEngine,
-};
+use parallax_stereo::{write_ply, EngineConfig, PlyFormat, StereoEngine};
 
-use super::matcher_args::MatcherArgs;
-use super::preprocess_args::PreprocessArgs;
+use crate::args::matcher::MatcherArgs;
+use crate::args::pair::PairArgs;
+use crate::args::pose::PoseArgs;
+use crate::args::preprocess::PreprocessArgs;
 
 /// Arguments of `parallax cloud`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Left image.
-    #[arg(long)]
-    pub left: PathBuf,
-    /// Right image.
-    #[arg(long)]
-    pub right: PathBuf,
-    /// Calibration (one file, or LEFT.yaml,RIGHT.yaml).
-    #[arg(long, value_delimiter = ',', required = true)]
-    pub calib: Vec<PathBuf>,
-    /// Height of the left camera above flat ground, metres: the cloud is then written in
-    /// the ground frame (x right, y forward, z up, origin on the ground below the camera).
-    #[arg(long)]
-    pub camera_height_m: Option<f64>,
-    /// Downward pitch of the camera, degrees (with --camera-height-m).
-    #[arg(long, requires = "camera_height_m", allow_negative_numbers = true)]
-    pub tilt_deg: Option<f64>,
+    /// The pair and its calibration (required).
+    #[command(flatten)]
+    pub pair: PairArgs,
+    /// With --camera-height-m (and --tilt-deg, default 0) the cloud is written in the
+    /// ground frame (x right, y forward, z up, origin on the ground below the camera).
+    #[command(flatten)]
+    pub pose: PoseArgs,
     /// Write ASCII PLY instead of binary little-endian.
     #[arg(long)]
     pub ascii: bool,
@@ -47,17 +37,11 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let calib = load_calibration(&args.calib).context("cannot load calibration")?;
-    let pair = load_pair(
-        &args.left,
-        &args.right,
-        Some(&calib),
-        args.preprocess.decimate,
-    )?;
-    let ground = args.camera_height_m.map(|h| GroundPose {
-        camera_height_m: h,
-        tilt_deg: args.tilt_deg.unwrap_or(0.0),
-    });
+    let ground = args.pose.pose_if_given()?;
+    let calib = args
+        .pair
+        .required_calibration("a point cloud needs the rig's geometry")?;
+    let pair = args.pair.load(Some(&calib), args.preprocess.decimate)?;
     let config = EngineConfig {
         matcher: args.matcher.params(),
         alpha: args.preprocess.alpha,

@@ -13,17 +13,16 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
+use parallax_bench::{table2, BenchReport, Harness, ImageSize, MachineInfo};
 use parallax_design::{evaluate, format_report, RobotLoader};
-use parallax_image::Image;
-use parallax_stereo::{
-    load_calibration, source::load_pair, EngineConfig, GroundPose, StereoEngine,
-};
+use parallax_geometry::GroundPose;
+use parallax_lab::demo::measured_hyperion;
+use parallax_lab::score::errors_against_truth;
+use parallax_lab::stereo_bench::run_once;
+use parallax_stereo::{load_calibration, source::load_pair, EngineConfig, StereoEngine};
 use parallax_terrain::{write_map_files, RenderOptions, TerrainMapper, TerrainParams};
 
-use parallax_bench::{table2, BenchReport, Harness, ImageSize, MachineInfo, STAGE_TERRAIN};
-
-use super::bench_stereo::run_once;
-use super::matcher_args::MatcherArgs;
+use crate::args::matcher::MatcherArgs;
 
 /// The paper's operating width (Table 2: 320x240).
 const DEMO_WIDTH: usize = 320;
@@ -42,26 +41,6 @@ pub struct Args {
     pub width: usize,
     #[command(flatten)]
     pub matcher: MatcherArgs,
-}
-
-/// Share of ground-truth pixels whose estimate is within `tolerance_px` (missing = bad),
-/// and the density of estimates over those pixels, both in percent.
-fn score_against_gt(estimate: &Image<f32>, truth: &Image<f32>, tolerance_px: f32) -> (f64, f64) {
-    let (mut n_gt, mut good, mut estimated) = (0u64, 0u64, 0u64);
-    for (&d, &gt) in estimate.data().iter().zip(truth.data()) {
-        if !gt.is_finite() {
-            continue;
-        }
-        n_gt += 1;
-        if d.is_finite() {
-            estimated += 1;
-            if (d - gt).abs() <= tolerance_px {
-                good += 1;
-            }
-        }
-    }
-    let pct = |v: u64| 100.0 * v as f64 / n_gt.max(1) as f64;
-    (100.0 - pct(good), pct(estimated))
 }
 
 fn heading(title: &str) -> anyhow::Result<()> {
@@ -125,8 +104,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let disparity_path = args.out.join("disparity.pfm");
     parallax_image::write_pfm(&disparity_path, &frame.disparity)?;
     if let Some(truth) = &scene.disparity_gt {
-        let (bad2, density) = score_against_gt(&frame.disparity, truth, 2.0);
-        let (bad1, _) = score_against_gt(&frame.disparity, truth, 1.0);
+        let errors = errors_against_truth(&frame.disparity, truth);
+        let (bad1, bad2, density) = (
+            errors.bad_pct(1.0),
+            errors.bad_pct(2.0),
+            errors.density_pct(),
+        );
         outln!(
             "disparity written to {}: density {density:.1} %, bad-1.0 {bad1:.1} %, bad-2.0 {bad2:.1} % of ground-truth pixels (a missing estimate counts as bad)",
             disparity_path.display()
@@ -190,49 +173,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         results: harness.results(),
     };
     out!("{}", table2::render(&[&report]));
-    let min_ms = |stage: &str| {
-        report
-            .results
-            .iter()
-            .find(|r| r.stage == stage)
-            .map_or(0.0, |r| r.min_ms)
-    };
-    let stereo_ms = min_ms("rectify") + min_ms("disparity") + min_ms("point_cloud");
-    let terrain_ms = min_ms(STAGE_TERRAIN);
+    let measured = measured_hyperion(&report, size)?;
     outln!(
         "(paper, 700 MHz Pentium III at 320x240: pre 5.0, disparity 45.9, point cloud 27.1, total 78.0 ms)"
     );
-    let terrain_factor = (stereo_ms + terrain_ms) / stereo_ms.max(1e-9);
     outln!(
-        "measured terrain factor (stereo + terrain) / stereo = {terrain_factor:.2} (the paper assumed 3, eq. 18)"
+        "measured terrain factor (stereo + terrain) / stereo = {:.2} (the paper assumed 3, eq. 18)",
+        measured.terrain_factor
     );
 
     heading("6. Hyperion's design with this machine's measured coefficients")?;
     let machine = &report.machine;
-    let clock_mhz = machine.clock_mhz.unwrap_or(1000.0);
-    let clock_period_ns = 1000.0 / clock_mhz;
-    // One clock speed gives one point of eq. 5: take beta = 0, so alpha carries it all
-    // (`parallax fit` with two clocks separates them).
-    let alpha = stereo_ms / clock_period_ns;
-    let mut loader = RobotLoader::from_preset("hyperion")?;
-    loader.set(&format!("compute.clock_mhz={clock_mhz}"))?;
-    loader.set(&format!("compute.alpha_ms_per_ns={alpha}"))?;
-    loader.set("compute.beta_ms=0")?;
-    loader.set(&format!("compute.reference_columns={}", args.width))?;
-    loader.set(&format!("compute.terrain_factor={terrain_factor}"))?;
-    let measured = loader.build()?;
-    let report = evaluate(&measured);
     outln!(
-        "{} at {clock_mhz:.0} MHz ({}): alpha = {alpha:.2} ms/ns, beta = 0 (one clock speed), terrain factor {terrain_factor:.2}",
+        "{} at {:.0} MHz ({}): alpha = {:.2} ms/ns, beta = 0 (one clock speed), terrain factor {:.2}",
         if machine.cpu_model.is_empty() { "this CPU" } else { machine.cpu_model.as_str() },
-        machine.clock_source
+        measured.clock_mhz,
+        machine.clock_source,
+        measured.alpha_ms_per_ns,
+        measured.terrain_factor
     );
     outln!(
         "T_stereo {:.1} ms -> T_response {:.1} ms -> D_response {:.2} cm at {} m/s (paper: 106.2 ms, 3.2 cm)",
-        report.t_stereo_ms,
-        report.t_response_ms,
-        report.d_response_m * 100.0,
-        measured.robot.velocity_m_s
+        measured.report.t_stereo_ms,
+        measured.report.t_response_ms,
+        measured.report.d_response_m * 100.0,
+        measured.robot.robot.velocity_m_s
     );
     outln!(
         "\nNext: `parallax design --help`, `parallax disparity --help`, `parallax terrain --help`, `parallax bench stereo`."

@@ -174,14 +174,21 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
         &args.catalog.display().to_string(),
         &space,
         &limits,
-    )?;
+    )
+    .with_context(|| {
+        format!(
+            "--columns ({} widths) x --max-cpus {}",
+            args.columns.len(),
+            args.max_cpus
+        )
+    })?;
     if args.json {
         emit(&format!("{}\n", serde_json::to_string_pretty(&result)?))?;
     } else {
         emit(&format_sweep(&result, args.top))?;
     }
     if let Some(dir) = &args.plot {
-        let files = parallax_design::plot::write_plots(&robot, Some(&result), dir)
+        let files = parallax_lab::design_plots::write_plots(&robot, Some(&result), dir)
             .with_context(|| format!("writing plots into {}", dir.display()))?;
         for file in files {
             eprintln!("wrote {}", file.display());

@@ -3,27 +3,18 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use parallax_image::{write_disparity_png16, write_pfm};
-use parallax_stereo::{
-    load_calibration, source::load_pair, EngineConfig, StageTiming, StereoEngine,
-};
+use parallax_stereo::{EngineConfig, StageTiming, StereoEngine};
 
-use super::matcher_args::MatcherArgs;
-use super::preprocess_args::PreprocessArgs;
+use crate::args::matcher::MatcherArgs;
+use crate::args::pair::PairArgs;
+use crate::args::preprocess::PreprocessArgs;
 
 /// Arguments of `parallax disparity`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Left image.
-    #[arg(long)]
-    pub left: PathBuf,
-    /// Right image.
-    #[arg(long)]
-    pub right: PathBuf,
-    /// Calibration (one file, or LEFT.yaml,RIGHT.yaml); without it the pair is taken as rectified.
-    #[arg(long, value_delimiter = ',')]
-    pub calib: Vec<PathBuf>,
+    #[command(flatten)]
+    pub pair: PairArgs,
     #[command(flatten)]
     pub preprocess: PreprocessArgs,
     #[command(flatten)]
@@ -74,17 +65,8 @@ fn out_format(path: &Path) -> anyhow::Result<OutFormat> {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let format = out_format(&args.out)?;
-    let calib = if args.calib.is_empty() {
-        None
-    } else {
-        Some(load_calibration(&args.calib).context("cannot load calibration")?)
-    };
-    let pair = load_pair(
-        &args.left,
-        &args.right,
-        calib.as_ref(),
-        args.preprocess.decimate,
-    )?;
+    let calib = args.pair.calibration()?;
+    let pair = args.pair.load(calib.as_ref(), args.preprocess.decimate)?;
     let config = EngineConfig {
         matcher: args.matcher.params(),
         alpha: args.preprocess.alpha,

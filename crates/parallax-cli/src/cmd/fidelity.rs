@@ -1,12 +1,14 @@
 //! `parallax fidelity`: the terrain-fidelity study (paper Section 7.2) on scene
-//! directories with ground truth; the work is `parallax_scene::fidelity`.
+//! directories with ground truth; the work is `parallax_lab::fidelity`, this command
+//! parses flags and prints.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
-use parallax_scene::fidelity::{
-    figures, fit::fit_acuity, study_scene, DisparitySource, FidelityConfig, FidelityResult,
-    SizeSpec,
+use parallax_bench::SizeSpec;
+use parallax_lab::fidelity::{
+    figures, fit::fit_acuity, study_scene, summarize, DisparitySource, FidelityConfig,
+    FidelityResult,
 };
 use parallax_scene::load_scene;
 use parallax_terrain::TerrainParams;
@@ -80,10 +82,11 @@ fn print_table(results: &[FidelityResult]) -> anyhow::Result<()> {
         "dens"
     );
     for r in results {
-        let det = r.measured_detection_range_m.map(|d| {
+        let s = &r.score;
+        let det = s.measured_detection_range_m.map(|d| {
             format!(
                 "{}{d:.2}",
-                if r.detection_range_is_lower_bound {
+                if s.detection_range_is_lower_bound {
                     ">"
                 } else {
                     ""
@@ -95,14 +98,14 @@ fn print_table(results: &[FidelityResult]) -> anyhow::Result<()> {
             r.scene,
             r.size,
             r.cell_m,
-            r.known_range_m,
-            opt(r.recall, 2),
-            if r.eligible_rocks > 0 {
-                format!("{}/{}", r.detected_rocks, r.eligible_rocks)
+            s.known_range_m,
+            opt(s.recall, 2),
+            if s.eligible_rocks > 0 {
+                format!("{}/{}", s.detected_rocks, s.eligible_rocks)
             } else {
-                format!("c{}", r.eligible_cells)
+                format!("c{}", s.eligible_cells)
             },
-            opt(r.false_alarm_rate, 4),
+            opt(s.false_alarm_rate, 4),
             det.unwrap_or_else(|| "-".into()),
             r.predicted_detection_range_m,
             r.acuity_detection_range_m,
@@ -113,50 +116,12 @@ fn print_table(results: &[FidelityResult]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Per size × cell over all scenes: mean known range, pooled recall and false alarms.
-fn summary(results: &[FidelityResult]) -> Vec<serde_json::Value> {
-    let mut keys: Vec<(usize, String, f64)> = Vec::new();
-    for r in results {
-        if !keys
-            .iter()
-            .any(|(_, s, c)| s == &r.size && (c - r.cell_m).abs() < 1e-9)
-        {
-            keys.push((r.width, r.size.clone(), r.cell_m));
-        }
-    }
-    keys.sort_by(|a, b| b.0.cmp(&a.0).then(a.2.total_cmp(&b.2)));
-    keys.iter()
-        .map(|(_, size, cell)| {
-            let group: Vec<&FidelityResult> = results.iter().filter(|r| &r.size == size && (r.cell_m - cell).abs() < 1e-9).collect();
-            let n = group.len() as f64;
-            let known = group.iter().map(|r| r.known_range_m).sum::<f64>() / n;
-            let (eligible, detected) = group.iter().fold((0, 0), |a, r| (a.0 + r.eligible_rocks, a.1 + r.detected_rocks));
-            let fa: Vec<f64> = group.iter().filter_map(|r| r.false_alarm_rate).collect();
-            let det: Vec<f64> = group.iter().filter_map(|r| r.measured_detection_range_m).collect();
-            let sigmas: Vec<f64> = group.iter().filter_map(|r| r.disparity_noise_px).collect();
-            let sigma = (!sigmas.is_empty()).then(|| sigmas.iter().sum::<f64>() / sigmas.len() as f64);
-            serde_json::json!({
-                "size": size, "cell_m": cell, "scenes": group.len(),
-                "mean_known_range_m": known,
-                "pooled_recall": (eligible > 0).then(|| detected as f64 / eligible as f64),
-                "eligible_rocks": eligible,
-                "mean_false_alarm_rate": (!fa.is_empty()).then(|| fa.iter().sum::<f64>() / fa.len() as f64),
-                "mean_measured_detection_range_m": (!det.is_empty()).then(|| det.iter().sum::<f64>() / det.len() as f64),
-                "predicted_detection_range_m": group[0].predicted_detection_range_m,
-                "acuity_detection_range_m": group[0].acuity_detection_range_m,
-                "acuity_known_range_m": group[0].acuity_known_range_m,
-                "mean_disparity_noise_px": sigma,
-            })
-        })
-        .collect()
-}
-
 pub fn run(args: Args) -> anyhow::Result<()> {
-    super::out::prepare_optional_output("--json", args.json.as_deref())?;
+    crate::out::prepare_optional_output("--json", args.json.as_deref())?;
     let sizes = args
         .sizes
         .iter()
-        .map(|s| SizeSpec::parse(s).map_err(anyhow::Error::msg))
+        .map(|s| SizeSpec::parse(s).context("--sizes"))
         .collect::<anyhow::Result<Vec<_>>>()?;
     anyhow::ensure!(
         !args.cells_m.is_empty(),
@@ -235,7 +200,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.json {
         let doc = serde_json::json!({
             "results": results,
-            "summary": summary(&results),
+            "summary": summarize(&results),
             "acuity_fit": fit,
             "notes": notes,
             "source": args.source,

@@ -67,7 +67,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    super::out::prepare_optional_output("--profile", args.profile.as_deref())?;
+    crate::out::prepare_optional_output("--profile", args.profile.as_deref())?;
     if !args.clock_mhz.is_empty() && args.clock_mhz.len() != args.results.len() {
         bail!(
             "--clock-mhz was given {} time(s) for {} result file(s): give it once per file, in order, or not at all",

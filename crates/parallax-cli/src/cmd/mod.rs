@@ -1,8 +1,5 @@
 //! One module per command; each owns its clap arguments and its `run`.
 
-#[macro_use]
-pub mod out;
-
 pub mod bench_net;
 pub mod bench_stereo;
 pub mod calib;
@@ -13,9 +10,6 @@ pub mod disparity;
 pub mod distributed;
 pub mod fidelity;
 pub mod fit;
-pub mod matcher_args;
-pub mod pair_input;
-pub mod preprocess_args;
 pub mod rectify;
 pub mod render;
 pub mod terrain;

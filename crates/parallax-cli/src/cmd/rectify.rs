@@ -7,20 +7,16 @@ use std::path::PathBuf;
 use anyhow::Context;
 use parallax_image::{save_gray_png, write_pfm};
 use parallax_stereo::calib::geometry_to_middlebury;
-use parallax_stereo::{load_calibration, source::load_pair, Rectifier};
+use parallax_stereo::Rectifier;
+
+use crate::args::pair::PairArgs;
 
 /// Arguments of `parallax rectify`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Left (raw) image.
-    #[arg(long)]
-    pub left: PathBuf,
-    /// Right (raw) image.
-    #[arg(long)]
-    pub right: PathBuf,
-    /// Calibration: one stereo file, or LEFT.yaml,RIGHT.yaml (ROS camera_info).
-    #[arg(long, value_delimiter = ',', required = true)]
-    pub calib: Vec<PathBuf>,
+    /// The raw pair and its calibration (required).
+    #[command(flatten)]
+    pub pair: PairArgs,
     /// Scaling: -1 OpenCV's default, 0 only valid pixels, 1 keep all source pixels.
     #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
     pub alpha: f64,
@@ -34,8 +30,10 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let calib = load_calibration(&args.calib).context("cannot load calibration")?;
-    let pair = load_pair(&args.left, &args.right, Some(&calib), 1)?;
+    let calib = args
+        .pair
+        .required_calibration("rectifying needs the calibration")?;
+    let pair = args.pair.load(Some(&calib), 1)?;
     let calib = pair.calibration.as_ref().unwrap_or(&calib);
     let rectifier = Rectifier::new(calib, args.alpha)?;
     let out = rectifier.rectify(&pair.left, &pair.right)?;

@@ -6,21 +6,21 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context};
-use parallax_image::{
-    load_rgb, read_disparity_png16, read_pfm, save_rgb_png, write_pfm, Image, RgbImage,
-};
+use parallax_image::{gray_to_rgb, load_rgb, read_disparity, save_rgb_png, write_pfm, RgbImage};
 use parallax_stereo::cloud::CloudFrame;
 use parallax_stereo::{
-    disparity_to_points_camera, load_calibration, read_ply, source::load_pair, EngineConfig,
-    StereoEngine,
+    disparity_to_points_camera, read_ply, source::load_pair, EngineConfig, StereoEngine,
 };
 use parallax_terrain::{
     fit_ground_plane, overlay_classes, write_map_files, GroundFitParams, GroundFromCamera, Layer,
-    RenderOptions, StepFrom, TerrainMapper, TerrainParams,
+    TerrainMapper,
 };
 
-use super::matcher_args::MatcherArgs;
-use super::preprocess_args::PreprocessArgs;
+use crate::args::matcher::MatcherArgs;
+use crate::args::pair::load_optional_calibration;
+use crate::args::pose::PoseArgs;
+use crate::args::preprocess::PreprocessArgs;
+use crate::args::terrain_map::TerrainMapArgs;
 
 /// Arguments of `parallax terrain`.
 ///
@@ -52,55 +52,14 @@ pub struct Args {
     /// PFM (px, inf = none) or 16-bit KITTI PNG (d·256, 0 = none).
     #[arg(long, requires = "left")]
     pub disparity: Option<PathBuf>,
-    /// Height of the left camera above the ground, metres.
-    #[arg(long)]
-    pub camera_height_m: Option<f32>,
-    /// Downward pitch of the camera, degrees (0 = level, positive looks down).
-    #[arg(long, allow_negative_numbers = true)]
-    pub tilt_deg: Option<f32>,
+    #[command(flatten)]
+    pub pose: PoseArgs,
     /// Find the ground plane in the cloud (RANSAC) instead of --camera-height-m and
     /// --tilt-deg; also removes roll. For hand-held data with unknown mounting.
     #[arg(long, conflicts_with_all = ["camera_height_m", "tilt_deg"])]
     pub fit_ground: bool,
-    /// Cell side, metres (the paper used 0.125 and 0.25).
-    #[arg(long, default_value_t = parallax_terrain::DEFAULT_CELL_M)]
-    pub cell_m: f32,
-    /// Map extent WIDTHxDEPTH in metres: x from −W/2 to +W/2, y from 0 to DEPTH.
-    #[arg(long, default_value = "8x10", value_parser = parse_extent)]
-    pub extent_m: (f32, f32),
-    /// A cell with fewer points is unknown.
-    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MIN_POINTS)]
-    pub min_points: u32,
-    /// Side of the robot-sized patch for the plane fit and the step, metres (rounded to
-    /// an odd number of cells).
-    #[arg(long, default_value_t = parallax_terrain::DEFAULT_PATCH_M)]
-    pub patch_m: f32,
-    /// Critical slope of the patch plane, degrees (slope hazard 1 there).
-    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_SLOPE_DEG)]
-    pub max_slope_deg: f32,
-    /// Critical step h_obs, metres: the largest height difference in the patch.
-    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_STEP_M)]
-    pub max_step_m: f32,
-    /// Heights the step is measured over: `extremes` (highest − lowest point of the
-    /// patch) or `means` (highest − lowest cell mean; robust to noisy points).
-    #[arg(long, value_enum, default_value_t = StepFromArg::Extremes)]
-    pub step_from: StepFromArg,
-    /// Critical roughness (RMS residual of the patch plane), metres.
-    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_ROUGHNESS_M)]
-    pub max_roughness_m: f32,
-    /// Ignore points higher than this above the ground, metres (overhangs the robot
-    /// passes under; default: keep all).
-    #[arg(long)]
-    pub max_height_m: Option<f32>,
-    /// Goodness at or above this is safe (green).
-    #[arg(long, default_value_t = parallax_terrain::DEFAULT_SAFE_ABOVE)]
-    pub safe_above: f32,
-    /// Goodness below this is unsafe (red); in between is somewhat safe (yellow).
-    #[arg(long, default_value_t = parallax_terrain::DEFAULT_UNSAFE_BELOW)]
-    pub unsafe_below: f32,
-    /// Pixels per cell side in map.png.
-    #[arg(long, default_value_t = parallax_terrain::DEFAULT_PX_PER_CELL)]
-    pub px_per_cell: usize,
+    #[command(flatten)]
+    pub map: TerrainMapArgs,
     /// Also write DIR/overlay.png: the classes over the left image (pair input only).
     #[arg(long)]
     pub overlay: bool,
@@ -117,30 +76,6 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// `--step-from` values.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StepFromArg {
-    /// Highest minus lowest point in the patch.
-    Extremes,
-    /// Highest minus lowest cell mean height in the patch.
-    Means,
-}
-
-/// Parses `WIDTHxDEPTH` (metres), e.g. `8x10`.
-fn parse_extent(s: &str) -> Result<(f32, f32), String> {
-    let (w, d) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("`{s}`: expected WIDTHxDEPTH in metres, e.g. 8x10"))?;
-    let num = |t: &str| {
-        t.trim()
-            .parse::<f32>()
-            .ok()
-            .filter(|v| v.is_finite() && *v > 0.0)
-            .ok_or_else(|| format!("`{s}`: `{t}` is not a positive length in metres"))
-    };
-    Ok((num(w)?, num(d)?))
-}
-
 /// A cloud in the camera frame with the image it was seen in (for the overlay).
 struct CameraCloud {
     points: Vec<[f32; 3]>,
@@ -148,31 +83,9 @@ struct CameraCloud {
     stereo_ms: Option<f64>,
 }
 
-fn gray_to_rgb(gray: &Image<u8>) -> RgbImage {
-    let mut rgb = RgbImage::new(gray.width(), gray.height(), [0, 0, 0]);
-    for (dst, &g) in rgb.data.chunks_exact_mut(3).zip(gray.data()) {
-        dst.fill(g);
-    }
-    rgb
-}
-
-fn read_disparity(path: &Path) -> anyhow::Result<Image<f32>> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    Ok(match ext.as_deref() {
-        Some("pfm") => read_pfm(path)?,
-        Some("png") => read_disparity_png16(path)?,
-        _ => bail!(
-            "{}: expected a disparity map ending in .pfm or .png (16-bit KITTI)",
-            path.display()
-        ),
-    })
-}
-
 fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
-    let calib = load_calibration(&args.calib).context("cannot load calibration")?;
+    let calib = load_optional_calibration(&args.calib)?
+        .context("--left needs --calib (the pair's calibration)")?;
     if let Some(disp_path) = &args.disparity {
         if args.preprocess.decimate != 1 {
             bail!(
@@ -236,13 +149,16 @@ fn camera_pose(args: &Args, points: &[[f32; 3]]) -> anyhow::Result<GroundFromCam
             .context("cannot find the ground plane in the cloud")?;
         outln!(
             "ground plane fitted: camera {:.3} m above it, tilted {:.2} deg down",
-            pose.height_m,
+            pose.camera_height_m(),
             pose.tilt_deg()
         );
         return Ok(pose);
     }
-    match (args.camera_height_m, args.tilt_deg) {
-        (Some(h), Some(t)) => Ok(GroundFromCamera::from_height_tilt(h, t)?),
+    match (args.pose.camera_height_m, args.pose.tilt_deg) {
+        (Some(_), Some(_)) => {
+            let pose = args.pose.pose_if_given()?.context("no pose")?;
+            Ok(GroundFromCamera::from_pose(&pose)?)
+        }
         _ => bail!(
             "a camera-frame cloud needs --camera-height-m and --tilt-deg (or --fit-ground) to reach the ground frame"
         ),
@@ -250,42 +166,19 @@ fn camera_pose(args: &Args, points: &[[f32; 3]]) -> anyhow::Result<GroundFromCam
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let params = TerrainParams {
-        cell_m: args.cell_m,
-        width_m: args.extent_m.0,
-        depth_m: args.extent_m.1,
-        min_points: args.min_points,
-        patch_m: args.patch_m,
-        max_slope_deg: args.max_slope_deg,
-        max_step_m: args.max_step_m,
-        step_from: match args.step_from {
-            StepFromArg::Extremes => StepFrom::PointExtremes,
-            StepFromArg::Means => StepFrom::CellMeans,
-        },
-        max_roughness_m: args.max_roughness_m,
-        max_height_m: args.max_height_m.unwrap_or(f32::INFINITY),
-        safe_above: args.safe_above,
-        unsafe_below: args.unsafe_below,
-    };
-    if args.px_per_cell == 0 || args.px_per_cell > 64 {
-        bail!("--px-per-cell {}: expected 1..=64", args.px_per_cell);
-    }
-    let render = RenderOptions {
-        px_per_cell: args.px_per_cell,
-        ..RenderOptions::default()
-    };
+    let params = args.map.params();
+    let render = args.map.render_options()?;
     // Before any stereo work: the grid (--cell-m, --extent-m) and map.png must fit.
     render
         .image_size(&params.geometry().context("bad terrain options")?)
-        .with_context(|| format!("--px-per-cell {}", args.px_per_cell))?;
+        .with_context(|| format!("--px-per-cell {}", args.map.px_per_cell))?;
     let mut mapper = TerrainMapper::new(params.clone()).context("bad terrain options")?;
     let (ground_points, image, stereo_ms) = match (&args.cloud, &args.left) {
         (Some(path), _) => {
             let cloud = read_ply(path)?;
             let points = match cloud.frame {
                 CloudFrame::Ground => {
-                    if args.camera_height_m.is_some() || args.tilt_deg.is_some() || args.fit_ground
-                    {
+                    if args.pose.any_given() || args.fit_ground {
                         bail!("{}: the cloud is already in the ground frame; drop --camera-height-m/--tilt-deg/--fit-ground", path.display());
                     }
                     cloud.points

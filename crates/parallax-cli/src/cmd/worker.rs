@@ -4,8 +4,9 @@
 use anyhow::Context;
 use parallax_transport::{ServeOutcome, Worker, WorkerFault, WorkerOptions};
 
-use super::distributed::{flush_stdout, SessionArgs};
-use super::pair_input::PairInputArgs;
+use crate::args::pair_input::PairInputArgs;
+use crate::args::session::SessionArgs;
+use crate::spawn::flush_stdout;
 
 /// What a worker does when its injected fault fires (tests of host 1's recovery).
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]

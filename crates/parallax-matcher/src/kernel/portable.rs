@@ -7,9 +7,10 @@
 //! scalar kernel's own (already branch-free lane loops); what differs is the per-pixel part.
 
 use super::scalar::{flush_right, start_row, update_column};
-use super::{BandScratch, Geometry, RowPair, LANE_GROUP, NONE};
+use super::scratch::{KernelScratch, RowPair};
+use crate::geometry::{Geometry, LANE_GROUP, NONE};
 
-pub(crate) fn match_row(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
+pub(crate) fn match_row(g: &Geometry, rows: &RowPair<'_>, s: &mut KernelScratch) {
     let lanes = g.lanes;
     let rad = g.radius as isize;
     let w = g.width;
@@ -75,7 +76,7 @@ fn keep_minima(min: &mut [u16], idx: &mut [u16], costs: &[u16], t: &[u16]) {
 
 /// [`super::scalar::store_winner`] with the runner-up as two slice minima (vectorised).
 #[inline]
-fn store_winner(x: usize, s: &mut BandScratch, lanes: usize, kb: usize, best: u16) {
+fn store_winner(x: usize, s: &mut KernelScratch, lanes: usize, kb: usize, best: u16) {
     let row = &mut s.row;
     if kb == usize::MAX {
         row.best[x] = NONE;

@@ -1,6 +1,7 @@
 //! Scalar kernel: the definition of every integer the SIMD kernels must reproduce.
 
-use super::{BandScratch, Geometry, RowPair, NONE};
+use super::scratch::{KernelScratch, RowPair};
+use crate::geometry::{Geometry, NONE};
 
 pub(crate) fn add_row(g: &Geometry, l: &[u8], r: &[u8], hsad: &mut [u16]) {
     let lanes = g.lanes;
@@ -35,7 +36,7 @@ pub(crate) fn update_column(g: &Geometry, rows: &RowPair<'_>, c: isize, hsad: &m
 
 /// Starts a row: the columns left of x = 0 enter the box sums, the right-image winner
 /// state is reset.
-pub(crate) fn start_row(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
+pub(crate) fn start_row(g: &Geometry, rows: &RowPair<'_>, s: &mut KernelScratch) {
     let lanes = g.lanes;
     let rad = g.radius as isize;
     s.sums.fill(0);
@@ -51,7 +52,7 @@ pub(crate) fn start_row(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
     s.row.right.fill(NONE);
 }
 
-pub(crate) fn match_row(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
+pub(crate) fn match_row(g: &Geometry, rows: &RowPair<'_>, s: &mut KernelScratch) {
     let lanes = g.lanes;
     let rad = g.radius as isize;
     let w = g.width;
@@ -92,7 +93,7 @@ pub(crate) fn match_row(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
 }
 
 /// Writes the right winners still in lanes 1.. after the last column.
-pub(crate) fn flush_right(g: &Geometry, s: &mut BandScratch) {
+pub(crate) fn flush_right(g: &Geometry, s: &mut KernelScratch) {
     let cols = g.right_columns();
     if cols == 0 {
         return;
@@ -107,7 +108,7 @@ pub(crate) fn flush_right(g: &Geometry, s: &mut BandScratch) {
 }
 
 /// Winner-take-all over `s.costs` (first lane on ties) and the runner-up.
-fn winner(x: usize, s: &mut BandScratch, lanes: usize) {
+fn winner(x: usize, s: &mut KernelScratch, lanes: usize) {
     let mut best = NONE;
     let mut kb = usize::MAX;
     for (k, &c) in s.costs.iter().enumerate() {
@@ -120,7 +121,7 @@ fn winner(x: usize, s: &mut BandScratch, lanes: usize) {
 }
 
 /// Stores the winner `kb` (usize::MAX = none) of `s.costs` and its neighbours.
-pub(crate) fn store_winner(x: usize, s: &mut BandScratch, lanes: usize, kb: usize, best: u16) {
+pub(crate) fn store_winner(x: usize, s: &mut KernelScratch, lanes: usize, kb: usize, best: u16) {
     let row = &mut s.row;
     if kb == usize::MAX {
         row.best[x] = NONE;

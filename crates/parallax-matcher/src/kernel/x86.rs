@@ -6,12 +6,14 @@
 //! cost matrix (no lane shifting, no store-to-load dependency between columns).
 //!
 //! Safety contract of every function here: the caller checked the CPU feature and
-//! the buffer sizes (`super::assert_buffers`), so all unaligned loads and stores
+//! the buffer sizes (`assert_buffers` of the kernel module), so all unaligned loads and stores
 //! stay inside their slices.
 
 use std::arch::x86_64::*;
 
-use super::{scalar, BandScratch, Geometry, RowPair, LANE_GROUP, NONE};
+use super::scalar;
+use super::scratch::{KernelScratch, RowPair};
+use crate::geometry::{Geometry, LANE_GROUP, NONE};
 
 // The AVX2 vertical update takes new - old absolute differences in i8.
 const _: () = assert!(2 * crate::params::PREFILTER_CAP_MAX as i32 <= i8::MAX as i32);
@@ -21,23 +23,31 @@ const _: () = assert!(2 * crate::params::PREFILTER_CAP_MAX as i32 <= i8::MAX as 
 #[target_feature(enable = "avx2")]
 #[inline]
 unsafe fn absdiff16_avx2(lv: __m128i, p: *const u8) -> __m256i {
-    let rv = _mm_loadu_si128(p as *const __m128i);
-    _mm256_cvtepu8_epi16(_mm_or_si128(_mm_subs_epu8(lv, rv), _mm_subs_epu8(rv, lv)))
+    // SAFETY: the caller passes a `p` with 16 readable bytes (this module's contract).
+    unsafe {
+        let rv = _mm_loadu_si128(p as *const __m128i);
+        _mm256_cvtepu8_epi16(_mm_or_si128(_mm_subs_epu8(lv, rv), _mm_subs_epu8(rv, lv)))
+    }
 }
 
 #[target_feature(enable = "avx2")]
 pub(crate) unsafe fn add_row_avx2(g: &Geometry, l: &[u8], r: &[u8], hsad: &mut [u16]) {
-    let lanes = g.lanes;
-    let rad = g.radius as isize;
-    let hp = hsad.as_mut_ptr();
-    for c in -rad..g.width as isize + rad {
-        let lv = _mm_set1_epi8(l[g.left_index(c)] as i8);
-        let rp = r.as_ptr().add(g.right_base(c));
-        let col = hp.add((c + rad) as usize * lanes);
-        for o in (0..lanes).step_by(LANE_GROUP) {
-            let h = _mm256_loadu_si256(col.add(o) as *const __m256i);
-            let h = _mm256_add_epi16(h, absdiff16_avx2(lv, rp.add(o)));
-            _mm256_storeu_si256(col.add(o) as *mut __m256i, h);
+    // SAFETY: `assert_buffers` checked that each right window (`right_base(c) + lanes`)
+    // lies in `r`, each column's `lanes` sums in `hsad`, and that `lanes` is a multiple
+    // of 16: every 16-lane load and store below stays inside its slice.
+    unsafe {
+        let lanes = g.lanes;
+        let rad = g.radius as isize;
+        let hp = hsad.as_mut_ptr();
+        for c in -rad..g.width as isize + rad {
+            let lv = _mm_set1_epi8(l[g.left_index(c)] as i8);
+            let rp = r.as_ptr().add(g.right_base(c));
+            let col = hp.add((c + rad) as usize * lanes);
+            for o in (0..lanes).step_by(LANE_GROUP) {
+                let h = _mm256_loadu_si256(col.add(o) as *const __m256i);
+                let h = _mm256_add_epi16(h, absdiff16_avx2(lv, rp.add(o)));
+                _mm256_storeu_si256(col.add(o) as *mut __m256i, h);
+            }
         }
     }
 }
@@ -46,17 +56,21 @@ pub(crate) unsafe fn add_row_avx2(g: &Geometry, l: &[u8], r: &[u8], hsad: &mut [
 #[target_feature(enable = "avx2")]
 #[inline]
 unsafe fn update_column_avx2(g: &Geometry, rows: &RowPair<'_>, c: isize, col: *mut u16) {
-    let li = g.left_index(c);
-    let ln = _mm_set1_epi8(rows.lnew[li] as i8);
-    let lo = _mm_set1_epi8(rows.lold[li] as i8);
-    let base = g.right_base(c);
-    let rn = rows.rnew.as_ptr().add(base);
-    let ro = rows.rold.as_ptr().add(base);
-    for o in (0..g.lanes).step_by(LANE_GROUP) {
-        let h = _mm256_loadu_si256(col.add(o) as *const __m256i);
-        let h = _mm256_sub_epi16(h, absdiff16_avx2(lo, ro.add(o)));
-        let h = _mm256_add_epi16(h, absdiff16_avx2(ln, rn.add(o)));
-        _mm256_storeu_si256(col.add(o) as *mut __m256i, h);
+    // SAFETY: `col` points at column c's `lanes` sums and the caller's rows passed
+    // `assert_buffers`, so the right windows at `right_base(c)` hold `lanes` bytes.
+    unsafe {
+        let li = g.left_index(c);
+        let ln = _mm_set1_epi8(rows.lnew[li] as i8);
+        let lo = _mm_set1_epi8(rows.lold[li] as i8);
+        let base = g.right_base(c);
+        let rn = rows.rnew.as_ptr().add(base);
+        let ro = rows.rold.as_ptr().add(base);
+        for o in (0..g.lanes).step_by(LANE_GROUP) {
+            let h = _mm256_loadu_si256(col.add(o) as *const __m256i);
+            let h = _mm256_sub_epi16(h, absdiff16_avx2(lo, ro.add(o)));
+            let h = _mm256_add_epi16(h, absdiff16_avx2(ln, rn.add(o)));
+            _mm256_storeu_si256(col.add(o) as *mut __m256i, h);
+        }
     }
 }
 
@@ -91,140 +105,149 @@ unsafe fn pixel_avx2<const INTERIOR: bool>(
     p: &RowPtrs,
     x: usize,
 ) -> (__m256i, __m256i, __m256i) {
-    let lanes = g.lanes;
-    let rad = g.radius as isize;
-    let c = x as isize + rad;
-    let add = p.hsad.add((c + rad) as usize * lanes);
-    let sub = p.hsad.add(x * lanes);
-    let li = g.left_index(c);
-    let ln = _mm_set1_epi8(*p.lnew.add(li) as i8);
-    let lo = _mm_set1_epi8(*p.lold.add(li) as i8);
-    let base = g.right_base(c);
-    let rn = p.rnew.add(base);
-    let ro = p.rold.add(base);
-    let (kmin, kmax) = if INTERIOR { (0, 0) } else { g.lane_range(x) };
-    let vkmin = _mm256_set1_epi16(kmin as i16);
-    let vkmax = _mm256_set1_epi16(kmax as i16);
-    let costs = p.costs.add((x + 1) * g.cost_stride());
-    let step = _mm256_set1_epi16(LANE_GROUP as i16);
-    let mut k = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    let mut vmin = _mm256_set1_epi16(-1);
-    let mut vmin2 = vmin;
-    let mut vidx = _mm256_setzero_si256();
-    // everything after the vertical update of one group of 16 lanes at `o`
-    macro_rules! group {
-        ($o:expr, $h:expr) => {{
-            let o: usize = $o;
-            let h: __m256i = $h;
-            let sv = _mm256_add_epi16(_mm256_loadu_si256(p.sums.add(o) as *const __m256i), h);
-            let mask = if INTERIOR {
-                _mm256_loadu_si256(p.padmask.add(o) as *const __m256i)
-            } else {
-                _mm256_or_si256(_mm256_cmpgt_epi16(vkmin, k), _mm256_cmpgt_epi16(k, vkmax))
-            };
-            let cv = _mm256_or_si256(sv, mask);
-            _mm256_storeu_si256(costs.add(o) as *mut __m256i, cv);
-            let next = _mm256_sub_epi16(sv, _mm256_loadu_si256(sub.add(o) as *const __m256i));
-            _mm256_storeu_si256(p.sums.add(o) as *mut __m256i, next);
-            let mn = _mm256_min_epu16(vmin, cv);
-            vmin2 = _mm256_min_epu16(vmin2, _mm256_max_epu16(vmin, cv));
-            // lanes grow along the loop: a strict improvement takes the (larger) new
-            // lane, a tie keeps the earlier one (first lane on ties)
-            let improved = _mm256_subs_epu16(k, _mm256_cmpeq_epi16(mn, vmin));
-            vidx = _mm256_max_epu16(vidx, improved);
-            vmin = mn;
-            k = _mm256_add_epi16(k, step);
-        }};
+    // SAFETY: x < width, so column x + 2r of `hsad` and row x + 1 of the cost matrix exist; every
+    // group of 16 or 32 lanes read or written lies below `lanes` in buffers whose sizes
+    // `match_row` asserted.
+    unsafe {
+        let lanes = g.lanes;
+        let rad = g.radius as isize;
+        let c = x as isize + rad;
+        let add = p.hsad.add((c + rad) as usize * lanes);
+        let sub = p.hsad.add(x * lanes);
+        let li = g.left_index(c);
+        let ln = _mm_set1_epi8(*p.lnew.add(li) as i8);
+        let lo = _mm_set1_epi8(*p.lold.add(li) as i8);
+        let base = g.right_base(c);
+        let rn = p.rnew.add(base);
+        let ro = p.rold.add(base);
+        let (kmin, kmax) = if INTERIOR { (0, 0) } else { g.lane_range(x) };
+        let vkmin = _mm256_set1_epi16(kmin as i16);
+        let vkmax = _mm256_set1_epi16(kmax as i16);
+        let costs = p.costs.add((x + 1) * g.cost_stride());
+        let step = _mm256_set1_epi16(LANE_GROUP as i16);
+        let mut k = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let mut vmin = _mm256_set1_epi16(-1);
+        let mut vmin2 = vmin;
+        let mut vidx = _mm256_setzero_si256();
+        // everything after the vertical update of one group of 16 lanes at `o`
+        macro_rules! group {
+            ($o:expr, $h:expr) => {{
+                let o: usize = $o;
+                let h: __m256i = $h;
+                let sv = _mm256_add_epi16(_mm256_loadu_si256(p.sums.add(o) as *const __m256i), h);
+                let mask = if INTERIOR {
+                    _mm256_loadu_si256(p.padmask.add(o) as *const __m256i)
+                } else {
+                    _mm256_or_si256(_mm256_cmpgt_epi16(vkmin, k), _mm256_cmpgt_epi16(k, vkmax))
+                };
+                let cv = _mm256_or_si256(sv, mask);
+                _mm256_storeu_si256(costs.add(o) as *mut __m256i, cv);
+                let next = _mm256_sub_epi16(sv, _mm256_loadu_si256(sub.add(o) as *const __m256i));
+                _mm256_storeu_si256(p.sums.add(o) as *mut __m256i, next);
+                let mn = _mm256_min_epu16(vmin, cv);
+                vmin2 = _mm256_min_epu16(vmin2, _mm256_max_epu16(vmin, cv));
+                // lanes grow along the loop: a strict improvement takes the (larger) new
+                // lane, a tie keeps the earlier one (first lane on ties)
+                let improved = _mm256_subs_epu16(k, _mm256_cmpeq_epi16(mn, vmin));
+                vidx = _mm256_max_epu16(vidx, improved);
+                vmin = mn;
+                k = _mm256_add_epi16(k, step);
+            }};
+        }
+        // vertical update, 32 lanes at a time: |L - R| <= 126 (2 x PREFILTER_CAP_MAX),
+        // so new - old fits i8 and is widened once
+        let ln32 = _mm256_set1_epi8(*p.lnew.add(li) as i8);
+        let lo32 = _mm256_set1_epi8(*p.lold.add(li) as i8);
+        let mut o = 0;
+        while o + 2 * LANE_GROUP <= lanes {
+            let vn = _mm256_loadu_si256(rn.add(o) as *const __m256i);
+            let vo = _mm256_loadu_si256(ro.add(o) as *const __m256i);
+            let an = _mm256_or_si256(_mm256_subs_epu8(ln32, vn), _mm256_subs_epu8(vn, ln32));
+            let ao = _mm256_or_si256(_mm256_subs_epu8(lo32, vo), _mm256_subs_epu8(vo, lo32));
+            let d = _mm256_sub_epi8(an, ao);
+            let dlo = _mm256_cvtepi8_epi16(_mm256_castsi256_si128(d));
+            let dhi = _mm256_cvtepi8_epi16(_mm256_extracti128_si256(d, 1));
+            let h0 = _mm256_add_epi16(_mm256_loadu_si256(add.add(o) as *const __m256i), dlo);
+            _mm256_storeu_si256(add.add(o) as *mut __m256i, h0);
+            let h1 = _mm256_add_epi16(
+                _mm256_loadu_si256(add.add(o + LANE_GROUP) as *const __m256i),
+                dhi,
+            );
+            _mm256_storeu_si256(add.add(o + LANE_GROUP) as *mut __m256i, h1);
+            group!(o, h0);
+            group!(o + LANE_GROUP, h1);
+            o += 2 * LANE_GROUP;
+        }
+        if o < lanes {
+            let h = _mm256_loadu_si256(add.add(o) as *const __m256i);
+            let h = _mm256_sub_epi16(h, absdiff16_avx2(lo, ro.add(o)));
+            let h = _mm256_add_epi16(h, absdiff16_avx2(ln, rn.add(o)));
+            _mm256_storeu_si256(add.add(o) as *mut __m256i, h);
+            group!(o, h);
+        }
+        // the lane counter of the last group is not needed
+        let _ = k;
+        (vmin, vidx, vmin2)
     }
-    // vertical update, 32 lanes at a time: |L - R| <= 126 (2 x PREFILTER_CAP_MAX),
-    // so new - old fits i8 and is widened once
-    let ln32 = _mm256_set1_epi8(*p.lnew.add(li) as i8);
-    let lo32 = _mm256_set1_epi8(*p.lold.add(li) as i8);
-    let mut o = 0;
-    while o + 2 * LANE_GROUP <= lanes {
-        let vn = _mm256_loadu_si256(rn.add(o) as *const __m256i);
-        let vo = _mm256_loadu_si256(ro.add(o) as *const __m256i);
-        let an = _mm256_or_si256(_mm256_subs_epu8(ln32, vn), _mm256_subs_epu8(vn, ln32));
-        let ao = _mm256_or_si256(_mm256_subs_epu8(lo32, vo), _mm256_subs_epu8(vo, lo32));
-        let d = _mm256_sub_epi8(an, ao);
-        let dlo = _mm256_cvtepi8_epi16(_mm256_castsi256_si128(d));
-        let dhi = _mm256_cvtepi8_epi16(_mm256_extracti128_si256(d, 1));
-        let h0 = _mm256_add_epi16(_mm256_loadu_si256(add.add(o) as *const __m256i), dlo);
-        _mm256_storeu_si256(add.add(o) as *mut __m256i, h0);
-        let h1 = _mm256_add_epi16(
-            _mm256_loadu_si256(add.add(o + LANE_GROUP) as *const __m256i),
-            dhi,
-        );
-        _mm256_storeu_si256(add.add(o + LANE_GROUP) as *mut __m256i, h1);
-        group!(o, h0);
-        group!(o + LANE_GROUP, h1);
-        o += 2 * LANE_GROUP;
-    }
-    if o < lanes {
-        let h = _mm256_loadu_si256(add.add(o) as *const __m256i);
-        let h = _mm256_sub_epi16(h, absdiff16_avx2(lo, ro.add(o)));
-        let h = _mm256_add_epi16(h, absdiff16_avx2(ln, rn.add(o)));
-        _mm256_storeu_si256(add.add(o) as *mut __m256i, h);
-        group!(o, h);
-    }
-    // the lane counter of the last group is not needed
-    let _ = k;
-    (vmin, vidx, vmin2)
 }
 
 #[target_feature(enable = "avx2")]
-pub(crate) unsafe fn match_row_avx2(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
-    let lanes = g.lanes;
-    let rad = g.radius as isize;
-    let w = g.width;
-    let hp = s.hsad.as_mut_ptr();
+pub(crate) unsafe fn match_row_avx2(g: &Geometry, rows: &RowPair<'_>, s: &mut KernelScratch) {
+    // SAFETY: `match_row` asserted the sizes of every buffer these pointers index (column sums,
+    // box sums, cost matrix, the row outputs of `width` values), as the helpers require.
+    unsafe {
+        let lanes = g.lanes;
+        let rad = g.radius as isize;
+        let w = g.width;
+        let hp = s.hsad.as_mut_ptr();
 
-    s.sums.fill(0);
-    let sums = s.sums.as_mut_ptr();
-    for c in -rad..rad {
-        let col = hp.add((c + rad) as usize * lanes);
-        update_column_avx2(g, rows, c, col);
-        for o in (0..lanes).step_by(LANE_GROUP) {
-            let v = _mm256_add_epi16(
-                _mm256_loadu_si256(sums.add(o) as *const __m256i),
-                _mm256_loadu_si256(col.add(o) as *const __m256i),
-            );
-            _mm256_storeu_si256(sums.add(o) as *mut __m256i, v);
+        s.sums.fill(0);
+        let sums = s.sums.as_mut_ptr();
+        for c in -rad..rad {
+            let col = hp.add((c + rad) as usize * lanes);
+            update_column_avx2(g, rows, c, col);
+            for o in (0..lanes).step_by(LANE_GROUP) {
+                let v = _mm256_add_epi16(
+                    _mm256_loadu_si256(sums.add(o) as *const __m256i),
+                    _mm256_loadu_si256(col.add(o) as *const __m256i),
+                );
+                _mm256_storeu_si256(sums.add(o) as *mut __m256i, v);
+            }
         }
+        let p = RowPtrs {
+            hsad: hp,
+            sums,
+            costs: s.cmat.as_mut_ptr(),
+            padmask: s.padmask.as_ptr(),
+            lnew: rows.lnew.as_ptr(),
+            lold: rows.lold.as_ptr(),
+            rnew: rows.rnew.as_ptr(),
+            rold: rows.rold.as_ptr(),
+        };
+        let out = WinnerPtrs {
+            lanes,
+            stride: g.cost_stride(),
+            costs: s.cmat.as_ptr(),
+            best: s.row.best.as_mut_ptr(),
+            cost: s.row.cost.as_mut_ptr(),
+            cost_dm1: s.row.cost_dm1.as_mut_ptr(),
+            cost_dp1: s.row.cost_dp1.as_mut_ptr(),
+            second: s.row.second.as_mut_ptr(),
+        };
+        // segments of constant (right search, interior) between these cuts
+        let (xa, xb) = interior_columns(g);
+        for (a, b) in [(0, xa), (xa, xb), (xb, w)] {
+            if a >= b {
+                continue;
+            }
+            if g.is_interior(a) {
+                segment_avx2::<true>(g, &p, &out, a..b);
+            } else {
+                segment_avx2::<false>(g, &p, &out, a..b);
+            }
+        }
+        right_winners_avx2(g, &s.cmat, &mut s.row.right);
     }
-    let p = RowPtrs {
-        hsad: hp,
-        sums,
-        costs: s.cmat.as_mut_ptr(),
-        padmask: s.padmask.as_ptr(),
-        lnew: rows.lnew.as_ptr(),
-        lold: rows.lold.as_ptr(),
-        rnew: rows.rnew.as_ptr(),
-        rold: rows.rold.as_ptr(),
-    };
-    let out = WinnerPtrs {
-        lanes,
-        stride: g.cost_stride(),
-        costs: s.cmat.as_ptr(),
-        best: s.row.best.as_mut_ptr(),
-        cost: s.row.cost.as_mut_ptr(),
-        cost_dm1: s.row.cost_dm1.as_mut_ptr(),
-        cost_dp1: s.row.cost_dp1.as_mut_ptr(),
-        second: s.row.second.as_mut_ptr(),
-    };
-    // segments of constant (right search, interior) between these cuts
-    let (xa, xb) = interior_columns(g);
-    for (a, b) in [(0, xa), (xa, xb), (xb, w)] {
-        if a >= b {
-            continue;
-        }
-        if g.is_interior(a) {
-            segment_avx2::<true>(g, &p, &out, a..b);
-        } else {
-            segment_avx2::<false>(g, &p, &out, a..b);
-        }
-    }
-    right_winners_avx2(g, &s.cmat, &mut s.row.right);
 }
 
 /// Right-image winners from the cost matrix: right pixel j is lane
@@ -234,44 +257,49 @@ pub(crate) unsafe fn match_row_avx2(g: &Geometry, rows: &RowPair<'_>, s: &mut Ba
 /// (the smallest disparity index t) wins ties, as in the scalar shift.
 #[target_feature(enable = "avx2")]
 unsafe fn right_winners_avx2(g: &Geometry, cmat: &[u16], right: &mut [u16]) {
-    let w = g.width as i64;
-    let lanes = g.lanes as i64;
-    let min = i64::from(g.min_disparity);
-    let cols = g.right_columns() as i64;
-    let stride = g.cost_stride() as i64;
-    let cm = cmat.as_ptr();
-    let none = _mm256_set1_epi16(-1);
-    let one = _mm256_set1_epi16(1);
-    let iota = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    let mut buf = [NONE; LANE_GROUP];
-    let group = LANE_GROUP as i64;
-    let mut jb = 0i64;
-    while jb < w {
-        let x_lo = (jb + min).max(0);
-        let x_hi = (jb + group - 1 + min + lanes).min(cols);
-        let mut m = none;
-        let mut idx = _mm256_setzero_si256();
-        if x_lo < x_hi {
-            // t of lane 0 at x_lo; grows by one per column
-            let k0 = jb - x_lo + min + lanes - 1;
-            let mut t = _mm256_sub_epi16(_mm256_set1_epi16((lanes - 1 - k0) as i16), iota);
-            let mut ptr = cm.offset(((x_lo + 1) * stride + k0) as isize);
-            for _ in x_lo..x_hi {
-                let c = _mm256_loadu_si256(ptr as *const __m256i);
-                let mn = _mm256_min_epu16(m, c);
-                let improved = _mm256_subs_epu16(t, _mm256_cmpeq_epi16(mn, m));
-                idx = _mm256_max_epu16(idx, improved);
-                m = mn;
-                t = _mm256_add_epi16(t, one);
-                ptr = ptr.offset(stride as isize - 1);
+    // SAFETY: every diagonal load reads 16 lanes of one row of `cmat` (rows 0..=width of
+    // `cost_stride()` lanes, sized by `match_row`'s assert); lanes past a row's `lanes` are the
+    // NONE pad group, so no read leaves the matrix.
+    unsafe {
+        let w = g.width as i64;
+        let lanes = g.lanes as i64;
+        let min = i64::from(g.min_disparity);
+        let cols = g.right_columns() as i64;
+        let stride = g.cost_stride() as i64;
+        let cm = cmat.as_ptr();
+        let none = _mm256_set1_epi16(-1);
+        let one = _mm256_set1_epi16(1);
+        let iota = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let mut buf = [NONE; LANE_GROUP];
+        let group = LANE_GROUP as i64;
+        let mut jb = 0i64;
+        while jb < w {
+            let x_lo = (jb + min).max(0);
+            let x_hi = (jb + group - 1 + min + lanes).min(cols);
+            let mut m = none;
+            let mut idx = _mm256_setzero_si256();
+            if x_lo < x_hi {
+                // t of lane 0 at x_lo; grows by one per column
+                let k0 = jb - x_lo + min + lanes - 1;
+                let mut t = _mm256_sub_epi16(_mm256_set1_epi16((lanes - 1 - k0) as i16), iota);
+                let mut ptr = cm.offset(((x_lo + 1) * stride + k0) as isize);
+                for _ in x_lo..x_hi {
+                    let c = _mm256_loadu_si256(ptr as *const __m256i);
+                    let mn = _mm256_min_epu16(m, c);
+                    let improved = _mm256_subs_epu16(t, _mm256_cmpeq_epi16(mn, m));
+                    idx = _mm256_max_epu16(idx, improved);
+                    m = mn;
+                    t = _mm256_add_epi16(t, one);
+                    ptr = ptr.offset(stride as isize - 1);
+                }
             }
+            // never improved (no finite cost): NONE
+            let idx = _mm256_or_si256(idx, _mm256_cmpeq_epi16(m, none));
+            _mm256_storeu_si256(buf.as_mut_ptr() as *mut __m256i, idx);
+            let n = (w - jb).min(group) as usize;
+            right[jb as usize..jb as usize + n].copy_from_slice(&buf[..n]);
+            jb += group;
         }
-        // never improved (no finite cost): NONE
-        let idx = _mm256_or_si256(idx, _mm256_cmpeq_epi16(m, none));
-        _mm256_storeu_si256(buf.as_mut_ptr() as *mut __m256i, idx);
-        let n = (w - jb).min(group) as usize;
-        right[jb as usize..jb as usize + n].copy_from_slice(&buf[..n]);
-        jb += group;
     }
 }
 
@@ -285,7 +313,7 @@ fn interior_columns(g: &Geometry) -> (usize, usize) {
     (a as usize, b as usize)
 }
 
-/// Per-pixel outputs of the kernel (raw pointers into `BandScratch`).
+/// Per-pixel outputs of the kernel (raw pointers into `KernelScratch`).
 struct WinnerPtrs {
     lanes: usize,
     /// Cost matrix and its row stride (row x + 1 holds column x).
@@ -306,9 +334,13 @@ unsafe fn segment_avx2<const INTERIOR: bool>(
     out: &WinnerPtrs,
     xs: std::ops::Range<usize>,
 ) {
-    for x in xs {
-        let (vmin, vidx, vmin2) = pixel_avx2::<INTERIOR>(g, p, x);
-        winner_avx2(x, out, vmin, vidx, vmin2);
+    // SAFETY: xs lies in 0..width and `p`, `out` point into the buffers `match_row_avx2` took them
+    // from, as `pixel_avx2` and `winner_avx2` require.
+    unsafe {
+        for x in xs {
+            let (vmin, vidx, vmin2) = pixel_avx2::<INTERIOR>(g, p, x);
+            winner_avx2(x, out, vmin, vidx, vmin2);
+        }
     }
 }
 
@@ -319,39 +351,43 @@ unsafe fn segment_avx2<const INTERIOR: bool>(
 #[target_feature(enable = "avx2")]
 #[inline]
 unsafe fn winner_avx2(x: usize, o: &WinnerPtrs, vmin: __m256i, vidx: __m256i, vmin2: __m256i) {
-    let lanes = o.lanes;
-    let best = hmin_avx2(vmin);
-    if best == NONE {
-        for v in [o.best, o.cost, o.cost_dm1, o.cost_dp1, o.second] {
-            *v.add(x) = NONE;
+    // SAFETY: x < width indexes the row outputs (`width` values each) and row x + 1 of the cost
+    // matrix; kb + 1 and kb - 1 are read only inside 0..lanes.
+    unsafe {
+        let lanes = o.lanes;
+        let best = hmin_avx2(vmin);
+        if best == NONE {
+            for v in [o.best, o.cost, o.cost_dm1, o.cost_dp1, o.second] {
+                *v.add(x) = NONE;
+            }
+            return;
         }
-        return;
+        let ones = _mm256_set1_epi16(-1);
+        // smallest lane index among the lane positions holding the minimum
+        let at_min = _mm256_cmpeq_epi16(vmin, _mm256_set1_epi16(best as i16));
+        let kb = hmin_avx2(_mm256_or_si256(vidx, _mm256_xor_si256(at_min, ones)));
+        let kv = _mm256_set1_epi16(kb as i16);
+        let near = _mm256_or_si256(
+            _mm256_or_si256(
+                _mm256_cmpeq_epi16(vidx, _mm256_sub_epi16(kv, _mm256_set1_epi16(1))),
+                _mm256_cmpeq_epi16(vidx, kv),
+            ),
+            _mm256_cmpeq_epi16(vidx, _mm256_add_epi16(kv, _mm256_set1_epi16(1))),
+        );
+        // vmin2 >= vmin lane by lane, so the max picks vmin2 exactly where `near`
+        let second = hmin_avx2(_mm256_max_epu16(vmin, _mm256_and_si256(vmin2, near)));
+        let kb = usize::from(kb);
+        let costs = o.costs.add((x + 1) * o.stride);
+        *o.best.add(x) = (lanes - 1 - kb) as u16;
+        *o.cost.add(x) = best;
+        *o.cost_dm1.add(x) = if kb + 1 < lanes {
+            *costs.add(kb + 1)
+        } else {
+            NONE
+        };
+        *o.cost_dp1.add(x) = if kb > 0 { *costs.add(kb - 1) } else { NONE };
+        *o.second.add(x) = second;
     }
-    let ones = _mm256_set1_epi16(-1);
-    // smallest lane index among the lane positions holding the minimum
-    let at_min = _mm256_cmpeq_epi16(vmin, _mm256_set1_epi16(best as i16));
-    let kb = hmin_avx2(_mm256_or_si256(vidx, _mm256_xor_si256(at_min, ones)));
-    let kv = _mm256_set1_epi16(kb as i16);
-    let near = _mm256_or_si256(
-        _mm256_or_si256(
-            _mm256_cmpeq_epi16(vidx, _mm256_sub_epi16(kv, _mm256_set1_epi16(1))),
-            _mm256_cmpeq_epi16(vidx, kv),
-        ),
-        _mm256_cmpeq_epi16(vidx, _mm256_add_epi16(kv, _mm256_set1_epi16(1))),
-    );
-    // vmin2 >= vmin lane by lane, so the max picks vmin2 exactly where `near`
-    let second = hmin_avx2(_mm256_max_epu16(vmin, _mm256_and_si256(vmin2, near)));
-    let kb = usize::from(kb);
-    let costs = o.costs.add((x + 1) * o.stride);
-    *o.best.add(x) = (lanes - 1 - kb) as u16;
-    *o.cost.add(x) = best;
-    *o.cost_dm1.add(x) = if kb + 1 < lanes {
-        *costs.add(kb + 1)
-    } else {
-        NONE
-    };
-    *o.cost_dp1.add(x) = if kb > 0 { *costs.add(kb - 1) } else { NONE };
-    *o.second.add(x) = second;
 }
 
 // --------------------------------------------------------------------------- SSE4.1
@@ -359,37 +395,46 @@ unsafe fn winner_avx2(x: usize, o: &WinnerPtrs, vmin: __m256i, vidx: __m256i, vm
 #[target_feature(enable = "sse4.1")]
 #[inline]
 unsafe fn absdiff8x2_sse(lv: __m128i, p: *const u8) -> (__m128i, __m128i) {
-    let rv = _mm_loadu_si128(p as *const __m128i);
-    let d = _mm_or_si128(_mm_subs_epu8(lv, rv), _mm_subs_epu8(rv, lv));
-    let z = _mm_setzero_si128();
-    (_mm_unpacklo_epi8(d, z), _mm_unpackhi_epi8(d, z))
+    // SAFETY: the caller passes a `p` with 16 readable bytes (this module's contract).
+    unsafe {
+        let rv = _mm_loadu_si128(p as *const __m128i);
+        let d = _mm_or_si128(_mm_subs_epu8(lv, rv), _mm_subs_epu8(rv, lv));
+        let z = _mm_setzero_si128();
+        (_mm_unpacklo_epi8(d, z), _mm_unpackhi_epi8(d, z))
+    }
 }
 
 #[target_feature(enable = "sse4.1")]
 #[inline]
 unsafe fn ld(p: *const u16) -> __m128i {
-    _mm_loadu_si128(p as *const __m128i)
+    // SAFETY: the caller passes a `p` with 8 readable u16 (this module's contract).
+    unsafe { _mm_loadu_si128(p as *const __m128i) }
 }
 
 #[target_feature(enable = "sse4.1")]
 #[inline]
 unsafe fn st(p: *mut u16, v: __m128i) {
-    _mm_storeu_si128(p as *mut __m128i, v)
+    // SAFETY: the caller passes a `p` with 8 writable u16 (this module's contract).
+    unsafe { _mm_storeu_si128(p as *mut __m128i, v) }
 }
 
 #[target_feature(enable = "sse4.1")]
 pub(crate) unsafe fn add_row_sse41(g: &Geometry, l: &[u8], r: &[u8], hsad: &mut [u16]) {
-    let lanes = g.lanes;
-    let rad = g.radius as isize;
-    let hp = hsad.as_mut_ptr();
-    for c in -rad..g.width as isize + rad {
-        let lv = _mm_set1_epi8(l[g.left_index(c)] as i8);
-        let rp = r.as_ptr().add(g.right_base(c));
-        let col = hp.add((c + rad) as usize * lanes);
-        for o in (0..lanes).step_by(LANE_GROUP) {
-            let (a, b) = absdiff8x2_sse(lv, rp.add(o));
-            st(col.add(o), _mm_add_epi16(ld(col.add(o)), a));
-            st(col.add(o + 8), _mm_add_epi16(ld(col.add(o + 8)), b));
+    // SAFETY: as in `add_row_avx2`: `assert_buffers` checked the right windows, the column sums
+    // and that `lanes` is a multiple of 16, so each 8-lane load and store stays inside.
+    unsafe {
+        let lanes = g.lanes;
+        let rad = g.radius as isize;
+        let hp = hsad.as_mut_ptr();
+        for c in -rad..g.width as isize + rad {
+            let lv = _mm_set1_epi8(l[g.left_index(c)] as i8);
+            let rp = r.as_ptr().add(g.right_base(c));
+            let col = hp.add((c + rad) as usize * lanes);
+            for o in (0..lanes).step_by(LANE_GROUP) {
+                let (a, b) = absdiff8x2_sse(lv, rp.add(o));
+                st(col.add(o), _mm_add_epi16(ld(col.add(o)), a));
+                st(col.add(o + 8), _mm_add_epi16(ld(col.add(o + 8)), b));
+            }
         }
     }
 }
@@ -397,23 +442,27 @@ pub(crate) unsafe fn add_row_sse41(g: &Geometry, l: &[u8], r: &[u8], hsad: &mut 
 #[target_feature(enable = "sse4.1")]
 #[inline]
 unsafe fn update_column_sse41(g: &Geometry, rows: &RowPair<'_>, c: isize, col: *mut u16) {
-    let li = g.left_index(c);
-    let ln = _mm_set1_epi8(rows.lnew[li] as i8);
-    let lo = _mm_set1_epi8(rows.lold[li] as i8);
-    let base = g.right_base(c);
-    let rn = rows.rnew.as_ptr().add(base);
-    let ro = rows.rold.as_ptr().add(base);
-    for o in (0..g.lanes).step_by(LANE_GROUP) {
-        let (na, nb) = absdiff8x2_sse(ln, rn.add(o));
-        let (oa, ob) = absdiff8x2_sse(lo, ro.add(o));
-        st(
-            col.add(o),
-            _mm_add_epi16(_mm_sub_epi16(ld(col.add(o)), oa), na),
-        );
-        st(
-            col.add(o + 8),
-            _mm_add_epi16(_mm_sub_epi16(ld(col.add(o + 8)), ob), nb),
-        );
+    // SAFETY: as in `update_column_avx2`: `col` points at column c's `lanes` sums, the right
+    // windows at `right_base(c)` hold `lanes` bytes.
+    unsafe {
+        let li = g.left_index(c);
+        let ln = _mm_set1_epi8(rows.lnew[li] as i8);
+        let lo = _mm_set1_epi8(rows.lold[li] as i8);
+        let base = g.right_base(c);
+        let rn = rows.rnew.as_ptr().add(base);
+        let ro = rows.rold.as_ptr().add(base);
+        for o in (0..g.lanes).step_by(LANE_GROUP) {
+            let (na, nb) = absdiff8x2_sse(ln, rn.add(o));
+            let (oa, ob) = absdiff8x2_sse(lo, ro.add(o));
+            st(
+                col.add(o),
+                _mm_add_epi16(_mm_sub_epi16(ld(col.add(o)), oa), na),
+            );
+            st(
+                col.add(o + 8),
+                _mm_add_epi16(_mm_sub_epi16(ld(col.add(o + 8)), ob), nb),
+            );
+        }
     }
 }
 
@@ -424,113 +473,118 @@ unsafe fn hmin_sse(v: __m128i) -> u16 {
 }
 
 #[target_feature(enable = "sse4.1")]
-pub(crate) unsafe fn match_row_sse41(g: &Geometry, rows: &RowPair<'_>, s: &mut BandScratch) {
-    const HALF: usize = 8;
-    let lanes = g.lanes;
-    let rad = g.radius as isize;
-    let w = g.width;
-    let hp = s.hsad.as_mut_ptr();
-    let sums = s.sums.as_mut_ptr();
-    let costs = s.costs.as_mut_ptr();
-    let rmin = s.rmin.as_mut_ptr();
-    let ridx = s.ridx.as_mut_ptr();
-    let tvals = s.tvals.as_ptr();
-    let padmask = s.padmask.as_ptr();
-    let right_cols = g.right_columns();
-    let ones = _mm_set1_epi16(-1);
-    let iota = _mm_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7);
+pub(crate) unsafe fn match_row_sse41(g: &Geometry, rows: &RowPair<'_>, s: &mut KernelScratch) {
+    // SAFETY: `match_row` asserted the sizes of the column sums, box sums, right minima
+    // (`lanes` + 16) and row outputs; `costs`, `tvals` and `padmask` hold `lanes` values
+    // (`KernelScratch::prepare`), so every 8-lane access at o < lanes stays inside.
+    unsafe {
+        const HALF: usize = 8;
+        let lanes = g.lanes;
+        let rad = g.radius as isize;
+        let w = g.width;
+        let hp = s.hsad.as_mut_ptr();
+        let sums = s.sums.as_mut_ptr();
+        let costs = s.costs.as_mut_ptr();
+        let rmin = s.rmin.as_mut_ptr();
+        let ridx = s.ridx.as_mut_ptr();
+        let tvals = s.tvals.as_ptr();
+        let padmask = s.padmask.as_ptr();
+        let right_cols = g.right_columns();
+        let ones = _mm_set1_epi16(-1);
+        let iota = _mm_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7);
 
-    s.sums.fill(0);
-    for c in -rad..rad {
-        let col = hp.add((c + rad) as usize * lanes);
-        update_column_sse41(g, rows, c, col);
-        for o in (0..lanes).step_by(HALF) {
-            st(sums.add(o), _mm_add_epi16(ld(sums.add(o)), ld(col.add(o))));
-        }
-    }
-    s.rmin.fill(NONE);
-    s.ridx.fill(NONE);
-    s.row.right.fill(NONE);
-    for x in 0..w {
-        let c = x as isize + rad;
-        let add = hp.add((c + rad) as usize * lanes);
-        let sub = hp.add(x * lanes);
-        update_column_sse41(g, rows, c, add);
-        let interior = g.is_interior(x);
-        let (kmin, kmax) = g.lane_range(x);
-        let vkmin = _mm_set1_epi16(kmin as i16);
-        let vkmax = _mm_set1_epi16(kmax as i16);
-        let mut vmin = ones;
-        for o in (0..lanes).step_by(HALF) {
-            let sv = _mm_add_epi16(ld(sums.add(o)), ld(add.add(o)));
-            let mask = if interior {
-                ld(padmask.add(o))
-            } else {
-                let k = _mm_add_epi16(iota, _mm_set1_epi16(o as i16));
-                _mm_or_si128(_mm_cmpgt_epi16(vkmin, k), _mm_cmpgt_epi16(k, vkmax))
-            };
-            let cv = _mm_or_si128(sv, mask);
-            st(costs.add(o), cv);
-            st(sums.add(o), _mm_sub_epi16(sv, ld(sub.add(o))));
-            vmin = _mm_min_epu16(vmin, cv);
-        }
-        let best = hmin_sse(vmin);
-        let mut kb = usize::MAX;
-        if best != NONE {
-            let vb = _mm_set1_epi16(best as i16);
+        s.sums.fill(0);
+        for c in -rad..rad {
+            let col = hp.add((c + rad) as usize * lanes);
+            update_column_sse41(g, rows, c, col);
             for o in (0..lanes).step_by(HALF) {
-                let m = _mm_movemask_epi8(_mm_cmpeq_epi16(ld(costs.add(o)), vb)) as u32;
-                if m != 0 {
-                    kb = o + (m.trailing_zeros() / 2) as usize;
-                    break;
-                }
+                st(sums.add(o), _mm_add_epi16(ld(sums.add(o)), ld(col.add(o))));
             }
         }
-        if kb == usize::MAX {
-            scalar::store_winner(x, s, lanes, kb, best);
-        } else {
-            let lo = kb as i16 - 2;
-            let hi = kb as i16 + 2;
-            let mut vmin2 = ones;
+        s.rmin.fill(NONE);
+        s.ridx.fill(NONE);
+        s.row.right.fill(NONE);
+        for x in 0..w {
+            let c = x as isize + rad;
+            let add = hp.add((c + rad) as usize * lanes);
+            let sub = hp.add(x * lanes);
+            update_column_sse41(g, rows, c, add);
+            let interior = g.is_interior(x);
+            let (kmin, kmax) = g.lane_range(x);
+            let vkmin = _mm_set1_epi16(kmin as i16);
+            let vkmax = _mm_set1_epi16(kmax as i16);
+            let mut vmin = ones;
             for o in (0..lanes).step_by(HALF) {
-                let mut cv = ld(costs.add(o));
-                if o + HALF > kb.saturating_sub(1) && o <= kb + 1 {
+                let sv = _mm_add_epi16(ld(sums.add(o)), ld(add.add(o)));
+                let mask = if interior {
+                    ld(padmask.add(o))
+                } else {
                     let k = _mm_add_epi16(iota, _mm_set1_epi16(o as i16));
-                    let ex = _mm_and_si128(
-                        _mm_cmpgt_epi16(k, _mm_set1_epi16(lo)),
-                        _mm_cmpgt_epi16(_mm_set1_epi16(hi), k),
-                    );
-                    cv = _mm_or_si128(cv, ex);
-                }
-                vmin2 = _mm_min_epu16(vmin2, cv);
+                    _mm_or_si128(_mm_cmpgt_epi16(vkmin, k), _mm_cmpgt_epi16(k, vkmax))
+                };
+                let cv = _mm_or_si128(sv, mask);
+                st(costs.add(o), cv);
+                st(sums.add(o), _mm_sub_epi16(sv, ld(sub.add(o))));
+                vmin = _mm_min_epu16(vmin, cv);
             }
-            let row = &mut s.row;
-            row.best[x] = (lanes - 1 - kb) as u16;
-            row.cost[x] = best;
-            row.cost_dm1[x] = if kb + 1 < lanes {
-                *costs.add(kb + 1)
+            let best = hmin_sse(vmin);
+            let mut kb = usize::MAX;
+            if best != NONE {
+                let vb = _mm_set1_epi16(best as i16);
+                for o in (0..lanes).step_by(HALF) {
+                    let m = _mm_movemask_epi8(_mm_cmpeq_epi16(ld(costs.add(o)), vb)) as u32;
+                    if m != 0 {
+                        kb = o + (m.trailing_zeros() / 2) as usize;
+                        break;
+                    }
+                }
+            }
+            if kb == usize::MAX {
+                scalar::store_winner(x, s, lanes, kb, best);
             } else {
-                NONE
-            };
-            row.cost_dp1[x] = if kb > 0 { *costs.add(kb - 1) } else { NONE };
-            row.second[x] = hmin_sse(vmin2);
+                let lo = kb as i16 - 2;
+                let hi = kb as i16 + 2;
+                let mut vmin2 = ones;
+                for o in (0..lanes).step_by(HALF) {
+                    let mut cv = ld(costs.add(o));
+                    if o + HALF > kb.saturating_sub(1) && o <= kb + 1 {
+                        let k = _mm_add_epi16(iota, _mm_set1_epi16(o as i16));
+                        let ex = _mm_and_si128(
+                            _mm_cmpgt_epi16(k, _mm_set1_epi16(lo)),
+                            _mm_cmpgt_epi16(_mm_set1_epi16(hi), k),
+                        );
+                        cv = _mm_or_si128(cv, ex);
+                    }
+                    vmin2 = _mm_min_epu16(vmin2, cv);
+                }
+                let row = &mut s.row;
+                row.best[x] = (lanes - 1 - kb) as u16;
+                row.cost[x] = best;
+                row.cost_dm1[x] = if kb + 1 < lanes {
+                    *costs.add(kb + 1)
+                } else {
+                    NONE
+                };
+                row.cost_dp1[x] = if kb > 0 { *costs.add(kb - 1) } else { NONE };
+                row.second[x] = hmin_sse(vmin2);
+            }
+            if x >= right_cols {
+                continue;
+            }
+            for o in (0..lanes).step_by(HALF) {
+                let m = _mm_alignr_epi8(ld(rmin.add(o + HALF)), ld(rmin.add(o)), 2);
+                let i = _mm_alignr_epi8(ld(ridx.add(o + HALF)), ld(ridx.add(o)), 2);
+                let cv = ld(costs.add(o));
+                let mn = _mm_min_epu16(m, cv);
+                let keep = _mm_cmpeq_epi16(mn, m);
+                st(rmin.add(o), mn);
+                st(ridx.add(o), _mm_blendv_epi8(ld(tvals.add(o)), i, keep));
+            }
+            let j = g.right_of_lane0(x);
+            if (0..w as isize).contains(&j) {
+                s.row.right[j as usize] = *ridx;
+            }
         }
-        if x >= right_cols {
-            continue;
-        }
-        for o in (0..lanes).step_by(HALF) {
-            let m = _mm_alignr_epi8(ld(rmin.add(o + HALF)), ld(rmin.add(o)), 2);
-            let i = _mm_alignr_epi8(ld(ridx.add(o + HALF)), ld(ridx.add(o)), 2);
-            let cv = ld(costs.add(o));
-            let mn = _mm_min_epu16(m, cv);
-            let keep = _mm_cmpeq_epi16(mn, m);
-            st(rmin.add(o), mn);
-            st(ridx.add(o), _mm_blendv_epi8(ld(tvals.add(o)), i, keep));
-        }
-        let j = g.right_of_lane0(x);
-        if (0..w as isize).contains(&j) {
-            s.row.right[j as usize] = *ridx;
-        }
+        scalar::flush_right(g, s);
     }
-    scalar::flush_right(g, s);
 }

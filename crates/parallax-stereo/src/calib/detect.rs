@@ -2,34 +2,10 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{kitti, middlebury, opencv, ros, toml_format, yaml, StereoCalibration};
+use super::file::read;
+use super::model::StereoCalibration;
+use super::{kitti, middlebury, opencv, ros, toml_format, yaml};
 use crate::error::CalibError;
-
-/// The formats Parallax reads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum CalibFormat {
-    OpenCvYaml,
-    RosCameraInfo,
-    Middlebury,
-    KittiProjections,
-    KittiCamToCam,
-    ParallaxToml,
-    /// Built in code (e.g. the output of rectification).
-    Derived,
-}
-
-/// A calibration file's text; errors name the file (missing, unreadable, not UTF-8).
-pub(crate) fn read(path: &Path) -> Result<String, CalibError> {
-    let bytes = std::fs::read(path).map_err(|source| CalibError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    String::from_utf8(bytes).map_err(|_| CalibError::UnknownFormat {
-        path: path.to_path_buf(),
-        hint: "not UTF-8 text".into(),
-    })
-}
 
 fn looks_like_yaml(text: &str) -> bool {
     text.trim_start().starts_with("%YAML")
@@ -79,7 +55,7 @@ fn load_one(path: &Path) -> Result<StereoCalibration, CalibError> {
         if ros::looks_like(&doc) {
             return Err(CalibError::invalid(
                 path,
-                "a ROS camera_info file describes one camera: give the left and the right file (--calib LEFT.yaml,RIGHT.yaml)",
+                "a ROS camera_info file describes one camera: give the left and the right file (two paths: LEFT.yaml, RIGHT.yaml)",
             ));
         }
         return opencv::from_yaml(path, &doc);

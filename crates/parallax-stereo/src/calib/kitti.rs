@@ -8,13 +8,14 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Matrix3x4, Vector3};
 
-use super::{
-    CalibFormat, CameraIntrinsics, Distortion, Extrinsics, ImageSize, Rectification,
-    StereoCalibration,
+use super::file::read;
+use super::model::{
+    check_camera_matrix, CalibFormat, CameraIntrinsics, Distortion, Extrinsics, ImageSize,
+    Rectification, StereoCalibration,
 };
 use crate::error::CalibError;
 
-/// The grey pair, used by [`super::load_calibration`].
+/// The grey pair (cameras 0 and 1): what format detection loads from a KITTI file.
 const DEFAULT_PAIR: (u8, u8) = (0, 1);
 
 /// `key: n n n …` lines; lines whose values are not numbers (e.g. `calib_time`) are skipped.
@@ -69,7 +70,7 @@ fn projection(
 ) -> Result<Matrix3x4<f64>, CalibError> {
     let p = Matrix3x4::from_row_slice(get(path, map, key, 12)?);
     let k: Matrix3<f64> = p.fixed_view::<3, 3>(0, 0).into();
-    super::check_camera_matrix(path, key, &k)?;
+    check_camera_matrix(path, key, &k)?;
     Ok(p)
 }
 
@@ -80,7 +81,7 @@ pub fn load_kitti_projections(
     left: u8,
     right: u8,
 ) -> Result<StereoCalibration, CalibError> {
-    let text = super::detect::read(path)?;
+    let text = read(path)?;
     projections(path, &text, left, right)
 }
 
@@ -123,7 +124,7 @@ pub fn load_kitti_cam_to_cam(
     left: u8,
     right: u8,
 ) -> Result<StereoCalibration, CalibError> {
-    let text = super::detect::read(path)?;
+    let text = read(path)?;
     cam_to_cam(path, &text, left, right)
 }
 
@@ -137,7 +138,7 @@ pub(crate) fn cam_to_cam(
     let camera = |i: u8| -> Result<(CameraIntrinsics, Matrix3<f64>, Vector3<f64>), CalibError> {
         let key = format!("K_{i:02}");
         let k = Matrix3::from_row_slice(get(path, &map, &key, 9)?);
-        super::check_camera_matrix(path, &key, &k)?;
+        check_camera_matrix(path, &key, &k)?;
         let dkey = format!("D_{i:02}");
         let d = map
             .get(&dkey)

@@ -8,7 +8,9 @@ use std::path::Path;
 
 use nalgebra::Matrix3;
 
-use super::{CalibFormat, ImageSize, RectifiedGeometry, StereoCalibration};
+use super::model::{
+    check_camera_matrix, CalibFormat, ImageSize, RectifiedGeometry, StereoCalibration,
+};
 use crate::error::CalibError;
 
 const MM_PER_M: f64 = 1000.0;
@@ -85,11 +87,15 @@ fn number_of(
 ) -> Result<Option<f64>, CalibError> {
     match keys.get(key) {
         None => Ok(None),
-        Some((line, v)) => v.parse::<f64>().map(Some).map_err(|e| CalibError::Syntax {
-            path: path.to_path_buf(),
-            line: *line,
-            message: format!("{key}: {e}"),
-        }),
+        Some((line, v)) => v
+            .parse::<f64>()
+            .map(Some)
+            .map_err(|source| CalibError::Number {
+                path: path.to_path_buf(),
+                line: *line,
+                key: key.to_string(),
+                source,
+            }),
     }
 }
 
@@ -118,8 +124,8 @@ pub fn parse_middlebury(path: &Path, text: &str) -> Result<MiddleburyFile, Calib
     let k0 = parse_matrix(path, "cam0", *l0, v0)?;
     let (l1, v1) = get("cam1")?;
     let k1 = parse_matrix(path, "cam1", *l1, v1)?;
-    super::check_camera_matrix(path, "cam0", &k0)?;
-    super::check_camera_matrix(path, "cam1", &k1)?;
+    check_camera_matrix(path, "cam0", &k0)?;
+    check_camera_matrix(path, "cam1", &k1)?;
     let baseline_mm = number("baseline")?.ok_or_else(|| CalibError::missing(path, "baseline"))?;
     let mut notes = Vec::new();
     if let Some(doffs) = number("doffs")? {
@@ -189,4 +195,23 @@ pub fn geometry_to_middlebury(g: &RectifiedGeometry) -> String {
         w = g.width,
         h = g.height,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use std::error::Error as _;
+
+    use super::*;
+
+    #[test]
+    fn a_bad_number_names_file_line_and_key_and_keeps_the_parse_error_as_its_source() {
+        let text = "cam0=[1000 0 300; 0 1000 200; 0 0 1]\ncam1=[1000 0 300; 0 1000 200; 0 0 1]\n\
+                    doffs=0\nbaseline=abc\nwidth=640\nheight=480\n";
+        let err = parse_middlebury(Path::new("calib.txt"), text)
+            .map(|_| ())
+            .unwrap_err();
+        assert_eq!(err.to_string(), "calib.txt: line 4: baseline");
+        let cause = err.source().map(ToString::to_string);
+        assert_eq!(cause.as_deref(), Some("invalid float literal"));
+    }
 }

@@ -7,11 +7,11 @@ use std::path::Path;
 use nalgebra::{Matrix3, Matrix3x4, Vector3};
 use yaml_rust2::Yaml;
 
-use super::yaml::{fixed, matrix_any, matrix_opt, number};
-use super::{
-    CalibFormat, CameraIntrinsics, Distortion, Extrinsics, ImageSize, Rectification,
-    StereoCalibration,
+use super::model::{
+    check_camera_matrix, CalibFormat, CameraIntrinsics, Distortion, Extrinsics, ImageSize,
+    Rectification, StereoCalibration,
 };
+use super::yaml::{fixed, matrix_any, matrix_opt, number};
 use crate::error::CalibError;
 
 /// A translation longer than this cannot be metres for a stereo rig: it is read as
@@ -27,7 +27,7 @@ fn camera(
 ) -> Result<CameraIntrinsics, CalibError> {
     let (_, _, k) = matrix_any(path, doc, k_keys)?;
     let k: Matrix3<f64> = fixed(path, k_keys[0], &k)?;
-    super::check_camera_matrix(path, k_keys[0], &k)?;
+    check_camera_matrix(path, k_keys[0], &k)?;
     let (_, _, d) = matrix_any(path, doc, d_keys)?;
     let distortion =
         Distortion::from_opencv(&d).map_err(|m| CalibError::bad(path, d_keys[0], m))?;

@@ -8,11 +8,11 @@ use std::path::Path;
 use nalgebra::{Matrix3, Matrix3x4};
 use yaml_rust2::Yaml;
 
-use super::yaml::{fixed, matrix, number};
-use super::{
-    CalibFormat, CameraIntrinsics, Distortion, DistortionModel, ImageSize, Rectification,
-    StereoCalibration,
+use super::model::{
+    check_camera_matrix, CalibFormat, CameraIntrinsics, Distortion, DistortionModel, ImageSize,
+    Rectification, StereoCalibration,
 };
+use super::yaml::{fixed, matrix, number};
 use crate::error::CalibError;
 
 /// True when the document looks like a ROS `camera_info`.
@@ -39,7 +39,7 @@ fn camera(path: &Path, doc: &Yaml) -> Result<RosCamera, CalibError> {
         "camera_matrix",
         &matrix(path, doc, "camera_matrix")?.2,
     )?;
-    super::check_camera_matrix(path, "camera_matrix", &k)?;
+    check_camera_matrix(path, "camera_matrix", &k)?;
     let model_name = doc["distortion_model"]
         .as_str()
         .ok_or_else(|| CalibError::missing(path, "distortion_model"))?;

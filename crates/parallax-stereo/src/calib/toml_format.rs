@@ -26,9 +26,9 @@ use std::path::Path;
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 
-use super::{
-    CalibFormat, CameraIntrinsics, Distortion, DistortionModel, Extrinsics, ImageSize,
-    Rectification, StereoCalibration,
+use super::model::{
+    check_camera_matrix, CalibFormat, CameraIntrinsics, Distortion, DistortionModel, Extrinsics,
+    ImageSize, Rectification, StereoCalibration,
 };
 use crate::error::CalibError;
 
@@ -90,7 +90,7 @@ fn mat<const R: usize, const C: usize>(
 fn camera(path: &Path, side: &str, c: &TomlCamera) -> Result<CameraIntrinsics, CalibError> {
     let key = format!("{side}.k");
     let k: Matrix3<f64> = mat(path, &key, &c.k)?;
-    super::check_camera_matrix(path, &key, &k)?;
+    check_camera_matrix(path, &key, &k)?;
     Ok(CameraIntrinsics {
         k,
         distortion: Distortion {
@@ -194,5 +194,8 @@ pub fn calibration_to_toml(calib: &StereoCalibration) -> Result<String, CalibErr
             p_right: row_major::<3, 4>(&r.p_right),
         }),
     };
-    toml::to_string(&t).map_err(|e| CalibError::invalid(Path::new(&calib.source), e.to_string()))
+    toml::to_string(&t).map_err(|source| CalibError::Encode {
+        path: calib.source.clone().into(),
+        source,
+    })
 }

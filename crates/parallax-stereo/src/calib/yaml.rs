@@ -26,10 +26,10 @@ pub(crate) fn parse(path: &Path, text: &str) -> Result<Yaml, CalibError> {
         })
         .collect::<Vec<_>>()
         .join("\n");
-    let docs = YamlLoader::load_from_str(&cleaned).map_err(|e| CalibError::Syntax {
+    let docs = YamlLoader::load_from_str(&cleaned).map_err(|source| CalibError::Yaml {
         path: path.to_path_buf(),
-        line: e.marker().line(),
-        message: e.to_string(),
+        line: source.marker().line(),
+        source,
     })?;
     match docs.into_iter().next() {
         Some(doc @ Yaml::Hash(_)) => Ok(doc),
@@ -154,4 +154,28 @@ pub(crate) fn fixed<const R: usize, const C: usize>(
         ));
     }
     Ok(nalgebra::SMatrix::<f64, R, C>::from_row_slice(data))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::error::Error as _;
+
+    use super::*;
+
+    #[test]
+    fn a_yaml_syntax_error_names_the_line_and_keeps_the_parser_error_as_its_source() {
+        let err = parse(Path::new("c.yml"), "a: 1\nb: [1, 2\nc: 3\n").unwrap_err();
+        assert!(matches!(err, CalibError::Yaml { .. }), "{err:?}");
+        let message = err.to_string();
+        assert!(message.starts_with("c.yml: line "), "{message}");
+        let cause = err.source().map(ToString::to_string).unwrap_or_default();
+        assert!(
+            cause.contains("line") && cause.contains("column"),
+            "{cause}"
+        );
+        assert!(
+            !message.contains(&cause),
+            "the cause is printed once: {message}"
+        );
+    }
 }

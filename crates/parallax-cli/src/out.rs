@@ -41,17 +41,17 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
 /// `println!` that returns [`StdoutClosed`] or the write error from the enclosing function.
 macro_rules! outln {
     () => {
-        $crate::cmd::out::write(format_args!(""), true)?
+        $crate::out::write(format_args!(""), true)?
     };
     ($($arg:tt)*) => {
-        $crate::cmd::out::write(format_args!($($arg)*), true)?
+        $crate::out::write(format_args!($($arg)*), true)?
     };
 }
 
 /// `print!` that returns [`StdoutClosed`] or the write error from the enclosing function.
 macro_rules! out {
     ($($arg:tt)*) => {
-        $crate::cmd::out::write(format_args!($($arg)*), false)?
+        $crate::out::write(format_args!($($arg)*), false)?
     };
 }
 
@@ -82,4 +82,21 @@ pub fn prepare_output_file(flag: &str, path: &std::path::Path) -> anyhow::Result
 /// [`prepare_output_file`] for an optional flag.
 pub fn prepare_optional_output(flag: &str, path: Option<&std::path::Path>) -> anyhow::Result<()> {
     path.map_or(Ok(()), |p| prepare_output_file(flag, p))
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder, renamed over the
+/// target when complete: a failure leaves the old file whole.
+pub fn write_file(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let tmp = path.with_file_name(format!(
+        ".{}.tmp{}",
+        path.file_name()
+            .map_or_else(|| "out".into(), |n| n.to_string_lossy()),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", path.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("writing {}", path.display())
+    })
 }

@@ -56,12 +56,12 @@ pub fn fit_acuity(results: &[FidelityResult], map_depth_m: f64, min_points: f64)
     // ρ: geometric mean of n_min d³ / (f² c² H).
     let known: Vec<&FidelityResult> = results
         .iter()
-        .filter(|r| r.known_range_m > 0.0 && r.known_range_m < map_depth_m - 0.75)
+        .filter(|r| r.score.known_range_m > 0.0 && r.score.known_range_m < map_depth_m - 0.75)
         .collect();
     let logs: Vec<f64> = known
         .iter()
         .map(|r| {
-            let d = slant(r.known_range_m, r.camera_height_m);
+            let d = slant(r.score.known_range_m, r.camera_height_m);
             (min_points * d.powi(3)
                 / (r.focal_px * r.focal_px * r.cell_m * r.cell_m * r.camera_height_m))
                 .ln()
@@ -83,7 +83,7 @@ pub fn fit_acuity(results: &[FidelityResult], map_depth_m: f64, min_points: f64)
                 min_points,
                 rho,
             );
-            equations::ground_range_m(d, r.camera_height_m) - r.known_range_m
+            equations::ground_range_m(d, r.camera_height_m) - r.score.known_range_m
         })
         .collect();
     // σ per width.
@@ -107,7 +107,9 @@ pub fn fit_acuity(results: &[FidelityResult], map_depth_m: f64, min_points: f64)
     let half_h = OBSTACLE_HEIGHT_M * equations::NYQUIST_RESOLVE_FRACTION;
     let det: Vec<&FidelityResult> = results
         .iter()
-        .filter(|r| r.measured_detection_range_m.is_some() && !r.detection_range_is_lower_bound)
+        .filter(|r| {
+            r.score.measured_detection_range_m.is_some() && !r.score.detection_range_is_lower_bound
+        })
         .collect();
     let predict = |r: &FidelityResult, k: f64| {
         let sigma = sigma_by.get(&r.width).copied().unwrap_or(pooled);
@@ -134,7 +136,7 @@ pub fn fit_acuity(results: &[FidelityResult], map_depth_m: f64, min_points: f64)
     };
     let errors = |k: f64| -> Vec<f64> {
         det.iter()
-            .map(|r| predict(r, k) - r.measured_detection_range_m.unwrap_or(0.0))
+            .map(|r| predict(r, k) - r.score.measured_detection_range_m.unwrap_or(0.0))
             .collect()
     };
     // k from the per-rock observations (rocks on known cells only: unknown cells are the
@@ -144,7 +146,7 @@ pub fn fit_acuity(results: &[FidelityResult], map_depth_m: f64, min_points: f64)
     let mut eq12_wrong = 0usize;
     for r in results {
         let sigma = sigma_by.get(&r.width).copied().unwrap_or(pooled);
-        for o in r.rocks_seen.iter().filter(|o| o.known) {
+        for o in r.score.rocks_seen.iter().filter(|o| o.known) {
             // Grazing-view acuity: (h/2) b f / (H d) against Δ_eff.
             let d = (o.y_m * o.y_m + r.camera_height_m * r.camera_height_m).sqrt();
             rocks.push((
@@ -182,7 +184,7 @@ pub fn fit_acuity(results: &[FidelityResult], map_depth_m: f64, min_points: f64)
     let best = (rms(&errors(k_hi)), k_hi);
     let eq12: Vec<f64> = det
         .iter()
-        .map(|r| r.predicted_detection_range_m - r.measured_detection_range_m.unwrap_or(0.0))
+        .map(|r| r.predicted_detection_range_m - r.score.measured_detection_range_m.unwrap_or(0.0))
         .collect();
     AcuityFit {
         point_density: rho,

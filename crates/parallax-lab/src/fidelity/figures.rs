@@ -1,48 +1,33 @@
 //! Figures of the study: the paper's Figures 9-10 (terrain maps side by side per size
 //! and cell, beside the truth, with the rocks outlined) and recall against range per
-//! resolution. PNG via `plotters`; the font is embedded (DejaVu Sans).
+//! resolution. PNG via `plotters`; the font and the recall chart's style are
+//! [`crate::figure`]'s.
 
 use std::path::Path;
-use std::sync::OnceLock;
 
 use parallax_image::{save_rgb_png, RgbImage};
+use parallax_scene::Rock;
 use parallax_terrain::{render_top_down, RenderOptions, TerrainMap};
 use plotters::prelude::*;
 
-use super::{FidelityResult, SceneMaps};
-use crate::SceneError;
+use super::{FidelityResult, SceneMaps, OBSTACLE_HEIGHT_M};
+use crate::figure::{register_font, FigureError, COMPACT_CHART, FONT_FAMILY, SIZE_COLOURS};
 
-static FONT_TTF: &[u8] = include_bytes!("../../../parallax-design/assets/DejaVuSans.ttf");
 /// Map panels are drawn at up to this many pixels per metre, and at most this wide.
 const PX_PER_M: f64 = 24.0;
 const MAX_PANEL_PX: f64 = 260.0;
+/// Column and row labels of the map figure, and its title.
 const LABEL_PX: u32 = 22;
+const TITLE_PX: u32 = 18;
 const MARGIN_PX: usize = 8;
 const HEADER_PX: usize = 28;
 const ROW_LABEL_PX: usize = 70;
 
-fn font() -> Result<(), SceneError> {
-    static OK: OnceLock<bool> = OnceLock::new();
-    if *OK.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT_TTF).is_ok()
-    }) {
-        Ok(())
-    } else {
-        Err(plot_err(
-            Path::new("<font>"),
-            "the embedded DejaVu font is invalid",
-        ))
-    }
+fn plot_err(path: &Path, e: impl std::fmt::Display) -> FigureError {
+    FigureError::draw(path, e)
 }
 
-fn plot_err(path: &Path, e: impl std::fmt::Display) -> SceneError {
-    SceneError::Json {
-        path: path.to_path_buf(),
-        message: format!("cannot draw the figure: {e}"),
-    }
-}
-
-fn panel(map: &TerrainMap, rocks: Option<&[crate::Rock]>) -> RgbImage {
+fn panel(map: &TerrainMap, rocks: Option<&[Rock]>) -> RgbImage {
     let g = map.geometry();
     let width_m = g.cols as f64 * f64::from(g.cell_m);
     let px_per_m = PX_PER_M.min(MAX_PANEL_PX / width_m.max(1e-3));
@@ -64,7 +49,7 @@ fn panel(map: &TerrainMap, rocks: Option<&[crate::Rock]>) -> RgbImage {
             );
             let rad = r.radius_m / m_per_px;
             let steps = (rad * 8.0).max(24.0) as usize;
-            let colour = if r.height_m >= super::OBSTACLE_HEIGHT_M {
+            let colour = if r.height_m >= OBSTACLE_HEIGHT_M {
                 [0, 0, 0]
             } else {
                 [90, 90, 255]
@@ -91,8 +76,8 @@ fn blit(dst: &mut RgbImage, src: &RgbImage, x0: usize, y0: usize) {
 
 /// Figures 9-10 for one scene: a column per image size (and the truth), a row per
 /// cell size. Rocks ≥ h_obs are outlined black, smaller ones blue.
-pub fn write_scene_maps(maps: &SceneMaps, path: &Path) -> Result<(), SceneError> {
-    font()?;
+pub fn write_scene_maps(maps: &SceneMaps, path: &Path) -> Result<(), FigureError> {
+    register_font()?;
     let mut sizes: Vec<String> = Vec::new();
     for (s, _, _) in &maps.measured {
         if !sizes.contains(s) {
@@ -143,14 +128,14 @@ pub fn write_scene_maps(maps: &SceneMaps, path: &Path) -> Result<(), SceneError>
     {
         let root =
             BitMapBackend::with_buffer(&mut canvas.data, (w as u32, h as u32)).into_drawing_area();
-        let style = ("sans-serif", LABEL_PX).into_font().color(&BLACK);
+        let style = (FONT_FAMILY, LABEL_PX).into_font().color(&BLACK);
         let title = format!(
             "{}: terrain maps (green safe, yellow somewhat safe, red unsafe, grey unknown)",
             maps.scene
         );
         root.draw_text(
             &title,
-            &("sans-serif", 18).into_font().color(&BLACK),
+            &(FONT_FAMILY, TITLE_PX).into_font().color(&BLACK),
             (MARGIN_PX as i32, 4),
         )
         .map_err(|e| plot_err(path, e))?;
@@ -178,8 +163,9 @@ pub fn write_recall_plot(
     results: &[FidelityResult],
     cell_m: f64,
     path: &Path,
-) -> Result<(), SceneError> {
-    font()?;
+) -> Result<(), FigureError> {
+    register_font()?;
+    let style = COMPACT_CHART;
     let mut sizes: Vec<(usize, String)> = Vec::new();
     for r in results.iter().filter(|r| (r.cell_m - cell_m).abs() < 1e-9) {
         if !sizes.iter().any(|(_, s)| s == &r.size) {
@@ -189,35 +175,30 @@ pub fn write_recall_plot(
     sizes.sort_by_key(|s| std::cmp::Reverse(s.0));
     let x_max = results
         .iter()
-        .flat_map(|r| r.by_range.iter())
+        .flat_map(|r| r.score.by_range.iter())
         .filter(|b| b.eligible > 0)
         .map(|b| b.y_to_m)
         .fold(1.0f64, f64::max);
-    let root = BitMapBackend::new(path, (640, 420)).into_drawing_area();
+    let root = BitMapBackend::new(path, style.size_px).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!("Obstacle recall vs range, {:.1} cm cells", cell_m * 100.0),
-            ("sans-serif", 20),
+            (FONT_FAMILY, style.caption_px),
         )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
+        .margin(style.margin_px)
+        .x_label_area_size(style.x_label_area_px)
+        .y_label_area_size(style.y_label_area_px)
         .build_cartesian_2d(0.0..x_max, 0.0..1.05)
         .map_err(|e| plot_err(path, e))?;
     chart
         .configure_mesh()
         .x_desc("ground range y (m)")
         .y_desc("recall (rocks >= 20 cm)")
-        .label_style(("sans-serif", 14))
+        .label_style((FONT_FAMILY, style.label_px))
         .draw()
         .map_err(|e| plot_err(path, e))?;
-    let palette = [
-        RGBColor(0, 90, 200),
-        RGBColor(230, 120, 0),
-        RGBColor(200, 30, 30),
-        RGBColor(40, 150, 60),
-    ];
+    let palette = SIZE_COLOURS;
     for (i, (_, size)) in sizes.iter().enumerate() {
         let colour = palette[i % palette.len()];
         let mut pooled: Vec<(f64, usize, usize)> = Vec::new();
@@ -225,7 +206,7 @@ pub fn write_recall_plot(
             .iter()
             .filter(|r| &r.size == size && (r.cell_m - cell_m).abs() < 1e-9)
         {
-            for (k, b) in r.by_range.iter().enumerate() {
+            for (k, b) in r.score.by_range.iter().enumerate() {
                 if pooled.len() <= k {
                     pooled.push(((b.y_from_m + b.y_to_m) / 2.0, 0, 0));
                 }
@@ -265,7 +246,7 @@ pub fn write_recall_plot(
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
-        .label_font(("sans-serif", 14))
+        .label_font((FONT_FAMILY, style.legend_px))
         .position(SeriesLabelPosition::LowerLeft)
         .draw()
         .map_err(|e| plot_err(path, e))?;

@@ -1,30 +1,22 @@
 //! Plots of `parallax sweep --plot DIR` (PNG and SVG, drawn with `plotters`): the paper's
 //! Figure 6 (y_max against the height to resolve, per resolution), Figure 7 (D_response against
-//! clock, per resolution) and power against D_response with the Pareto front.
-//!
-//! Text uses DejaVu Sans (`assets/DejaVuSans.ttf`, Bitstream Vera licence, see
-//! `assets/LICENSE-DejaVu.txt`), embedded and registered as the `sans-serif` family.
+//! clock, per resolution) and power against D_response with the Pareto front. The numbers are
+//! `parallax_design`'s equations; the font and style are [`crate::figure`]'s.
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
+use parallax_design::equations as eq;
+use parallax_design::sweep::{SweepResult, DEFAULT_COLUMNS};
+use parallax_design::{evaluate, Robot};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::full_palette::{
-    BLUE_700, GREEN_700, GREY_400, ORANGE_700, PURPLE_700, RED_700,
-};
+use plotters::style::full_palette::{BLUE_700, GREY_400, RED_700};
 
-use crate::equations as eq;
-use crate::error::DesignError;
-use crate::report::evaluate;
-use crate::robot::Robot;
-use crate::sweep::{SweepResult, DEFAULT_COLUMNS};
+use crate::figure::{register_font, FigureError, CHART, FONT_FAMILY, SERIES_COLOURS};
 
-/// The embedded font (DejaVu Sans).
-static FONT_TTF: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 /// Size of every plot (px).
-pub const PLOT_SIZE_PX: (u32, u32) = (900, 600);
+pub const PLOT_SIZE_PX: (u32, u32) = CHART.size_px;
 /// Heights to resolve plotted in Figure 6 (m): from, to, step.
 const FIG6_H_M: (f64, f64, f64) = (0.02, 0.30, 0.005);
 /// Clock range of Figure 7 (MHz): from, to, step (the span of the paper's Figure 5).
@@ -34,7 +26,6 @@ const CM_PER_M: f64 = 100.0;
 const LOG_AXIS_LABELS: usize = 4;
 /// Tick labels wanted on a linear axis.
 const LINEAR_AXIS_LABELS: usize = 10;
-const SERIES_COLOURS: [RGBColor; 5] = [BLUE_700, RED_700, GREEN_700, ORANGE_700, PURPLE_700];
 
 /// One polyline of a chart.
 #[derive(Debug, Clone)]
@@ -193,20 +184,6 @@ fn tick(value: &f64) -> String {
     }
 }
 
-fn register_font() -> Result<(), DesignError> {
-    static REGISTERED: OnceLock<bool> = OnceLock::new();
-    let ok = *REGISTERED.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT_TTF).is_ok()
-    });
-    if ok {
-        Ok(())
-    } else {
-        Err(DesignError::Internal(
-            "the embedded DejaVu font is invalid".to_string(),
-        ))
-    }
-}
-
 /// (min, max) of all values of a chart along one axis, padded; positive for log axes.
 fn extent(chart: &Chart, y: bool, log: bool) -> (f64, f64) {
     let mut values: Vec<f64> = chart
@@ -248,10 +225,10 @@ where
     let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
     root.fill(&WHITE).map_err(e)?;
     let mut ctx = ChartBuilder::on(root)
-        .caption(&chart.title, ("sans-serif", 22))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(64)
+        .caption(&chart.title, (FONT_FAMILY, CHART.caption_px))
+        .margin(CHART.margin_px)
+        .x_label_area_size(CHART.x_label_area_px)
+        .y_label_area_size(CHART.y_label_area_px)
         .build_cartesian_2d(x, y)
         .map_err(e)?;
     let labels = |log: bool| {
@@ -268,8 +245,8 @@ where
         .y_label_formatter(&tick)
         .x_desc(chart.x_label.as_str())
         .y_desc(chart.y_label.as_str())
-        .label_style(("sans-serif", 15))
-        .axis_desc_style(("sans-serif", 17))
+        .label_style((FONT_FAMILY, CHART.label_px))
+        .axis_desc_style((FONT_FAMILY, CHART.axis_desc_px))
         .light_line_style(BLACK.mix(0.04))
         .draw()
         .map_err(e)?;
@@ -321,7 +298,7 @@ where
     ctx.configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .label_font(("sans-serif", 15))
+        .label_font((FONT_FAMILY, CHART.legend_px))
         .position(if chart.legend_right {
             SeriesLabelPosition::UpperRight
         } else {
@@ -347,13 +324,13 @@ fn draw_any<DB: DrawingBackend>(
 }
 
 /// Writes `chart` as `DIR/NAME.png` and `DIR/NAME.svg`; returns both paths.
-pub fn write_chart(chart: &Chart, dir: &Path, name: &str) -> Result<Vec<PathBuf>, DesignError> {
+pub fn write_chart(chart: &Chart, dir: &Path, name: &str) -> Result<Vec<PathBuf>, FigureError> {
     register_font()?;
     let png = dir.join(format!("{name}.png"));
     let svg = dir.join(format!("{name}.svg"));
     let plot_err = |path: &Path| {
         let path = path.to_path_buf();
-        move |message: String| DesignError::Plot { path, message }
+        move |message: String| FigureError::Draw { path, message }
     };
     draw_any(
         &BitMapBackend::new(&png, PLOT_SIZE_PX).into_drawing_area(),
@@ -374,10 +351,10 @@ pub fn write_plots(
     robot: &Robot,
     sweep: Option<&SweepResult>,
     dir: &Path,
-) -> Result<Vec<PathBuf>, DesignError> {
-    std::fs::create_dir_all(dir).map_err(|error| DesignError::Io {
+) -> Result<Vec<PathBuf>, FigureError> {
+    std::fs::create_dir_all(dir).map_err(|source| FigureError::Io {
         path: dir.to_path_buf(),
-        error,
+        source,
     })?;
     let mut files = write_chart(&figure6(robot), dir, "fig6_ymax_vs_h")?;
     files.extend(write_chart(

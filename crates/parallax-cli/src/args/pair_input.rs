@@ -2,11 +2,11 @@
 //! (rectified with --calib when given) or a built-in scene. Shared so that host 1 and a
 //! worker holding its own copy read the same pair from the same flags.
 
-use std::ffi::OsString;
-use std::path::PathBuf;
-
 use anyhow::Context;
 use parallax_image::GrayImage;
+use std::ffi::OsString;
+
+use super::pair::OptionalPairArgs;
 
 /// Which built-in pair to use without --left/--right.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -29,15 +29,10 @@ impl BuiltinScene {
 /// Where the pair comes from.
 #[derive(clap::Args, Clone, Debug)]
 pub struct PairInputArgs {
-    /// Left image (rectified unless --calib is given).
-    #[arg(long, requires = "right")]
-    pub left: Option<PathBuf>,
-    /// Right image.
-    #[arg(long, requires = "left")]
-    pub right: Option<PathBuf>,
-    /// Calibration (one file, or LEFT.yaml,RIGHT.yaml): the pair is rectified after loading.
-    #[arg(long, value_delimiter = ',', requires = "left")]
-    pub calib: Vec<PathBuf>,
+    /// Image files (rectified after loading when --calib is given); without them the
+    /// built-in pair of --scene.
+    #[command(flatten)]
+    pub pair: OptionalPairArgs,
     /// Rectification scaling (-1 OpenCV default, 0 valid pixels only, 1 all pixels).
     #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
     pub alpha: f64,
@@ -55,16 +50,9 @@ pub struct PairInputArgs {
 impl PairInputArgs {
     /// The pair's name and its (rectified) left and right images.
     pub fn load(&self) -> anyhow::Result<(String, GrayImage, GrayImage)> {
-        if let (Some(l), Some(r)) = (&self.left, &self.right) {
-            let calib = if self.calib.is_empty() {
-                None
-            } else {
-                Some(
-                    parallax_stereo::load_calibration(&self.calib)
-                        .context("cannot load calibration")?,
-                )
-            };
-            let pair = parallax_stereo::source::load_pair(l, r, calib.as_ref(), 1)?;
+        if let Some(files) = self.pair.files() {
+            let calib = files.calibration()?;
+            let pair = files.load(calib.as_ref(), 1)?;
             let (left, right) = match &pair.calibration {
                 Some(c) => {
                     let rect = parallax_stereo::Rectifier::new(c, self.alpha)?
@@ -83,8 +71,8 @@ impl PairInputArgs {
                 Ok((format!("builtin rocks {w}x{h}"), s.left, s.right))
             }
             BuiltinScene::Texture => {
-                parallax_transport::check_builtin_size(w, h).context("--width/--height")?;
-                let (l, r) = parallax_transport::builtin_pair(w, h);
+                let (l, r) =
+                    parallax_scene::texture::texture_pair(w, h).context("--width/--height")?;
                 Ok((format!("builtin texture {w}x{h}"), l, r))
             }
         }
@@ -93,11 +81,11 @@ impl PairInputArgs {
     /// The same input as command-line flags (for spawned workers).
     pub fn to_flags(&self) -> Vec<OsString> {
         let mut f: Vec<OsString> = Vec::new();
-        if let (Some(l), Some(r)) = (&self.left, &self.right) {
-            f.extend(["--left".into(), l.clone().into_os_string()]);
-            f.extend(["--right".into(), r.clone().into_os_string()]);
+        if let Some(files) = self.pair.files() {
+            f.extend(["--left".into(), files.left.clone().into_os_string()]);
+            f.extend(["--right".into(), files.right.clone().into_os_string()]);
             // one --calib per file: a path may contain the ',' that separates them
-            for c in &self.calib {
+            for c in &files.calib {
                 f.extend(["--calib".into(), c.clone().into_os_string()]);
             }
             f.extend(["--alpha".into(), self.alpha.to_string().into()]);

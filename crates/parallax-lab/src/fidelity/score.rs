@@ -22,7 +22,7 @@
 use parallax_terrain::{CellClass, TerrainMap};
 use serde::{Deserialize, Serialize};
 
-use crate::Rock;
+use parallax_scene::Rock;
 
 /// A band needs this many visible cells to count.
 pub const MIN_BAND_CELLS: usize = 4;

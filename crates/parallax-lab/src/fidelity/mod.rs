@@ -3,17 +3,25 @@
 //! → terrain map, scored against the truth (see [`score`] for the exact definitions),
 //! beside eq. 12's predicted detection range and the fitted acuity model's.
 //!
-//! The stereo matcher is `parallax-matcher`, the reprojection `parallax-stereo`, the
-//! map `parallax-terrain`, the equations `parallax-design`; this module only wires
-//! them and keeps score.
+//! The scenes and their truth are `parallax-scene`, the stereo matcher
+//! `parallax-matcher`, the reprojection `parallax-stereo`, the map `parallax-terrain`, the
+//! equations `parallax-design`, the sizes and the statistics `parallax-bench`; this module
+//! only wires them and keeps score.
 
+mod error;
 pub mod figures;
 pub mod fit;
 pub mod score;
+pub mod summary;
 
+use std::path::PathBuf;
+
+use parallax_bench::stats::upper_median;
+use parallax_bench::{ImageSize, SizeSpec};
 use parallax_design::{acuity, equations};
 use parallax_image::{decimate_gray, decimate_mean_f32, GrayImage, Image};
 use parallax_matcher::{BlockMatcher, MatcherParams};
+use parallax_scene::{HeightGrid, Rock, Scene, SceneCalib, DISPARITY_FILE};
 use parallax_stereo::disparity_to_points_camera;
 use parallax_terrain::{
     fit_ground_plane, GroundFitParams, GroundFromCamera, Layer, TerrainMap, TerrainMapper,
@@ -21,8 +29,9 @@ use parallax_terrain::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::{Scene, SceneCalib, SceneError};
+pub use error::FidelityError;
 pub use score::{known_range_m, score_map, MapScore, RangeBin, RockObservation, ScoreParams};
+pub use summary::{summarize, SizeCellSummary};
 
 /// The paper's sub-pixel resolution (SVS: 1/8 pixel).
 pub const DISPARITY_STEP_PX: f64 = 0.125;
@@ -38,55 +47,15 @@ const DISPARITY_MARGIN_PX: usize = 4;
 /// Robust σ from the median absolute deviation of a normal distribution.
 const MAD_TO_SIGMA: f64 = 1.4826;
 
-/// An image size to study: an exact size, or a decimation factor of the scene.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SizeSpec {
-    Exact { width: usize, height: usize },
-    Factor(usize),
-}
-
-impl SizeSpec {
-    /// Parses `320x240` or `/2`.
-    pub fn parse(text: &str) -> Result<SizeSpec, String> {
-        let t = text.trim();
-        if let Some(f) = t.strip_prefix('/') {
-            return match f.parse::<usize>() {
-                Ok(k) if k.is_power_of_two() => Ok(SizeSpec::Factor(k)),
-                _ => Err(format!("size {t:?}: a factor must be /1, /2, /4 or /8")),
-            };
-        }
-        let (w, h) = t.split_once(['x', 'X']).ok_or_else(|| {
-            format!("size {t:?}: expected WIDTHxHEIGHT (e.g. 160x120) or a factor (/2)")
-        })?;
-        match (w.parse::<usize>(), h.parse::<usize>()) {
-            (Ok(width), Ok(height)) if width > 0 && height > 0 => {
-                Ok(SizeSpec::Exact { width, height })
-            }
-            _ => Err(format!(
-                "size {t:?}: expected WIDTHxHEIGHT with positive integers"
-            )),
-        }
-    }
-
-    /// The decimation factor from a `width × height` scene.
-    pub fn factor_for(&self, width: usize, height: usize) -> Result<usize, String> {
-        match *self {
-            SizeSpec::Factor(k) => Ok(k),
-            SizeSpec::Exact {
-                width: w,
-                height: h,
-            } => {
-                let k = width / w.max(1);
-                if k >= 1 && k.is_power_of_two() && width / k == w && height / k == h {
-                    Ok(k)
-                } else {
-                    Err(format!(
-                        "{w}x{h} is not a power-of-two decimation of the {width}x{height} scene (use /1, /2, /4 or /8)"
-                    ))
-                }
-            }
-        }
-    }
+/// The decimation factor that makes `spec` from a `width × height` scene (`native` is /1);
+/// the message says why there is none.
+pub fn decimation_factor(spec: &SizeSpec, width: usize, height: usize) -> Result<usize, String> {
+    let scene = ImageSize::new(width, height);
+    spec.decimation_factor_from(scene).ok_or_else(|| {
+        format!(
+            "{spec} is not a power-of-two decimation of the {scene} scene (use /1, /2, /4 or /8)"
+        )
+    })
 }
 
 /// Where the disparity of the measured map comes from.
@@ -101,6 +70,8 @@ pub enum DisparitySource {
 /// Options of the study.
 #[derive(Clone, Debug)]
 pub struct FidelityConfig {
+    /// Sizes to study: `COLUMNSxROWS` (a power-of-two decimation of each scene), `/FACTOR`
+    /// or `native`.
     pub sizes: Vec<SizeSpec>,
     pub cells_m: Vec<f64>,
     pub matcher: MatcherParams,
@@ -114,18 +85,9 @@ impl Default for FidelityConfig {
     fn default() -> Self {
         Self {
             sizes: vec![
-                SizeSpec::Exact {
-                    width: 320,
-                    height: 240,
-                },
-                SizeSpec::Exact {
-                    width: 160,
-                    height: 120,
-                },
-                SizeSpec::Exact {
-                    width: 80,
-                    height: 60,
-                },
+                SizeSpec::Fixed(ImageSize::new(320, 240)),
+                SizeSpec::Fixed(ImageSize::new(160, 120)),
+                SizeSpec::Fixed(ImageSize::new(80, 60)),
             ],
             cells_m: vec![0.125, 0.25],
             matcher: MatcherParams::default(),
@@ -141,6 +103,10 @@ impl Default for FidelityConfig {
 }
 
 /// One scene × size × cell result (the JSON `results` entries).
+///
+/// The map's scores are [`MapScore`], flattened: the JSON object has its keys beside the
+/// others. (`serde_json` writes the keys of the `parallax fidelity` document sorted, so the
+/// position of `score` among the fields does not change the file.)
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct FidelityResult {
     pub scene: String,
@@ -150,14 +116,9 @@ pub struct FidelityResult {
     pub cell_m: f64,
     /// "heightGT" (true height field) or "gt-disparity" (map from the GT disparity).
     pub reference: String,
-    pub known_range_m: f64,
-    pub recall: Option<f64>,
-    pub false_alarm_rate: Option<f64>,
-    pub eligible_rocks: usize,
-    pub detected_rocks: usize,
-    pub eligible_cells: usize,
-    pub measured_detection_range_m: Option<f64>,
-    pub detection_range_is_lower_bound: bool,
+    /// Known range, recall, false alarms, detection range, per-range bins and rocks seen.
+    #[serde(flatten)]
+    pub score: MapScore,
     /// Eq. 12 on the ground: sqrt(d_max² − H²) with h = h_obs/2, Δdisp = 1/8.
     pub predicted_detection_range_m: f64,
     /// The fitted acuity model's known range and detection range (ground y).
@@ -171,10 +132,6 @@ pub struct FidelityResult {
     pub fov_deg: f64,
     pub camera_height_m: f64,
     pub baseline_m: f64,
-    pub known_cells: usize,
-    pub by_range: Vec<RangeBin>,
-    /// Every visible rock ≥ h_obs: known to the map? detected?
-    pub rocks_seen: Vec<RockObservation>,
 }
 
 /// The maps of one scene, for the figures: truth per cell, measured per (size, cell).
@@ -182,7 +139,7 @@ pub struct SceneMaps {
     pub scene: String,
     pub truth: Vec<(f64, TerrainMap)>,
     pub measured: Vec<(String, f64, TerrainMap)>,
-    pub rocks: Option<Vec<crate::Rock>>,
+    pub rocks: Option<Vec<Rock>>,
 }
 
 /// The study of one scene.
@@ -194,7 +151,7 @@ pub struct SceneStudy {
 fn decimate_pair(
     scene: &Scene,
     factor: usize,
-) -> Result<(GrayImage, GrayImage, Option<Image<f32>>), SceneError> {
+) -> Result<(GrayImage, GrayImage, Option<Image<f32>>), FidelityError> {
     let (mut l, mut r, mut d) = (
         scene.left.clone(),
         scene.right.clone(),
@@ -214,24 +171,24 @@ fn decimate_pair(
 }
 
 /// The scene's directory (or its name, for a scene built in memory).
-fn scene_path(scene: &Scene) -> std::path::PathBuf {
+fn scene_path(scene: &Scene) -> PathBuf {
     scene
         .dir
         .clone()
         .unwrap_or_else(|| scene.name.clone().into())
 }
 
-fn study_err(scene: &Scene, message: String) -> SceneError {
-    SceneError::Missing {
+fn study_err(scene: &Scene, message: String) -> FidelityError {
+    FidelityError::Missing {
         path: scene_path(scene),
         what: message,
     }
 }
 
 /// Camera-frame points of a disparity map (NaN = none).
-fn camera_points(d: &Image<f32>, calib: &SceneCalib) -> Result<Vec<[f32; 3]>, SceneError> {
+fn camera_points(d: &Image<f32>, calib: &SceneCalib) -> Result<Vec<[f32; 3]>, FidelityError> {
     let cloud = disparity_to_points_camera(d, &calib.rectified_geometry(), None).map_err(|e| {
-        SceneError::Missing {
+        FidelityError::Missing {
             path: "disparity".into(),
             what: format!("a valid point cloud ({e})"),
         }
@@ -241,10 +198,11 @@ fn camera_points(d: &Image<f32>, calib: &SceneCalib) -> Result<Vec<[f32; 3]>, Sc
 
 /// The ground pose: from `camera_height_m`/`tilt_deg` when the calibration has them,
 /// else fitted to the ground-truth cloud (RANSAC plane, `parallax-terrain`).
-pub fn ground_pose(scene: &Scene) -> Result<GroundFromCamera, SceneError> {
+pub fn ground_pose(scene: &Scene) -> Result<GroundFromCamera, FidelityError> {
     let c = &scene.calib;
     if let (Some(h), Some(t)) = (c.camera_height_m, c.tilt_deg) {
-        return GroundFromCamera::from_height_tilt(h as f32, t as f32)
+        // Through f32, as the map's pose has always been built.
+        return GroundFromCamera::from_height_tilt(f64::from(h as f32), f64::from(t as f32))
             .map_err(|e| study_err(scene, format!("a usable camera pose ({e})")));
     }
     let gt = scene.disparity_gt.as_ref().ok_or_else(|| {
@@ -262,11 +220,11 @@ fn ground_points(camera: &[[f32; 3]], pose: &GroundFromCamera) -> Vec<[f32; 3]> 
     camera
         .iter()
         .filter(|p| p.iter().all(|v| v.is_finite()))
-        .map(|&p| pose.apply(p))
+        .map(|&p| pose.apply_f32(p))
         .collect()
 }
 
-fn height_points(h: &crate::HeightGrid) -> Vec<[f32; 3]> {
+fn height_points(h: &HeightGrid) -> Vec<[f32; 3]> {
     let g = &h.geometry;
     let mut pts = Vec::with_capacity(g.columns * g.rows);
     for j in 0..g.rows {
@@ -284,13 +242,13 @@ fn map_of(
     cell_m: f64,
     points: &[[f32; 3]],
     min_points: Option<u32>,
-) -> Result<TerrainMap, SceneError> {
+) -> Result<TerrainMap, FidelityError> {
     let p = TerrainParams {
         cell_m: cell_m as f32,
         min_points: min_points.unwrap_or(params.min_points),
         ..params.clone()
     };
-    let mut mapper = TerrainMapper::new(p).map_err(|e| SceneError::Param {
+    let mut mapper = TerrainMapper::new(p).map_err(|e| FidelityError::Setting {
         name: "terrain",
         value: e.to_string(),
         expected: "valid terrain-map options",
@@ -298,7 +256,8 @@ fn map_of(
     Ok(mapper.map(points).clone())
 }
 
-/// Robust σ and density of `d` against `gt` (pixels valid in `gt`).
+/// Robust σ (1.4826 × the upper-median absolute deviation from the upper median) and
+/// density of `d` against `gt` (pixels valid in `gt`).
 pub fn disparity_noise(d: &Image<f32>, gt: &Image<f32>) -> (Option<f64>, Option<f64>) {
     let mut errs = Vec::new();
     let mut gt_valid = 0usize;
@@ -314,37 +273,34 @@ pub fn disparity_noise(d: &Image<f32>, gt: &Image<f32>) -> (Option<f64>, Option<
     if errs.is_empty() {
         return (None, (gt_valid > 0).then_some(0.0));
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    let m = median(&mut errs.clone());
-    let mut dev: Vec<f64> = errs.iter().map(|e| (e - m).abs()).collect();
-    let mad = median(&mut dev);
+    let m = upper_median(&errs);
+    let dev: Vec<f64> = errs.iter().map(|e| (e - m).abs()).collect();
+    let mad = upper_median(&dev);
     (
         Some(MAD_TO_SIGMA * mad),
         Some(errs.len() as f64 / gt_valid as f64),
     )
 }
 
-/// Horizontal field of view of a calibration, degrees.
+/// Horizontal field of view of a calibration, degrees: Γ = 2 atan(W / 2f), the inverse of
+/// `parallax_design::equations::focal_length_px`.
 pub fn fov_deg(c: &SceneCalib) -> f64 {
     2.0 * (c.width as f64 / (2.0 * c.focal_px)).atan().to_degrees()
 }
 
 /// Runs the study on one scene.
-pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, SceneError> {
+pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, FidelityError> {
     let gt = scene.disparity_gt.as_ref().ok_or_else(|| {
         study_err(
             scene,
             format!(
                 "{} (the fidelity study needs the ground-truth disparity)",
-                crate::DISPARITY_FILE
+                DISPARITY_FILE
             ),
         )
     })?;
     let pose = ground_pose(scene)?;
-    let camera_height_m = f64::from(pose.height_m);
+    let camera_height_m = pose.camera_height_m();
     let gt_ground = ground_points(&camera_points(gt, &scene.calib)?, &pose);
     let truth_points = scene.height_gt.as_ref().map(height_points);
     let reference = if truth_points.is_some() {
@@ -367,12 +323,12 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, Sc
     let mut results = Vec::new();
     let mut measured_maps = Vec::new();
     for spec in &cfg.sizes {
-        let factor = spec
-            .factor_for(scene.left.width(), scene.left.height())
-            .map_err(|message| SceneError::Invalid {
+        let factor = decimation_factor(spec, scene.left.width(), scene.left.height()).map_err(
+            |message| FidelityError::Invalid {
                 path: scene_path(scene),
                 message,
-            })?;
+            },
+        )?;
         let (left, right, gt_k) = decimate_pair(scene, factor)?;
         let mut calib = scene.calib.decimated(factor);
         calib.width = left.width();
@@ -410,7 +366,7 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, Sc
                         .max(1),
                     ..cfg.matcher.clone()
                 };
-                let mut m = BlockMatcher::new(params).map_err(|e| SceneError::Param {
+                let mut m = BlockMatcher::new(params).map_err(|e| FidelityError::Setting {
                     name: "matcher",
                     value: e.to_string(),
                     expected: "valid matcher parameters",
@@ -467,14 +423,7 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, Sc
                 height: left.height(),
                 cell_m: cell,
                 reference: reference.to_string(),
-                known_range_m: s.known_range_m,
-                recall: s.recall,
-                false_alarm_rate: s.false_alarm_rate,
-                eligible_rocks: s.eligible_rocks,
-                detected_rocks: s.detected_rocks,
-                eligible_cells: s.eligible_cells,
-                measured_detection_range_m: s.measured_detection_range_m,
-                detection_range_is_lower_bound: s.detection_range_is_lower_bound,
+                score: s,
                 predicted_detection_range_m: predicted,
                 acuity_known_range_m: acuity_known,
                 acuity_detection_range_m: acuity_detect,
@@ -484,9 +433,6 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, Sc
                 fov_deg: fov,
                 camera_height_m,
                 baseline_m: calib.baseline_m,
-                known_cells: s.known_cells,
-                by_range: s.by_range,
-                rocks_seen: s.rocks_seen,
             });
             measured_maps.push((size.clone(), cell, map));
         }

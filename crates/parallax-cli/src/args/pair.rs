@@ -1,0 +1,88 @@
+//! `--left`, `--right`, `--calib`: the image pair of `rectify`, `disparity` and `cloud`
+//! (and, optional, of `terrain` and `bench stereo`).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use parallax_stereo::{load_calibration, source::load_pair, StereoCalibration, StereoPair};
+
+const LEFT_HELP: &str = "Left image.";
+const RIGHT_HELP: &str = "Right image.";
+const CALIB_HELP: &str = "Calibration: one stereo file, or LEFT.yaml,RIGHT.yaml (ROS \
+                          camera_info); without it the pair is taken as rectified (where the \
+                          command allows it).";
+
+/// A stereo pair given as two image files and its calibration.
+#[derive(clap::Args, Clone, Debug)]
+pub struct PairArgs {
+    #[arg(long, value_name = "L", help = LEFT_HELP)]
+    pub left: PathBuf,
+    #[arg(long, value_name = "R", help = RIGHT_HELP)]
+    pub right: PathBuf,
+    #[arg(long, value_delimiter = ',', value_name = "FILE[,FILE]", help = CALIB_HELP)]
+    pub calib: Vec<PathBuf>,
+}
+
+/// The same flags for a command that can also run without a pair (a built-in scene):
+/// `--left` and `--right` go together, `--calib` needs them.
+#[derive(clap::Args, Clone, Debug)]
+pub struct OptionalPairArgs {
+    #[arg(long, value_name = "L", requires = "right", help = LEFT_HELP)]
+    pub left: Option<PathBuf>,
+    #[arg(long, value_name = "R", requires = "left", help = RIGHT_HELP)]
+    pub right: Option<PathBuf>,
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "FILE[,FILE]",
+        requires = "left",
+        help = CALIB_HELP
+    )]
+    pub calib: Vec<PathBuf>,
+}
+
+impl OptionalPairArgs {
+    /// The pair's files, when given.
+    pub fn files(&self) -> Option<PairArgs> {
+        match (&self.left, &self.right) {
+            (Some(left), Some(right)) => Some(PairArgs {
+                left: left.clone(),
+                right: right.clone(),
+                calib: self.calib.clone(),
+            }),
+            _ => None,
+        }
+    }
+}
+
+impl PairArgs {
+    /// The calibration, if `--calib` was given.
+    pub fn calibration(&self) -> anyhow::Result<Option<StereoCalibration>> {
+        load_optional_calibration(&self.calib)
+    }
+
+    /// The calibration a command cannot do without (`what` says what needs it).
+    pub fn required_calibration(&self, what: &str) -> anyhow::Result<StereoCalibration> {
+        self.calibration()?
+            .with_context(|| format!("--calib is required: {what}"))
+    }
+
+    /// Loads the pair (decimated by `decimate`), with `calibration` attached.
+    pub fn load(
+        &self,
+        calibration: Option<&StereoCalibration>,
+        decimate: usize,
+    ) -> anyhow::Result<StereoPair> {
+        Ok(load_pair(&self.left, &self.right, calibration, decimate)?)
+    }
+}
+
+/// The calibration of `--calib` files (none when the list is empty).
+pub fn load_optional_calibration(calib: &[PathBuf]) -> anyhow::Result<Option<StereoCalibration>> {
+    if calib.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(
+        load_calibration(calib).context("cannot load calibration")?,
+    ))
+}

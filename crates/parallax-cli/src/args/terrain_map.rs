@@ -1,0 +1,107 @@
+//! The Stereo Mapper's flags (grid, hazards, classes, picture): `parallax terrain`'s map
+//! options, mapped onto `parallax_terrain::TerrainParams` and `RenderOptions`.
+
+use anyhow::bail;
+use parallax_terrain::{RenderOptions, StepFrom, TerrainParams};
+
+/// Grid, hazard and class options of the terrain map.
+#[derive(clap::Args, Clone, Debug)]
+pub struct TerrainMapArgs {
+    /// Cell side, metres (the paper used 0.125 and 0.25).
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_CELL_M)]
+    pub cell_m: f32,
+    /// Map extent WIDTHxDEPTH in metres: x from −W/2 to +W/2, y from 0 to DEPTH.
+    #[arg(long, default_value = "8x10", value_parser = parse_extent)]
+    pub extent_m: (f32, f32),
+    /// A cell with fewer points is unknown.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MIN_POINTS)]
+    pub min_points: u32,
+    /// Side of the robot-sized patch for the plane fit and the step, metres (rounded to
+    /// an odd number of cells).
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_PATCH_M)]
+    pub patch_m: f32,
+    /// Critical slope of the patch plane, degrees (slope hazard 1 there).
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_SLOPE_DEG)]
+    pub max_slope_deg: f32,
+    /// Critical step h_obs, metres: the largest height difference in the patch.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_STEP_M)]
+    pub max_step_m: f32,
+    /// Heights the step is measured over: `extremes` (highest − lowest point of the
+    /// patch) or `means` (highest − lowest cell mean; robust to noisy points).
+    #[arg(long, value_enum, default_value_t = StepFromArg::Extremes)]
+    pub step_from: StepFromArg,
+    /// Critical roughness (RMS residual of the patch plane), metres.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_ROUGHNESS_M)]
+    pub max_roughness_m: f32,
+    /// Ignore points higher than this above the ground, metres (overhangs the robot
+    /// passes under; default: keep all).
+    #[arg(long)]
+    pub max_height_m: Option<f32>,
+    /// Goodness at or above this is safe (green).
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_SAFE_ABOVE)]
+    pub safe_above: f32,
+    /// Goodness below this is unsafe (red); in between is somewhat safe (yellow).
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_UNSAFE_BELOW)]
+    pub unsafe_below: f32,
+    /// Pixels per cell side in map.png.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_PX_PER_CELL)]
+    pub px_per_cell: usize,
+}
+
+/// `--step-from` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepFromArg {
+    /// Highest minus lowest point in the patch.
+    Extremes,
+    /// Highest minus lowest cell mean height in the patch.
+    Means,
+}
+
+/// Parses `WIDTHxDEPTH` (metres), e.g. `8x10`.
+fn parse_extent(s: &str) -> Result<(f32, f32), String> {
+    let (w, d) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}`: expected WIDTHxDEPTH in metres, e.g. 8x10"))?;
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f32>()
+            .ok()
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .ok_or_else(|| format!("`{s}`: `{t}` is not a positive length in metres"))
+    };
+    Ok((num(w)?, num(d)?))
+}
+
+impl TerrainMapArgs {
+    /// The mapper's parameters (validated by `TerrainMapper::new`).
+    pub fn params(&self) -> TerrainParams {
+        TerrainParams {
+            cell_m: self.cell_m,
+            width_m: self.extent_m.0,
+            depth_m: self.extent_m.1,
+            min_points: self.min_points,
+            patch_m: self.patch_m,
+            max_slope_deg: self.max_slope_deg,
+            max_step_m: self.max_step_m,
+            step_from: match self.step_from {
+                StepFromArg::Extremes => StepFrom::PointExtremes,
+                StepFromArg::Means => StepFrom::CellMeans,
+            },
+            max_roughness_m: self.max_roughness_m,
+            max_height_m: self.max_height_m.unwrap_or(f32::INFINITY),
+            safe_above: self.safe_above,
+            unsafe_below: self.unsafe_below,
+        }
+    }
+
+    /// The picture's options (`--px-per-cell` in 1..=64).
+    pub fn render_options(&self) -> anyhow::Result<RenderOptions> {
+        if self.px_per_cell == 0 || self.px_per_cell > 64 {
+            bail!("--px-per-cell {}: expected 1..=64", self.px_per_cell);
+        }
+        Ok(RenderOptions {
+            px_per_cell: self.px_per_cell,
+            ..RenderOptions::default()
+        })
+    }
+}

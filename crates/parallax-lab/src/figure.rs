@@ -1,0 +1,133 @@
+//! What every figure of Parallax shares: the embedded font, its registration, the chart
+//! styles (sizes, margins, text sizes) and the colours.
+//!
+//! Text uses DejaVu Sans (`assets/DejaVuSans.ttf`, Bitstream Vera licence, see
+//! `assets/LICENSE-DejaVu.txt`), embedded and registered once as the [`FONT_FAMILY`] family,
+//! so a figure's pixels do not depend on the fonts of the machine that draws it.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use plotters::style::full_palette::{BLUE_700, GREEN_700, ORANGE_700, PURPLE_700, RED_700};
+use plotters::style::{FontStyle, RGBColor};
+
+/// The embedded font (DejaVu Sans).
+pub static FONT_TTF: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+/// The family every figure names; [`register_font`] maps it to [`FONT_TTF`].
+pub const FONT_FAMILY: &str = "sans-serif";
+
+/// Sizes of one kind of chart, in pixels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ChartStyle {
+    /// Width × height of the whole figure.
+    pub size_px: (u32, u32),
+    /// Margin around the chart.
+    pub margin_px: u32,
+    /// Caption text.
+    pub caption_px: u32,
+    /// Tick labels.
+    pub label_px: u32,
+    /// Axis descriptions.
+    pub axis_desc_px: u32,
+    /// Legend text.
+    pub legend_px: u32,
+    /// Height of the x label area and width of the y label area.
+    pub x_label_area_px: u32,
+    pub y_label_area_px: u32,
+}
+
+/// The full-size chart: the design plots (`parallax sweep --plot`) and, with a wider y label
+/// area, the network latency plot.
+pub const CHART: ChartStyle = ChartStyle {
+    size_px: (900, 600),
+    margin_px: 16,
+    caption_px: 22,
+    label_px: 15,
+    axis_desc_px: 17,
+    legend_px: 15,
+    x_label_area_px: 48,
+    y_label_area_px: 64,
+};
+
+/// The compact chart of the terrain-fidelity study (recall against range).
+pub const COMPACT_CHART: ChartStyle = ChartStyle {
+    size_px: (640, 420),
+    margin_px: 12,
+    caption_px: 20,
+    label_px: 14,
+    axis_desc_px: 14,
+    legend_px: 14,
+    x_label_area_px: 40,
+    y_label_area_px: 50,
+};
+
+/// Line colours of the design plots, one per series in turn.
+pub const SERIES_COLOURS: [RGBColor; 5] = [BLUE_700, RED_700, GREEN_700, ORANGE_700, PURPLE_700];
+/// Line colours of the network latency plot, one per transport in turn.
+pub const TRANSPORT_COLOURS: [RGBColor; 3] = [BLUE_700, RED_700, ORANGE_700];
+/// Line colours of the fidelity study's recall curves, one per image size in turn.
+pub const SIZE_COLOURS: [RGBColor; 4] = [
+    RGBColor(0, 90, 200),
+    RGBColor(230, 120, 0),
+    RGBColor(200, 30, 30),
+    RGBColor(40, 150, 60),
+];
+
+/// What can go wrong drawing a figure.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    /// The embedded font could not be registered (a corrupt build).
+    #[error("the embedded DejaVu font is invalid")]
+    Font,
+    /// The plotting backend failed on this file.
+    #[error("{path}: cannot draw the figure: {message}")]
+    Draw { path: PathBuf, message: String },
+    /// A directory or file that cannot be created.
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Writing a raster image failed.
+    #[error(transparent)]
+    Image(#[from] parallax_image::ImageError),
+    /// The data cannot make this figure (the message says what is missing).
+    #[error("{0}")]
+    Data(&'static str),
+}
+
+impl FigureError {
+    /// A backend error while drawing `path`.
+    pub fn draw(path: &Path, message: impl std::fmt::Display) -> Self {
+        Self::Draw {
+            path: path.to_path_buf(),
+            message: message.to_string(),
+        }
+    }
+}
+
+/// Registers the embedded font as [`FONT_FAMILY`] (once per process; later calls only report).
+pub fn register_font() -> Result<(), FigureError> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT_TTF).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(FigureError::Font)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_embedded_font_registers_and_twice_is_fine() {
+        assert!(FONT_TTF.len() > 100_000);
+        register_font().unwrap();
+        register_font().unwrap();
+    }
+}
