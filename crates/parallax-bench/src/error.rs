@@ -15,10 +15,13 @@ pub enum BenchError {
         #[source]
         source: std::io::Error,
     },
-    /// The file is not result JSON. serde_json's message (key, line and column) is the
-    /// diagnosis and is kept as text.
-    #[error("{path}: not a benchmark result JSON: {message}")]
-    Parse { path: PathBuf, message: String },
+    /// The file is not result JSON; serde_json's error (key, line and column) is the source.
+    #[error("{path}: not a benchmark result JSON")]
+    Parse {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
     #[error("{path}: {message}")]
     Invalid { path: PathBuf, message: String },
     /// One entry of a result file (`at`, e.g. `results[2] (320x240 disparity)`) is refused;
@@ -30,8 +33,10 @@ pub enum BenchError {
         #[source]
         source: Box<BenchError>,
     },
-    #[error("size {text:?} is not COLUMNSxROWS (e.g. 320x240), /FACTOR (a power of two, e.g. /2) or `native`")]
-    Size { text: String },
+    /// A size that is not `COLUMNSxROWS`, `/FACTOR` or `native`; the message is
+    /// [`parallax_image::ImageError::Size`]'s.
+    #[error(transparent)]
+    Size(parallax_image::ImageError),
     #[error("{0}")]
     Fit(String),
     /// Serializing `what` failed; the serializer's error is the source.

@@ -14,8 +14,8 @@ use crate::{
 pub const EQ8_TOLERANCE: f64 = 0.15;
 /// The paper measured α and β at 320x240; the profile prefers that size when present.
 pub const PAPER_REFERENCE_SIZE: ImageSize = ImageSize {
-    columns: 320,
-    rows: 240,
+    width: 320,
+    height: 240,
 };
 /// Two clock periods closer than this (relative) count as one clock speed.
 const SAME_CLOCK_RELATIVE: f64 = 1e-6;
@@ -281,8 +281,8 @@ fn fit_each(
             let line = fit(&points, &stage, size)?;
             fits.push(StageFit {
                 size: size.to_string(),
-                columns: size.columns,
-                rows: size.rows,
+                columns: size.width,
+                rows: size.height,
                 stage,
                 alpha_ms_per_ns: line.slope,
                 beta_ms: line.intercept,
@@ -376,8 +376,8 @@ pub fn choose_reference(
         .copied()
         .min_by_key(|s| {
             (
-                s.columns.abs_diff(PAPER_REFERENCE_SIZE.columns),
-                usize::MAX - s.columns,
+                s.width.abs_diff(PAPER_REFERENCE_SIZE.width),
+                usize::MAX - s.width,
             )
         })
         .ok_or_else(|| BenchError::Fit("no sizes measured".into()))

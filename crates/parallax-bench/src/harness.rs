@@ -67,8 +67,8 @@ pub fn summarize(size: ImageSize, stage: &str, samples: &[StageSample]) -> Optio
     let median_ms = crate::stats::median_of_sorted(&ms);
     Some(StageResult {
         size: size.to_string(),
-        columns: size.columns,
-        rows: size.rows,
+        columns: size.width,
+        rows: size.height,
         stage: stage.to_string(),
         min_ms: ms[0],
         median_ms,

@@ -6,6 +6,7 @@
 //! It never times a stage itself: the engine's instrumentation does (ms and CPU cycles). It
 //! reads the TSC only to report its rate (`MachineInfo::tsc_mhz`).
 
+pub mod clock;
 mod error;
 mod fit;
 mod harness;

@@ -156,25 +156,13 @@ fn git_commit() -> Option<String> {
 /// The time-stamp counter rate in MHz, measured against the monotonic clock.
 fn measure_tsc_mhz() -> Option<f64> {
     let start_wall = Instant::now();
-    let start_tsc = read_tsc()?;
+    let start_tsc = crate::clock::cycle_counter()?;
     while start_wall.elapsed() < TSC_CALIBRATION {
         std::hint::spin_loop();
     }
-    let ticks = read_tsc()?.wrapping_sub(start_tsc);
+    let ticks = crate::clock::cycle_counter()?.wrapping_sub(start_tsc);
     let us = start_wall.elapsed().as_secs_f64() * 1e6;
     (us > 0.0).then(|| ticks as f64 / us)
-}
-
-#[cfg(target_arch = "x86_64")]
-fn read_tsc() -> Option<u64> {
-    // SAFETY: RDTSC has no preconditions on x86_64; it only reads the counter.
-    #[allow(unused_unsafe)]
-    Some(unsafe { core::arch::x86_64::_rdtsc() })
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-fn read_tsc() -> Option<u64> {
-    None
 }
 
 #[cfg(test)]

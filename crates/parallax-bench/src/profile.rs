@@ -125,7 +125,7 @@ impl ComputeProfile {
         );
         compute.insert(
             "reference_columns".into(),
-            Value::Integer(i64::try_from(self.reference_size.columns).unwrap_or(i64::MAX)),
+            Value::Integer(i64::try_from(self.reference_size.width).unwrap_or(i64::MAX)),
         );
         if let Some(t) = self.terrain_factor {
             compute.insert(
@@ -193,7 +193,7 @@ impl ComputeProfile {
             "# Parallax compute profile, written by `parallax fit` (eq. 5: T_stereo = alpha * T_clk + beta,\n\
              # at {} columns; eq. 8 scales it to other sizes). {terrain_note}.\n\
              # Use it with: parallax design --profile THIS.toml\n\n{body}",
-            self.reference_size.columns
+            self.reference_size.width
         ))
     }
 }

@@ -65,9 +65,9 @@ impl BenchReport {
 
     /// Parses and validates result JSON; `path` names the source in errors.
     pub fn from_json(text: &str, path: &Path) -> Result<Self, BenchError> {
-        let report: Self = serde_json::from_str(text).map_err(|e| BenchError::Parse {
+        let report: Self = serde_json::from_str(text).map_err(|source| BenchError::Parse {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            source,
         })?;
         report.validate(path)?;
         Ok(report)
@@ -106,7 +106,7 @@ impl BenchReport {
             let parsed = ImageSize::parse(&r.size).map_err(|e| BenchError::Entry {
                 path: path.to_path_buf(),
                 at: at.clone(),
-                source: Box::new(e),
+                source: Box::new(BenchError::Size(e)),
             })?;
             if parsed != r.image_size() {
                 return Err(BenchError::invalid(

@@ -3,6 +3,9 @@
 
 use crate::BenchError;
 
+/// The image size type is `parallax-image`'s (one type for the whole workspace).
+pub use parallax_image::ImageSize;
+
 /// A size request: an explicit size, a decimation factor, or the input's own size.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SizeSpec {
@@ -12,57 +15,6 @@ pub enum SizeSpec {
     Fixed(ImageSize),
     /// The input decimated by this factor (a power of two; `/1` is the input itself).
     Factor(usize),
-}
-
-/// An image size in pixels.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct ImageSize {
-    pub columns: usize,
-    pub rows: usize,
-}
-
-impl ImageSize {
-    pub fn new(columns: usize, rows: usize) -> Self {
-        Self { columns, rows }
-    }
-
-    /// Number of pixels (N_col · N_row).
-    pub fn pixels(&self) -> usize {
-        self.columns * self.rows
-    }
-
-    /// Parses `COLUMNSxROWS`; both must be positive.
-    pub fn parse(text: &str) -> Result<Self, BenchError> {
-        let err = || BenchError::Size {
-            text: text.to_string(),
-        };
-        let (c, r) = text.trim().split_once(['x', 'X']).ok_or_else(err)?;
-        let columns: usize = c.trim().parse().map_err(|_| err())?;
-        let rows: usize = r.trim().parse().map_err(|_| err())?;
-        if columns == 0 || rows == 0 {
-            return Err(err());
-        }
-        Ok(Self { columns, rows })
-    }
-
-    /// The power-of-two decimation factor that turns `self` into `target`, if there is one
-    /// (the paper made 160x120 and 80x60 from 320x240 by decimation).
-    pub fn decimation_factor_to(&self, target: ImageSize) -> Option<usize> {
-        let mut factor = 1;
-        while self.columns / factor >= target.columns && self.rows / factor >= target.rows {
-            if self.columns / factor == target.columns && self.rows / factor == target.rows {
-                return Some(factor);
-            }
-            factor *= 2;
-        }
-        None
-    }
-}
-
-impl std::fmt::Display for ImageSize {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}x{}", self.columns, self.rows)
-    }
 }
 
 impl std::fmt::Display for SizeSpec {
@@ -84,12 +36,14 @@ impl SizeSpec {
         } else if let Some(factor) = t.strip_prefix('/') {
             match factor.trim().parse::<usize>() {
                 Ok(k) if k.is_power_of_two() => Ok(Self::Factor(k)),
-                _ => Err(BenchError::Size {
+                _ => Err(BenchError::Size(parallax_image::ImageError::Size {
                     text: text.to_string(),
-                }),
+                })),
             }
         } else {
-            ImageSize::parse(text).map(Self::Fixed)
+            ImageSize::parse(text)
+                .map(Self::Fixed)
+                .map_err(BenchError::Size)
         }
     }
 
@@ -119,7 +73,7 @@ mod tests {
     #[test]
     fn parses_and_prints_sizes() {
         let s = ImageSize::parse("320x240").unwrap();
-        assert_eq!((s.columns, s.rows), (320, 240));
+        assert_eq!((s.width, s.height), (320, 240));
         assert_eq!(s.to_string(), "320x240");
         assert_eq!(s.pixels(), 76_800);
         assert!(ImageSize::parse("320").is_err());
@@ -145,20 +99,6 @@ mod tests {
                 .unwrap()
                 .decimation_factor_from(input),
             None
-        );
-    }
-
-    #[test]
-    fn decimation_factor_is_a_power_of_two() {
-        let base = ImageSize::new(640, 480);
-        assert_eq!(base.decimation_factor_to(ImageSize::new(640, 480)), Some(1));
-        assert_eq!(base.decimation_factor_to(ImageSize::new(80, 60)), Some(8));
-        assert_eq!(base.decimation_factor_to(ImageSize::new(300, 200)), None);
-        assert_eq!(base.decimation_factor_to(ImageSize::new(1280, 960)), None);
-        // Odd sizes round down, as decimation drops the trailing column.
-        assert_eq!(
-            ImageSize::new(641, 481).decimation_factor_to(ImageSize::new(320, 240)),
-            Some(2)
         );
     }
 }

@@ -29,9 +29,18 @@ fn good_json() -> serde_json::Value {
 fn load_err(value: serde_json::Value, name: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     let path = write(&dir, name, &value.to_string());
-    let err = BenchReport::load(&path).unwrap_err().to_string();
-    assert!(err.contains(name), "error does not name the file: {err}");
-    err
+    let e = BenchReport::load(&path).unwrap_err();
+    let top = e.to_string();
+    assert!(top.contains(name), "error does not name the file: {top}");
+    // What a user reads: the message and its causes, each once (as the CLI prints them).
+    let mut text = top;
+    let mut cause = std::error::Error::source(&e);
+    while let Some(c) = cause {
+        text.push_str(": ");
+        text.push_str(&c.to_string());
+        cause = c.source();
+    }
+    text
 }
 
 #[test]

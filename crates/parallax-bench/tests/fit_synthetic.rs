@@ -3,7 +3,10 @@
 mod common;
 
 use common::{clocked, law_ms, paper_sizes, report, Law};
-use parallax_bench::{fit_all, fit_scaling, AlphaBetaMode, ImageSize, STAGE_STEREO, STAGE_TOTAL};
+use parallax_bench::{
+    fit_all, fit_scaling, AlphaBetaMode, ClockedReport, FitReport, ImageSize, StageFit,
+    STAGE_STEREO, STAGE_TOTAL,
+};
 
 fn laws() -> Vec<Law> {
     vec![
@@ -36,18 +39,41 @@ fn laws() -> Vec<Law> {
 
 const CLOCKS_MHZ: [f64; 3] = [700.0, 1000.0, 2600.0];
 
+/// One report of `laws` per clock of `CLOCKS_MHZ`; `noise(c, i)` (ms) is added to the i-th
+/// result's minimum at the c-th clock.
+fn per_clock(laws: &[Law], noise: impl Fn(usize, usize) -> f64) -> Vec<ClockedReport> {
+    CLOCKS_MHZ
+        .iter()
+        .enumerate()
+        .map(|(c, &mhz)| {
+            clocked(
+                &format!("{mhz}.json"),
+                report(mhz, &paper_sizes(), laws, |i| noise(c, i)),
+            )
+        })
+        .collect()
+}
+
+/// A single noiseless report of `laws` at 2600 MHz.
+fn one_clock(laws: &[Law]) -> Vec<ClockedReport> {
+    vec![clocked(
+        "one.json",
+        report(2600.0, &paper_sizes(), laws, |_| 0.0),
+    )]
+}
+
+/// The α, β fit of `stage` at 320x240.
+fn fit_at_320x240<'a>(fit: &'a FitReport, stage: &str) -> &'a StageFit {
+    fit.fits
+        .iter()
+        .find(|f| f.stage == stage && f.size == "320x240")
+        .unwrap()
+}
+
 #[test]
 fn recovers_alpha_beta_per_size_and_stage() {
     let laws = laws();
-    let inputs: Vec<_> = CLOCKS_MHZ
-        .iter()
-        .map(|&mhz| {
-            clocked(
-                &format!("{mhz}.json"),
-                report(mhz, &paper_sizes(), &laws, |_| 0.0),
-            )
-        })
-        .collect();
+    let inputs = per_clock(&laws, |_, _| 0.0);
     let fit = fit_all(&inputs, AlphaBetaMode::LeastSquares, None).unwrap();
     // 4 sizes × (4 stages + stereo + total)
     assert_eq!(fit.fits.len(), 4 * 6);
@@ -79,15 +105,7 @@ fn recovers_alpha_beta_per_size_and_stage() {
 #[test]
 fn recovers_exponents_and_judges_eq8() {
     let laws = laws();
-    let inputs: Vec<_> = CLOCKS_MHZ
-        .iter()
-        .map(|&mhz| {
-            clocked(
-                &format!("{mhz}.json"),
-                report(mhz, &paper_sizes(), &laws, |_| 0.0),
-            )
-        })
-        .collect();
+    let inputs = per_clock(&laws, |_, _| 0.0);
     let scaling = fit_scaling(&inputs).unwrap();
     let k = |stage: &str| scaling.iter().find(|s| s.stage == stage).unwrap();
     assert!((k("disparity").exponent - 1.0).abs() < 1e-9);
@@ -105,10 +123,7 @@ fn recovers_exponents_and_judges_eq8() {
 #[test]
 fn scaling_needs_only_one_clock() {
     let laws = laws();
-    let inputs = vec![clocked(
-        "one.json",
-        report(2600.0, &paper_sizes(), &laws, |_| 0.0),
-    )];
+    let inputs = one_clock(&laws);
     let fit = fit_all(&inputs, AlphaBetaMode::Skip, None).unwrap();
     assert!(fit.fits.is_empty());
     let terrain = fit.scaling.iter().find(|s| s.stage == "terrain").unwrap();
@@ -126,29 +141,15 @@ fn scaling_needs_only_one_clock() {
 fn noisy_points_leave_a_residual_and_stay_close() {
     let laws = laws();
     // Deterministic ±0.05 ms noise, different per clock.
-    let inputs: Vec<_> = CLOCKS_MHZ
-        .iter()
-        .enumerate()
-        .map(|(c, &mhz)| {
-            let noise = move |i: usize| {
-                if (i + c).is_multiple_of(2) {
-                    0.05
-                } else {
-                    -0.05
-                }
-            };
-            clocked(
-                &format!("{mhz}.json"),
-                report(mhz, &paper_sizes(), &laws, noise),
-            )
-        })
-        .collect();
+    let inputs = per_clock(&laws, |c, i| {
+        if (i + c).is_multiple_of(2) {
+            0.05
+        } else {
+            -0.05
+        }
+    });
     let fit = fit_all(&inputs, AlphaBetaMode::LeastSquares, None).unwrap();
-    let d = fit
-        .fits
-        .iter()
-        .find(|f| f.stage == "disparity" && f.size == "320x240")
-        .unwrap();
+    let d = fit_at_320x240(&fit, "disparity");
     assert!(d.residual_ms > 0.0 && d.residual_ms < 0.06, "{d:?}");
     assert!((d.alpha_ms_per_ns - 20.0).abs() < 0.2, "{d:?}");
     assert!((d.beta_ms - 3.0).abs() < 0.2, "{d:?}");
@@ -162,31 +163,17 @@ fn one_clock_with_beta_assumed_zero_gives_alpha_through_the_origin() {
         beta_ms: 0.0,
         exponent: 1.0,
     }];
-    let inputs = vec![clocked(
-        "one.json",
-        report(2600.0, &paper_sizes(), &compute_bound, |_| 0.0),
-    )];
+    let inputs = one_clock(&compute_bound);
     let fit = fit_all(&inputs, AlphaBetaMode::AssumeBetaZero, None).unwrap();
     assert!(fit.beta_assumed_zero);
-    let d = fit
-        .fits
-        .iter()
-        .find(|f| f.stage == "disparity" && f.size == "320x240")
-        .unwrap();
+    let d = fit_at_320x240(&fit, "disparity");
     assert!((d.alpha_ms_per_ns - 20.0).abs() < 1e-9, "{d:?}");
     assert_eq!(d.beta_ms, 0.0);
     // With a real β the assumption folds it into α: α' = T / T_clk.
     let laws = laws();
-    let inputs = vec![clocked(
-        "one.json",
-        report(2600.0, &paper_sizes(), &laws, |_| 0.0),
-    )];
+    let inputs = one_clock(&laws);
     let fit = fit_all(&inputs, AlphaBetaMode::AssumeBetaZero, None).unwrap();
-    let r = fit
-        .fits
-        .iter()
-        .find(|f| f.stage == "rectify" && f.size == "320x240")
-        .unwrap();
+    let r = fit_at_320x240(&fit, "rectify");
     let t_clk_ns = 1000.0 / 2600.0;
     let expected = (1.5 * t_clk_ns + 0.2) / t_clk_ns;
     assert!((r.alpha_ms_per_ns - expected).abs() < 1e-9, "{r:?}");

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{parallax, stderr, stdout, Scratch};
+use common::{assert_fails_mentioning, parallax, read_json, stderr, stdout, Scratch};
 
 fn fixture(name: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -15,6 +15,11 @@ fn fixture(name: &str) -> String {
 
 /// A small, quick benchmark into `dir/name`; returns the JSON path.
 fn small_bench(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
+    small_bench_with_table(dir, name, extra).0
+}
+
+/// [`small_bench`], also returning the table it prints.
+fn small_bench_with_table(dir: &Path, name: &str, extra: &[&str]) -> (PathBuf, String) {
     let out = dir.join(name);
     let out_s = out.display().to_string();
     let mut args = vec![
@@ -30,26 +35,13 @@ fn small_bench(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
     args.extend_from_slice(extra);
     let o = parallax(&args);
     assert!(o.status.success(), "bench failed: {}", stderr(&o));
-    out
+    (out, stdout(&o))
 }
 
 #[test]
 fn bench_json_has_the_contract_keys_and_table2_layout() {
     let dir = Scratch::new("json_keys");
-    let out = dir.path().join("bench.json");
-    let out_s = out.display().to_string();
-    let o = parallax(&[
-        "bench",
-        "stereo",
-        "--runs",
-        "3",
-        "--sizes",
-        "160x120,80x60",
-        "--json",
-        &out_s,
-    ]);
-    assert!(o.status.success(), "bench failed: {}", stderr(&o));
-    let table = stdout(&o);
+    let (out, table) = small_bench_with_table(dir.path(), "bench.json", &[]);
     for head in [
         "preProcessImages",
         "generateDisparity",
@@ -60,8 +52,7 @@ fn bench_json_has_the_contract_keys_and_table2_layout() {
     ] {
         assert!(table.contains(head), "table lacks {head:?}:\n{table}");
     }
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let v = read_json(&out);
     let machine = &v["machine"];
     for key in [
         "cpu_model",
@@ -111,22 +102,22 @@ fn bench_json_has_the_contract_keys_and_table2_layout() {
 
 #[test]
 fn bench_rejects_bad_options() {
-    let o = parallax(&["bench", "stereo", "--runs", "0"]);
-    assert!(!o.status.success());
-    assert!(stderr(&o).contains("--runs"), "{}", stderr(&o));
-    let o = parallax(&["bench", "stereo", "--runs", "1", "--sizes", "300x200"]);
-    assert!(!o.status.success());
-    assert!(stderr(&o).contains("300x200"), "{}", stderr(&o));
-    let o = parallax(&[
-        "bench",
-        "stereo",
-        "--left",
+    assert_fails_mentioning(&["bench", "stereo", "--runs", "0"], "--runs");
+    assert_fails_mentioning(
+        &["bench", "stereo", "--runs", "1", "--sizes", "300x200"],
+        "300x200",
+    );
+    assert_fails_mentioning(
+        &[
+            "bench",
+            "stereo",
+            "--left",
+            "/nonexistent/l.png",
+            "--right",
+            "/nonexistent/r.png",
+        ],
         "/nonexistent/l.png",
-        "--right",
-        "/nonexistent/r.png",
-    ]);
-    assert!(!o.status.success());
-    assert!(stderr(&o).contains("/nonexistent/l.png"), "{}", stderr(&o));
+    );
 }
 
 #[test]
@@ -205,13 +196,14 @@ fn fit_rejects_bad_files_naming_them() {
         r#"{"machine":{"clock_mhz":1000},"runs":0,"threads":1,"results":[]}"#,
     )
     .unwrap();
-    let o = parallax(&[
-        "fit",
-        &empty.display().to_string(),
-        &fixture("paper_table2_1ghz.json"),
-    ]);
-    assert!(!o.status.success());
-    assert!(stderr(&o).contains("noruns.json"), "{}", stderr(&o));
+    assert_fails_mentioning(
+        &[
+            "fit",
+            &empty.display().to_string(),
+            &fixture("paper_table2_1ghz.json"),
+        ],
+        "noruns.json",
+    );
     // Sizes that differ: the paper's 320x240 against a 160x120/80x60 run.
     let small = small_bench(dir.path(), "small.json", &[]);
     let o = parallax(&[
@@ -230,15 +222,16 @@ fn fit_rejects_bad_files_naming_them() {
         "700",
     ]);
     assert!(o.status.success() || stderr(&o).contains("two or more"));
-    let o = parallax(&[
-        "fit",
-        &fixture("paper_table2_700mhz.json"),
-        &fixture("paper_table2_1ghz.json"),
-        "--clock-mhz",
-        "700",
-    ]);
-    assert!(!o.status.success());
-    assert!(stderr(&o).contains("once per file"), "{}", stderr(&o));
+    assert_fails_mentioning(
+        &[
+            "fit",
+            &fixture("paper_table2_700mhz.json"),
+            &fixture("paper_table2_1ghz.json"),
+            "--clock-mhz",
+            "700",
+        ],
+        "once per file",
+    );
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! `parallax demo` end to end: every stage of the story runs and leaves its files.
 
 mod common;
-use common::{parallax, stderr, stdout, Scratch};
+use common::{assert_fails_mentioning, parallax, read_json, stderr, stdout, Scratch};
 
 #[test]
 fn demo_runs_the_whole_story_and_writes_its_files() {
@@ -55,9 +55,7 @@ fn demo_runs_the_whole_story_and_writes_its_files() {
         "printed {bad2}, files say {recount:.2}"
     );
     // The terrain line's counts are map.json's.
-    let map: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("terrain/map.json")).unwrap())
-            .unwrap();
+    let map = read_json(&out.join("terrain/map.json"));
     let safe = map["counts"]["safe"].as_u64().unwrap();
     assert!(
         text.contains(&format!(": {safe} safe,")),
@@ -68,10 +66,6 @@ fn demo_runs_the_whole_story_and_writes_its_files() {
 
 #[test]
 fn demo_rejects_bad_options() {
-    let o = parallax(&["demo", "--runs", "0"]);
-    assert!(!o.status.success());
-    assert!(stderr(&o).contains("--runs"), "{}", stderr(&o));
-    let o = parallax(&["demo", "--width", "81"]);
-    assert!(!o.status.success());
-    assert!(stderr(&o).contains("--width"), "{}", stderr(&o));
+    assert_fails_mentioning(&["demo", "--runs", "0"], "--runs");
+    assert_fails_mentioning(&["demo", "--width", "81"], "--width");
 }

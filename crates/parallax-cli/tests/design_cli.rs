@@ -1,9 +1,9 @@
 //! `parallax design` and `parallax sweep` through the built binary: the JSON contract, exit
 //! codes and error messages.
 
-use std::process::{Command, Output};
+mod common;
+use common::{parallax, stderr, Scratch};
 
-const BIN: &str = env!("CARGO_BIN_EXE_parallax");
 const CATALOG: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../parallax-design/catalog/cpus.toml"
@@ -36,49 +36,18 @@ const DESIGN_KEYS: [&str; 19] = [
     "power_w",
 ];
 
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().unwrap()
-}
-
 fn json(args: &[&str]) -> serde_json::Value {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = parallax(args);
+    assert!(out.status.success(), "{}", stderr(&out));
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
 fn stderr_of_failure(args: &[&str]) -> String {
-    let out = run(args);
+    let out = parallax(args);
     assert!(!out.status.success(), "{args:?} should fail");
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    stderr
-}
-
-/// A fresh scratch directory (the CLI crate has no tempfile dev-dependency).
-struct Scratch(std::path::PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Self {
-        let dir =
-            std::env::temp_dir().join(format!("parallax-design-cli-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Scratch(dir)
-    }
-
-    fn path(&self) -> &std::path::Path {
-        &self.0
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+    let err = stderr(&out);
+    assert!(!err.contains("panicked"), "{err}");
+    err
 }
 
 fn round(x: f64, decimals: i32) -> f64 {
@@ -133,7 +102,7 @@ fn design_profile_from_fit() {
 
 #[test]
 fn human_report_names_the_equations() {
-    let out = run(&["design"]);
+    let out = parallax(&["design"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     for needle in ["eq. 6", "eq. 9", "eq. 10", "eq. 12", "eq. 13", "eq. 14"] {

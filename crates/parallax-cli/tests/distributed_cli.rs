@@ -3,12 +3,10 @@
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Command, Stdio};
-
-use serde_json::Value;
+use std::process::{Child, Command, Stdio};
 
 mod common;
-use common::Scratch;
+use common::{assert_fails_mentioning, read_json, Scratch};
 
 const EXE: &str = env!("CARGO_BIN_EXE_parallax");
 /// A small pair keeps these tests fast (the matcher is not what they test).
@@ -35,16 +33,37 @@ fn wait_for_listener(addr: &str) {
     }
 }
 
-fn json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
 fn run_ok(args: &[&str]) -> String {
     let out = Command::new(EXE).args(args).output().unwrap();
     let text =
         String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "parallax {args:?} failed:\n{text}");
     text
+}
+
+/// `parallax distributed` with `options`, the small pair and `--json out`.
+fn distributed_args<'a>(options: &[&'a str], out: &'a Path) -> Vec<&'a str> {
+    let mut args = vec!["distributed"];
+    args.extend(options);
+    args.extend(SMALL_PAIR);
+    args.extend(["--json", out.to_str().unwrap()]);
+    args
+}
+
+/// Starts `parallax args` in the background, its standard output discarded.
+fn start(args: &[&str], stderr: Stdio) -> Child {
+    Command::new(EXE)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(stderr)
+        .spawn()
+        .unwrap()
+}
+
+/// Kills a background process and waits for it.
+fn stop(mut child: Child) {
+    child.kill().unwrap();
+    child.wait().unwrap();
 }
 
 fn check_spawned(hosts: usize) {
@@ -55,8 +74,7 @@ fn check_spawned_with(hosts: usize, extra: &[&str]) {
     let dir = Scratch::new(&format!("spawned{hosts}{}", extra.len()));
     let out = dir.path().join("d.json");
     let n = hosts.to_string();
-    let mut args = vec![
-        "distributed",
+    let mut options = vec![
         "--workers",
         &n,
         "--spawn",
@@ -67,11 +85,9 @@ fn check_spawned_with(hosts: usize, extra: &[&str]) {
         "--probe-runs",
         "3",
     ];
-    args.extend(SMALL_PAIR);
-    args.extend(extra);
-    args.extend(["--json", out.to_str().unwrap()]);
-    run_ok(&args);
-    let r = json(&out);
+    options.extend(extra);
+    run_ok(&distributed_args(&options, &out));
+    let r = read_json(&out);
     assert_eq!(r["workers"], hosts);
     assert_eq!(r["pair_at_workers"], extra.contains(&"--pair-at-workers"));
     assert_eq!(r["identical_to_single_host"], true);
@@ -138,40 +154,37 @@ fn worker_without_the_pair_refuses_and_host_says_why() {
     let endpoint = "tcp/127.0.0.1:27561";
     let dir = Scratch::new("refused");
     let out = dir.path().join("d.json");
-    let mut worker = Command::new(EXE)
-        .args(["worker", "--connect", endpoint, "--id", "4"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut args = vec![
-        "distributed",
-        "--workers",
-        "2",
-        "--listen",
-        endpoint,
-        "--pair-at-workers",
-        "--frames",
-        "2",
-        "--baseline-runs",
-        "1",
-        "--probe-runs",
-        "2",
-        "--deadline-ms",
-        "30000",
-    ];
-    args.extend(SMALL_PAIR);
-    args.extend(["--json", out.to_str().unwrap()]);
+    let worker = start(
+        &["worker", "--connect", endpoint, "--id", "4"],
+        Stdio::null(),
+    );
+    let args = distributed_args(
+        &[
+            "--workers",
+            "2",
+            "--listen",
+            endpoint,
+            "--pair-at-workers",
+            "--frames",
+            "2",
+            "--baseline-runs",
+            "1",
+            "--probe-runs",
+            "2",
+            "--deadline-ms",
+            "30000",
+        ],
+        &out,
+    );
     let host = Command::new(EXE).args(&args).output().unwrap();
-    worker.kill().unwrap();
-    worker.wait().unwrap();
+    stop(worker);
     let err = String::from_utf8_lossy(&host.stderr);
     assert!(host.status.success(), "{err}");
     assert!(
         err.contains("worker 4 refused frame 0") && err.contains("--local-pair"),
         "{err}"
     );
-    let r = json(&out);
+    let r = read_json(&out);
     assert_eq!(r["identical_to_single_host"], true);
     let first = &r["frames"][0];
     assert_eq!(first["recovered_bands"], 1);
@@ -200,47 +213,40 @@ fn worker_killed_mid_frame_is_recovered_and_later_frames_skip_it() {
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut healthy = Command::new(EXE)
-        .args(["worker", "--connect", endpoint, "--id", "2"])
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut args = vec![
-        "distributed",
-        "--workers",
-        "3",
-        "--listen",
-        endpoint,
-        "--frames",
-        "4",
-        "--baseline-runs",
-        "1",
-        "--probe-runs",
-        "3",
-        "--deadline-ms",
-        "30000",
-    ];
-    args.extend(SMALL_PAIR);
-    args.extend(["--json", out.to_str().unwrap()]);
-    let host = Command::new(EXE)
-        .args(&args)
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
+    let healthy = start(
+        &["worker", "--connect", endpoint, "--id", "2"],
+        Stdio::inherit(),
+    );
+    let args = distributed_args(
+        &[
+            "--workers",
+            "3",
+            "--listen",
+            endpoint,
+            "--frames",
+            "4",
+            "--baseline-runs",
+            "1",
+            "--probe-runs",
+            "3",
+            "--deadline-ms",
+            "30000",
+        ],
+        &out,
+    );
+    let host = start(&args, Stdio::inherit());
 
     let lines = BufReader::new(doomed.stdout.take().unwrap()).lines();
     let stalled = lines
         .map_while(Result::ok)
         .any(|l| l.contains("stalled at frame"));
     assert!(stalled, "worker 1 never reached its fault");
-    doomed.kill().unwrap();
-    doomed.wait().unwrap();
+    stop(doomed);
 
     let status = host.wait_with_output().unwrap().status;
-    healthy.kill().unwrap();
-    healthy.wait().unwrap();
+    stop(healthy);
     assert!(status.success());
-    let r = json(&out);
+    let r = read_json(&out);
     assert_eq!(r["identical_to_single_host"], true);
     let frames = r["frames"].as_array().unwrap();
     let recovered: Vec<u64> = frames
@@ -274,7 +280,7 @@ fn bench_net_measures_both_transports_and_plots() {
         "--plot",
         png.to_str().unwrap(),
     ]);
-    let r = json(&out);
+    let r = read_json(&out);
     let runs = r.as_array().unwrap();
     assert_eq!(runs.len(), 2);
     for (run, name) in runs.iter().zip(["zenoh", "tcp"]) {
@@ -297,30 +303,20 @@ fn bench_net_measures_both_transports_and_plots() {
 
 #[test]
 fn bad_endpoints_and_counts_are_refused_clearly() {
-    let out = Command::new(EXE)
-        .args(["worker", "--connect", "udp/127.0.0.1:1"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("udp/127.0.0.1:1") && err.contains("tcp/ADDR:PORT"),
-        "{err}"
+    let err = assert_fails_mentioning(
+        &["worker", "--connect", "udp/127.0.0.1:1"],
+        "udp/127.0.0.1:1",
     );
-    let out = Command::new(EXE)
-        .args(["distributed", "--workers", "0"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--workers"));
+    assert!(err.contains("tcp/ADDR:PORT"), "{err}");
+    assert_fails_mentioning(&["distributed", "--workers", "0"], "--workers");
 }
 
 #[test]
 fn client_mode_through_a_router_process() {
     // A Parallax process in router mode stands in for zenohd; host 1 and the worker are clients.
     let router_ep = "tcp/127.0.0.1:27541";
-    let mut router = Command::new(EXE)
-        .args([
+    let router = start(
+        &[
             "bench",
             "net",
             "--echo",
@@ -330,15 +326,15 @@ fn client_mode_through_a_router_process() {
             "router",
             "--listen",
             router_ep,
-        ])
-        .args(["--key-prefix", "router/echo"])
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
+            "--key-prefix",
+            "router/echo",
+        ],
+        Stdio::inherit(),
+    );
     // Clients fail at once when no router is reachable: wait until it listens.
     wait_for_listener("127.0.0.1:27541");
-    let mut worker = Command::new(EXE)
-        .args([
+    let worker = start(
+        &[
             "worker",
             "--mode",
             "client",
@@ -346,40 +342,37 @@ fn client_mode_through_a_router_process() {
             router_ep,
             "--id",
             "7",
-        ])
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
+        ],
+        Stdio::inherit(),
+    );
     let dir = Scratch::new("client");
     let out = dir.path().join("d.json");
-    let mut args = vec![
-        "distributed",
-        "--workers",
-        "2",
-        "--mode",
-        "client",
-        "--connect",
-        router_ep,
-        "--frames",
-        "2",
-        "--baseline-runs",
-        "1",
-        "--probe-runs",
-        "2",
-    ];
-    args.extend(SMALL_PAIR);
-    args.extend(["--json", out.to_str().unwrap()]);
+    let args = distributed_args(
+        &[
+            "--workers",
+            "2",
+            "--mode",
+            "client",
+            "--connect",
+            router_ep,
+            "--frames",
+            "2",
+            "--baseline-runs",
+            "1",
+            "--probe-runs",
+            "2",
+        ],
+        &out,
+    );
     let result = Command::new(EXE).args(&args).output().unwrap();
-    worker.kill().unwrap();
-    worker.wait().unwrap();
-    router.kill().unwrap();
-    router.wait().unwrap();
+    stop(worker);
+    stop(router);
     assert!(
         result.status.success(),
         "{}",
         String::from_utf8_lossy(&result.stderr)
     );
-    let r = json(&out);
+    let r = read_json(&out);
     assert_eq!(r["identical_to_single_host"], true);
     assert_eq!(r["frames"][0]["workers_used"], serde_json::json!([7]));
 }

@@ -4,37 +4,39 @@ use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::Scratch;
+use common::{read_json, stderr, Scratch};
 
 fn parallax() -> Command {
     Command::new(env!("CARGO_BIN_EXE_parallax"))
 }
 
+/// Runs `command`, which must succeed.
+#[track_caller]
+fn run_ok(command: &mut Command) {
+    let out = command.output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
 fn render(dir: &Path, seed: &str) {
-    let out = parallax()
-        .args([
-            "render",
-            "--seed",
-            seed,
-            "--width",
-            "320",
-            "--height",
-            "240",
-            "--supersample",
-            "1",
-            "--grid-cell-m",
-            "0.02",
-            "--rocks",
-            "20",
-            "--out",
-        ])
-        .arg(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_ok(
+        parallax()
+            .args([
+                "render",
+                "--seed",
+                seed,
+                "--width",
+                "320",
+                "--height",
+                "240",
+                "--supersample",
+                "1",
+                "--grid-cell-m",
+                "0.02",
+                "--rocks",
+                "20",
+                "--out",
+            ])
+            .arg(dir),
     );
 }
 
@@ -61,8 +63,7 @@ fn render_writes_the_middlebury_layout_with_ground_truth() {
             && calib.contains("tilt_deg=25"),
         "{calib}"
     );
-    let rocks: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(scene.join("rocks.json")).unwrap()).unwrap();
+    let rocks = read_json(&scene.join("rocks.json"));
     let list = rocks["rocks"].as_array().unwrap();
     assert_eq!(list.len(), 20);
     for key in ["id", "x_m", "y_m", "radius_m", "height_m"] {
@@ -84,32 +85,26 @@ fn fidelity_writes_json_with_the_documented_keys_and_figures() {
     render(&scene, "8");
     let json = dir.path().join("f.json");
     let figs = dir.path().join("figs");
-    let out = parallax()
-        .args([
-            "fidelity",
-            "--source",
-            "gt",
-            "--sizes",
-            "320x240,160x120",
-            "--cells-m",
-            "0.125,0.25",
-            "--fit",
-            "--scenes",
-        ])
-        .arg(&scene)
-        .arg("--json")
-        .arg(&json)
-        .arg("--out")
-        .arg(&figs)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_ok(
+        parallax()
+            .args([
+                "fidelity",
+                "--source",
+                "gt",
+                "--sizes",
+                "320x240,160x120",
+                "--cells-m",
+                "0.125,0.25",
+                "--fit",
+                "--scenes",
+            ])
+            .arg(&scene)
+            .arg("--json")
+            .arg(&json)
+            .arg("--out")
+            .arg(&figs),
     );
-    let doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let doc = read_json(&json);
     let results = doc["results"].as_array().unwrap();
     assert_eq!(results.len(), 4);
     for key in [
@@ -135,9 +130,5 @@ fn fidelity_writes_json_with_the_documented_keys_and_figures() {
         .output()
         .unwrap();
     assert!(!bad.status.success());
-    assert!(
-        String::from_utf8_lossy(&bad.stderr).contains("power-of-two"),
-        "{}",
-        String::from_utf8_lossy(&bad.stderr)
-    );
+    assert!(stderr(&bad).contains("power-of-two"), "{}", stderr(&bad));
 }

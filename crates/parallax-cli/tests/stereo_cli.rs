@@ -1,14 +1,15 @@
 //! `parallax calib show`, `rectify`, `disparity`, `cloud` end to end through the binary.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 mod common;
-use common::Scratch as TempDir;
+use common::{stderr, stdout, Scratch as TempDir};
 
 use parallax_image::{read_disparity_png16, read_pfm, save_gray_png, GrayImage, Image};
 use parallax_matcher::MatcherParams;
-use parallax_stereo::{load_calibration, read_ply, source::load_pair, EngineConfig, StereoEngine};
+use parallax_stereo::{
+    load_calibration, read_ply, source::load_pair, EngineConfig, PointCloud, StereoEngine,
+};
 
 const SHIFT_PX: usize = 6;
 const WIDTH: usize = 96;
@@ -16,16 +17,17 @@ const HEIGHT: usize = 64;
 const F_PX: f64 = 400.0;
 const BASELINE_MM: f64 = 100.0;
 
+/// Runs the binary: (success, stdout, stderr).
 fn parallax(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_parallax"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let out = common::parallax(args);
+    (out.status.success(), stdout(&out), stderr(&out))
+}
+
+/// The median of coordinate `axis` (0 = x, 1 = y, 2 = z) over the cloud's points.
+fn median_coordinate(cloud: &PointCloud, axis: usize) -> f64 {
+    let mut v: Vec<f32> = cloud.points.iter().map(|p| p[axis]).collect();
+    v.sort_by(f32::total_cmp);
+    f64::from(v[v.len() / 2])
 }
 
 /// A textured rectified pair with a constant disparity, and its Middlebury calib.txt.
@@ -159,9 +161,7 @@ fn cloud_ply_binary_and_ascii_read_back() {
         let cloud = read_ply(&out).unwrap();
         assert!(cloud.points.len() > 100, "{stdout}");
         assert!(cloud.intensity.is_some());
-        let mut z: Vec<f32> = cloud.points.iter().map(|p| p[2]).collect();
-        z.sort_by(f32::total_cmp);
-        let median = f64::from(z[z.len() / 2]);
+        let median = median_coordinate(&cloud, 2);
         assert!(
             (median - want_z).abs() / want_z < 0.1,
             "median z {median} vs {want_z}"
@@ -189,9 +189,7 @@ fn cloud_ply_binary_and_ascii_read_back() {
     assert!(ok, "{err}");
     let cloud = read_ply(&out).unwrap();
     assert_eq!(cloud.frame.name(), "ground");
-    let mut y: Vec<f32> = cloud.points.iter().map(|p| p[1]).collect();
-    y.sort_by(f32::total_cmp);
-    assert!((f64::from(y[y.len() / 2]) - want_z).abs() / want_z < 0.1);
+    assert!((median_coordinate(&cloud, 1) - want_z).abs() / want_z < 0.1);
 }
 
 #[test]

@@ -2,16 +2,18 @@
 //! orientation, errors, and a real KITTI pair through the `--disparity` path.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
 
 mod common;
-use common::{parallax, Scratch};
+use common::{assert_fails_mentioning, parallax, read_json, stderr, Scratch};
 
-use parallax_image::read_pfm;
+use parallax_image::{read_pfm, Image};
 
-/// An ASCII PLY of a flat floor (4 points per 12.5 cm cell over x ∈ [-2, 2], y ∈ [0.5, 9.5])
-/// with a 0.4 m box at x ∈ [1, 1.5], y ∈ [8, 8.5], in `frame`.
-fn write_floor_ply(path: &Path, frame: &str) {
+/// Writes `s/name`, an ASCII PLY of a flat floor (4 points per 12.5 cm cell over
+/// x ∈ [-2, 2], y ∈ [0.5, 9.5]) with a 0.4 m box at x ∈ [1, 1.5], y ∈ [8, 8.5], in `frame`.
+fn floor_ply(s: &Scratch, name: &str, frame: &str) -> PathBuf {
+    let path = s.join(name);
     let mut pts = Vec::new();
     for j in 0..144 {
         for i in 0..64 {
@@ -34,27 +36,41 @@ fn write_floor_ply(path: &Path, frame: &str) {
     for p in &pts {
         writeln!(text, "{} {} {}", p[0], p[1], p[2]).unwrap();
     }
-    std::fs::write(path, text).unwrap();
+    std::fs::write(&path, text).unwrap();
+    path
 }
 
-fn read_json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+/// `parallax terrain --cloud ply`, then `options`, then `--out out`.
+fn cloud_args<'a>(ply: &'a Path, out: &'a Path, options: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["terrain", "--cloud", ply.to_str().unwrap()];
+    args.extend(options);
+    args.extend(["--out", out.to_str().unwrap()]);
+    args
+}
+
+/// Of the cells `cols` x `rows` of a goodness raster: how many are safe (≥ 0.5) and how
+/// many known (finite).
+fn safe_and_known(g: &Image<f32>, rows: Range<usize>, cols: Range<usize>) -> (usize, usize) {
+    let (mut safe, mut known) = (0, 0);
+    for row in rows {
+        for col in cols.clone() {
+            let v = g.get(col, row);
+            if v.is_finite() {
+                known += 1;
+                safe += usize::from(v >= 0.5);
+            }
+        }
+    }
+    (safe, known)
 }
 
 #[test]
 fn cloud_path_writes_the_contract_files_with_forward_up() {
     let s = Scratch::new("cloud");
-    let ply = s.join("floor.ply");
-    write_floor_ply(&ply, "ground");
+    let ply = floor_ply(&s, "floor.ply", "ground");
     let out = s.join("map");
-    let o = parallax(&[
-        "terrain",
-        "--cloud",
-        ply.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = parallax(&cloud_args(&ply, &out, &[]));
+    assert!(o.status.success(), "{}", stderr(&o));
     for f in [
         "map.png",
         "goodness.pfm",
@@ -103,25 +119,23 @@ fn cloud_path_writes_the_contract_files_with_forward_up() {
 #[test]
 fn options_reach_the_map() {
     let s = Scratch::new("options");
-    let ply = s.join("floor.ply");
-    write_floor_ply(&ply, "ground");
+    let ply = floor_ply(&s, "floor.ply", "ground");
     let out = s.join("map");
-    let o = parallax(&[
-        "terrain",
-        "--cloud",
-        ply.to_str().unwrap(),
-        "--cell-m",
-        "0.25",
-        "--extent-m",
-        "6x12",
-        "--min-points",
-        "20",
-        "--max-step-m",
-        "0.5",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = parallax(&cloud_args(
+        &ply,
+        &out,
+        &[
+            "--cell-m",
+            "0.25",
+            "--extent-m",
+            "6x12",
+            "--min-points",
+            "20",
+            "--max-step-m",
+            "0.5",
+        ],
+    ));
+    assert!(o.status.success(), "{}", stderr(&o));
     let j = read_json(&out.join("map.json"));
     assert_eq!(
         (j["cols"].as_u64(), j["rows"].as_u64()),
@@ -136,44 +150,17 @@ fn options_reach_the_map() {
 #[test]
 fn camera_frame_cloud_needs_a_pose_and_bad_options_fail_clearly() {
     let s = Scratch::new("errors");
-    let ply = s.join("cam.ply");
-    write_floor_ply(&ply, "camera_optical");
+    let ply = floor_ply(&s, "cam.ply", "camera_optical");
     let out = s.join("map");
-    let o = parallax(&[
-        "terrain",
-        "--cloud",
-        ply.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("--camera-height-m"), "{err}");
-    let o = parallax(&[
-        "terrain",
-        "--cloud",
-        ply.to_str().unwrap(),
-        "--extent-m",
-        "8by10",
-        "--out",
-        "x",
-    ]);
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("WIDTHxDEPTH"));
-    let o = parallax(&[
-        "terrain",
-        "--cloud",
-        ply.to_str().unwrap(),
-        "--cell-m",
-        "0",
-        "--out",
-        "x",
-    ]);
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("cell_m"));
-    let o = parallax(&["terrain", "--cloud", "/nonexistent/c.ply", "--out", "x"]);
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/c.ply"));
+    assert_fails_mentioning(&cloud_args(&ply, &out, &[]), "--camera-height-m");
+    let x = Path::new("x");
+    assert_fails_mentioning(
+        &cloud_args(&ply, x, &["--extent-m", "8by10"]),
+        "WIDTHxDEPTH",
+    );
+    assert_fails_mentioning(&cloud_args(&ply, x, &["--cell-m", "0"]), "cell_m");
+    let missing = Path::new("/nonexistent/c.ply");
+    assert_fails_mentioning(&cloud_args(missing, x, &[]), "/nonexistent/c.ply");
 }
 
 #[test]
@@ -204,20 +191,11 @@ fn kitti_road_ahead_is_safe_from_ground_truth_disparity() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.join("overlay.png").is_file());
     let g = read_pfm(out.join("goodness.pfm")).unwrap();
     // The lane ahead, x ∈ [-1, 1] m, y ∈ [8, 14] m: rows (30 - y) / 0.25, cols (x + 8) / 0.25.
-    let (mut safe, mut known) = (0, 0);
-    for row in 64..88 {
-        for col in 28..36 {
-            let v = g.get(col, row);
-            if v.is_finite() {
-                known += 1;
-                safe += usize::from(v >= 0.5);
-            }
-        }
-    }
+    let (safe, known) = safe_and_known(&g, 64..88, 28..36);
     assert!(
         known > 100 && safe * 10 >= known * 9,
         "safe {safe} of {known}"
@@ -261,20 +239,11 @@ fn eth3d_grass_is_safe_with_a_fitted_ground_plane() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("ground plane fitted"));
     let g = read_pfm(out.join("goodness.pfm")).unwrap();
     // The lawn right of the path: x ∈ [2, 3.5] m, y ∈ [4, 8] m (cols 48..60, rows 16..48).
-    let (mut safe, mut known) = (0, 0);
-    for row in 16..48 {
-        for col in 48..60 {
-            let v = g.get(col, row);
-            if v.is_finite() {
-                known += 1;
-                safe += usize::from(v >= 0.5);
-            }
-        }
-    }
+    let (safe, known) = safe_and_known(&g, 16..48, 48..60);
     assert!(
         known > 100 && safe * 10 >= known * 8,
         "safe {safe} of {known}"

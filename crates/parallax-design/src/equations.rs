@@ -200,22 +200,3 @@ pub fn cpu_power_w(chi_w_ns: f64, clock_period_ns: f64) -> f64 {
 pub fn computing_power_w(chi_w_ns: f64, cpus: u32, clock_period_ns: f64) -> f64 {
     f64::from(cpus) * cpu_power_w(chi_w_ns, clock_period_ns)
 }
-
-/// α and β of eq. 5 fitted by least squares to (T_clk ns, T_stereo ms) measurements, the way
-/// the paper fitted eq. 17 to Table 2. `None` when fewer than two distinct clock periods are given.
-pub fn fit_alpha_beta(points_ns_ms: &[(f64, f64)]) -> Option<(f64, f64)> {
-    let n = points_ns_ms.len() as f64;
-    let mean_x = points_ns_ms.iter().map(|p| p.0).sum::<f64>() / n;
-    let mean_y = points_ns_ms.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = points_ns_ms.iter().map(|p| (p.0 - mean_x).powi(2)).sum();
-    let sxy: f64 = points_ns_ms
-        .iter()
-        .map(|p| (p.0 - mean_x) * (p.1 - mean_y))
-        .sum();
-    let min_spread_ns2 = 1e-12;
-    if points_ns_ms.len() < 2 || sxx.is_nan() || sxx < min_spread_ns2 {
-        return None;
-    }
-    let alpha_ms_per_ns = sxy / sxx;
-    Some((alpha_ms_per_ns, mean_y - alpha_ms_per_ns * mean_x))
-}

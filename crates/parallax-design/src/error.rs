@@ -107,14 +107,6 @@ pub enum DesignError {
         #[source]
         source: Box<DesignError>,
     },
-    /// Drawing a plot failed.
-    #[error("plot {path}: {message}")]
-    Plot {
-        /// The file being drawn.
-        path: PathBuf,
-        /// The backend's message.
-        message: String,
-    },
     /// A bug: a state the crate should never reach.
     #[error("internal error: {0}")]
     Internal(String),

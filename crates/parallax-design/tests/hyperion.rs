@@ -1,5 +1,6 @@
 //! Every Hyperion number of SPEC.md, to the paper's rounding.
 
+use parallax_bench::stats::least_squares;
 use parallax_design::equations as eq;
 use parallax_design::{evaluate, presets, RobotLoader};
 
@@ -62,16 +63,18 @@ fn table2_cycles_at_the_clock_period_give_the_stage_times() {
 
 #[test]
 fn table2_fits_eq17_alpha_beta() {
-    let (alpha, beta) = eq::fit_alpha_beta(&[(1.43, 78.0), (1.00, 56.7)]).unwrap();
+    // The fit is parallax-bench's (the one least-squares line of the project).
+    let line = least_squares(&[(1.43, 78.0), (1.00, 56.7)]).unwrap();
+    let (alpha, beta) = (line.slope, line.intercept);
     assert_eq!(round(alpha, 2), eq::PAPER_ALPHA_MS_PER_NS);
     assert_eq!(round(beta, 2), eq::PAPER_BETA_MS);
 }
 
 #[test]
 fn fit_needs_two_clock_speeds() {
-    assert!(eq::fit_alpha_beta(&[(1.0, 56.7)]).is_none());
-    assert!(eq::fit_alpha_beta(&[(1.0, 56.7), (1.0, 57.0)]).is_none());
-    assert!(eq::fit_alpha_beta(&[]).is_none());
+    assert!(least_squares(&[(1.0, 56.7)]).is_none());
+    assert!(least_squares(&[(1.0, 56.7), (1.0, 57.0)]).is_none());
+    assert!(least_squares(&[]).is_none());
 }
 
 #[test]

@@ -48,6 +48,10 @@ pub enum ImageError {
     DisparityFormat { path: PathBuf },
     #[error("decimation factor {0} is not supported (use 1, 2 or 4)")]
     DecimationFactor(usize),
+    /// A size that is not `COLUMNSxROWS` ([`ImageSize::parse`](crate::ImageSize::parse)).
+    /// The message also names the benchmark's other size forms, as `--sizes` accepts them.
+    #[error("size {text:?} is not COLUMNSxROWS (e.g. 320x240), /FACTOR (a power of two, e.g. /2) or `native`")]
+    Size { text: String },
     #[error("image of {width}x{height} is too small to decimate by {factor}")]
     TooSmall {
         width: usize,

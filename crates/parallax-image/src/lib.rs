@@ -13,6 +13,7 @@ mod error;
 mod image;
 mod io;
 mod pfm;
+mod size;
 pub mod testdata;
 
 pub use convert::{gray_to_rgb, read_disparity};
@@ -24,6 +25,7 @@ pub use io::{
     save_rgb_png, write_disparity_png16, RgbImage,
 };
 pub use pfm::{read_pfm, write_pfm};
+pub use size::{parse_pair_x, split_pair_x, ImageSize};
 
 /// Marker for "no disparity" in float maps; any non-finite value is treated as invalid.
 pub const INVALID_DISPARITY: f32 = f32::INFINITY;

@@ -43,7 +43,7 @@ pub fn measured_hyperion(bench: &BenchReport, size: ImageSize) -> Result<Measure
     robot.compute.clock_mhz = clock_mhz;
     robot.compute.alpha_ms_per_ns = alpha_ms_per_ns;
     robot.compute.beta_ms = 0.0;
-    robot.compute.reference_columns = u32::try_from(size.columns).unwrap_or(u32::MAX);
+    robot.compute.reference_columns = u32::try_from(size.width).unwrap_or(u32::MAX);
     robot.compute.terrain_factor = terrain_factor;
     let robot = RobotLoader::from_robot(&robot, "Hyperion with measured coefficients")?.build()?;
     let report = evaluate(&robot);

@@ -13,7 +13,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::full_palette::{BLUE_700, GREY_400, RED_700};
 
-use crate::figure::{register_font, FigureError, CHART, FONT_FAMILY, SERIES_COLOURS};
+use crate::figure::{register_font, CHART, FONT_FAMILY, SERIES_COLOURS};
+use crate::LabError;
 
 /// Size of every plot (px).
 pub const PLOT_SIZE_PX: (u32, u32) = CHART.size_px;
@@ -214,15 +215,19 @@ fn extent(chart: &Chart, y: bool, log: bool) -> (f64, f64) {
     }
 }
 
-fn draw<DB, X, Y>(root: &DrawingArea<DB, Shift>, chart: &Chart, x: X, y: Y) -> Result<(), String>
+/// The backend's error, boxed (its text already says all there is: it has no source).
+type DrawError = Box<dyn std::error::Error + Send + Sync>;
+
+fn draw<DB, X, Y>(root: &DrawingArea<DB, Shift>, chart: &Chart, x: X, y: Y) -> Result<(), DrawError>
 where
     DB: DrawingBackend,
+    DB::ErrorType: 'static,
     X: AsRangedCoord<Value = f64>,
     Y: AsRangedCoord<Value = f64>,
     X::CoordDescType: ValueFormatter<f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
-    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
+    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| DrawError::from(err);
     root.fill(&WHITE).map_err(e)?;
     let mut ctx = ChartBuilder::on(root)
         .caption(&chart.title, (FONT_FAMILY, CHART.caption_px))
@@ -309,10 +314,11 @@ where
     root.present().map_err(e)
 }
 
-fn draw_any<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    chart: &Chart,
-) -> Result<(), String> {
+fn draw_any<DB>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Result<(), DrawError>
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     let (x0, x1) = extent(chart, false, chart.x_log);
     let (y0, y1) = extent(chart, true, chart.y_log);
     match (chart.x_log, chart.y_log) {
@@ -324,13 +330,13 @@ fn draw_any<DB: DrawingBackend>(
 }
 
 /// Writes `chart` as `DIR/NAME.png` and `DIR/NAME.svg`; returns both paths.
-pub fn write_chart(chart: &Chart, dir: &Path, name: &str) -> Result<Vec<PathBuf>, FigureError> {
+pub fn write_chart(chart: &Chart, dir: &Path, name: &str) -> Result<Vec<PathBuf>, LabError> {
     register_font()?;
     let png = dir.join(format!("{name}.png"));
     let svg = dir.join(format!("{name}.svg"));
     let plot_err = |path: &Path| {
         let path = path.to_path_buf();
-        move |message: String| FigureError::Draw { path, message }
+        move |source: DrawError| LabError::Draw { path, source }
     };
     draw_any(
         &BitMapBackend::new(&png, PLOT_SIZE_PX).into_drawing_area(),
@@ -351,8 +357,8 @@ pub fn write_plots(
     robot: &Robot,
     sweep: Option<&SweepResult>,
     dir: &Path,
-) -> Result<Vec<PathBuf>, FigureError> {
-    std::fs::create_dir_all(dir).map_err(|source| FigureError::Io {
+) -> Result<Vec<PathBuf>, LabError> {
+    std::fs::create_dir_all(dir).map_err(|source| LabError::Io {
         path: dir.to_path_buf(),
         source,
     })?;

@@ -393,6 +393,57 @@ impl DistributedReport {
     }
 }
 
+/// What host 1 probes before the frames: the band message of every host count and the
+/// pair message, against one joined worker.
+pub struct Probe {
+    /// The worker probed (`None` when host 1 is alone: nothing is probed).
+    pub worker: Option<u64>,
+    /// N, host 1 included.
+    pub hosts: usize,
+    pub pair_at_workers: bool,
+    /// Round trips per band size (the pair message gets at most 5: it is large).
+    pub runs: usize,
+}
+
+impl Probe {
+    /// Measures the network terms and returns them with the single-host ones as the
+    /// prediction's [`Terms`], and the pair message's size in bytes.
+    pub fn measure(
+        &self,
+        host: &mut Host,
+        single: &SingleHost,
+        params: &MatcherParams,
+        left: &GrayImage,
+        right: &GrayImage,
+        cores: usize,
+    ) -> Result<(Terms, usize), LabError> {
+        let network = match self.worker {
+            Some(w) => measure_network(host, w, &single.reference, self.hosts, self.runs)?,
+            None => Vec::new(),
+        };
+        let pair_bytes = pair_message_bytes(params, left, right, self.hosts, self.pair_at_workers)?;
+        let (t_pair_ms, t_pair_min_ms) = match self.worker {
+            Some(w) if self.hosts > 1 => probe_ms(
+                host,
+                w,
+                pair_bytes,
+                self.runs.clamp(1, 5),
+                Duration::from_secs(120),
+            )?,
+            _ => (0.0, 0.0),
+        };
+        let terms = Terms {
+            t_serial_ms: single.t_serial_ms,
+            t_serial_min_ms: single.t_serial_min_ms,
+            t_pair_ms,
+            t_pair_min_ms,
+            network,
+            cores,
+        };
+        Ok((terms, pair_bytes))
+    }
+}
+
 /// Measures a probe's one-way latencies, ms (median, minimum).
 pub fn probe_ms(
     host: &mut Host,

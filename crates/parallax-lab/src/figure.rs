@@ -5,11 +5,12 @@
 //! `assets/LICENSE-DejaVu.txt`), embedded and registered once as the [`FONT_FAMILY`] family,
 //! so a figure's pixels do not depend on the fonts of the machine that draws it.
 
-use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use plotters::style::full_palette::{BLUE_700, GREEN_700, ORANGE_700, PURPLE_700, RED_700};
 use plotters::style::{FontStyle, RGBColor};
+
+use crate::LabError;
 
 /// The embedded font (DejaVu Sans).
 pub static FONT_TTF: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
@@ -73,42 +74,8 @@ pub const SIZE_COLOURS: [RGBColor; 4] = [
     RGBColor(40, 150, 60),
 ];
 
-/// What can go wrong drawing a figure.
-#[derive(Debug, thiserror::Error)]
-pub enum FigureError {
-    /// The embedded font could not be registered (a corrupt build).
-    #[error("the embedded DejaVu font is invalid")]
-    Font,
-    /// The plotting backend failed on this file.
-    #[error("{path}: cannot draw the figure: {message}")]
-    Draw { path: PathBuf, message: String },
-    /// A directory or file that cannot be created.
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// Writing a raster image failed.
-    #[error(transparent)]
-    Image(#[from] parallax_image::ImageError),
-    /// The data cannot make this figure (the message says what is missing).
-    #[error("{0}")]
-    Data(&'static str),
-}
-
-impl FigureError {
-    /// A backend error while drawing `path`.
-    pub fn draw(path: &Path, message: impl std::fmt::Display) -> Self {
-        Self::Draw {
-            path: path.to_path_buf(),
-            message: message.to_string(),
-        }
-    }
-}
-
 /// Registers the embedded font as [`FONT_FAMILY`] (once per process; later calls only report).
-pub fn register_font() -> Result<(), FigureError> {
+pub fn register_font() -> Result<(), LabError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, FONT_TTF).is_ok()
@@ -116,7 +83,7 @@ pub fn register_font() -> Result<(), FigureError> {
     if ok {
         Ok(())
     } else {
-        Err(FigureError::Font)
+        Err(LabError::Font)
     }
 }
 

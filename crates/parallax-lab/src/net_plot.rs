@@ -7,7 +7,8 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::full_palette::GREY_500;
 
-use crate::figure::{register_font, FigureError, CHART, FONT_FAMILY, TRANSPORT_COLOURS};
+use crate::figure::{register_font, CHART, FONT_FAMILY, TRANSPORT_COLOURS};
+use crate::LabError;
 
 /// The y label area of this plot is wider than [`CHART`]'s (latencies in µs need the room).
 const Y_LABEL_AREA_PX: u32 = 72;
@@ -26,7 +27,7 @@ pub fn write_net_plot(
     title: &str,
     runs: &[LatencySeries],
     link_mbit: Option<f64>,
-) -> Result<(), FigureError> {
+) -> Result<(), LabError> {
     register_font()?;
     let points = |r: &LatencySeries| {
         r.points
@@ -44,13 +45,13 @@ pub fn write_net_plot(
         y1 = y1.max(x1 * 8.0 / m);
     }
     if !(x0 > 0.0 && x1 > x0 && y0 > 0.0 && y1 > y0) {
-        return Err(FigureError::Data(
+        return Err(LabError::FigureData(
             "need at least two sizes with positive latencies",
         ));
     }
-    let err = |e: &dyn std::fmt::Display| FigureError::draw(path, e);
+    let err = |e| LabError::draw(path, e);
     let root = BitMapBackend::new(path, CHART.size_px).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, (FONT_FAMILY, CHART.caption_px))
         .margin(CHART.margin_px)
@@ -60,7 +61,7 @@ pub fn write_net_plot(
             (x0 / 1.5..x1 * 1.5).log_scale(),
             (y0 / 1.5..y1 * 1.5).log_scale(),
         )
-        .map_err(|e| err(&e))?;
+        .map_err(err)?;
     chart
         .configure_mesh()
         .x_desc("message size (bytes)")
@@ -69,18 +70,18 @@ pub fn write_net_plot(
         .y_label_formatter(&|v| format!("{v:.0e}"))
         .label_style((FONT_FAMILY, CHART.label_px))
         .draw()
-        .map_err(|e| err(&e))?;
+        .map_err(err)?;
     for (i, r) in runs.iter().enumerate() {
         let c = TRANSPORT_COLOURS[i % TRANSPORT_COLOURS.len()];
         let p = points(r);
         chart
             .draw_series(LineSeries::new(p.clone(), c.stroke_width(2)))
-            .map_err(|e| err(&e))?
+            .map_err(err)?
             .label(format!("{} (median)", r.transport))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         chart
             .draw_series(p.into_iter().map(|xy| Circle::new(xy, 4, c.filled())))
-            .map_err(|e| err(&e))?;
+            .map_err(err)?;
     }
     if let Some(m) = link_mbit {
         chart
@@ -88,7 +89,7 @@ pub fn write_net_plot(
                 vec![(x0, x0 * 8.0 / m), (x1, x1 * 8.0 / m)],
                 GREY_500.stroke_width(1),
             ))
-            .map_err(|e| err(&e))?
+            .map_err(err)?
             .label(format!("{m} Mbit/s at 100 %"))
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], GREY_500.stroke_width(1))
@@ -101,8 +102,8 @@ pub fn write_net_plot(
         .border_style(BLACK)
         .label_font((FONT_FAMILY, CHART.legend_px))
         .draw()
-        .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
+        .map_err(err)?;
+    root.present().map_err(err)?;
     Ok(())
 }
 

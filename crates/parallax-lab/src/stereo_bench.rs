@@ -24,8 +24,8 @@ use crate::LabError;
 pub const BUILTIN_SIZES: &str = "640x480,320x240,160x120,80x60";
 /// The built-in scene is rendered at this size (or at the largest requested, if larger).
 pub const BUILTIN_RENDER_SIZE: ImageSize = ImageSize {
-    columns: 640,
-    rows: 480,
+    width: 640,
+    height: 480,
 };
 /// The decimation steps the image and calibration code support.
 const DECIMATION_STEPS: [usize; 2] = [4, 2];
@@ -49,12 +49,12 @@ impl BenchInput {
                 SizeSpec::Native | SizeSpec::Factor(_) => None,
             })
             .filter(|s| {
-                s.columns > BUILTIN_RENDER_SIZE.columns || s.rows > BUILTIN_RENDER_SIZE.rows
+                s.width > BUILTIN_RENDER_SIZE.width || s.height > BUILTIN_RENDER_SIZE.height
             })
             .max_by_key(|s| s.pixels())
             .unwrap_or(BUILTIN_RENDER_SIZE);
         let scene =
-            parallax_scene::builtin_scene(render.columns, render.rows).map_err(|source| {
+            parallax_scene::builtin_scene(render.width, render.height).map_err(|source| {
                 LabError::Scene {
                     what: format!("cannot render the built-in scene at {render}"),
                     source,
@@ -81,7 +81,7 @@ impl BenchInput {
             },
             description: format!(
                 "built-in rock-field scene ({render}, seed {})",
-                parallax_scene::builtin_params(render.columns, render.rows).seed
+                parallax_scene::builtin_params(render.width, render.height).seed
             ),
             pose,
         })
@@ -121,14 +121,14 @@ impl BenchInput {
         for spec in specs {
             let factor = spec
                 .decimation_factor_from(native)
-                .filter(|&k| native.columns / k > 0 && native.rows / k > 0)
+                .filter(|&k| native.width / k > 0 && native.height / k > 0)
                 .ok_or_else(|| LabError::Size {
                 what: format!(
                     "size {spec} cannot be made from the {native} input ({}) by decimating by a power of two",
                     self.description
                 ),
             })?;
-            let size = ImageSize::new(native.columns / factor, native.rows / factor);
+            let size = ImageSize::new(native.width / factor, native.height / factor);
             if !sizes.iter().any(|(s, _)| *s == size) {
                 sizes.push((size, factor));
             }
@@ -235,7 +235,7 @@ pub fn benchmark(
             source,
         })?;
         engine
-            .check_disparity_range(size.columns)
+            .check_disparity_range(size.width)
             .map_err(|source| LabError::Stereo {
                 what: format!("at {size}"),
                 source,

@@ -8,6 +8,10 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use parallax_image::{GrayImage, Image};
 use parallax_matcher::{BlockMatcher, MatcherParams, Simd};
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::{shifted, xorshift_bytes};
+
 const WIDTH: usize = 741;
 const HEIGHT: usize = 500;
 const SHIFT_PX: usize = 17;
@@ -16,19 +20,9 @@ const MEASURE: Duration = Duration::from_secs(3);
 const WARM_UP: Duration = Duration::from_millis(500);
 
 fn pair() -> (GrayImage, GrayImage) {
-    let mut s = 0x9E37_79B9_7F4A_7C15u64;
-    let raw: Vec<u8> = (0..WIDTH * HEIGHT)
-        .map(|_| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 56) as u8
-        })
-        .collect();
+    let raw = xorshift_bytes(WIDTH * HEIGHT, 0x9E37_79B9_7F4A_7C15);
     let left = Image::from_fn(WIDTH, HEIGHT, |x, y| raw[y * WIDTH + x]);
-    let right = Image::from_fn(WIDTH, HEIGHT, |x, y| {
-        left.get((x + SHIFT_PX).min(WIDTH - 1), y)
-    });
+    let right = shifted(&left, SHIFT_PX);
     (left, right)
 }
 

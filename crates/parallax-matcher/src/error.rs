@@ -32,7 +32,11 @@ pub enum MatchError {
         end: usize,
         height: usize,
     },
-    /// The worker thread pool could not be built.
-    #[error("cannot build a pool of {threads} matcher threads: {reason}")]
-    ThreadPool { threads: usize, reason: String },
+    /// The worker thread pool could not be built; rayon's error is the source.
+    #[error("cannot build a pool of {threads} matcher threads")]
+    ThreadPool {
+        threads: usize,
+        #[source]
+        source: rayon::ThreadPoolBuildError,
+    },
 }

@@ -62,9 +62,9 @@ impl BlockMatcher {
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(workers)
                     .build()
-                    .map_err(|e| MatchError::ThreadPool {
+                    .map_err(|source| MatchError::ThreadPool {
                         threads: workers,
-                        reason: e.to_string(),
+                        source,
                     })?,
             )
         } else {

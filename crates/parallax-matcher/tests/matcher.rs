@@ -8,28 +8,16 @@ use parallax_matcher::{
 };
 use proptest::prelude::*;
 
+mod common;
+use common::{shifted, xorshift_bytes};
+
 /// Deterministic textured image (xorshift noise smoothed a little).
 fn noise(w: usize, h: usize, seed: u64) -> GrayImage {
-    let mut s = seed | 1;
-    let raw: Vec<u8> = (0..w * h)
-        .map(|_| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 56) as u8
-        })
-        .collect();
+    let raw = xorshift_bytes(w * h, seed);
     Image::from_fn(w, h, |x, y| {
         let a = u16::from(raw[y * w + x]);
         let b = u16::from(raw[y * w + (x + 1) % w]);
         ((a + b) / 2) as u8
-    })
-}
-
-/// Right view of `left` for a constant disparity `d` (left(x) = right(x - d)).
-fn shifted(left: &GrayImage, d: usize) -> GrayImage {
-    Image::from_fn(left.width(), left.height(), |x, y| {
-        left.get((x + d).min(left.width() - 1), y)
     })
 }
 

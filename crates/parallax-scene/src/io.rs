@@ -11,16 +11,10 @@ use serde::{Deserialize, Serialize};
 use crate::camera::SceneCalib;
 use crate::error::SceneError;
 use crate::field::{HeightGrid, Rock, SampleGrid};
-// `Scene` is defined in lib.rs, which re-exports this module: the one edge back to the root.
-use crate::Scene;
-
-pub const LEFT_FILE: &str = "im0.png";
-pub const RIGHT_FILE: &str = "im1.png";
-pub const DISPARITY_FILE: &str = "disp0GT.pfm";
-pub const CALIB_FILE: &str = "calib.txt";
-pub const ROCKS_FILE: &str = "rocks.json";
-pub const HEIGHT_FILE: &str = "heightGT.pfm";
-pub const HEIGHT_META_FILE: &str = "heightGT.json";
+use crate::scene::{
+    Scene, CALIB_FILE, DISPARITY_FILE, HEIGHT_FILE, HEIGHT_META_FILE, LEFT_FILE, RIGHT_FILE,
+    ROCKS_FILE,
+};
 
 #[derive(Serialize, Deserialize)]
 struct RocksFile {

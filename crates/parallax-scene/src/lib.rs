@@ -10,20 +10,20 @@ mod field;
 mod io;
 pub mod noise;
 mod render;
+mod scene;
 pub mod texture;
 
-use std::path::PathBuf;
-
-use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
+use parallax_image::INVALID_DISPARITY;
 
 pub use camera::{focal_from_fov, RigCamera, SceneCalib};
 pub use error::SceneError;
 pub use field::{build_field, FieldParams, HeightGrid, Rock, RockField, SampleGrid};
-pub use io::{
-    calib_text, load_kitti_scene, load_scene, parse_calib, write_scene, CALIB_FILE, DISPARITY_FILE,
-    HEIGHT_FILE, HEIGHT_META_FILE, LEFT_FILE, RIGHT_FILE, ROCKS_FILE,
-};
+pub use io::{calib_text, load_kitti_scene, load_scene, parse_calib, write_scene};
 pub use render::{render_view, Hit, Lighting, View};
+pub use scene::{
+    Scene, CALIB_FILE, DISPARITY_FILE, HEIGHT_FILE, HEIGHT_META_FILE, LEFT_FILE, RIGHT_FILE,
+    ROCKS_FILE,
+};
 
 /// Hyperion's rig (paper Section 5 / SPEC): Γ = 62.6°, H = 1.44 m, b = 0.20 m.
 /// Hyperion's rig (Γ, H, b): one home, `parallax-design`'s preset.
@@ -91,50 +91,6 @@ impl Default for SceneParams {
             grid_half_width_m: GRID_HALF_WIDTH_M,
             grid_forward_m: GRID_FORWARD_M,
         }
-    }
-}
-
-/// A stereo scene: the pair, its calibration and whatever ground truth it has.
-#[derive(Clone, Debug)]
-pub struct Scene {
-    pub name: String,
-    /// The directory it was loaded from, if any.
-    pub dir: Option<PathBuf>,
-    pub left: GrayImage,
-    pub right: GrayImage,
-    /// Exact disparity of the left view's pixel centres (inf = sky / none).
-    pub disparity_gt: Option<Image<f32>>,
-    pub calib: SceneCalib,
-    pub rocks: Option<Vec<Rock>>,
-    pub height_gt: Option<HeightGrid>,
-}
-
-impl Scene {
-    /// One sentence per score this scene cannot support, naming the missing file.
-    pub fn unavailable_scores(&self) -> Vec<String> {
-        let dir = self
-            .dir
-            .as_ref()
-            .map(|d| d.display().to_string())
-            .unwrap_or_else(|| self.name.clone());
-        let mut out = Vec::new();
-        if self.disparity_gt.is_none() {
-            out.push(format!("{dir}: no {DISPARITY_FILE}, so disparity error and the GT-disparity reference map are unavailable"));
-        }
-        if self.rocks.is_none() {
-            out.push(format!(
-                "{dir}: no {ROCKS_FILE}, so obstacle recall is unavailable"
-            ));
-        }
-        if self.height_gt.is_none() {
-            out.push(format!(
-                "{dir}: no {HEIGHT_FILE} + {HEIGHT_META_FILE}, so the true terrain map (false alarms) is unavailable"
-            ));
-        }
-        if self.calib.camera_height_m.is_none() || self.calib.tilt_deg.is_none() {
-            out.push(format!("{dir}: {CALIB_FILE} has no camera_height_m / tilt_deg, so the ground pose must be estimated"));
-        }
-        out
     }
 }
 

@@ -1,7 +1,9 @@
 //! Rendering against geometry: flat ground has the analytic disparity, scenes are
 //! deterministic per seed, and a scene survives the write/load round trip.
 
-use parallax_scene::{load_scene, render_scene, write_scene, SceneParams};
+use std::path::Path;
+
+use parallax_scene::{load_scene, render_scene, write_scene, Scene, SceneCalib, SceneParams};
 
 fn small(seed: u64) -> SceneParams {
     SceneParams {
@@ -17,6 +19,28 @@ fn small(seed: u64) -> SceneParams {
     }
 }
 
+/// The descent of image row `v`'s ray, yn cos(tilt) + sin(tilt): flat ground seen there is at
+/// Z = H / descent (below the horizon only).
+fn row_descent(p: &SceneParams, c: &SceneCalib, v: usize) -> f64 {
+    let (s, co) = p.tilt_deg.to_radians().sin_cos();
+    let yn = (v as f64 - c.cy_px) / c.focal_px;
+    yn * co + s
+}
+
+/// The small scene of `seed`, rendered and written to a fresh temporary directory.
+fn written(seed: u64) -> (Scene, tempfile::TempDir) {
+    let scene = render_scene(&small(seed)).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    write_scene(&scene, dir.path()).unwrap();
+    (scene, dir)
+}
+
+/// Replaces the scene's calib.txt in `dir` by `calib`; the error loading it gives.
+fn load_error_with_calib(dir: &Path, calib: &str) -> String {
+    std::fs::write(dir.join("calib.txt"), calib).unwrap();
+    load_scene(dir).unwrap_err().to_string()
+}
+
 #[test]
 fn flat_ground_disparity_is_f_b_over_z_per_row() {
     let p = SceneParams {
@@ -29,12 +53,9 @@ fn flat_ground_disparity_is_f_b_over_z_per_row() {
     let scene = render_scene(&p).unwrap();
     let d = scene.disparity_gt.as_ref().unwrap();
     let c = &scene.calib;
-    let (s, co) = p.tilt_deg.to_radians().sin_cos();
     let mut checked = 0;
     for v in 0..p.height {
-        // Ray of row v: Z = H / (yn cos(tilt) + sin(tilt)); below the horizon only.
-        let yn = (v as f64 - c.cy_px) / c.focal_px;
-        let descent = yn * co + s;
+        let descent = row_descent(&p, c, v);
         for u in (0..p.width).step_by(7) {
             let got = d.get(u, v);
             if descent <= 1e-3 {
@@ -61,7 +82,7 @@ fn same_seed_same_bytes_other_seed_differs() {
     assert_eq!(a.left, b.left);
     assert_eq!(a.right, b.right);
     assert_eq!(a.rocks, b.rocks);
-    let bits = |s: &parallax_scene::Scene| {
+    let bits = |s: &Scene| {
         s.disparity_gt
             .as_ref()
             .unwrap()
@@ -92,11 +113,9 @@ fn rocks_are_nearer_than_the_ground_behind_them() {
     }
     let d = scene.disparity_gt.as_ref().unwrap();
     let c = &scene.calib;
-    let (s, co) = p.tilt_deg.to_radians().sin_cos();
     let mut above_ground = 0;
     for v in 0..p.height {
-        let yn = (v as f64 - c.cy_px) / c.focal_px;
-        let flat = c.focal_px * p.baseline_m * (yn * co + s) / p.camera_height_m;
+        let flat = c.focal_px * p.baseline_m * row_descent(&p, c, v) / p.camera_height_m;
         for u in 0..p.width {
             let got = f64::from(d.get(u, v));
             if got.is_finite() && got > flat + 0.1 {
@@ -109,9 +128,7 @@ fn rocks_are_nearer_than_the_ground_behind_them() {
 
 #[test]
 fn write_then_load_round_trips_and_images_have_texture() {
-    let scene = render_scene(&small(5)).unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    write_scene(&scene, dir.path()).unwrap();
+    let (scene, dir) = written(5);
     let back = load_scene(dir.path()).unwrap();
     assert_eq!(back.left, scene.left);
     assert_eq!(back.right, scene.right);
@@ -129,9 +146,7 @@ fn write_then_load_round_trips_and_images_have_texture() {
 
 #[test]
 fn foreign_directory_without_ground_truth_loads_and_says_what_is_missing() {
-    let scene = render_scene(&small(6)).unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    write_scene(&scene, dir.path()).unwrap();
+    let (_, dir) = written(6);
     for f in ["rocks.json", "heightGT.pfm", "disp0GT.pfm"] {
         std::fs::remove_file(dir.path().join(f)).unwrap();
     }
@@ -155,32 +170,24 @@ fn foreign_directory_without_ground_truth_loads_and_says_what_is_missing() {
 
 #[test]
 fn bad_calib_and_bad_params_are_errors_naming_the_problem() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = render_scene(&small(7)).unwrap();
-    write_scene(&scene, dir.path()).unwrap();
-    std::fs::write(
-        dir.path().join("calib.txt"),
+    let (_, dir) = written(7);
+    let e = load_error_with_calib(
+        dir.path(),
         "cam0=[100 0 x; 0 100 59.5; 0 0 1]\nbaseline=60\n",
-    )
-    .unwrap();
-    let e = load_scene(dir.path()).unwrap_err().to_string();
+    );
     assert!(
         e.contains("calib.txt: line 1") && e.contains("\"x\""),
         "{e}"
     );
-    std::fs::write(
-        dir.path().join("calib.txt"),
+    let e = load_error_with_calib(
+        dir.path(),
         "cam0=[100 0 1; 0 100 59.5; 0 0 1]\ncam1=[100 0 1; 0 100 59.5; 0 0 1]\n",
-    )
-    .unwrap();
-    let e = load_scene(dir.path()).unwrap_err().to_string();
+    );
     assert!(e.contains("baseline"), "{e}");
-    std::fs::write(
-        dir.path().join("calib.txt"),
+    let e = load_error_with_calib(
+        dir.path(),
         "cam0=[100 0 1; 0 100 59.5; 0 0 1]\ncam1=[100 0 1; 0 100 59.5; 0 0 1]\nbaseline=60\nndisp=6.5\n",
-    )
-    .unwrap();
-    let e = load_scene(dir.path()).unwrap_err().to_string();
+    );
     assert!(e.contains("ndisp"), "{e}");
     let e = render_scene(&SceneParams {
         supersample: 2,

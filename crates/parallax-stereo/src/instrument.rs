@@ -28,18 +28,7 @@ impl StageTiming {
     }
 }
 
-/// Reads the CPU time-stamp counter (x86_64 `rdtsc`); `None` on other targets.
-pub fn cycle_counter() -> Option<u64> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // SAFETY: `_rdtsc` has no preconditions; every x86_64 CPU has the instruction.
-        Some(unsafe { std::arch::x86_64::_rdtsc() })
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        None
-    }
-}
+pub use parallax_bench::clock::cycle_counter;
 
 /// Times closures and collects the timings in order.
 #[derive(Clone, Debug, Default)]

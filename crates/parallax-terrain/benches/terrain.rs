@@ -6,6 +6,10 @@
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use parallax_terrain::{GroundFromCamera, TerrainMapper, TerrainParams};
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::uniform;
+
 /// Hyperion's camera: 1.44 m up, looking 15° down; 320x240 with a 62.6° field of view.
 const CAMERA_HEIGHT_M: f32 = 1.44;
 const TILT_DEG: f32 = 15.0;
@@ -40,13 +44,7 @@ fn frame_cloud(width: usize, height: usize) -> Vec<[f32; 3]> {
 /// `n` points spread uniformly over the default map (every point lands in a cell, in
 /// random order: the cache-unfriendly case).
 fn uniform_cloud(n: usize) -> Vec<[f32; 3]> {
-    let mut state = 1u64;
-    let mut rand = move || {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut rand = uniform(1);
     (0..n)
         .map(|_| [rand() * 8.0 - 4.0, rand() * 10.0, 0.1 * rand()])
         .collect()

@@ -51,7 +51,11 @@ pub enum TerrainError {
         #[source]
         source: std::io::Error,
     },
-    /// Serialising `map.json` failed.
-    #[error("{path}: cannot write JSON: {message}")]
-    Json { path: PathBuf, message: String },
+    /// Serialising `map.json` failed; serde_json's error is the source.
+    #[error("{path}: cannot write JSON")]
+    Json {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
 }

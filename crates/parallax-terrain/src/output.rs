@@ -80,12 +80,13 @@ pub fn write_map_files(
     write_pfm(&files.goodness_pfm, &map.layer_image(Layer::Goodness))?;
     write_pfm(&files.elevation_pfm, &map.layer_image(Layer::MeanHeight))?;
     write_pfm(&files.count_pfm, &map.layer_image(Layer::Count))?;
-    let text = serde_json::to_string_pretty(&map_json(map, params, patch_cells)).map_err(|e| {
-        TerrainError::Json {
-            path: files.json.clone(),
-            message: e.to_string(),
-        }
-    })?;
+    let text =
+        serde_json::to_string_pretty(&map_json(map, params, patch_cells)).map_err(|source| {
+            TerrainError::Json {
+                path: files.json.clone(),
+                source,
+            }
+        })?;
     std::fs::write(&files.json, text + "\n").map_err(|source| TerrainError::Io {
         path: files.json.clone(),
         source,

@@ -3,15 +3,12 @@
 
 use parallax_terrain::{CellClass, Layer, TerrainMapper, TerrainParams};
 
+mod common;
+use common::uniform;
+
 /// Deterministic bumpy terrain with rocks, a hole and uneven density.
 fn cloud() -> Vec<[f32; 3]> {
-    let mut state = 7u64;
-    let mut rand = move || {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut rand = uniform(7);
     let mut pts = Vec::new();
     for _ in 0..60_000 {
         let (x, y) = (rand() * 6.0 - 3.0, rand() * 7.0);

@@ -108,10 +108,8 @@ pub fn socket_addr_of(endpoint: &str) -> Result<String, TransportError> {
 pub fn parse_override(text: &str) -> Result<(String, String), TransportError> {
     match text.split_once('=') {
         Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
-        _ => Err(TransportError::Config {
-            key: text.to_string(),
-            value: String::new(),
-            reason: "expected KEY=VALUE with a JSON5 value".to_string(),
+        _ => Err(TransportError::Override {
+            text: text.to_string(),
         }),
     }
 }
@@ -176,10 +174,10 @@ impl SessionOptions {
         for (key, value) in self.settings()? {
             config
                 .insert_json5(&key, &value)
-                .map_err(|e| TransportError::Config {
+                .map_err(|source| TransportError::Config {
                     key: key.clone(),
                     value: value.clone(),
-                    reason: e.to_string(),
+                    source,
                 })?;
         }
         Ok(config)

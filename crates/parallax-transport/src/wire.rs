@@ -52,7 +52,7 @@ pub const TRAILER_BYTES: usize = 4;
 const BAND_FIXED_HEADER_BYTES: usize = 8 + 4 + 4 + 4 + 4 + 4;
 
 /// Why a message was refused.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum WireError {
     #[error("truncated: {len} bytes, at least {needed} needed")]
     Truncated { len: usize, needed: usize },
@@ -68,6 +68,14 @@ pub enum WireError {
     UnknownKind(u8),
     #[error("malformed {kind} body: {reason}")]
     Body { kind: &'static str, reason: String },
+    /// A body field that its decoder or encoder refused; that error is the source.
+    #[error("malformed {kind} body: {field}")]
+    Field {
+        kind: &'static str,
+        field: &'static str,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
 }
 
 /// Counts of dropped messages, by cause.
@@ -90,9 +98,10 @@ impl DropCounts {
             WireError::Truncated { .. } | WireError::Length { .. } => self.truncated += 1,
             WireError::Version { .. } => self.wrong_version += 1,
             WireError::Checksum { .. } => self.bad_checksum += 1,
-            WireError::BadMagic { .. } | WireError::UnknownKind(_) | WireError::Body { .. } => {
-                self.malformed += 1
-            }
+            WireError::BadMagic { .. }
+            | WireError::UnknownKind(_)
+            | WireError::Body { .. }
+            | WireError::Field { .. } => self.malformed += 1,
         }
     }
 
@@ -179,9 +188,10 @@ pub struct PairView<'a> {
 impl PairView<'_> {
     /// The matcher parameters sent with the pair.
     pub fn params(&self) -> Result<MatcherParams, WireError> {
-        serde_json::from_slice(self.params_json).map_err(|e| WireError::Body {
+        serde_json::from_slice(self.params_json).map_err(|e| WireError::Field {
             kind: "pair",
-            reason: format!("matcher params: {e}"),
+            field: "matcher params",
+            source: Box::new(e),
         })
     }
 
@@ -204,9 +214,10 @@ impl PairView<'_> {
     pub fn images(&self) -> Result<(GrayImage, GrayImage), WireError> {
         let rows = self.image_rows.len();
         let to_image = |px: &[u8]| {
-            GrayImage::from_vec(self.width, rows, px.to_vec()).map_err(|e| WireError::Body {
+            GrayImage::from_vec(self.width, rows, px.to_vec()).map_err(|e| WireError::Field {
                 kind: "pair",
-                reason: e.to_string(),
+                field: "pixels",
+                source: Box::new(e),
             })
         };
         Ok((to_image(self.left)?, to_image(self.right)?))
@@ -363,9 +374,10 @@ pub fn encode_pair(
             ),
         });
     }
-    let params_json = serde_json::to_vec(params).map_err(|e| WireError::Body {
+    let params_json = serde_json::to_vec(params).map_err(|e| WireError::Field {
         kind: "pair",
-        reason: e.to_string(),
+        field: "matcher params",
+        source: Box::new(e),
     })?;
     let n_assign = u16::try_from(assignments.len()).map_err(|_| WireError::Body {
         kind: "pair",
@@ -522,7 +534,11 @@ fn decode_refusal(frame_id: u64, body: &[u8]) -> Result<RefusalView, WireError> 
     let mut r = Reader::new("refusal", body);
     let worker_id = r.u64("worker id")?;
     let reason = std::str::from_utf8(r.rest())
-        .map_err(|e| r.bad(format!("reason is not UTF-8: {e}")))?
+        .map_err(|e| WireError::Field {
+            kind: "refusal",
+            field: "reason is not UTF-8",
+            source: Box::new(e),
+        })?
         .to_string();
     Ok(RefusalView {
         frame_id,
@@ -918,12 +934,15 @@ mod tests {
         let mut v = good.clone();
         v[4] = 1; // the previous format (whole pairs only)
         let e = decode(&v).unwrap_err();
-        assert_eq!(
-            e,
-            WireError::Version {
-                found: 1,
-                expected: FORMAT_VERSION
-            }
+        assert!(
+            matches!(
+                e,
+                WireError::Version {
+                    found: 1,
+                    expected: FORMAT_VERSION
+                }
+            ),
+            "{e}"
         );
         counts.record(&e);
 
@@ -939,7 +958,7 @@ mod tests {
         let n = k.len();
         let crc = crc32fast::hash(&k[..n - 4]);
         k[n - 4..].copy_from_slice(&crc.to_le_bytes());
-        assert_eq!(decode(&k).unwrap_err(), WireError::UnknownKind(99));
+        assert!(matches!(decode(&k), Err(WireError::UnknownKind(99))));
 
         assert_eq!(counts.truncated, 2);
         assert_eq!(counts.wrong_version, 1);

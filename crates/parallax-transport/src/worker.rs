@@ -9,7 +9,7 @@ use parallax_matcher::BlockMatcher;
 use zenoh::bytes::ZBytes;
 use zenoh::Wait;
 
-use crate::error::TransportError;
+use crate::error::{with_causes, TransportError};
 use crate::keys::Keys;
 use crate::session::express_put;
 use crate::wire::{self, DropCounts, Message};
@@ -285,7 +285,12 @@ impl Worker {
             Ok(b) => b,
             Err(e) => {
                 // Bad parameters or sizes from the host: refuse this frame, keep serving.
-                eprintln!("worker {}: frame {}: {e}", self.options.id, pair.frame_id);
+                eprintln!(
+                    "worker {}: frame {}: {}",
+                    self.options.id,
+                    pair.frame_id,
+                    with_causes(&e)
+                );
                 self.stats.drops.malformed += 1;
                 return Ok(None);
             }

@@ -15,32 +15,44 @@ use proptest::prelude::*;
 /// One message of each kind, with what it must decode to.
 #[derive(Clone, Debug)]
 enum Sent {
-    Pair {
-        frame_id: u64,
-        params: MatcherParams,
-        assignments: Vec<Assignment>,
-        left: GrayImage,
-        right: GrayImage,
-        rows: PairRows,
-    },
-    Band {
-        frame_id: u64,
-        worker_id: u64,
-        first_row: usize,
-        rows: BandRows,
-        compute_us: u32,
-    },
-    Probe {
-        sequence: u64,
-        worker_id: u64,
-        payload: Vec<u8>,
-        reply: bool,
-    },
-    Refusal {
-        frame_id: u64,
-        worker_id: u64,
-        reason: String,
-    },
+    Pair(PairSent),
+    Band(BandSent),
+    Probe(ProbeSent),
+    Refusal(RefusalSent),
+}
+
+#[derive(Clone, Debug)]
+struct PairSent {
+    frame_id: u64,
+    params: MatcherParams,
+    assignments: Vec<Assignment>,
+    left: GrayImage,
+    right: GrayImage,
+    rows: PairRows,
+}
+
+#[derive(Clone, Debug)]
+struct BandSent {
+    frame_id: u64,
+    worker_id: u64,
+    first_row: usize,
+    rows: BandRows,
+    compute_us: u32,
+}
+
+#[derive(Clone, Debug)]
+struct ProbeSent {
+    sequence: u64,
+    worker_id: u64,
+    payload: Vec<u8>,
+    reply: bool,
+}
+
+#[derive(Clone, Debug)]
+struct RefusalSent {
+    frame_id: u64,
+    worker_id: u64,
+    reason: String,
 }
 
 /// A band's rows as the worker hands them to the encoder.
@@ -80,40 +92,29 @@ impl BandRows {
 impl Sent {
     fn encode(&self) -> Vec<u8> {
         match self {
-            Sent::Pair {
-                frame_id,
-                params,
-                assignments,
-                left,
-                right,
-                rows,
-            } => wire::encode_pair(*frame_id, params, assignments, left, right, rows.clone())
-                .expect("valid pair inputs encode"),
-            Sent::Band {
-                frame_id,
-                worker_id,
-                first_row,
-                rows,
-                compute_us,
-            } => match rows {
+            Sent::Pair(s) => wire::encode_pair(
+                s.frame_id,
+                &s.params,
+                &s.assignments,
+                &s.left,
+                &s.right,
+                s.rows.clone(),
+            )
+            .expect("valid pair inputs encode"),
+            Sent::Band(s) => match &s.rows {
                 BandRows::Px(px) => {
-                    wire::encode_band(*frame_id, *worker_id, *first_row, px, *compute_us)
+                    wire::encode_band(s.frame_id, s.worker_id, s.first_row, px, s.compute_us)
                 }
-                BandRows::Codes(codes) => {
-                    wire::encode_band_fixed(*frame_id, *worker_id, *first_row, codes, *compute_us)
-                }
+                BandRows::Codes(codes) => wire::encode_band_fixed(
+                    s.frame_id,
+                    s.worker_id,
+                    s.first_row,
+                    codes,
+                    s.compute_us,
+                ),
             },
-            Sent::Probe {
-                sequence,
-                worker_id,
-                payload,
-                reply,
-            } => wire::encode_probe(*sequence, *worker_id, payload, *reply),
-            Sent::Refusal {
-                frame_id,
-                worker_id,
-                reason,
-            } => wire::encode_refusal(*frame_id, *worker_id, reason),
+            Sent::Probe(s) => wire::encode_probe(s.sequence, s.worker_id, &s.payload, s.reply),
+            Sent::Refusal(s) => wire::encode_refusal(s.frame_id, s.worker_id, &s.reason),
         }
     }
 
@@ -121,25 +122,15 @@ impl Sent {
     fn assert_round_trip(&self, bytes: &[u8]) {
         let message = wire::decode(bytes).expect("an untouched message decodes");
         match (self, message) {
-            (
-                Sent::Pair {
-                    frame_id,
-                    params,
-                    assignments,
-                    left,
-                    right,
-                    rows,
-                },
-                Message::Pair(p),
-            ) => {
-                assert_eq!(p.frame_id, *frame_id);
-                assert_eq!((p.width, p.height), (left.width(), left.height()));
-                assert_eq!(&p.assignments, assignments);
+            (Sent::Pair(s), Message::Pair(p)) => {
+                assert_eq!(p.frame_id, s.frame_id);
+                assert_eq!((p.width, p.height), (s.left.width(), s.left.height()));
+                assert_eq!(p.assignments, s.assignments);
                 assert_eq!(
                     serde_json::to_value(p.params().expect("params decode")).ok(),
-                    serde_json::to_value(params).ok()
+                    serde_json::to_value(&s.params).ok()
                 );
-                match rows {
+                match &s.rows {
                     PairRows::Trigger { digest } => {
                         assert!(p.is_trigger());
                         assert_eq!(p.digest, *digest);
@@ -148,22 +139,13 @@ impl Sent {
                     PairRows::Carried(carried) => {
                         assert_eq!((&p.image_rows, p.digest), (carried, 0));
                         let (l, r) = p.images().expect("images decode");
-                        assert_eq!(l, left.crop_rows(carried.start, carried.end));
-                        assert_eq!(r, right.crop_rows(carried.start, carried.end));
+                        assert_eq!(l, s.left.crop_rows(carried.start, carried.end));
+                        assert_eq!(r, s.right.crop_rows(carried.start, carried.end));
                     }
                 }
             }
-            (
-                Sent::Band {
-                    frame_id,
-                    worker_id,
-                    first_row,
-                    rows,
-                    compute_us,
-                },
-                Message::Band(b),
-            ) => {
-                let (width, height) = rows.size();
+            (Sent::Band(s), Message::Band(b)) => {
+                let (width, height) = s.rows.size();
                 assert_eq!(
                     (
                         b.frame_id,
@@ -173,46 +155,31 @@ impl Sent {
                         b.compute_us
                     ),
                     (
-                        *frame_id,
-                        *worker_id,
-                        *first_row..first_row + height,
+                        s.frame_id,
+                        s.worker_id,
+                        s.first_row..s.first_row + height,
                         width,
-                        *compute_us
+                        s.compute_us
                     )
                 );
-                let (want, encoding) = rows.expected();
+                let (want, encoding) = s.rows.expected();
                 assert_eq!(b.encoding, encoding);
                 assert_eq!(bits(&b.to_image().expect("band decodes")), bits(&want));
             }
-            (
-                Sent::Probe {
-                    sequence,
-                    worker_id,
-                    payload,
-                    reply,
-                },
-                m,
-            ) => {
-                let p = match (m, reply) {
+            (Sent::Probe(s), m) => {
+                let p = match (m, s.reply) {
                     (Message::Probe(p), false) | (Message::ProbeReply(p), true) => p,
-                    (other, _) => panic!("a probe (reply {reply}) decoded as {other:?}"),
+                    (other, _) => panic!("a probe (reply {}) decoded as {other:?}", s.reply),
                 };
                 assert_eq!(
                     (p.sequence, p.worker_id, p.payload),
-                    (*sequence, *worker_id, &payload[..])
+                    (s.sequence, s.worker_id, &s.payload[..])
                 );
             }
-            (
-                Sent::Refusal {
-                    frame_id,
-                    worker_id,
-                    reason,
-                },
-                Message::Refusal(r),
-            ) => {
+            (Sent::Refusal(s), Message::Refusal(r)) => {
                 assert_eq!(
                     (r.frame_id, r.worker_id, r.reason.as_str()),
-                    (*frame_id, *worker_id, reason.as_str())
+                    (s.frame_id, s.worker_id, s.reason.as_str())
                 );
             }
             (sent, got) => panic!("{sent:?} decoded as {got:?}"),
@@ -360,16 +327,16 @@ fn pair() -> impl Strategy<Value = Sent> {
                 prop::collection::vec(assignment, n),
             )
         })
-        .prop_map(
-            |((frame_id, params, left, right, rows), assignments)| Sent::Pair {
+        .prop_map(|((frame_id, params, left, right, rows), assignments)| {
+            Sent::Pair(PairSent {
                 frame_id,
                 params,
                 assignments,
                 left,
                 right,
                 rows,
-            },
-        )
+            })
+        })
 }
 
 /// A disparity: an exact 1/8-px code, invalid, or any f32 bits at all.
@@ -395,12 +362,14 @@ fn band_of<T: std::fmt::Debug + Copy + 'static>(
             )
         })
         .prop_map(
-            move |((frame_id, worker_id, first_row, compute_us), values, (w, h))| Sent::Band {
-                frame_id,
-                worker_id,
-                first_row,
-                rows: rows(Image::from_vec(w, h, values).expect("sized to fit")),
-                compute_us,
+            move |((frame_id, worker_id, first_row, compute_us), values, (w, h))| {
+                Sent::Band(BandSent {
+                    frame_id,
+                    worker_id,
+                    first_row,
+                    rows: rows(Image::from_vec(w, h, values).expect("sized to fit")),
+                    compute_us,
+                })
             },
         )
 }
@@ -412,21 +381,23 @@ fn probe() -> impl Strategy<Value = Sent> {
         prop::collection::vec(any::<u8>(), 0..64),
         any::<bool>(),
     )
-        .prop_map(|(sequence, worker_id, payload, reply)| Sent::Probe {
-            sequence,
-            worker_id,
-            payload,
-            reply,
+        .prop_map(|(sequence, worker_id, payload, reply)| {
+            Sent::Probe(ProbeSent {
+                sequence,
+                worker_id,
+                payload,
+                reply,
+            })
         })
 }
 
 fn refusal() -> impl Strategy<Value = Sent> {
     (any::<u64>(), any::<u64>(), ".{0,40}").prop_map(|(frame_id, worker_id, reason)| {
-        Sent::Refusal {
+        Sent::Refusal(RefusalSent {
             frame_id,
             worker_id,
             reason,
-        }
+        })
     })
 }
 

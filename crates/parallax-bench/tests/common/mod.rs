@@ -51,8 +51,8 @@ pub fn report(
             let ms = law_ms(law, clock_mhz, size) + noise(results.len());
             results.push(StageResult {
                 size: size.to_string(),
-                columns: size.columns,
-                rows: size.rows,
+                columns: size.width,
+                rows: size.height,
                 stage: law.stage.into(),
                 min_ms: ms,
                 median_ms: ms * 1.1,

@@ -59,8 +59,7 @@ pub enum StepFromArg {
 
 /// Parses `WIDTHxDEPTH` (metres), e.g. `8x10`.
 fn parse_extent(s: &str) -> Result<(f32, f32), String> {
-    let (w, d) = s
-        .split_once(['x', 'X'])
+    let (w, d) = parallax_image::split_pair_x(s)
         .ok_or_else(|| format!("`{s}`: expected WIDTHxDEPTH in metres, e.g. 8x10"))?;
     let num = |t: &str| {
         t.trim()

@@ -177,7 +177,7 @@ fn plot(
             points: r.results.iter().map(|s| (s.bytes, s.median_us)).collect(),
         })
         .collect();
-    write_net_plot(path, title, &series, link_mbit).map_err(|e| anyhow::anyhow!("--plot: {e}"))
+    write_net_plot(path, title, &series, link_mbit).context("--plot")
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -256,7 +256,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             [one] => serde_json::to_string_pretty(one)?,
             many => serde_json::to_string_pretty(many)?,
         };
-        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+        crate::out::write_file(path, text.as_bytes())?;
     }
     if let Some(path) = &args.plot {
         plot(path, &args.title, &all, args.link_mbit)?;

@@ -9,8 +9,7 @@ use std::time::Duration;
 
 use anyhow::{bail, Context};
 use parallax_lab::distributed::{
-    measure_network, measure_single_host, pair_message_bytes, probe_ms, DistributedReport,
-    FrameReport, RunInfo, SingleHost, StereoTimer, Terms,
+    measure_single_host, DistributedReport, FrameReport, Probe, RunInfo, SingleHost, StereoTimer,
 };
 use parallax_transport::{Host, HostOptions};
 
@@ -177,41 +176,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
 
     // T_network for each N that a frame may use, and the pair message to each worker.
-    let network = match joined.first() {
-        Some(&w) => measure_network(
-            &mut host,
-            w,
-            &single.reference,
-            args.workers,
-            args.probe_runs,
-        )?,
-        None => Vec::new(),
-    };
-    let pair_bytes =
-        pair_message_bytes(&params, &left, &right, args.workers, args.pair_at_workers)?;
-    let (t_pair_ms, t_pair_min_ms) = match joined.first() {
-        Some(&w) if args.workers > 1 => probe_ms(
-            &mut host,
-            w,
-            pair_bytes,
-            args.probe_runs.clamp(1, 5),
-            Duration::from_secs(120),
-        )?,
-        _ => (0.0, 0.0),
-    };
     let cores = args.cores.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let terms = Terms {
-        t_serial_ms: single.t_serial_ms,
-        t_serial_min_ms: single.t_serial_min_ms,
-        t_pair_ms,
-        t_pair_min_ms,
-        network,
-        cores,
+    let probe = Probe {
+        worker: joined.first().copied(),
+        hosts: args.workers,
+        pair_at_workers: args.pair_at_workers,
+        runs: args.probe_runs,
     };
+    let (terms, pair_bytes) = probe.measure(&mut host, &single, &params, &left, &right, cores)?;
 
     outln!(
         "{:>5} {:>3} {:>14} {:>10} {:>17} {:>15} {:>9}",

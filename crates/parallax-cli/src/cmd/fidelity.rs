@@ -206,8 +206,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "source": args.source,
             "min_points": args.min_points,
         });
-        std::fs::write(path, serde_json::to_string_pretty(&doc)?)
-            .with_context(|| format!("writing {}", path.display()))?;
+        crate::out::write_file(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
     }
     Ok(())
 }

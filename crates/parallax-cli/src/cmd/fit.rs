@@ -116,14 +116,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(path) => {
             let machine = inputs.first().map(|i| i.report.machine.clone());
             let profile = ComputeProfile::from_fit(&fit, reference, machine)?;
-            std::fs::write(path, profile.to_toml()?)
-                .with_context(|| format!("cannot write profile {}", path.display()))?;
+            crate::out::write_file(path, profile.to_toml()?.as_bytes())
+                .context("cannot write the profile")?;
             Some(format!(
                 "profile written to {} ([compute] alpha_ms_per_ns = {:.3}, beta_ms = {:.3}, reference_columns = {}{})",
                 path.display(),
                 profile.alpha_ms_per_ns,
                 profile.beta_ms,
-                profile.reference_size.columns,
+                profile.reference_size.width,
                 profile
                     .terrain_factor
                     .map_or(String::new(), |t| format!(", terrain_factor = {t:.3}"))

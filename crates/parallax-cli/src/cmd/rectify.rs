@@ -43,8 +43,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     save_gray_png(args.out.join("right.png"), &out.right)?;
     let g = rectifier.geometry();
     let calib_path = args.out.join("calib.txt");
-    std::fs::write(&calib_path, geometry_to_middlebury(&g))
-        .with_context(|| format!("cannot write {}", calib_path.display()))?;
+    crate::out::write_file(&calib_path, geometry_to_middlebury(&g).as_bytes())?;
     if args.maps {
         if let Some((l, r)) = rectifier.maps() {
             for (name, map) in [

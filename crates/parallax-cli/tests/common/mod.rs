@@ -46,3 +46,19 @@ pub fn stdout(o: &Output) -> String {
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// Runs `parallax args`, which must fail with a message containing `needle`; returns the
+/// message.
+#[track_caller]
+pub fn assert_fails_mentioning(args: &[&str], needle: &str) -> String {
+    let o = parallax(args);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{args:?} succeeded: {err}");
+    assert!(err.contains(needle), "{err}");
+    err
+}
+
+/// The JSON document in the file at `path`.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}

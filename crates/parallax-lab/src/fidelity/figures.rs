@@ -11,7 +11,8 @@ use parallax_terrain::{render_top_down, RenderOptions, TerrainMap};
 use plotters::prelude::*;
 
 use super::{FidelityResult, SceneMaps, OBSTACLE_HEIGHT_M};
-use crate::figure::{register_font, FigureError, COMPACT_CHART, FONT_FAMILY, SIZE_COLOURS};
+use crate::figure::{register_font, COMPACT_CHART, FONT_FAMILY, SIZE_COLOURS};
+use crate::LabError;
 
 /// Map panels are drawn at up to this many pixels per metre, and at most this wide.
 const PX_PER_M: f64 = 24.0;
@@ -23,8 +24,8 @@ const MARGIN_PX: usize = 8;
 const HEADER_PX: usize = 28;
 const ROW_LABEL_PX: usize = 70;
 
-fn plot_err(path: &Path, e: impl std::fmt::Display) -> FigureError {
-    FigureError::draw(path, e)
+fn plot_err(path: &Path, e: impl std::error::Error + Send + Sync + 'static) -> LabError {
+    LabError::draw(path, e)
 }
 
 fn panel(map: &TerrainMap, rocks: Option<&[Rock]>) -> RgbImage {
@@ -76,7 +77,7 @@ fn blit(dst: &mut RgbImage, src: &RgbImage, x0: usize, y0: usize) {
 
 /// Figures 9-10 for one scene: a column per image size (and the truth), a row per
 /// cell size. Rocks ≥ h_obs are outlined black, smaller ones blue.
-pub fn write_scene_maps(maps: &SceneMaps, path: &Path) -> Result<(), FigureError> {
+pub fn write_scene_maps(maps: &SceneMaps, path: &Path) -> Result<(), LabError> {
     register_font()?;
     let mut sizes: Vec<String> = Vec::new();
     for (s, _, _) in &maps.measured {
@@ -163,7 +164,7 @@ pub fn write_recall_plot(
     results: &[FidelityResult],
     cell_m: f64,
     path: &Path,
-) -> Result<(), FigureError> {
+) -> Result<(), LabError> {
     register_font()?;
     let style = COMPACT_CHART;
     let mut sizes: Vec<(usize, String)> = Vec::new();

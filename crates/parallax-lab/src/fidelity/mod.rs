@@ -8,9 +8,9 @@
 //! equations `parallax-design`, the sizes and the statistics `parallax-bench`; this module
 //! only wires them and keeps score.
 
-mod error;
 pub mod figures;
 pub mod fit;
+mod result;
 pub mod score;
 pub mod summary;
 
@@ -29,7 +29,8 @@ use parallax_terrain::{
 };
 use serde::{Deserialize, Serialize};
 
-pub use error::FidelityError;
+use crate::LabError;
+pub use result::FidelityResult;
 pub use score::{known_range_m, score_map, MapScore, RangeBin, RockObservation, ScoreParams};
 pub use summary::{summarize, SizeCellSummary};
 
@@ -102,38 +103,6 @@ impl Default for FidelityConfig {
     }
 }
 
-/// One scene × size × cell result (the JSON `results` entries).
-///
-/// The map's scores are [`MapScore`], flattened: the JSON object has its keys beside the
-/// others. (`serde_json` writes the keys of the `parallax fidelity` document sorted, so the
-/// position of `score` among the fields does not change the file.)
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct FidelityResult {
-    pub scene: String,
-    pub size: String,
-    pub width: usize,
-    pub height: usize,
-    pub cell_m: f64,
-    /// "heightGT" (true height field) or "gt-disparity" (map from the GT disparity).
-    pub reference: String,
-    /// Known range, recall, false alarms, detection range, per-range bins and rocks seen.
-    #[serde(flatten)]
-    pub score: MapScore,
-    /// Eq. 12 on the ground: sqrt(d_max² − H²) with h = h_obs/2, Δdisp = 1/8.
-    pub predicted_detection_range_m: f64,
-    /// The fitted acuity model's known range and detection range (ground y).
-    pub acuity_known_range_m: f64,
-    pub acuity_detection_range_m: f64,
-    /// Matcher disparity against the decimated GT: robust σ (1.4826·MAD, px), and density
-    /// (fraction of GT-valid pixels with an estimate).
-    pub disparity_noise_px: Option<f64>,
-    pub density: Option<f64>,
-    pub focal_px: f64,
-    pub fov_deg: f64,
-    pub camera_height_m: f64,
-    pub baseline_m: f64,
-}
-
 /// The maps of one scene, for the figures: truth per cell, measured per (size, cell).
 pub struct SceneMaps {
     pub scene: String,
@@ -151,7 +120,7 @@ pub struct SceneStudy {
 fn decimate_pair(
     scene: &Scene,
     factor: usize,
-) -> Result<(GrayImage, GrayImage, Option<Image<f32>>), FidelityError> {
+) -> Result<(GrayImage, GrayImage, Option<Image<f32>>), LabError> {
     let (mut l, mut r, mut d) = (
         scene.left.clone(),
         scene.right.clone(),
@@ -178,32 +147,41 @@ fn scene_path(scene: &Scene) -> PathBuf {
         .unwrap_or_else(|| scene.name.clone().into())
 }
 
-fn study_err(scene: &Scene, message: String) -> FidelityError {
-    FidelityError::Missing {
+fn study_err(scene: &Scene, message: String) -> LabError {
+    LabError::Missing {
         path: scene_path(scene),
         what: message,
     }
 }
 
+/// The scene lacks `what`, as `source` (another crate's error) says.
+fn study_cause(scene: &Scene, what: &str, source: impl Into<LabError>) -> LabError {
+    LabError::context(
+        format!("{}: missing {what}", scene_path(scene).display()),
+        source,
+    )
+}
+
 /// Camera-frame points of a disparity map (NaN = none).
-fn camera_points(d: &Image<f32>, calib: &SceneCalib) -> Result<Vec<[f32; 3]>, FidelityError> {
-    let cloud = disparity_to_points_camera(d, &calib.rectified_geometry(), None).map_err(|e| {
-        FidelityError::Missing {
-            path: "disparity".into(),
-            what: format!("a valid point cloud ({e})"),
-        }
-    })?;
+fn camera_points(d: &Image<f32>, calib: &SceneCalib) -> Result<Vec<[f32; 3]>, LabError> {
+    let cloud =
+        disparity_to_points_camera(d, &calib.rectified_geometry(), None).map_err(|source| {
+            LabError::Stereo {
+                what: "disparity: missing a valid point cloud".into(),
+                source,
+            }
+        })?;
     Ok(cloud.points)
 }
 
 /// The ground pose: from `camera_height_m`/`tilt_deg` when the calibration has them,
 /// else fitted to the ground-truth cloud (RANSAC plane, `parallax-terrain`).
-pub fn ground_pose(scene: &Scene) -> Result<GroundFromCamera, FidelityError> {
+pub fn ground_pose(scene: &Scene) -> Result<GroundFromCamera, LabError> {
     let c = &scene.calib;
     if let (Some(h), Some(t)) = (c.camera_height_m, c.tilt_deg) {
         // Through f32, as the map's pose has always been built.
         return GroundFromCamera::from_height_tilt(f64::from(h as f32), f64::from(t as f32))
-            .map_err(|e| study_err(scene, format!("a usable camera pose ({e})")));
+            .map_err(|e| study_cause(scene, "a usable camera pose", e));
     }
     let gt = scene.disparity_gt.as_ref().ok_or_else(|| {
         study_err(
@@ -213,7 +191,7 @@ pub fn ground_pose(scene: &Scene) -> Result<GroundFromCamera, FidelityError> {
     })?;
     let pts = camera_points(gt, c)?;
     fit_ground_plane(&pts, &GroundFitParams::default())
-        .map_err(|e| study_err(scene, format!("a ground plane in the GT cloud ({e})")))
+        .map_err(|e| study_cause(scene, "a ground plane in the GT cloud", e))
 }
 
 fn ground_points(camera: &[[f32; 3]], pose: &GroundFromCamera) -> Vec<[f32; 3]> {
@@ -242,16 +220,17 @@ fn map_of(
     cell_m: f64,
     points: &[[f32; 3]],
     min_points: Option<u32>,
-) -> Result<TerrainMap, FidelityError> {
+) -> Result<TerrainMap, LabError> {
     let p = TerrainParams {
         cell_m: cell_m as f32,
         min_points: min_points.unwrap_or(params.min_points),
         ..params.clone()
     };
-    let mut mapper = TerrainMapper::new(p).map_err(|e| FidelityError::Setting {
-        name: "terrain",
-        value: e.to_string(),
-        expected: "valid terrain-map options",
+    let mut mapper = TerrainMapper::new(p).map_err(|e| {
+        LabError::context(
+            "invalid scene parameter terrain (expected valid terrain-map options)",
+            e,
+        )
     })?;
     Ok(mapper.map(points).clone())
 }
@@ -259,27 +238,14 @@ fn map_of(
 /// Robust σ (1.4826 × the upper-median absolute deviation from the upper median) and
 /// density of `d` against `gt` (pixels valid in `gt`).
 pub fn disparity_noise(d: &Image<f32>, gt: &Image<f32>) -> (Option<f64>, Option<f64>) {
-    let mut errs = Vec::new();
-    let mut gt_valid = 0usize;
-    for (&a, &b) in d.data().iter().zip(gt.data()) {
-        if !b.is_finite() {
-            continue;
-        }
-        gt_valid += 1;
-        if a.is_finite() {
-            errs.push(f64::from(a - b));
-        }
+    let e = crate::score::errors_against_truth(d, gt);
+    if e.errors_px.is_empty() {
+        return (None, (e.truth_pixels > 0).then_some(0.0));
     }
-    if errs.is_empty() {
-        return (None, (gt_valid > 0).then_some(0.0));
-    }
-    let m = upper_median(&errs);
-    let dev: Vec<f64> = errs.iter().map(|e| (e - m).abs()).collect();
+    let m = upper_median(&e.errors_px);
+    let dev: Vec<f64> = e.errors_px.iter().map(|x| (x - m).abs()).collect();
     let mad = upper_median(&dev);
-    (
-        Some(MAD_TO_SIGMA * mad),
-        Some(errs.len() as f64 / gt_valid as f64),
-    )
+    (Some(MAD_TO_SIGMA * mad), e.density())
 }
 
 /// Horizontal field of view of a calibration, degrees: Γ = 2 atan(W / 2f), the inverse of
@@ -289,7 +255,7 @@ pub fn fov_deg(c: &SceneCalib) -> f64 {
 }
 
 /// Runs the study on one scene.
-pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, FidelityError> {
+pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, LabError> {
     let gt = scene.disparity_gt.as_ref().ok_or_else(|| {
         study_err(
             scene,
@@ -324,9 +290,8 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, Fi
     let mut measured_maps = Vec::new();
     for spec in &cfg.sizes {
         let factor = decimation_factor(spec, scene.left.width(), scene.left.height()).map_err(
-            |message| FidelityError::Invalid {
-                path: scene_path(scene),
-                message,
+            |message| LabError::Size {
+                what: format!("{}: {message}", scene_path(scene).display()),
             },
         )?;
         let (left, right, gt_k) = decimate_pair(scene, factor)?;
@@ -366,14 +331,15 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, Fi
                         .max(1),
                     ..cfg.matcher.clone()
                 };
-                let mut m = BlockMatcher::new(params).map_err(|e| FidelityError::Setting {
-                    name: "matcher",
-                    value: e.to_string(),
-                    expected: "valid matcher parameters",
+                let mut m = BlockMatcher::new(params).map_err(|e| {
+                    LabError::context(
+                        "invalid scene parameter matcher (expected valid matcher parameters)",
+                        e,
+                    )
                 })?;
                 let d = m
                     .compute(&left, &right)
-                    .map_err(|e| study_err(scene, format!("a matchable pair at {size} ({e})")))?;
+                    .map_err(|e| study_cause(scene, &format!("a matchable pair at {size}"), e))?;
                 let (n, dens) = gt_k
                     .as_ref()
                     .map(|g| disparity_noise(&d, g))

@@ -10,8 +10,8 @@ use nalgebra::{Matrix3, Matrix3x4, Vector3};
 
 use super::file::read;
 use super::model::{
-    check_camera_matrix, CalibFormat, CameraIntrinsics, Distortion, Extrinsics, ImageSize,
-    Rectification, StereoCalibration,
+    check_camera_matrix, image_size_from_numbers, CalibFormat, CameraIntrinsics, Distortion,
+    Extrinsics, ImageSize, Rectification, StereoCalibration,
 };
 use crate::error::CalibError;
 
@@ -113,7 +113,7 @@ pub(crate) fn projections(
 
 fn size(path: &Path, map: &HashMap<String, Vec<f64>>, key: &str) -> Result<ImageSize, CalibError> {
     let s = get(path, map, key, 2)?;
-    ImageSize::from_numbers(path, key, s[0], s[1])
+    image_size_from_numbers(path, key, s[0], s[1])
 }
 
 /// Reads cameras `left`/`right` (0..=3) of a raw `calib_cam_to_cam.txt`: the unrectified

@@ -9,7 +9,7 @@ use std::path::Path;
 use nalgebra::Matrix3;
 
 use super::model::{
-    check_camera_matrix, CalibFormat, ImageSize, RectifiedGeometry, StereoCalibration,
+    check_camera_matrix, image_size_from_numbers, CalibFormat, RectifiedGeometry, StereoCalibration,
 };
 use crate::error::CalibError;
 
@@ -144,7 +144,7 @@ pub fn parse_middlebury(path: &Path, text: &str) -> Result<MiddleburyFile, Calib
         }
     }
     let image_size = match (number("width")?, number("height")?) {
-        (Some(w), Some(h)) => Some(ImageSize::from_numbers(path, "width/height", w, h)?),
+        (Some(w), Some(h)) => Some(image_size_from_numbers(path, "width/height", w, h)?),
         (None, None) => None,
         _ => {
             return Err(CalibError::bad(

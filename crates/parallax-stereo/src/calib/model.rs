@@ -124,39 +124,34 @@ impl Distortion {
     }
 }
 
-/// Image size in pixels.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct ImageSize {
-    pub width: usize,
-    pub height: usize,
-}
+/// Image size in pixels: `parallax-image`'s one size type (serialized as
+/// `{"width": .., "height": ..}`).
+pub use parallax_image::ImageSize;
 
 /// Largest image side a calibration file may state, pixels (as the PFM reader's limit).
 pub const MAX_IMAGE_SIDE_PX: usize = 1 << 16;
 
-impl ImageSize {
-    /// The size a file states as two numbers under `key`: each must be a whole number in
-    /// 1..=[`MAX_IMAGE_SIDE_PX`] (a negative, fractional, NaN or huge value is an error,
-    /// never silently truncated or saturated by a cast).
-    pub(crate) fn from_numbers(
-        path: &Path,
-        key: &str,
-        width: f64,
-        height: f64,
-    ) -> Result<Self, CalibError> {
-        let side = |v: f64| {
-            (v.fract() == 0.0 && v >= 1.0 && v <= MAX_IMAGE_SIDE_PX as f64).then_some(v as usize)
-        };
-        match (side(width), side(height)) {
-            (Some(width), Some(height)) => Ok(Self { width, height }),
-            _ => Err(CalibError::bad(
-                path,
-                key,
-                format!(
-                    "image size {width} x {height}: expected two whole numbers in 1..={MAX_IMAGE_SIDE_PX} px"
-                ),
-            )),
-        }
+/// The size a file states as two numbers under `key`: each must be a whole number in
+/// 1..=[`MAX_IMAGE_SIDE_PX`] (a negative, fractional, NaN or huge value is an error,
+/// never silently truncated or saturated by a cast).
+pub(crate) fn image_size_from_numbers(
+    path: &Path,
+    key: &str,
+    width: f64,
+    height: f64,
+) -> Result<ImageSize, CalibError> {
+    let side = |v: f64| {
+        (v.fract() == 0.0 && v >= 1.0 && v <= MAX_IMAGE_SIDE_PX as f64).then_some(v as usize)
+    };
+    match (side(width), side(height)) {
+        (Some(width), Some(height)) => Ok(ImageSize { width, height }),
+        _ => Err(CalibError::bad(
+            path,
+            key,
+            format!(
+                "image size {width} x {height}: expected two whole numbers in 1..={MAX_IMAGE_SIDE_PX} px"
+            ),
+        )),
     }
 }
 
@@ -467,7 +462,7 @@ impl StereoCalibration {
             ));
         }
         if let Some(size) = self.image_size {
-            ImageSize::from_numbers(path, "image size", size.width as f64, size.height as f64)?;
+            image_size_from_numbers(path, "image size", size.width as f64, size.height as f64)?;
         }
         if let Some(e) = &self.extrinsics {
             let det = e.rotation.determinant();

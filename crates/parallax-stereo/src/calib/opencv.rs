@@ -8,8 +8,8 @@ use nalgebra::{Matrix3, Matrix3x4, Vector3};
 use yaml_rust2::Yaml;
 
 use super::model::{
-    check_camera_matrix, CalibFormat, CameraIntrinsics, Distortion, Extrinsics, ImageSize,
-    Rectification, StereoCalibration,
+    check_camera_matrix, image_size_from_numbers, CalibFormat, CameraIntrinsics, Distortion,
+    Extrinsics, ImageSize, Rectification, StereoCalibration,
 };
 use super::yaml::{fixed, matrix_any, matrix_opt, number};
 use crate::error::CalibError;
@@ -43,12 +43,12 @@ fn image_size(path: &Path, doc: &Yaml) -> Result<Option<ImageSize>, CalibError> 
                 "expected [width, height]",
             ));
         }
-        return ImageSize::from_numbers(path, "imageSize", v[0], v[1]).map(Some);
+        return image_size_from_numbers(path, "imageSize", v[0], v[1]).map(Some);
     }
     for (w, h) in [("image_width", "image_height"), ("width", "height")] {
         if !doc[w].is_badvalue() {
             let key = format!("{w}/{h}");
-            return ImageSize::from_numbers(
+            return image_size_from_numbers(
                 path,
                 &key,
                 number(path, doc, w)?,

@@ -9,8 +9,8 @@ use nalgebra::{Matrix3, Matrix3x4};
 use yaml_rust2::Yaml;
 
 use super::model::{
-    check_camera_matrix, CalibFormat, CameraIntrinsics, Distortion, DistortionModel, ImageSize,
-    Rectification, StereoCalibration,
+    check_camera_matrix, image_size_from_numbers, CalibFormat, CameraIntrinsics, Distortion,
+    DistortionModel, ImageSize, Rectification, StereoCalibration,
 };
 use super::yaml::{fixed, matrix, number};
 use crate::error::CalibError;
@@ -28,7 +28,7 @@ struct RosCamera {
 }
 
 fn camera(path: &Path, doc: &Yaml) -> Result<RosCamera, CalibError> {
-    let size = ImageSize::from_numbers(
+    let size = image_size_from_numbers(
         path,
         "image_width/image_height",
         number(path, doc, "image_width")?,
