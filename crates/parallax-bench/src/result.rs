@@ -79,9 +79,12 @@ impl BenchReport {
             what: "benchmark result",
             source: Box::new(e),
         })?;
-        std::fs::write(path, text + "\n").map_err(|source| BenchError::Io {
-            path: PathBuf::from(path),
-            source,
+        let text = text + "\n";
+        parallax_image::atomic::write_file_atomically(path, text.as_bytes()).map_err(|source| {
+            BenchError::Io {
+                path: PathBuf::from(path),
+                source,
+            }
         })
     }
 

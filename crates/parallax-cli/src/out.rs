@@ -85,18 +85,9 @@ pub fn prepare_optional_output(flag: &str, path: Option<&std::path::Path>) -> an
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder, renamed over the
-/// target when complete: a failure leaves the old file whole.
+/// target when complete (`parallax_image::atomic`): a failure leaves the old file whole.
 pub fn write_file(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
     use anyhow::Context;
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp{}",
-        path.file_name()
-            .map_or_else(|| "out".into(), |n| n.to_string_lossy()),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", path.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("writing {}", path.display())
-    })
+    parallax_image::atomic::write_file_atomically(path, bytes)
+        .with_context(|| format!("writing {}", path.display()))
 }

@@ -196,8 +196,22 @@ pub fn save_gray_png(path: impl AsRef<Path>, image: &GrayImage) -> Result<(), Im
         image.data().to_vec(),
     )
     .ok_or_else(|| encode_err(path, "buffer size mismatch"))?;
-    buf.save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| encode_err(path, e))
+    save_png(path, &buf)
+}
+
+/// Encodes `buf` as PNG in memory, then writes it atomically (`crate::atomic`).
+fn save_png<P>(path: &Path, buf: &ImageBuffer<P, Vec<P::Subpixel>>) -> Result<(), ImageError>
+where
+    P: image::Pixel + image::PixelWithColorType,
+    [P::Subpixel]: image::EncodableLayout,
+{
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    buf.write_to(&mut bytes, ImageFormat::Png)
+        .map_err(|e| encode_err(path, e))?;
+    crate::atomic::write_file_atomically(path, bytes.get_ref()).map_err(|source| ImageError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Saves an 8-bit RGB PNG.
@@ -206,8 +220,7 @@ pub fn save_rgb_png(path: impl AsRef<Path>, image: &RgbImage) -> Result<(), Imag
     let buf: ImageBuffer<Rgb<u8>, Vec<u8>> =
         ImageBuffer::from_raw(image.width as u32, image.height as u32, image.data.clone())
             .ok_or_else(|| encode_err(path, "buffer size mismatch"))?;
-    buf.save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| encode_err(path, e))
+    save_png(path, &buf)
 }
 
 /// Writes a disparity map as a KITTI 16-bit PNG: value = round(d * 256), 0 = no value.
@@ -231,8 +244,7 @@ pub fn write_disparity_png16(
     let buf: ImageBuffer<Luma<u16>, Vec<u16>> =
         ImageBuffer::from_raw(disparity.width() as u32, disparity.height() as u32, raw)
             .ok_or_else(|| encode_err(path, "buffer size mismatch"))?;
-    buf.save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| encode_err(path, e))
+    save_png(path, &buf)
 }
 
 /// Reads a KITTI 16-bit disparity PNG (d = value / 256; 0 becomes invalid).

@@ -7,6 +7,7 @@
 //! `d = x_left - x_right`, and a non-finite value (`f32::INFINITY`, see
 //! [`INVALID_DISPARITY`]) means "no value" — never zero.
 
+pub mod atomic;
 mod convert;
 mod decimate;
 mod error;

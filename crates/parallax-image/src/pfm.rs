@@ -1,7 +1,7 @@
 //! PFM float maps, Middlebury 2014 convention: `Pf` (grey), a negative scale for
 //! little-endian, rows stored bottom-to-top, `inf` for "no value".
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
 use crate::error::ImageError;
@@ -123,8 +123,7 @@ pub fn write_pfm(path: impl AsRef<Path>, image: &Image<f32>) -> Result<(), Image
             out.extend_from_slice(&v.to_le_bytes());
         }
     }
-    let mut file = std::fs::File::create(path).map_err(|e| io_err(path, e))?;
-    file.write_all(&out).map_err(|e| io_err(path, e))
+    crate::atomic::write_file_atomically(path, &out).map_err(|e| io_err(path, e))
 }
 
 #[cfg(test)]

@@ -13,7 +13,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::full_palette::{BLUE_700, GREY_400, RED_700};
 
-use crate::figure::{register_font, CHART, FONT_FAMILY, SERIES_COLOURS};
+use crate::figure::{drawn_atomically, register_font, CHART, FONT_FAMILY, SERIES_COLOURS};
 use crate::LabError;
 
 /// Size of every plot (px).
@@ -338,16 +338,20 @@ pub fn write_chart(chart: &Chart, dir: &Path, name: &str) -> Result<Vec<PathBuf>
         let path = path.to_path_buf();
         move |source: DrawError| LabError::Draw { path, source }
     };
-    draw_any(
-        &BitMapBackend::new(&png, PLOT_SIZE_PX).into_drawing_area(),
-        chart,
-    )
-    .map_err(plot_err(&png))?;
-    draw_any(
-        &SVGBackend::new(&svg, PLOT_SIZE_PX).into_drawing_area(),
-        chart,
-    )
-    .map_err(plot_err(&svg))?;
+    drawn_atomically(&png, |tmp| {
+        draw_any(
+            &BitMapBackend::new(tmp, PLOT_SIZE_PX).into_drawing_area(),
+            chart,
+        )
+        .map_err(plot_err(&png))
+    })?;
+    drawn_atomically(&svg, |tmp| {
+        draw_any(
+            &SVGBackend::new(tmp, PLOT_SIZE_PX).into_drawing_area(),
+            chart,
+        )
+        .map_err(plot_err(&svg))
+    })?;
     Ok(vec![png, svg])
 }
 

@@ -87,6 +87,24 @@ pub fn register_font() -> Result<(), LabError> {
     }
 }
 
+/// Draws a figure file through a temporary sibling (`draw` gets its path; the backend
+/// writes it when dropped at the end of `draw`), renamed over `path` when complete, so a
+/// failed figure leaves the old one whole.
+pub fn drawn_atomically(
+    path: &std::path::Path,
+    draw: impl FnOnce(&std::path::Path) -> Result<(), LabError>,
+) -> Result<(), LabError> {
+    let tmp = parallax_image::atomic::temporary_sibling(path);
+    if let Err(e) = draw(&tmp) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    parallax_image::atomic::commit_temporary(&tmp, path).map_err(|source| LabError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

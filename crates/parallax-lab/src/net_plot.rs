@@ -7,7 +7,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::full_palette::GREY_500;
 
-use crate::figure::{register_font, CHART, FONT_FAMILY, TRANSPORT_COLOURS};
+use crate::figure::{drawn_atomically, register_font, CHART, FONT_FAMILY, TRANSPORT_COLOURS};
 use crate::LabError;
 
 /// The y label area of this plot is wider than [`CHART`]'s (latencies in µs need the room).
@@ -23,6 +23,19 @@ pub struct LatencySeries {
 /// Writes the plot as a PNG at `path`. With `link_mbit` (Mbit/s), adds the line of a link
 /// used at 100 %. An error when there are not two sizes with positive latencies.
 pub fn write_net_plot(
+    path: &Path,
+    title: &str,
+    runs: &[LatencySeries],
+    link_mbit: Option<f64>,
+) -> Result<(), LabError> {
+    drawn_atomically(path, |file| {
+        draw_net_plot(file, path, title, runs, link_mbit)
+    })
+}
+
+/// [`write_net_plot`] drawn into `file` (errors name `path`).
+fn draw_net_plot(
+    file: &Path,
     path: &Path,
     title: &str,
     runs: &[LatencySeries],
@@ -50,7 +63,7 @@ pub fn write_net_plot(
         ));
     }
     let err = |e| LabError::draw(path, e);
-    let root = BitMapBackend::new(path, CHART.size_px).into_drawing_area();
+    let root = BitMapBackend::new(file, CHART.size_px).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, (FONT_FAMILY, CHART.caption_px))

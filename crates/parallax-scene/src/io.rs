@@ -117,14 +117,15 @@ pub fn write_scene(scene: &Scene, dir: impl AsRef<Path>) -> Result<(), SceneErro
         write_pfm(dir.join(DISPARITY_FILE), d)?;
     }
     let calib_path = dir.join(CALIB_FILE);
-    std::fs::write(&calib_path, calib_text(&scene.calib)).map_err(io_err(&calib_path))?;
+    parallax_image::atomic::write_file_atomically(&calib_path, calib_text(&scene.calib).as_bytes())
+        .map_err(io_err(&calib_path))?;
     if let Some(rocks) = &scene.rocks {
         let p = dir.join(ROCKS_FILE);
         let text = serde_json::to_string_pretty(&RocksFile {
             rocks: rocks.clone(),
         })
         .map_err(json_err(&p))?;
-        std::fs::write(&p, text).map_err(io_err(&p))?;
+        parallax_image::atomic::write_file_atomically(&p, text.as_bytes()).map_err(io_err(&p))?;
     }
     if let Some(h) = &scene.height_gt {
         let g = &h.geometry;
@@ -136,7 +137,7 @@ pub fn write_scene(scene: &Scene, dir: impl AsRef<Path>) -> Result<(), SceneErro
             convention: HEIGHT_CONVENTION.to_string(),
         };
         let text = serde_json::to_string_pretty(&meta).map_err(json_err(&p))?;
-        std::fs::write(&p, text).map_err(io_err(&p))?;
+        parallax_image::atomic::write_file_atomically(&p, text.as_bytes()).map_err(io_err(&p))?;
     }
     Ok(())
 }

@@ -31,8 +31,6 @@ fn io_err(path: &Path, source: std::io::Error) -> StereoError {
 
 /// Writes the valid points of `cloud`; returns how many were written.
 pub fn write_ply(path: &Path, cloud: &PointCloud, format: PlyFormat) -> Result<usize, StereoError> {
-    let file = std::fs::File::create(path).map_err(|e| io_err(path, e))?;
-    let mut out = BufWriter::new(file);
     let n = cloud.valid_count();
     let with_intensity = cloud.intensity.is_some();
     let mut header = String::from("ply\n");
@@ -71,7 +69,7 @@ pub fn write_ply(path: &Path, cloud: &PointCloud, format: PlyFormat) -> Result<u
         }
         out.flush()
     };
-    write(&mut out).map_err(|e| io_err(path, e))?;
+    parallax_image::atomic::write_atomically(path, write).map_err(|e| io_err(path, e))?;
     Ok(n)
 }
 

@@ -87,9 +87,12 @@ pub fn write_map_files(
                 source,
             }
         })?;
-    std::fs::write(&files.json, text + "\n").map_err(|source| TerrainError::Io {
-        path: files.json.clone(),
-        source,
-    })?;
+    let text = text + "\n";
+    parallax_image::atomic::write_file_atomically(&files.json, text.as_bytes()).map_err(
+        |source| TerrainError::Io {
+            path: files.json.clone(),
+            source,
+        },
+    )?;
     Ok(files)
 }

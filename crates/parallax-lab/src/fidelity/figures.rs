@@ -11,7 +11,7 @@ use parallax_terrain::{render_top_down, RenderOptions, TerrainMap};
 use plotters::prelude::*;
 
 use super::{FidelityResult, SceneMaps, OBSTACLE_HEIGHT_M};
-use crate::figure::{register_font, COMPACT_CHART, FONT_FAMILY, SIZE_COLOURS};
+use crate::figure::{drawn_atomically, register_font, COMPACT_CHART, FONT_FAMILY, SIZE_COLOURS};
 use crate::LabError;
 
 /// Map panels are drawn at up to this many pixels per metre, and at most this wide.
@@ -165,6 +165,16 @@ pub fn write_recall_plot(
     cell_m: f64,
     path: &Path,
 ) -> Result<(), LabError> {
+    drawn_atomically(path, |file| draw_recall_plot(results, cell_m, file, path))
+}
+
+/// [`write_recall_plot`] drawn into `file` (errors name `path`).
+fn draw_recall_plot(
+    results: &[FidelityResult],
+    cell_m: f64,
+    file: &Path,
+    path: &Path,
+) -> Result<(), LabError> {
     register_font()?;
     let style = COMPACT_CHART;
     let mut sizes: Vec<(usize, String)> = Vec::new();
@@ -180,7 +190,7 @@ pub fn write_recall_plot(
         .filter(|b| b.eligible > 0)
         .map(|b| b.y_to_m)
         .fold(1.0f64, f64::max);
-    let root = BitMapBackend::new(path, style.size_px).into_drawing_area();
+    let root = BitMapBackend::new(file, style.size_px).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
