@@ -5,7 +5,7 @@
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 
-use crate::stats::{least_squares, LineFit};
+use crate::stats::{least_squares, rms, LineFit};
 use crate::{
     BenchError, BenchReport, ImageSize, STAGE_STEREO, STAGE_TERRAIN, STAGE_TOTAL, STEREO_STAGES,
 };
@@ -51,7 +51,7 @@ impl ClockedReport {
                 (None, _) => {
                     return Err(BenchError::invalid(
                         &path,
-                        "machine.clock_mhz is missing or not positive: give this file's clock with --clock-mhz",
+                        "machine.clock_mhz is missing or not positive: the file's clock must be given with it",
                     ))
                 }
             },
@@ -249,11 +249,11 @@ pub fn fit_clock_beta_zero(inputs: &[ClockedReport]) -> Result<Vec<StageFit>, Be
         let sxx: f64 = points.iter().map(|p| p.0 * p.0).sum();
         let sxy: f64 = points.iter().map(|p| p.0 * p.1).sum();
         let slope = sxy / sxx;
-        let ss: f64 = points.iter().map(|p| (p.1 - slope * p.0).powi(2)).sum();
+        let residuals: Vec<f64> = points.iter().map(|p| p.1 - slope * p.0).collect();
         Ok(LineFit {
             slope,
             intercept: 0.0,
-            residual_rms: (ss / points.len() as f64).sqrt(),
+            residual_rms: rms(&residuals),
             points: points.len(),
         })
     })

@@ -1,5 +1,6 @@
 //! The statistics every measurement in Parallax reduces to, defined once: medians (of
-//! timings, latencies, disparity errors), minima and the least-squares line of eq. 5 / eq. 8.
+//! timings, latencies, disparity errors), minima, means, root-mean-squares (of model errors)
+//! and the least-squares line of eq. 5 / eq. 8.
 
 /// Median of `values` (the mean of the two middle values for an even count); NaN when empty.
 pub fn median(values: &[f64]) -> f64 {
@@ -33,6 +34,21 @@ pub fn min_of(values: &[f64]) -> f64 {
     values.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
+/// Arithmetic mean of `values`: their sum, in slice order, divided by the count. NaN when
+/// empty (0 / 0) or when any value is NaN.
+pub fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
+/// Root mean square of `values` (residuals, errors): the square root of the mean of their
+/// squares, summed in slice order. NaN when empty or when any value is NaN.
+pub fn rms(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    (values.iter().map(|e| e * e).sum::<f64>() / values.len() as f64).sqrt()
+}
+
 /// A straight line fitted by least squares.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LineFit {
@@ -58,14 +74,14 @@ pub fn least_squares(points: &[(f64, f64)]) -> Option<LineFit> {
     }
     let slope = sxy / sxx;
     let intercept = mean_y - slope * mean_x;
-    let ss: f64 = points
+    let residuals: Vec<f64> = points
         .iter()
-        .map(|p| (p.1 - (slope * p.0 + intercept)).powi(2))
-        .sum();
+        .map(|p| p.1 - (slope * p.0 + intercept))
+        .collect();
     Some(LineFit {
         slope,
         intercept,
-        residual_rms: (ss / n as f64).sqrt(),
+        residual_rms: rms(&residuals),
         points: n,
     })
 }
@@ -82,6 +98,28 @@ mod tests {
         assert_eq!(upper_median(&[3.0, 1.0, 2.0]), 2.0);
         assert!(median(&[]).is_nan() && upper_median(&[]).is_nan());
         assert_eq!(min_of(&[2.0, -1.0, 5.0]), -1.0);
+    }
+
+    #[test]
+    fn means_and_rms() {
+        assert_eq!(mean(&[1.0, 2.0, 6.0]), 3.0);
+        assert_eq!(mean(&[-2.5]), -2.5);
+        assert_eq!(rms(&[3.0, -4.0]), 12.5f64.sqrt());
+        assert_eq!(rms(&[-2.0]), 2.0);
+        assert!(mean(&[]).is_nan() && rms(&[]).is_nan());
+        assert!(mean(&[1.0, f64::NAN]).is_nan() && rms(&[f64::NAN, 1.0]).is_nan());
+        // Summed in order, then divided: the same bits as the hand-written form.
+        let v = [0.1, 0.2, 0.3, 1e-17, 7.0];
+        assert_eq!(
+            mean(&v).to_bits(),
+            (v.iter().sum::<f64>() / v.len() as f64).to_bits()
+        );
+        assert_eq!(
+            rms(&v).to_bits(),
+            (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64)
+                .sqrt()
+                .to_bits()
+        );
     }
 
     #[test]

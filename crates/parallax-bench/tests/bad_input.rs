@@ -137,7 +137,7 @@ fn a_file_without_clock_needs_one() {
         .unwrap_err()
         .to_string();
     assert!(
-        err.contains("noclock.json") && err.contains("--clock-mhz"),
+        err.contains("noclock.json") && err.contains("machine.clock_mhz is missing"),
         "{err}"
     );
     assert!(ClockedReport::new("noclock.json".into(), r.clone(), Some(-5.0)).is_err());

@@ -19,5 +19,5 @@ mod pose;
 mod transform;
 
 pub use error::GeometryError;
-pub use pose::{GroundPose, MAX_TILT_DEG};
+pub use pose::{GroundPose, MAX_CAMERA_HEIGHT_M, MAX_TILT_DEG};
 pub use transform::GroundFromCamera;

@@ -6,6 +6,10 @@ use crate::GeometryError;
 /// upside down.
 pub const MAX_TILT_DEG: f64 = 90.0;
 
+/// Highest camera a [`GroundPose`] may state, m: far above any robot or mapping drone, and
+/// low enough that the f32 copy the terrain mapper uses stays exact to sub-millimetre.
+pub const MAX_CAMERA_HEIGHT_M: f64 = 10_000.0;
+
 /// Camera pose over flat ground: height of the left camera's optical centre and its
 /// downward pitch (no roll).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -17,14 +21,14 @@ pub struct GroundPose {
 }
 
 impl GroundPose {
-    /// Errors unless the height is finite and positive and the tilt is finite and within
-    /// ±[`MAX_TILT_DEG`].
+    /// Errors unless the height is in (0, [`MAX_CAMERA_HEIGHT_M`]] and the tilt is finite and
+    /// within ±[`MAX_TILT_DEG`].
     pub fn validate(&self) -> Result<(), GeometryError> {
-        if !(self.camera_height_m.is_finite() && self.camera_height_m > 0.0) {
+        if !(self.camera_height_m > 0.0 && self.camera_height_m <= MAX_CAMERA_HEIGHT_M) {
             return Err(GeometryError::Param {
                 name: "camera_height_m",
                 value: self.camera_height_m.to_string(),
-                allowed: "a finite height above the ground > 0 m".into(),
+                allowed: format!("a height above the ground in (0, {MAX_CAMERA_HEIGHT_M}] m"),
             });
         }
         if !(self.tilt_deg.is_finite() && self.tilt_deg.abs() <= MAX_TILT_DEG) {
@@ -65,6 +69,7 @@ mod tests {
             (pose(0.0, 10.0), "camera_height_m"),
             (pose(-1.0, 10.0), "camera_height_m"),
             (pose(f64::NAN, 10.0), "camera_height_m"),
+            (pose(1e39, 10.0), "camera_height_m"),
             (pose(1.0, 90.5), "tilt_deg"),
             (pose(1.0, f64::INFINITY), "tilt_deg"),
         ] {

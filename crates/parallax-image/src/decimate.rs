@@ -15,6 +15,22 @@ fn check_factor(width: usize, height: usize, factor: usize) -> Result<(), ImageE
     Ok(())
 }
 
+/// The steps the decimators take to decimate by `factor` (a power of two): 4s, then a 2 if
+/// one is left (16 = 4·4, 8 = 4·2); empty for 1. `None` unless `factor` is a power of two.
+pub fn decimation_steps(factor: usize) -> Option<Vec<usize>> {
+    if !factor.is_power_of_two() {
+        return None;
+    }
+    let mut steps = Vec::new();
+    let mut left = factor;
+    while left > 1 {
+        let step = if left.is_multiple_of(4) { 4 } else { 2 };
+        steps.push(step);
+        left /= step;
+    }
+    Some(steps)
+}
+
 /// Decimates a grey image by 1, 2 or 4 with a box average (as the paper decimated
 /// 320x240 to 160x120 and 80x60). Odd trailing rows/columns are dropped.
 pub fn decimate_gray(image: &GrayImage, factor: usize) -> Result<GrayImage, ImageError> {
@@ -68,6 +84,16 @@ pub fn decimate_mean_f32(
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn decimation_steps_multiply_to_the_factor() {
+        assert_eq!(decimation_steps(1), Some(vec![]));
+        assert_eq!(decimation_steps(8), Some(vec![4, 2]));
+        assert_eq!(decimation_steps(16), Some(vec![4, 4]));
+        assert_eq!(decimation_steps(6), None);
+        assert_eq!(decimation_steps(0), None);
+    }
+
     use super::*;
 
     #[test]

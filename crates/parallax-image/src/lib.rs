@@ -18,7 +18,7 @@ mod size;
 pub mod testdata;
 
 pub use convert::{gray_to_rgb, read_disparity};
-pub use decimate::{decimate_gray, decimate_mean_f32};
+pub use decimate::{decimate_gray, decimate_mean_f32, decimation_steps};
 pub use error::ImageError;
 pub use image::{FloatImage, GrayImage, Image};
 pub use io::{

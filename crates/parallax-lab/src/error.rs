@@ -14,6 +14,9 @@ pub enum LabError {
         value: String,
         expected: String,
     },
+    /// Input that does not fit together (sizes, geometry), named.
+    #[error("{what}")]
+    Input { what: String },
     /// A requested image size that the input cannot give.
     #[error("{what}")]
     Size { what: String },

@@ -6,12 +6,13 @@
 
 pub mod demo;
 pub mod design_plots;
+pub mod disparity_score;
 pub mod distributed;
 mod error;
 pub mod fidelity;
 pub mod figure;
 pub mod net_plot;
-pub mod score;
 pub mod stereo_bench;
+pub mod terrain_input;
 
 pub use error::LabError;

@@ -3,18 +3,16 @@
 //! several sizes (made by decimation, as the paper made 160x120 and 80x60 from 320x240),
 //! reduced by `parallax-bench`'s 100-best harness.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use parallax_bench::{
     BenchReport, Harness, ImageSize, MachineInfo, SizeSpec, StageSample, STAGE_TERRAIN,
 };
 use parallax_geometry::GroundPose;
-use parallax_image::decimate_gray;
+use parallax_image::{decimate_gray, decimation_steps};
 use parallax_matcher::MatcherParams;
 use parallax_stereo::instrument::time_stage;
-use parallax_stereo::{
-    load_calibration, EngineConfig, StereoCalibration, StereoEngine, StereoPair,
-};
+use parallax_stereo::{EngineConfig, StereoCalibration, StereoEngine, StereoPair};
 use parallax_terrain::{TerrainMapper, TerrainParams};
 
 use crate::LabError;
@@ -27,8 +25,13 @@ pub const BUILTIN_RENDER_SIZE: ImageSize = ImageSize {
     width: 640,
     height: 480,
 };
-/// The decimation steps the image and calibration code support.
-const DECIMATION_STEPS: [usize; 2] = [4, 2];
+/// The pose of an image pair whose pose is not given, and of the built-in scene where its
+/// calibration says none: Hyperion's camera height (SPEC: H = 1.44 m) and the built-in
+/// scene's pitch.
+pub const DEFAULT_POSE: GroundPose = GroundPose {
+    camera_height_m: parallax_scene::HYPERION_CAMERA_HEIGHT_M,
+    tilt_deg: parallax_scene::DEFAULT_TILT_DEG,
+};
 
 /// The full-size input of a benchmark: the pair, what it is, and its ground pose.
 pub struct BenchInput {
@@ -65,10 +68,8 @@ impl BenchInput {
         let mut calibration = StereoCalibration::from_geometry(&geometry, "built-in scene");
         calibration.rectified = false;
         let pose = GroundPose {
-            camera_height_m: c
-                .camera_height_m
-                .unwrap_or(parallax_scene::HYPERION_CAMERA_HEIGHT_M),
-            tilt_deg: c.tilt_deg.unwrap_or(parallax_scene::DEFAULT_TILT_DEG),
+            camera_height_m: c.camera_height_m.unwrap_or(DEFAULT_POSE.camera_height_m),
+            tilt_deg: c.tilt_deg.unwrap_or(DEFAULT_POSE.tilt_deg),
         };
         Ok(Self {
             pair: StereoPair {
@@ -92,16 +93,11 @@ impl BenchInput {
     pub fn files(
         left: &Path,
         right: &Path,
-        calib: &[PathBuf],
+        calibration: Option<&StereoCalibration>,
         pose: GroundPose,
     ) -> Result<Self, LabError> {
         pose.validate()?;
-        let calibration = if calib.is_empty() {
-            None
-        } else {
-            Some(load_calibration(calib)?)
-        };
-        let pair = parallax_stereo::source::load_pair(left, right, calibration.as_ref(), 1)?;
+        let pair = parallax_stereo::source::load_pair(left, right, calibration, 1)?;
         Ok(Self {
             description: format!("{} + {}", left.display(), right.display()),
             pair,
@@ -141,15 +137,10 @@ impl BenchInput {
 /// calibration code support.
 pub fn decimate_pair(pair: &StereoPair, factor: usize) -> Result<StereoPair, LabError> {
     let mut out = pair.clone();
-    let mut left_to_do = factor;
-    while left_to_do > 1 {
-        let step = DECIMATION_STEPS
-            .iter()
-            .copied()
-            .find(|s| left_to_do.is_multiple_of(*s))
-            .ok_or_else(|| LabError::Size {
-                what: format!("decimation factor {factor} is not a power of two"),
-            })?;
+    let steps = decimation_steps(factor).ok_or_else(|| LabError::Size {
+        what: format!("decimation factor {factor} is not a power of two"),
+    })?;
+    for step in steps {
         out.left = decimate_gray(&out.left, step)?;
         out.right = decimate_gray(&out.right, step)?;
         out.calibration = out
@@ -157,7 +148,6 @@ pub fn decimate_pair(pair: &StereoPair, factor: usize) -> Result<StereoPair, Lab
             .map(|c| c.scaled(step))
             .transpose()
             .map_err(parallax_stereo::StereoError::from)?;
-        left_to_do /= step;
     }
     Ok(out)
 }

@@ -1,6 +1,9 @@
 //! Typed errors of the matcher: bad parameters and bad inputs.
 
 /// Errors for bad parameters or inputs.
+///
+/// No variant has a source (`ThreadPool` keeps rayon's message as text), so a chain printer
+/// shows every cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum MatchError {
     /// Left and right images differ in size.
@@ -32,11 +35,28 @@ pub enum MatchError {
         end: usize,
         height: usize,
     },
-    /// The worker thread pool could not be built; rayon's error is the source.
-    #[error("cannot build a pool of {threads} matcher threads")]
-    ThreadPool {
-        threads: usize,
-        #[source]
-        source: rayon::ThreadPoolBuildError,
-    },
+    /// The worker thread pool could not be built. Rayon's message is kept as text, not as a
+    /// source: a `ThreadPoolBuildError` prints its I/O error and returns it as its source
+    /// too, so a chain printer would show it twice.
+    #[error("cannot build a pool of {threads} matcher threads: {message}")]
+    ThreadPool { threads: usize, message: String },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+
+    #[test]
+    fn thread_pool_cause_is_printed_once() {
+        let e = MatchError::ThreadPool {
+            threads: 4,
+            message: "Resource temporarily unavailable (os error 11)".into(),
+        };
+        assert_eq!(
+            e.to_string(),
+            "cannot build a pool of 4 matcher threads: Resource temporarily unavailable (os error 11)"
+        );
+        assert!(e.source().is_none());
+    }
 }

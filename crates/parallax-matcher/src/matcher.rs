@@ -62,9 +62,9 @@ impl BlockMatcher {
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(workers)
                     .build()
-                    .map_err(|source| MatchError::ThreadPool {
+                    .map_err(|e| MatchError::ThreadPool {
                         threads: workers,
-                        source,
+                        message: e.to_string(),
                     })?,
             )
         } else {

@@ -25,8 +25,8 @@ pub use scene::{
     ROCKS_FILE,
 };
 
-/// Hyperion's rig (paper Section 5 / SPEC): Γ = 62.6°, H = 1.44 m, b = 0.20 m.
-/// Hyperion's rig (Γ, H, b): one home, `parallax-design`'s preset.
+/// Hyperion's rig (paper Section 5 / SPEC: Γ = 62.6°, H = 1.44 m, b = 0.20 m), re-exported
+/// from its one home, `parallax-design`'s presets.
 pub use parallax_design::presets::{
     HYPERION_BASELINE_M, HYPERION_CAMERA_HEIGHT_M, HYPERION_FOV_DEG,
 };

@@ -23,7 +23,6 @@ pub use cloud::{
 pub use engine::{EngineConfig, Frame, StereoEngine};
 pub use error::{CalibError, StereoError};
 pub use instrument::{Instrument, StageTiming};
-pub use parallax_geometry::{GroundFromCamera, GroundPose};
 pub use ply::{read_ply, write_ply, PlyFormat};
 pub use rectify::{RectifiedPair, Rectifier, RemapTable};
 pub use source::{DatasetSource, FilePairSource, StereoPair, StereoSource};

@@ -201,7 +201,7 @@ fn disparity_range_larger_than_the_image_is_an_error() {
 
 #[test]
 fn engine_rejects_bad_alpha_and_ground_pose_up_front() {
-    use parallax_stereo::GroundPose;
+    use parallax_geometry::GroundPose;
     // alpha is checked even when the pair will not need rectifying.
     for alpha in [5.0, -0.5, f64::NAN, f64::INFINITY] {
         let config = EngineConfig {

@@ -1,12 +1,13 @@
 //! The engine's three stages and timings, and the dataset sources on shared/data.
 
+use parallax_geometry::GroundPose;
 use parallax_image::testdata::shared_data_or_skip;
 use parallax_image::{GrayImage, Image};
 use parallax_matcher::MatcherParams;
 use parallax_stereo::instrument::{STAGE_DISPARITY, STAGE_POINT_CLOUD, STAGE_RECTIFY};
 use parallax_stereo::{
-    DatasetSource, EngineConfig, GroundPose, RectifiedGeometry, StereoCalibration, StereoEngine,
-    StereoPair, StereoSource,
+    DatasetSource, EngineConfig, RectifiedGeometry, StereoCalibration, StereoEngine, StereoPair,
+    StereoSource,
 };
 
 const SHIFT_PX: usize = 5;

@@ -4,7 +4,8 @@
 //! `cargo bench -p parallax-terrain --bench terrain`
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use parallax_terrain::{GroundFromCamera, TerrainMapper, TerrainParams};
+use parallax_geometry::GroundFromCamera;
+use parallax_terrain::{TerrainMapper, TerrainParams};
 
 #[path = "../tests/common/mod.rs"]
 mod common;

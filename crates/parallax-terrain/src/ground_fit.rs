@@ -3,7 +3,9 @@
 //! tilt are not known (hand-held datasets); a robot with a fixed mount should pass its
 //! measured height and tilt instead.
 
-use crate::{GroundFromCamera, TerrainError};
+use parallax_geometry::GroundFromCamera;
+
+use crate::TerrainError;
 
 /// Options of [`fit_ground_plane`].
 #[derive(Clone, Copy, Debug, PartialEq)]

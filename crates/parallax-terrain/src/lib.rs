@@ -5,7 +5,7 @@
 //!
 //! Independent of the stereo engine: the input is `&[[f32; 3]]` in the ground frame
 //! (x right, y forward, z up, origin on the ground below the left camera; see
-//! [`GroundFromCamera`] for the camera → ground convention). Fast by construction: one
+//! `parallax_geometry::GroundFromCamera` for the camera → ground convention). Fast by construction: one
 //! binning pass into flat arrays, patch moments from summed-area tables and the step from
 //! van Herk / Gil-Werman sliding max/min, so no per-cell cost grows with the patch.
 
@@ -29,7 +29,6 @@ pub use ground_fit::{fit_ground_plane, GroundFitParams, MIN_GROUND_POINTS};
 pub use map::{CellClass, ClassCounts, Layer, TerrainMap};
 pub use mapper::TerrainMapper;
 pub use output::{map_json, write_map_files, MapFiles};
-pub use parallax_geometry::{GroundFromCamera, GroundPose};
 pub use params::*;
 pub use render::{
     overlay_classes, render_top_down, RenderOptions, DEFAULT_PX_PER_CELL, MAX_RENDER_PIXELS,

@@ -1,8 +1,7 @@
 //! Synthetic clouds with known answers: flat, step, ramp, sparse, tilted camera.
 
-use parallax_terrain::{
-    CellClass, GroundFromCamera, Layer, TerrainMap, TerrainMapper, TerrainParams,
-};
+use parallax_geometry::GroundFromCamera;
+use parallax_terrain::{CellClass, Layer, TerrainMap, TerrainMapper, TerrainParams};
 
 /// Points every `spacing_m` over the default 8 m × 10 m extent (slightly jittered so no
 /// point sits on a cell edge), height from `height(x, y)`.

@@ -6,6 +6,7 @@ use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::time::{Duration, Instant};
 
+use parallax_bench::stats::{median, min_of};
 use zenoh::bytes::ZBytes;
 use zenoh::Wait;
 
@@ -139,22 +140,8 @@ pub fn efficiency(bytes: usize, latency_us: f64, link_mbit_s: f64) -> f64 {
     (bytes as f64 * 8.0) / (latency_us * link_mbit_s)
 }
 
-/// Median of a non-empty slice (mean of the middle two for even lengths).
-pub fn median(values: &[f64]) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n == 0 {
-        f64::NAN
-    } else if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
-}
-
 fn summarise(bytes: usize, one_way_us: &[f64], link: Option<f64>) -> SizeResult {
-    let min_us = one_way_us.iter().copied().fold(f64::INFINITY, f64::min);
+    let min_us = min_of(one_way_us);
     let max_us = one_way_us.iter().copied().fold(0.0, f64::max);
     let median_us = median(one_way_us);
     SizeResult {
@@ -421,9 +408,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn median_and_efficiency() {
-        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+    fn efficiency_of_a_full_link() {
         // 1 MB in 0.8 s at 10 Mbit/s is 100 %.
         assert!((efficiency(1_000_000, 800_000.0, 10.0) - 1.0).abs() < 1e-12);
     }

@@ -3,25 +3,27 @@
 use crate::wire::WireError;
 
 /// Everything that can go wrong in a session, a benchmark or a distributed frame.
+///
+/// A variant either keeps its cause as the [`source`](std::error::Error::source) (and its
+/// own message leaves it out) or prints it in its message (and has no source), so a chain
+/// printer shows every cause once.
 #[derive(Debug, thiserror::Error)]
 pub enum TransportError {
-    /// Zenoh failed to open, declare, publish or receive; zenoh's error is the source.
-    #[error("zenoh: {context}")]
-    Zenoh {
-        context: String,
-        #[source]
-        source: Box<dyn std::error::Error + Send + Sync>,
-    },
+    /// Zenoh failed to open, declare, publish or receive. Zenoh's message is kept as text,
+    /// not as a source: zenoh's errors print their own cause (" - Caused by ...") and return
+    /// it as their source too, so a chain would show it twice.
+    #[error("zenoh: {context}: {message}")]
+    Zenoh { context: String, message: String },
     /// An endpoint string is not of the form `tcp/ADDR:PORT`.
     #[error("endpoint `{endpoint}`: {reason} (expected tcp/ADDR:PORT, e.g. tcp/127.0.0.1:7447)")]
     Endpoint { endpoint: String, reason: String },
-    /// Zenoh refused a configuration key or its value; zenoh's error is the source.
-    #[error("zenoh config `{key}` = `{value}`")]
+    /// Zenoh refused a configuration key or its value (zenoh's message kept as text, as for
+    /// `Zenoh`).
+    #[error("zenoh config `{key}` = `{value}`: {message}")]
     Config {
         key: String,
         value: String,
-        #[source]
-        source: Box<dyn std::error::Error + Send + Sync>,
+        message: String,
     },
     /// A zenoh configuration override that is not `KEY=VALUE` (`text` is all of it).
     #[error("zenoh config `{text}` = ``: expected KEY=VALUE with a JSON5 value")]
@@ -57,14 +59,12 @@ pub enum TransportError {
 }
 
 impl TransportError {
-    /// Wraps a zenoh error (zenoh's errors are boxed) with what was being done.
-    pub(crate) fn zenoh(
-        context: impl Into<String>,
-        err: impl Into<Box<dyn std::error::Error + Send + Sync>>,
-    ) -> Self {
+    /// Wraps a zenoh error with what was being done (its message, which includes its
+    /// cause, becomes text).
+    pub(crate) fn zenoh(context: impl Into<String>, err: impl std::fmt::Display) -> Self {
         Self::Zenoh {
             context: context.into(),
-            source: err.into(),
+            message: err.to_string(),
         }
     }
 
@@ -104,6 +104,34 @@ mod tests {
         assert_eq!(with_causes(&io), "binding 127.0.0.1:1: address in use");
         let z = TransportError::zenoh("publishing on k", "link closed");
         assert_eq!(with_causes(&z), "zenoh: publishing on k: link closed");
+        // Zenoh's errors print their cause and return it as their source too.
+        #[derive(Debug)]
+        struct SelfCaused(std::io::Error);
+        impl std::fmt::Display for SelfCaused {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "cannot listen - Caused by {}", self.0)
+            }
+        }
+        impl std::error::Error for SelfCaused {
+            fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+                Some(&self.0)
+            }
+        }
+        let inner = || std::io::Error::new(std::io::ErrorKind::AddrInUse, "address in use");
+        let z = TransportError::zenoh("opening", SelfCaused(inner()));
+        assert_eq!(
+            with_causes(&z),
+            "zenoh: opening: cannot listen - Caused by address in use"
+        );
+        let c = TransportError::Config {
+            key: "mode".into(),
+            value: "x".into(),
+            message: SelfCaused(inner()).to_string(),
+        };
+        assert_eq!(
+            with_causes(&c),
+            "zenoh config `mode` = `x`: cannot listen - Caused by address in use"
+        );
         let m = TransportError::from(parallax_matcher::MatchError::Rows {
             start: 2,
             end: 9,

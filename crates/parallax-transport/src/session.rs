@@ -174,10 +174,10 @@ impl SessionOptions {
         for (key, value) in self.settings()? {
             config
                 .insert_json5(&key, &value)
-                .map_err(|source| TransportError::Config {
+                .map_err(|e| TransportError::Config {
                     key: key.clone(),
                     value: value.clone(),
-                    source,
+                    message: e.to_string(),
                 })?;
         }
         Ok(config)

@@ -6,20 +6,22 @@ use std::path::PathBuf;
 use anyhow::Context;
 use parallax_stereo::{load_calibration, source::load_pair, StereoCalibration, StereoPair};
 
-const LEFT_HELP: &str = "Left image.";
-const RIGHT_HELP: &str = "Right image.";
+const LEFT_HELP: &str = "Left image";
+const RIGHT_HELP: &str = "Right image";
 const CALIB_HELP: &str = "Calibration: one stereo file, or LEFT.yaml,RIGHT.yaml (ROS \
-                          camera_info); without it the pair is taken as rectified (where the \
-                          command allows it).";
+                          camera_info); without it the pair is taken as rectified";
+/// The `--calib` help of the commands that require it (`#[command(mut_arg(..))]`).
+pub const REQUIRED_CALIB_HELP: &str =
+    "Calibration: one stereo file, or LEFT.yaml,RIGHT.yaml (ROS camera_info)";
 
 /// A stereo pair given as two image files and its calibration.
 #[derive(clap::Args, Clone, Debug)]
 pub struct PairArgs {
-    #[arg(long, value_name = "L", help = LEFT_HELP)]
+    #[arg(long, help = LEFT_HELP)]
     pub left: PathBuf,
-    #[arg(long, value_name = "R", help = RIGHT_HELP)]
+    #[arg(long, help = RIGHT_HELP)]
     pub right: PathBuf,
-    #[arg(long, value_delimiter = ',', value_name = "FILE[,FILE]", help = CALIB_HELP)]
+    #[arg(long, value_delimiter = ',', help = CALIB_HELP)]
     pub calib: Vec<PathBuf>,
 }
 
@@ -27,17 +29,11 @@ pub struct PairArgs {
 /// `--left` and `--right` go together, `--calib` needs them.
 #[derive(clap::Args, Clone, Debug)]
 pub struct OptionalPairArgs {
-    #[arg(long, value_name = "L", requires = "right", help = LEFT_HELP)]
+    #[arg(long, requires = "right", help = LEFT_HELP)]
     pub left: Option<PathBuf>,
-    #[arg(long, value_name = "R", requires = "left", help = RIGHT_HELP)]
+    #[arg(long, requires = "left", help = RIGHT_HELP)]
     pub right: Option<PathBuf>,
-    #[arg(
-        long,
-        value_delimiter = ',',
-        value_name = "FILE[,FILE]",
-        requires = "left",
-        help = CALIB_HELP
-    )]
+    #[arg(long, value_delimiter = ',', requires = "left", help = CALIB_HELP)]
     pub calib: Vec<PathBuf>,
 }
 

@@ -7,6 +7,7 @@ use parallax_image::GrayImage;
 use std::ffi::OsString;
 
 use super::pair::OptionalPairArgs;
+use super::preprocess::AlphaArgs;
 
 /// Which built-in pair to use without --left/--right.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -29,13 +30,12 @@ impl BuiltinScene {
 /// Where the pair comes from.
 #[derive(clap::Args, Clone, Debug)]
 pub struct PairInputArgs {
-    /// Image files (rectified after loading when --calib is given); without them the
-    /// built-in pair of --scene.
+    // Image files (rectified after loading when --calib is given); without them the
+    // built-in pair of --scene.
     #[command(flatten)]
     pub pair: OptionalPairArgs,
-    /// Rectification scaling (-1 OpenCV default, 0 valid pixels only, 1 all pixels).
-    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
-    pub alpha: f64,
+    #[command(flatten)]
+    pub rectification: AlphaArgs,
     /// Built-in pair used without --left/--right.
     #[arg(long, value_enum, default_value_t = BuiltinScene::Rocks)]
     pub scene: BuiltinScene,
@@ -55,7 +55,7 @@ impl PairInputArgs {
             let pair = files.load(calib.as_ref(), 1)?;
             let (left, right) = match &pair.calibration {
                 Some(c) => {
-                    let rect = parallax_stereo::Rectifier::new(c, self.alpha)?
+                    let rect = parallax_stereo::Rectifier::new(c, self.rectification.alpha)?
                         .rectify(&pair.left, &pair.right)?;
                     (rect.left, rect.right)
                 }
@@ -88,7 +88,10 @@ impl PairInputArgs {
             for c in &files.calib {
                 f.extend(["--calib".into(), c.clone().into_os_string()]);
             }
-            f.extend(["--alpha".into(), self.alpha.to_string().into()]);
+            f.extend([
+                "--alpha".into(),
+                self.rectification.alpha.to_string().into(),
+            ]);
         } else {
             f.extend(["--scene".into(), self.scene.flag_value().into()]);
             f.extend(["--width".into(), self.width.to_string().into()]);

@@ -9,11 +9,11 @@ use parallax_geometry::GroundPose;
 #[derive(clap::Args, Clone, Copy, Debug)]
 pub struct PoseArgs {
     /// Height of the left camera above flat ground, metres.
-    #[arg(long, value_name = "M")]
+    #[arg(long)]
     pub camera_height_m: Option<f64>,
     /// Downward pitch of the camera, degrees (0 = level, positive looks down, 90 straight
     /// down).
-    #[arg(long, allow_negative_numbers = true, value_name = "DEG")]
+    #[arg(long, allow_negative_numbers = true)]
     pub tilt_deg: Option<f64>,
 }
 

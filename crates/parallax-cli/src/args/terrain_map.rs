@@ -2,7 +2,7 @@
 //! options, mapped onto `parallax_terrain::TerrainParams` and `RenderOptions`.
 
 use anyhow::bail;
-use parallax_terrain::{RenderOptions, StepFrom, TerrainParams};
+use parallax_terrain::{RenderOptions, StepFrom, TerrainError, TerrainMapper, TerrainParams};
 
 /// Grid, hazard and class options of the terrain map.
 #[derive(clap::Args, Clone, Debug)]
@@ -93,6 +93,17 @@ impl TerrainMapArgs {
         }
     }
 
+    /// The mapper for these options; a refused option is named by its flag.
+    pub fn mapper(&self) -> anyhow::Result<TerrainMapper> {
+        TerrainMapper::new(self.params()).map_err(|e| {
+            let flag = match &e {
+                TerrainError::InvalidParam { name, .. } => flag_of(name),
+                _ => "--cell-m/--extent-m",
+            };
+            anyhow::Error::new(e).context(format!("bad terrain options ({flag})"))
+        })
+    }
+
     /// The picture's options (`--px-per-cell` in 1..=64).
     pub fn render_options(&self) -> anyhow::Result<RenderOptions> {
         if self.px_per_cell == 0 || self.px_per_cell > 64 {
@@ -102,5 +113,22 @@ impl TerrainMapArgs {
             px_per_cell: self.px_per_cell,
             ..RenderOptions::default()
         })
+    }
+}
+
+/// The flag of a `TerrainParams` field (the library names fields).
+fn flag_of(field: &str) -> &'static str {
+    match field {
+        "cell_m" => "--cell-m",
+        "width_m" | "depth_m" => "--extent-m",
+        "min_points" => "--min-points",
+        "patch_m" => "--patch-m",
+        "max_slope_deg" => "--max-slope-deg",
+        "max_step_m" => "--max-step-m",
+        "max_roughness_m" => "--max-roughness-m",
+        "max_height_m" => "--max-height-m",
+        "safe_above" => "--safe-above",
+        "unsafe_below" => "--unsafe-below",
+        _ => "terrain options",
     }
 }

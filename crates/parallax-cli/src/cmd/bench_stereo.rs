@@ -6,19 +6,11 @@ use std::path::PathBuf;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use parallax_bench::{table2, BenchReport, SizeSpec};
-use parallax_geometry::GroundPose;
-use parallax_lab::stereo_bench::{benchmark, BenchInput, BUILTIN_SIZES};
+use parallax_lab::stereo_bench::{benchmark, BenchInput, BUILTIN_SIZES, DEFAULT_POSE};
 
 use crate::args::matcher::MatcherArgs;
 use crate::args::pair::OptionalPairArgs;
 use crate::args::pose::PoseArgs;
-
-/// The pose of an image pair when the flags give none: Hyperion's camera height (SPEC:
-/// H = 1.44 m) and the built-in scene's pitch.
-const DEFAULT_POSE: GroundPose = GroundPose {
-    camera_height_m: parallax_scene::HYPERION_CAMERA_HEIGHT_M,
-    tilt_deg: parallax_scene::DEFAULT_TILT_DEG,
-};
 
 /// The manual page of `parallax bench stereo --help`.
 const LONG_ABOUT: &str = "\
@@ -35,6 +27,12 @@ camera needs. Every size is made by decimation (box average, by powers of two) f
 as the paper made 160x120 and 80x60 from 320x240. All matcher options of `parallax disparity`
 apply, so a run can match a peer's settings.
 
+With --left/--right and no --calib the pair is taken as rectified with unknown geometry: no
+point cloud and no terrain map are computed, so only rectify (a copy) and disparity are timed.
+--camera-height-m and --tilt-deg give the pose of an image pair for the ground-frame cloud and
+the terrain map (default 1.44 m, Hyperion's camera, and 25 deg; the built-in scene knows its
+own).
+
 --json OUT writes machine, runs, threads and results for `parallax fit`.
 
 Examples:
@@ -46,13 +44,12 @@ Examples:
 #[derive(clap::Args)]
 #[command(after_long_help = LONG_ABOUT)]
 pub struct Args {
-    /// An image pair (without it the built-in rock-field scene is used). Without --calib
-    /// the pair is taken as rectified with unknown geometry: no point cloud and no terrain
-    /// map are computed, so only rectify (a copy) and disparity are timed.
+    // An image pair (see LONG_ABOUT); without it the built-in rock-field scene.
     #[command(flatten)]
     pub pair: OptionalPairArgs,
-    /// Sizes to benchmark, comma-separated COLUMNSxROWS or `native` (the input's own size).
-    /// Each must be the input's size divided by a power of two. Default: 640x480,320x240,
+    /// Sizes to benchmark, comma-separated COLUMNSxROWS, /FACTOR (a power of two) or
+    /// `native` (the input's own size). Each must be the input's size divided by a power of
+    /// two. Default: 640x480,320x240,
     /// 160x120,80x60 for the built-in scene, `native` with images.
     #[arg(long, value_name = "SIZES")]
     pub sizes: Option<String>,
@@ -62,8 +59,7 @@ pub struct Args {
     /// Write the results as JSON (machine, runs, threads, results) for `parallax fit`.
     #[arg(long, value_name = "OUT")]
     pub json: Option<PathBuf>,
-    /// Camera pose of an image pair, for the ground-frame cloud and the terrain map
-    /// (default 1.44 m, 25 deg; the built-in scene knows its own).
+    // The pose of an image pair (see LONG_ABOUT for the defaults).
     #[command(flatten)]
     pub pose: PoseArgs,
     #[command(flatten)]
@@ -89,7 +85,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let input = match &files {
         None => BenchInput::builtin(&specs)?,
-        Some(f) => BenchInput::files(&f.left, &f.right, &f.calib, pose)?,
+        Some(f) => BenchInput::files(&f.left, &f.right, f.calibration()?.as_ref(), pose)?,
     };
     let sizes = input.sizes(&specs)?;
     let params = args.matcher.params();

@@ -12,13 +12,23 @@ use crate::args::pose::PoseArgs;
 use crate::args::preprocess::PreprocessArgs;
 
 /// Arguments of `parallax cloud`.
+///
+/// With --camera-height-m (and --tilt-deg, default 0) the cloud is written in the ground
+/// frame (x right, y forward, z up, origin on the ground below the camera); without them in
+/// the left camera's optical frame.
 #[derive(clap::Args)]
+#[command(mut_arg("calib", |a| a.required(true).help(crate::args::pair::REQUIRED_CALIB_HELP)))]
+#[command(mut_arg("tilt_deg", |a| a.requires("camera_height_m")))]
+#[command(mut_arg("camera_height_m", |a| a.help(
+    "Height of the left camera above flat ground, metres: the cloud is then written in the \
+     ground frame (x right, y forward, z up, origin on the ground below the camera)"
+)))]
 pub struct Args {
-    /// The pair and its calibration (required).
+    // The pair and its calibration (--calib required).
     #[command(flatten)]
     pub pair: PairArgs,
-    /// With --camera-height-m (and --tilt-deg, default 0) the cloud is written in the
-    /// ground frame (x right, y forward, z up, origin on the ground below the camera).
+    // With --camera-height-m (and --tilt-deg, default 0) the cloud is written in the
+    // ground frame (x right, y forward, z up, origin on the ground below the camera).
     #[command(flatten)]
     pub pose: PoseArgs,
     /// Write ASCII PLY instead of binary little-endian.
@@ -44,7 +54,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let pair = args.pair.load(Some(&calib), args.preprocess.decimate)?;
     let config = EngineConfig {
         matcher: args.matcher.params(),
-        alpha: args.preprocess.alpha,
+        alpha: args.preprocess.alpha(),
         cloud: true,
         ground,
         cloud_intensity: !args.no_intensity,

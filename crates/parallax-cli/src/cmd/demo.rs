@@ -13,12 +13,12 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
-use parallax_bench::{table2, BenchReport, Harness, ImageSize, MachineInfo};
+use parallax_bench::table2;
 use parallax_design::{evaluate, format_report, RobotLoader};
 use parallax_geometry::GroundPose;
 use parallax_lab::demo::measured_hyperion;
-use parallax_lab::score::errors_against_truth;
-use parallax_lab::stereo_bench::run_once;
+use parallax_lab::disparity_score::errors_against_truth;
+use parallax_lab::stereo_bench::{benchmark, BenchInput};
 use parallax_stereo::{load_calibration, source::load_pair, EngineConfig, StereoEngine};
 use parallax_terrain::{write_map_files, RenderOptions, TerrainMapper, TerrainParams};
 
@@ -160,18 +160,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "5. Stage timings on this machine, best of {} (paper Table 2 layout)",
         args.runs
     ))?;
-    let size = ImageSize::new(pair.left.width(), pair.left.height());
-    let mut harness = Harness::new();
-    for _ in 0..args.runs {
-        run_once(&mut engine, &mut mapper, &pair, size, Some(&mut harness))?;
-    }
-    let report = BenchReport {
-        machine: MachineInfo::detect(),
-        runs: args.runs,
-        threads: args.matcher.threads,
-        input: None,
-        results: harness.results(),
+    let input = BenchInput {
+        description: scene.name.clone(),
+        pair,
+        pose,
     };
+    let size = input.native_size();
+    let report = benchmark(
+        &input,
+        &[(size, 1)],
+        &args.matcher.params(),
+        args.runs,
+        |_| {},
+    )?;
     out!("{}", table2::render(&[&report]));
     let measured = measured_hyperion(&report, size)?;
     outln!(

@@ -168,20 +168,21 @@ pub fn run_sweep(args: SweepArgs) -> anyhow::Result<()> {
         columns: args.columns.clone(),
         max_cpus: args.max_cpus,
     };
-    let result = parallax_design::sweep::sweep(
-        &robot,
-        &catalog,
-        &args.catalog.display().to_string(),
-        &space,
-        &limits,
-    )
-    .with_context(|| {
+    // The space is checked here so that its error can name the flags.
+    space.validate(catalog.cpus.len()).with_context(|| {
         format!(
             "--columns ({} widths) x --max-cpus {}",
             args.columns.len(),
             args.max_cpus
         )
     })?;
+    let result = parallax_design::sweep::sweep(
+        &robot,
+        &catalog,
+        &args.catalog.display().to_string(),
+        &space,
+        &limits,
+    )?;
     if args.json {
         emit(&format!("{}\n", serde_json::to_string_pretty(&result)?))?;
     } else {

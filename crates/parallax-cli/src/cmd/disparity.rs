@@ -69,7 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let pair = args.pair.load(calib.as_ref(), args.preprocess.decimate)?;
     let config = EngineConfig {
         matcher: args.matcher.params(),
-        alpha: args.preprocess.alpha,
+        alpha: args.preprocess.alpha(),
         cloud: false,
         ..EngineConfig::default()
     };

@@ -86,11 +86,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut inputs = Vec::with_capacity(args.results.len());
     for (i, path) in args.results.iter().enumerate() {
         let report = BenchReport::load(path)?;
-        inputs.push(ClockedReport::new(
-            path.clone(),
-            report,
-            args.clock_mhz.get(i).copied(),
-        )?);
+        let clocked = ClockedReport::new(path.clone(), report, args.clock_mhz.get(i).copied())
+            .context("give each file's clock with --clock-mhz (once per file, in order)")?;
+        inputs.push(clocked);
     }
     let mode = if args.scaling_only {
         AlphaBetaMode::Skip

@@ -10,16 +10,17 @@ use parallax_stereo::calib::geometry_to_middlebury;
 use parallax_stereo::Rectifier;
 
 use crate::args::pair::PairArgs;
+use crate::args::preprocess::AlphaArgs;
 
 /// Arguments of `parallax rectify`.
 #[derive(clap::Args)]
+#[command(mut_arg("calib", |a| a.required(true).help(crate::args::pair::REQUIRED_CALIB_HELP)))]
 pub struct Args {
-    /// The raw pair and its calibration (required).
+    // The raw pair and its calibration (--calib required).
     #[command(flatten)]
     pub pair: PairArgs,
-    /// Scaling: -1 OpenCV's default, 0 only valid pixels, 1 keep all source pixels.
-    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
-    pub alpha: f64,
+    #[command(flatten)]
+    pub rectification: AlphaArgs,
     /// Also write the remap tables (left_map_x.pfm, left_map_y.pfm, right_map_*.pfm:
     /// raw-image coordinates sampled by each rectified pixel, inf = none).
     #[arg(long)]
@@ -35,7 +36,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .required_calibration("rectifying needs the calibration")?;
     let pair = args.pair.load(Some(&calib), 1)?;
     let calib = pair.calibration.as_ref().unwrap_or(&calib);
-    let rectifier = Rectifier::new(calib, args.alpha)?;
+    let rectifier = Rectifier::new(calib, args.rectification.alpha)?;
     let out = rectifier.rectify(&pair.left, &pair.right)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;

@@ -6,14 +6,15 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context};
-use parallax_image::{gray_to_rgb, load_rgb, read_disparity, save_rgb_png, write_pfm, RgbImage};
-use parallax_stereo::cloud::CloudFrame;
-use parallax_stereo::{
-    disparity_to_points_camera, read_ply, source::load_pair, EngineConfig, StereoEngine,
+use parallax_geometry::GroundFromCamera;
+use parallax_image::{save_rgb_png, write_pfm};
+use parallax_lab::terrain_input::{
+    camera_cloud_from_disparity, camera_cloud_from_pair, CameraCloud,
 };
+use parallax_stereo::cloud::CloudFrame;
+use parallax_stereo::{read_ply, source::load_pair, EngineConfig};
 use parallax_terrain::{
-    fit_ground_plane, overlay_classes, write_map_files, GroundFitParams, GroundFromCamera, Layer,
-    TerrainMapper,
+    fit_ground_plane, overlay_classes, write_map_files, GroundFitParams, Layer,
 };
 
 use crate::args::matcher::MatcherArgs;
@@ -76,47 +77,17 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// A cloud in the camera frame with the image it was seen in (for the overlay).
-struct CameraCloud {
-    points: Vec<[f32; 3]>,
-    image: Option<RgbImage>,
-    stereo_ms: Option<f64>,
-}
-
 fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
     let calib = load_optional_calibration(&args.calib)?
         .context("--left needs --calib (the pair's calibration)")?;
-    if let Some(disp_path) = &args.disparity {
+    if let Some(disparity) = &args.disparity {
         if args.preprocess.decimate != 1 {
             bail!(
                 "--decimate is not supported with --disparity (give a disparity of the full image)"
             );
         }
-        let disparity = read_disparity(disp_path)?;
-        let geometry = calib.geometry().with_context(|| {
-            format!(
-                "{}: the calibration gives no rectified geometry",
-                args.calib[0].display()
-            )
-        })?;
-        let image = load_rgb(left)?;
-        if (image.width, image.height) != (disparity.width(), disparity.height()) {
-            bail!(
-                "{}: disparity is {}x{} but the left image {} is {}x{}",
-                disp_path.display(),
-                disparity.width(),
-                disparity.height(),
-                left.display(),
-                image.width,
-                image.height
-            );
-        }
-        let cloud = disparity_to_points_camera(&disparity, &geometry, None)?;
-        return Ok(CameraCloud {
-            points: cloud.points,
-            image: Some(image),
-            stereo_ms: None,
-        });
+        let name = args.calib[0].display().to_string();
+        return Ok(camera_cloud_from_disparity(left, disparity, &calib, &name)?);
     }
     let right = args
         .right
@@ -125,22 +96,11 @@ fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
     let pair = load_pair(left, right, Some(&calib), args.preprocess.decimate)?;
     let config = EngineConfig {
         matcher: args.matcher.params(),
-        alpha: args.preprocess.alpha,
-        cloud: true,
-        ground: None,
+        alpha: args.preprocess.alpha(),
         cloud_intensity: false,
+        ..EngineConfig::default()
     };
-    let mut engine = StereoEngine::new(config)?;
-    let frame = engine.process(&pair)?;
-    let stereo_ms = frame.timings.iter().map(|t| t.wall_ms()).sum();
-    let cloud = frame
-        .cloud
-        .context("no point cloud was produced (the calibration has no rectified geometry)")?;
-    Ok(CameraCloud {
-        points: cloud.points,
-        image: Some(gray_to_rgb(&frame.rectified.left)),
-        stereo_ms: Some(stereo_ms),
-    })
+    Ok(camera_cloud_from_pair(&pair, config)?)
 }
 
 fn camera_pose(args: &Args, points: &[[f32; 3]]) -> anyhow::Result<GroundFromCamera> {
@@ -169,10 +129,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let params = args.map.params();
     let render = args.map.render_options()?;
     // Before any stereo work: the grid (--cell-m, --extent-m) and map.png must fit.
+    let mut mapper = args.map.mapper()?;
     render
-        .image_size(&params.geometry().context("bad terrain options")?)
+        .image_size(mapper.geometry())
         .with_context(|| format!("--px-per-cell {}", args.map.px_per_cell))?;
-    let mut mapper = TerrainMapper::new(params.clone()).context("bad terrain options")?;
     let (ground_points, image, stereo_ms) = match (&args.cloud, &args.left) {
         (Some(path), _) => {
             let cloud = read_ply(path)?;
@@ -199,7 +159,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let pose = camera_pose(&args, &cam.points)?;
             let mut pts = cam.points;
             pose.apply_in_place(&mut pts);
-            (pts, cam.image, cam.stereo_ms)
+            (pts, Some(cam.image), cam.stereo_ms)
         }
         (None, None) => bail!("give --cloud or --left/--right/--calib"),
     };

@@ -4,6 +4,7 @@
 
 use std::collections::BTreeMap;
 
+use parallax_bench::stats::{mean, rms};
 use parallax_design::{acuity, equations};
 use serde::{Deserialize, Serialize};
 
@@ -42,13 +43,6 @@ pub struct AcuityFit {
     pub acuity_detection_rms_m: f64,
 }
 
-fn rms(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
-}
-
 /// Fits ρ, σ and k. `map_depth_m` censors known ranges that reached the map's far edge;
 /// `min_points` is the mapper's n_min.
 pub fn fit_acuity(results: &[FidelityResult], map_depth_m: f64, min_points: f64) -> AcuityFit {
@@ -70,7 +64,7 @@ pub fn fit_acuity(results: &[FidelityResult], map_depth_m: f64, min_points: f64)
     let rho = if logs.is_empty() {
         acuity::FITTED_POINT_DENSITY
     } else {
-        (logs.iter().sum::<f64>() / logs.len() as f64).exp()
+        mean(&logs).exp()
     };
     let known_err: Vec<f64> = known
         .iter()
@@ -102,7 +96,7 @@ pub fn fit_acuity(results: &[FidelityResult], map_depth_m: f64, min_points: f64)
     let pooled = if sigma_by.is_empty() {
         0.0
     } else {
-        sigma_by.values().sum::<f64>() / sigma_by.len() as f64
+        mean(&sigma_by.values().copied().collect::<Vec<f64>>())
     };
     let half_h = OBSTACLE_HEIGHT_M * equations::NYQUIST_RESOLVE_FRACTION;
     let det: Vec<&FidelityResult> = results

@@ -19,13 +19,13 @@ use std::path::PathBuf;
 use parallax_bench::stats::upper_median;
 use parallax_bench::{ImageSize, SizeSpec};
 use parallax_design::{acuity, equations};
-use parallax_image::{decimate_gray, decimate_mean_f32, GrayImage, Image};
+use parallax_geometry::GroundFromCamera;
+use parallax_image::{decimate_gray, decimate_mean_f32, decimation_steps, GrayImage, Image};
 use parallax_matcher::{BlockMatcher, MatcherParams};
 use parallax_scene::{HeightGrid, Rock, Scene, SceneCalib, DISPARITY_FILE};
 use parallax_stereo::disparity_to_points_camera;
 use parallax_terrain::{
-    fit_ground_plane, GroundFitParams, GroundFromCamera, Layer, TerrainMap, TerrainMapper,
-    TerrainParams,
+    fit_ground_plane, GroundFitParams, Layer, TerrainMap, TerrainMapper, TerrainParams,
 };
 use serde::{Deserialize, Serialize};
 
@@ -126,15 +126,15 @@ fn decimate_pair(
         scene.right.clone(),
         scene.disparity_gt.clone(),
     );
-    let mut k = factor;
-    while k > 1 {
-        let step = if k.is_multiple_of(4) { 4 } else { 2 };
+    let steps = decimation_steps(factor).ok_or_else(|| LabError::Size {
+        what: format!("decimation factor {factor} is not a power of two"),
+    })?;
+    for step in steps {
         l = decimate_gray(&l, step)?;
         r = decimate_gray(&r, step)?;
         d = d
             .map(|g| decimate_mean_f32(&g, step, 1.0 / step as f32))
             .transpose()?;
-        k /= step;
     }
     Ok((l, r, d))
 }
@@ -238,7 +238,7 @@ fn map_of(
 /// Robust σ (1.4826 × the upper-median absolute deviation from the upper median) and
 /// density of `d` against `gt` (pixels valid in `gt`).
 pub fn disparity_noise(d: &Image<f32>, gt: &Image<f32>) -> (Option<f64>, Option<f64>) {
-    let e = crate::score::errors_against_truth(d, gt);
+    let e = crate::disparity_score::errors_against_truth(d, gt);
     if e.errors_px.is_empty() {
         return (None, (e.truth_pixels > 0).then_some(0.0));
     }

@@ -1,6 +1,7 @@
 //! The study's summary: per image size × cell size, over all scenes, the mean known range,
 //! the pooled recall and the mean false alarms (the `summary` of `parallax fidelity --json`).
 
+use parallax_bench::stats::mean;
 use serde::{Deserialize, Serialize};
 
 use super::FidelityResult;
@@ -30,8 +31,9 @@ pub struct SizeCellSummary {
     pub mean_disparity_noise_px: Option<f64>,
 }
 
-fn mean(values: &[f64]) -> Option<f64> {
-    (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64)
+/// The mean of `values`; `None` when there are none.
+fn mean_of_some(values: &[f64]) -> Option<f64> {
+    (!values.is_empty()).then(|| mean(values))
 }
 
 /// Groups `results` by size and cell, widest size first, then smallest cell first.
@@ -53,8 +55,7 @@ pub fn summarize(results: &[FidelityResult]) -> Vec<SizeCellSummary> {
                 .filter(|r| r.size == size && (r.cell_m - cell).abs() < SAME_CELL_M)
                 .collect();
             let first = group.first()?;
-            let n = group.len() as f64;
-            let known = group.iter().map(|r| r.score.known_range_m).sum::<f64>() / n;
+            let known: Vec<f64> = group.iter().map(|r| r.score.known_range_m).collect();
             let (eligible, detected) = group.iter().fold((0, 0), |a, r| {
                 (a.0 + r.score.eligible_rocks, a.1 + r.score.detected_rocks)
             });
@@ -71,15 +72,15 @@ pub fn summarize(results: &[FidelityResult]) -> Vec<SizeCellSummary> {
                 size,
                 cell_m: cell,
                 scenes: group.len(),
-                mean_known_range_m: known,
+                mean_known_range_m: mean(&known),
                 pooled_recall: (eligible > 0).then(|| detected as f64 / eligible as f64),
                 eligible_rocks: eligible,
-                mean_false_alarm_rate: mean(&fa),
-                mean_measured_detection_range_m: mean(&det),
+                mean_false_alarm_rate: mean_of_some(&fa),
+                mean_measured_detection_range_m: mean_of_some(&det),
                 predicted_detection_range_m: first.predicted_detection_range_m,
                 acuity_detection_range_m: first.acuity_detection_range_m,
                 acuity_known_range_m: first.acuity_known_range_m,
-                mean_disparity_noise_px: mean(&sigmas),
+                mean_disparity_noise_px: mean_of_some(&sigmas),
             })
         })
         .collect()

@@ -55,7 +55,7 @@ fn load_one(path: &Path) -> Result<StereoCalibration, CalibError> {
         if ros::looks_like(&doc) {
             return Err(CalibError::invalid(
                 path,
-                "a ROS camera_info file describes one camera: give the left and the right file (two paths: LEFT.yaml, RIGHT.yaml)",
+                "a ROS camera_info file describes one camera: give the left and the right camera's files together (LEFT.yaml,RIGHT.yaml)",
             ));
         }
         return opencv::from_yaml(path, &doc);
