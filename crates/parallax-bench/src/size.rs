@@ -71,14 +71,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn parses_and_prints_sizes() {
-        let s = ImageSize::parse("320x240").unwrap();
-        assert_eq!((s.width, s.height), (320, 240));
-        assert_eq!(s.to_string(), "320x240");
-        assert_eq!(s.pixels(), 76_800);
-        assert!(ImageSize::parse("320").is_err());
-        assert!(ImageSize::parse("0x240").is_err());
-        assert!(ImageSize::parse("ax240").is_err());
+    fn parses_and_prints_size_requests() {
+        // (ImageSize itself is tested in parallax-image.)
+        assert_eq!(
+            SizeSpec::parse("320x240").unwrap(),
+            SizeSpec::Fixed(ImageSize::new(320, 240))
+        );
+        assert!(SizeSpec::parse("ax240").is_err());
         assert_eq!(SizeSpec::parse("NATIVE").unwrap(), SizeSpec::Native);
         assert_eq!(SizeSpec::parse_list("640x480, 80x60").unwrap().len(), 2);
         assert_eq!(SizeSpec::parse(" /4").unwrap(), SizeSpec::Factor(4));

@@ -35,7 +35,7 @@ pub fn measured_hyperion(bench: &BenchReport, size: ImageSize) -> Result<Measure
         .iter()
         .find(|f| f.stage == STAGE_STEREO && ImageSize::new(f.columns, f.rows) == size)
         .map(|f| f.alpha_ms_per_ns)
-        .ok_or_else(|| LabError::Size {
+        .ok_or_else(|| LabError::Input {
             what: format!("no stereo timing at {size} to fit"),
         })?;
     let terrain_factor = fit.terrain_factor.as_ref().map_or(1.0, |t| t.factor);

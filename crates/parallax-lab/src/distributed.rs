@@ -138,7 +138,7 @@ pub fn measure_network(
         let bytes = wire::band_message_bytes(&band);
         let lat = host
             .probe(worker, bytes, probe_runs.max(1), Duration::from_secs(60))
-            .map_err(|source| LabError::Transport {
+            .map_err(|source| LabError::TransportAt {
                 what: format!("probing the {bytes}-byte band message"),
                 source,
             })?;
@@ -454,7 +454,7 @@ pub fn probe_ms(
 ) -> Result<(f64, f64), LabError> {
     let lat = host
         .probe(worker, bytes, runs, timeout)
-        .map_err(|source| LabError::Transport {
+        .map_err(|source| LabError::TransportAt {
             what: format!("probing the {bytes}-byte pair message"),
             source,
         })?;

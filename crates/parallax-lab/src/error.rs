@@ -22,21 +22,21 @@ pub enum LabError {
     Size { what: String },
     /// The stereo engine failed at a named step.
     #[error("{what}")]
-    Stereo {
+    StereoAt {
         what: String,
         #[source]
         source: parallax_stereo::StereoError,
     },
-    /// Rendering or loading a scene failed.
+    /// Rendering or loading a scene failed at a named step.
     #[error("{what}")]
-    Scene {
+    SceneAt {
         what: String,
         #[source]
         source: parallax_scene::SceneError,
     },
     /// Distributed stereo failed at a named step.
     #[error("{what}")]
-    Transport {
+    TransportAt {
         what: String,
         #[source]
         source: parallax_transport::TransportError,
@@ -72,7 +72,7 @@ pub enum LabError {
     #[error("{0}")]
     FigureData(&'static str),
     #[error(transparent)]
-    StereoEngine(#[from] parallax_stereo::StereoError),
+    Stereo(#[from] parallax_stereo::StereoError),
     #[error(transparent)]
     Calib(#[from] parallax_stereo::CalibError),
     #[error(transparent)]
@@ -88,9 +88,9 @@ pub enum LabError {
     #[error(transparent)]
     Design(#[from] parallax_design::DesignError),
     #[error(transparent)]
-    SceneFile(#[from] parallax_scene::SceneError),
+    Scene(#[from] parallax_scene::SceneError),
     #[error(transparent)]
-    Network(#[from] parallax_transport::TransportError),
+    Transport(#[from] parallax_transport::TransportError),
     #[error(transparent)]
     Wire(#[from] parallax_transport::wire::WireError),
 }

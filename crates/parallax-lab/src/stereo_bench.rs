@@ -58,7 +58,7 @@ impl BenchInput {
             .unwrap_or(BUILTIN_RENDER_SIZE);
         let scene =
             parallax_scene::builtin_scene(render.width, render.height).map_err(|source| {
-                LabError::Scene {
+                LabError::SceneAt {
                     what: format!("cannot render the built-in scene at {render}"),
                     source,
                 }
@@ -160,7 +160,7 @@ pub fn run_once(
     size: ImageSize,
     harness: Option<&mut Harness>,
 ) -> Result<(), LabError> {
-    let frame = engine.process(pair).map_err(|source| LabError::Stereo {
+    let frame = engine.process(pair).map_err(|source| LabError::StereoAt {
         what: format!("stereo engine at {size}"),
         source,
     })?;
@@ -220,13 +220,13 @@ pub fn benchmark(
             cloud_intensity: false,
             ..EngineConfig::default()
         };
-        let mut engine = StereoEngine::new(config).map_err(|source| LabError::Stereo {
+        let mut engine = StereoEngine::new(config).map_err(|source| LabError::StereoAt {
             what: "matcher options".into(),
             source,
         })?;
         engine
             .check_disparity_range(size.width)
-            .map_err(|source| LabError::Stereo {
+            .map_err(|source| LabError::StereoAt {
                 what: format!("at {size}"),
                 source,
             })?;

@@ -166,7 +166,7 @@ fn study_cause(scene: &Scene, what: &str, source: impl Into<LabError>) -> LabErr
 fn camera_points(d: &Image<f32>, calib: &SceneCalib) -> Result<Vec<[f32; 3]>, LabError> {
     let cloud =
         disparity_to_points_camera(d, &calib.rectified_geometry(), None).map_err(|source| {
-            LabError::Stereo {
+            LabError::StereoAt {
                 what: "disparity: missing a valid point cloud".into(),
                 source,
             }
