@@ -48,12 +48,12 @@ impl SizeSpec {
     }
 
     /// The power-of-two decimation factor that makes this size from an `input`-sized image,
-    /// if there is one (`native` is 1, `/K` is K).
+    /// if there is one (`native` is 1, `/K` is K while the input has K columns and rows).
     pub fn decimation_factor_from(&self, input: ImageSize) -> Option<usize> {
         match *self {
             Self::Native => Some(1),
             Self::Fixed(size) => input.decimation_factor_to(size),
-            Self::Factor(k) => Some(k),
+            Self::Factor(k) => (input.width / k > 0 && input.height / k > 0).then_some(k),
         }
     }
 
@@ -90,6 +90,8 @@ mod tests {
         }
         let input = ImageSize::new(640, 480);
         assert_eq!(SizeSpec::Factor(4).decimation_factor_from(input), Some(4));
+        // Decimating past one pixel leaves no image.
+        assert_eq!(SizeSpec::Factor(1024).decimation_factor_from(input), None);
         assert_eq!(SizeSpec::Native.decimation_factor_from(input), Some(1));
         let fixed = SizeSpec::parse("160x120").unwrap();
         assert_eq!(fixed.decimation_factor_from(input), Some(4));

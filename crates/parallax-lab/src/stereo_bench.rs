@@ -117,7 +117,6 @@ impl BenchInput {
         for spec in specs {
             let factor = spec
                 .decimation_factor_from(native)
-                .filter(|&k| native.width / k > 0 && native.height / k > 0)
                 .ok_or_else(|| LabError::Size {
                 what: format!(
                     "size {spec} cannot be made from the {native} input ({}) by decimating by a power of two",

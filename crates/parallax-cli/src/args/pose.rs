@@ -28,6 +28,14 @@ impl PoseArgs {
         }
     }
 
+    /// The pose when both flags are given, validated; `None` unless both are.
+    pub fn pose_if_both(&self) -> anyhow::Result<Option<GroundPose>> {
+        match (self.camera_height_m, self.tilt_deg) {
+            (Some(h), Some(t)) => self.validated(h, t).map(Some),
+            _ => Ok(None),
+        }
+    }
+
     /// The pose, with `default` standing in for flags not given, validated.
     pub fn pose_or(&self, default: GroundPose) -> anyhow::Result<GroundPose> {
         self.validated(

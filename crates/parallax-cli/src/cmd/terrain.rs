@@ -114,12 +114,9 @@ fn camera_pose(args: &Args, points: &[[f32; 3]]) -> anyhow::Result<GroundFromCam
         );
         return Ok(pose);
     }
-    match (args.pose.camera_height_m, args.pose.tilt_deg) {
-        (Some(_), Some(_)) => {
-            let pose = args.pose.pose_if_given()?.context("no pose")?;
-            Ok(GroundFromCamera::from_pose(&pose)?)
-        }
-        _ => bail!(
+    match args.pose.pose_if_both()? {
+        Some(pose) => Ok(GroundFromCamera::from_pose(&pose)?),
+        None => bail!(
             "a camera-frame cloud needs --camera-height-m and --tilt-deg (or --fit-ground) to reach the ground frame"
         ),
     }
