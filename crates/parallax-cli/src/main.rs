@@ -99,6 +99,13 @@ fn error_chain(e: &anyhow::Error) -> String {
 mod tests {
     use super::error_chain;
 
+    /// clap's own consistency checks (unique ids and flags across flattened groups).
+    #[test]
+    fn every_command_line_is_consistent() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
+    }
+
     #[test]
     fn error_chain_joins_every_cause_once_in_order() {
         let io = std::io::Error::new(std::io::ErrorKind::NotFound, "file not found");

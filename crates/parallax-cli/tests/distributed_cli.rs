@@ -376,3 +376,45 @@ fn client_mode_through_a_router_process() {
     assert_eq!(r["identical_to_single_host"], true);
     assert_eq!(r["frames"][0]["workers_used"], serde_json::json!([7]));
 }
+
+/// Semi-global bands start their paths in overlap rows: on a real pair the merged map of
+/// three hosts differs from one host's in under 0.5 % of pixels (by more than 1 px or in
+/// validity), and the report says by how much.
+#[test]
+fn three_sgm_hosts_stay_within_half_a_percent_of_single_host() {
+    let Some(dir) = parallax_image::testdata::shared_data_or_skip("middlebury2003/cones") else {
+        return;
+    };
+    let scratch = Scratch::new("spawned-sgm");
+    let out = scratch.path().join("d.json");
+    let (l, r) = (dir.join("im2.png"), dir.join("im6.png"));
+    run_ok(&[
+        "distributed",
+        "--workers",
+        "3",
+        "--spawn",
+        "--frames",
+        "2",
+        "--baseline-runs",
+        "1",
+        "--probe-runs",
+        "2",
+        "--algorithm",
+        "sgm",
+        "--num-disparities",
+        "64",
+        "--left",
+        l.to_str().unwrap(),
+        "--right",
+        r.to_str().unwrap(),
+        "--json",
+        out.to_str().unwrap(),
+    ]);
+    let report = read_json(&out);
+    let worst = report["max_differ_over_1px_fraction"].as_f64().unwrap();
+    assert!((0.0..0.005).contains(&worst), "{worst}");
+    for f in report["frames"].as_array().unwrap() {
+        assert!(f["differ_over_1px_fraction"].as_f64().unwrap() <= worst);
+        assert_eq!(f["recovered_bands"], 0);
+    }
+}

@@ -8,39 +8,8 @@ use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::{parallax, stderr, Scratch};
-use parallax_image::testdata::{shared_data_dir, shared_data_or_skip};
-
-fn python_has_opencv() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import cv2, numpy"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !ok {
-        assert!(
-            std::env::var("CI").map(|v| v != "true").unwrap_or(true),
-            "CI=true: python3 with numpy and opencv-python-headless is required"
-        );
-        eprintln!("SKIP: python3 with numpy and cv2 not available");
-    }
-    ok
-}
-
-fn score(est: &Path, gt: &Path, gt_scale: &str) -> serde_json::Value {
-    let tools = shared_data_dir()
-        .and_then(|d| d.parent().map(|p| p.join("tools/eval_disparity.py")))
-        .expect("shared/tools beside shared/data");
-    let o = Command::new("python3")
-        .arg(tools)
-        .arg(est)
-        .arg(gt)
-        .args(["--gt-scale", gt_scale])
-        .output()
-        .expect("run eval_disparity.py");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).expect("eval_disparity.py prints JSON")
-}
+use common::{parallax, python_has_opencv, score, stderr, Scratch};
+use parallax_image::testdata::shared_data_or_skip;
 
 #[test]
 fn no_worse_than_stereobm_on_middlebury_pairs() {
@@ -118,6 +87,8 @@ fn no_worse_than_stereobm_on_middlebury_pairs() {
         let theirs = s.join(&format!("{}-stereobm.pfm", dir.replace('/', "_")));
         let o = parallax(&[
             "disparity",
+            "--algorithm",
+            "bm",
             "--left",
             l.to_str().unwrap(),
             "--right",

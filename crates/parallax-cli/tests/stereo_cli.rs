@@ -72,6 +72,8 @@ fn calib_show_json_has_the_contract_keys() {
     );
 }
 
+/// `--algorithm bm` (the engine's library default); `sgm`, the command's default, is
+/// checked against the engine by `sgm_disparity_matches_the_engine_bit_exactly`.
 #[test]
 fn disparity_pfm_and_png_match_the_engine_bit_exactly() {
     let dir = TempDir::new("disparity");
@@ -85,6 +87,8 @@ fn disparity_pfm_and_png_match_the_engine_bit_exactly() {
             s(&l),
             "--right",
             s(&r),
+            "--algorithm",
+            "bm",
             "--num-disparities",
             "16",
             "--window",
@@ -297,4 +301,53 @@ fn bad_inputs_fail_with_named_files() {
         "x.ply",
     ]);
     assert!(!ok && err.contains("camera-height-m"), "{err}");
+}
+
+#[test]
+fn sgm_disparity_matches_the_engine_bit_exactly() {
+    let dir = TempDir::new("disparity-sgm");
+    let (l, r, _) = synthetic(dir.path());
+    let pfm = dir.path().join("d.pfm");
+    let (ok, _, err) = parallax(&[
+        "disparity",
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--num-disparities",
+        "16",
+        "--out",
+        s(&pfm),
+    ]);
+    assert!(ok, "{err}");
+    let pair = load_pair(&l, &r, None, 1).unwrap();
+    let config = EngineConfig {
+        matcher: MatcherParams {
+            disparity_range: 16,
+            ..MatcherParams::sgm()
+        },
+        ..EngineConfig::default()
+    };
+    let expected = StereoEngine::new(config)
+        .unwrap()
+        .process(&pair)
+        .unwrap()
+        .disparity;
+    let got = read_pfm(&pfm).unwrap();
+    let same = expected
+        .data()
+        .iter()
+        .zip(got.data())
+        .all(|(a, b)| a.to_bits() == b.to_bits() || (!a.is_finite() && !b.is_finite()));
+    assert!(same, "the command's default must be the engine's SGM");
+    let valid = got.data().iter().filter(|v| v.is_finite()).count();
+    let right = got
+        .data()
+        .iter()
+        .filter(|v| (**v - SHIFT_PX as f32).abs() <= 0.5)
+        .count();
+    assert!(
+        valid > 0 && right * 10 >= valid * 9,
+        "{right} of {valid} at {SHIFT_PX} px"
+    );
 }

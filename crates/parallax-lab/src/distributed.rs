@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use parallax_bench::stats::{median, min_of};
 use parallax_design::equations::response_time_ms;
 use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
-use parallax_matcher::{BlockMatcher, MatcherParams, SpeckleScratch};
+use parallax_matcher::{Matcher, MatcherParams, SpeckleScratch};
 use parallax_transport::wire::{self, DropCounts, PairRows};
 use parallax_transport::{split_rows, BandReport, FrameOutcome, Host};
 use serde::Serialize;
@@ -49,7 +49,7 @@ pub fn measure_single_host(
     hosts: usize,
     runs: usize,
 ) -> Result<SingleHost, LabError> {
-    let mut m = BlockMatcher::new(params.clone())?;
+    let mut m = Matcher::new(params.clone())?;
     let mut times = Vec::new();
     let mut serial = Vec::new();
     // warm-up, also the reference
@@ -85,7 +85,7 @@ pub fn measure_single_host(
 /// Single-host T_stereo measured next to each distributed frame (the shared machine's speed
 /// drifts by tens of percent over seconds, so each frame's prediction uses its own).
 pub struct StereoTimer {
-    matcher: BlockMatcher,
+    matcher: Matcher,
     out: Image<f32>,
 }
 
@@ -97,7 +97,7 @@ impl StereoTimer {
         right: &GrayImage,
     ) -> Result<Self, LabError> {
         let mut timer = Self {
-            matcher: BlockMatcher::new(params.clone())?,
+            matcher: Matcher::new(params.clone())?,
             out: Image::new(left.width(), left.height(), INVALID_DISPARITY),
         };
         timer.matcher.compute_into(left, right, &mut timer.out)?;
@@ -256,6 +256,10 @@ pub struct FrameReport {
     pub publish_ms: f64,
     pub recovered_bands: usize,
     pub identical_to_single_host: bool,
+    /// Fraction of pixels whose disparity differs from the single-host map by more than
+    /// 1 px, or is valid in one map only (0 for block matching, whose bands are exact;
+    /// semi-global bands start their paths in the overlap rows).
+    pub differ_over_1px_fraction: f64,
     pub bands: Vec<BandReport>,
     /// Workers that refused their band (it was recovered), and why.
     pub refusals: Vec<Refusal>,
@@ -284,6 +288,7 @@ impl FrameReport {
             publish_ms: outcome.publish_ms,
             recovered_bands: outcome.recovered_bands,
             identical_to_single_host: same_bits(&outcome.disparity, reference),
+            differ_over_1px_fraction: differ_fraction(&outcome.disparity, reference, 1.0),
             bands: outcome.bands,
             refusals: outcome
                 .refusals
@@ -325,6 +330,8 @@ pub struct DistributedReport {
     pub network: Vec<NetworkTerm>,
     pub recovered_bands_total: usize,
     pub identical_to_single_host: bool,
+    /// The largest [`FrameReport::differ_over_1px_fraction`] of the frames.
+    pub max_differ_over_1px_fraction: f64,
     pub dropped_messages: DropCounts,
     pub deadline_ms: f64,
 }
@@ -385,6 +392,10 @@ impl DistributedReport {
             best_t_model_ms: best.model_ms,
             recovered_bands_total: frames.iter().map(|f| f.recovered_bands).sum(),
             identical_to_single_host: frames.iter().all(|f| f.identical_to_single_host),
+            max_differ_over_1px_fraction: frames
+                .iter()
+                .map(|f| f.differ_over_1px_fraction)
+                .fold(0.0, f64::max),
             network: terms.network,
             dropped_messages,
             deadline_ms: ms(info.deadline),
@@ -505,4 +516,23 @@ mod tests {
         let p = terms(8).predict(1, false, 90.0);
         assert_eq!(p.eq4_ms, 90.0);
     }
+}
+
+/// Fraction of pixels of `a` and `b` (same size) that differ by more than `tol_px` or are
+/// valid in one only; 1 when the sizes differ.
+pub fn differ_fraction(a: &Image<f32>, b: &Image<f32>, tol_px: f32) -> f64 {
+    if a.width() != b.width() || a.height() != b.height() {
+        return 1.0;
+    }
+    let n = a.data().len().max(1);
+    let differ = a
+        .data()
+        .iter()
+        .zip(b.data())
+        .filter(|(x, y)| match (x.is_finite(), y.is_finite()) {
+            (true, true) => (*x - *y).abs() > tol_px,
+            (fa, fb) => fa != fb,
+        })
+        .count();
+    differ as f64 / n as f64
 }

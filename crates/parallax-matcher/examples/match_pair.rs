@@ -3,13 +3,17 @@
 //! match_pair LEFT RIGHT OUT.pfm [--key value ...] [--runs N]
 //! Keys are MatcherParams field names (window, min_disparity, disparity_range,
 //! threads, prefilter, prefilter_size, prefilter_cap, texture_threshold,
-//! uniqueness_ratio, speckle_size, speckle_range, lr_max_diff, lr_check, subpixel, refine_edges, simd).
+//! uniqueness_ratio, speckle_size, speckle_range, lr_max_diff, lr_check, subpixel, refine_edges, simd;
+//! `--algorithm sgm` with p1, p2, mode (paths8|paths5), census (WxH), band_overlap,
+//! and OpenCV's names disp12_max_diff, speckle_window_size).
 //! With --runs N it prints the median time of N `compute` calls as JSON.
 
 use std::time::Instant;
 
 use parallax_image::{load_gray, write_pfm};
-use parallax_matcher::{BlockMatcher, LrCheck, MatcherParams, Prefilter, Simd, Subpixel};
+use parallax_matcher::{
+    Algorithm, LrCheck, Matcher, MatcherParams, Prefilter, SgmPaths, Simd, Subpixel,
+};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -25,7 +29,15 @@ fn main() -> Res<()> {
     }
     let left = load_gray(&args[0])?;
     let right = load_gray(&args[1])?;
-    let mut p = MatcherParams::default();
+    // --algorithm first: it decides the defaults the other keys change
+    let sgm = args
+        .windows(2)
+        .any(|kv| kv[0].trim_start_matches("--") == "algorithm" && kv[1] == "sgm");
+    let mut p = if sgm {
+        MatcherParams::sgm()
+    } else {
+        MatcherParams::default()
+    };
     let mut runs = 0usize;
     let mut simd = Simd::detect();
     for kv in args[3..].chunks(2) {
@@ -66,12 +78,40 @@ fn main() -> Res<()> {
                 }
             }
             "refine_edges" => p.refine_edges = parse(&key, v)?,
+            "algorithm" => {
+                p.algorithm = match v.as_str() {
+                    "bm" => Algorithm::Bm,
+                    "sgm" => Algorithm::Sgm,
+                    _ => return Err(format!("--algorithm: unknown {v:?}").into()),
+                }
+            }
+            "p1" => p.sgm.p1 = parse(&key, v)?,
+            "p2" => p.sgm.p2 = parse(&key, v)?,
+            "mode" => {
+                p.sgm.paths = match v.as_str() {
+                    "paths8" | "hh" => SgmPaths::Paths8,
+                    "paths5" | "sgbm" => SgmPaths::Paths5,
+                    _ => return Err(format!("--mode: unknown {v:?}").into()),
+                }
+            }
+            "census" => {
+                let (w, h) = v.split_once('x').ok_or("--census: WxH")?;
+                p.sgm.census_width = parse(&key, w)?;
+                p.sgm.census_height = parse(&key, h)?;
+            }
+            "gradient_weight" => p.sgm.gradient_weight = parse(&key, v)?,
+            "median" => p.sgm.median_filter = parse(&key, v)?,
+            "reject_cut_range" => p.sgm.reject_cut_range = parse(&key, v)?,
+            "band_overlap" => p.sgm.band_overlap_rows = parse(&key, v)?,
+            "disp12_max_diff" => p.lr_max_diff = parse(&key, v)?,
+            "speckle_window_size" => p.speckle_size = parse(&key, v)?,
             "simd" => {
                 simd = match v.as_str() {
                     "scalar" => Simd::Scalar,
                     "portable" => Simd::Portable,
                     "sse41" => Simd::Sse41,
                     "avx2" => Simd::Avx2,
+                    "avx512" => Simd::Avx512,
                     _ => return Err(format!("--simd: unknown {v:?}").into()),
                 }
             }
@@ -79,7 +119,7 @@ fn main() -> Res<()> {
             _ => return Err(format!("unknown option --{key}").into()),
         }
     }
-    let mut m = BlockMatcher::with_simd(p.clone(), simd)?;
+    let mut m = Matcher::with_simd(p.clone(), simd)?;
     let d = m.compute(&left, &right)?;
     write_pfm(&args[2], &d)?;
     if runs > 0 {

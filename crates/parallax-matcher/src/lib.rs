@@ -1,6 +1,8 @@
 //! `parallax-matcher` owns disparity: the SVS / Konolige-style block matcher
 //! (prefilter → SAD with running box sums → winner-take-all → 1/8-pixel
-//! sub-pixel → texture, uniqueness, left-right and speckle filters).
+//! sub-pixel → texture, uniqueness, left-right and speckle filters) and the semi-global
+//! matcher ([`SemiGlobalMatcher`], `sgm/`: census + gradient cost → 8 or 5 paths →
+//! winner-take-all → the same codes and filters), both behind [`Matcher`].
 //!
 //! API: [`MatcherParams`], [`BlockMatcher::new`], [`BlockMatcher::compute`],
 //! [`BlockMatcher::compute_rows`] (bit-identical to the same rows of a full frame,
@@ -16,6 +18,7 @@
 //! `matcher` → {`speckle`, `split`}; at the bottom `geometry`, `simd`, `codes`,
 //! `params` → `error`.
 
+mod algorithm;
 mod band;
 pub mod codes;
 mod edges;
@@ -26,19 +29,24 @@ mod matcher;
 mod params;
 mod post;
 mod prefilter;
+mod sgm;
 mod simd;
 mod speckle;
 mod split;
 mod texture;
 
+pub use algorithm::Matcher;
 pub use edges::{EDGE_JUMP_PX, RUN_GAP};
 pub use error::MatchError;
 pub use matcher::BlockMatcher;
 pub use params::{
-    LrCheck, MatcherParams, Prefilter, Subpixel, DISPARITY_ABS_MAX, PREFILTER_CAP_MAX,
-    PREFILTER_SIZE_MAX, PREFILTER_SIZE_MIN, THREADS_MAX, WINDOW_MAX, WINDOW_MIN,
+    Algorithm, LrCheck, MatcherParams, Prefilter, SgmParams, SgmPaths, Subpixel, DISPARITY_ABS_MAX,
+    PREFILTER_CAP_MAX, PREFILTER_SIZE_MAX, PREFILTER_SIZE_MIN, SGM_UNIQUENESS_RATIO, THREADS_MAX,
+    WINDOW_MAX, WINDOW_MIN,
 };
 pub use post::subpixel_offset_eighths;
+pub use sgm::params::{CENSUS_BITS_MAX, P2_MAX};
+pub use sgm::SemiGlobalMatcher;
 pub use simd::Simd;
 pub use speckle::{filter_speckles, filter_speckles_seams, filter_speckles_with, SpeckleScratch};
 pub use split::{row_band, split_rows};

@@ -44,32 +44,9 @@ impl BlockMatcher {
 
     /// A matcher forced to one instruction set (tests, benchmarks).
     pub fn with_simd(params: MatcherParams, simd: Simd) -> Result<Self, MatchError> {
-        params.validate()?;
-        if !simd.is_supported() {
-            return Err(MatchError::Param {
-                name: "simd",
-                value: format!("{simd:?}"),
-                allowed: "an instruction set this CPU supports".into(),
-            });
-        }
-        let workers = if params.threads == 0 {
-            rayon::current_num_threads().max(1)
-        } else {
-            params.threads
-        };
-        let pool = if workers > 1 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(workers)
-                    .build()
-                    .map_err(|e| MatchError::ThreadPool {
-                        threads: workers,
-                        message: e.to_string(),
-                    })?,
-            )
-        } else {
-            None
-        };
+        params.validate_shared()?;
+        params.validate_block()?;
+        let (workers, pool) = build_pool(params.threads, simd)?;
         Ok(Self {
             params,
             simd,
@@ -228,14 +205,7 @@ impl BlockMatcher {
         right: &GrayImage,
         rows: &Range<usize>,
     ) -> Result<(), MatchError> {
-        if !left.same_size(right) {
-            return Err(MatchError::SizeMismatch {
-                lw: left.width(),
-                lh: left.height(),
-                rw: right.width(),
-                rh: right.height(),
-            });
-        }
+        check_pair(left, right, rows)?;
         let (w, h) = (left.width(), left.height());
         let win = self.params.correlation_window_size;
         let small = |reason: String| MatchError::ImageTooSmall {
@@ -253,13 +223,6 @@ impl BlockMatcher {
                 "disparity_range {} is wider than the image",
                 self.params.disparity_range
             )));
-        }
-        if rows.start > rows.end || rows.end > h {
-            return Err(MatchError::Rows {
-                start: rows.start,
-                end: rows.end,
-                height: h,
-            });
         }
         Ok(())
     }
@@ -419,4 +382,59 @@ fn fixed_to_float(fixed: &[i16], out: &mut [f32]) {
     for (o, &v) in out.iter_mut().zip(fixed) {
         *o = code_to_px(v);
     }
+}
+
+/// The worker count of `threads` (0 = one per core) and its pool (none for one worker);
+/// errors when `simd` does not run on this CPU.
+pub(crate) fn build_pool(
+    threads: usize,
+    simd: Simd,
+) -> Result<(usize, Option<rayon::ThreadPool>), MatchError> {
+    if !simd.is_supported() {
+        return Err(MatchError::Param {
+            name: "simd",
+            value: format!("{simd:?}"),
+            allowed: "an instruction set this CPU supports".into(),
+        });
+    }
+    let workers = if threads == 0 {
+        rayon::current_num_threads().max(1)
+    } else {
+        threads
+    };
+    if workers == 1 {
+        return Ok((1, None));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(workers)
+        .build()
+        .map_err(|e| MatchError::ThreadPool {
+            threads: workers,
+            message: e.to_string(),
+        })?;
+    Ok((workers, Some(pool)))
+}
+
+/// Both images the same size and `rows` inside them.
+pub(crate) fn check_pair(
+    left: &GrayImage,
+    right: &GrayImage,
+    rows: &Range<usize>,
+) -> Result<(), MatchError> {
+    if !left.same_size(right) {
+        return Err(MatchError::SizeMismatch {
+            lw: left.width(),
+            lh: left.height(),
+            rw: right.width(),
+            rh: right.height(),
+        });
+    }
+    if rows.start > rows.end || rows.end > left.height() {
+        return Err(MatchError::Rows {
+            start: rows.start,
+            end: rows.end,
+            height: left.height(),
+        });
+    }
+    Ok(())
 }

@@ -5,6 +5,7 @@ use std::ops::Range;
 use serde::{Deserialize, Serialize};
 
 use crate::error::MatchError;
+pub use crate::sgm::params::{Algorithm, SgmParams, SgmPaths};
 
 /// Most matcher threads accepted: a typo like `--threads 100000` must not spawn a pool
 /// of that size.
@@ -103,6 +104,11 @@ pub struct MatcherParams {
     /// next to a depth edge or a run end that the evidence of their own columns does
     /// not support become invalid. Off gives the plain SVS / StereoBM filters.
     pub refine_edges: bool,
+    /// Which matcher runs: block matching (the fields above) or semi-global matching
+    /// (`sgm`, plus the shared range, threads, uniqueness, left-right and speckle fields).
+    pub algorithm: Algorithm,
+    /// Semi-global matching settings (used when `algorithm` is [`Algorithm::Sgm`]).
+    pub sgm: SgmParams,
 }
 
 impl Default for MatcherParams {
@@ -123,9 +129,27 @@ impl Default for MatcherParams {
             lr_check: LrCheck::Full,
             subpixel: Subpixel::Equiangular,
             refine_edges: true,
+            algorithm: Algorithm::Bm,
+            sgm: SgmParams::default(),
         }
     }
 }
+
+impl MatcherParams {
+    /// Semi-global matching with its own defaults (chosen on the ground truth of
+    /// `../shared/data`, see `docs/sgm.md`): uniqueness 10 %, left-right 1 px, speckle
+    /// 100 px / 2 px as OpenCV StereoSGBM's usual settings.
+    pub fn sgm() -> Self {
+        Self {
+            algorithm: Algorithm::Sgm,
+            uniqueness_ratio: SGM_UNIQUENESS_RATIO,
+            ..Self::default()
+        }
+    }
+}
+
+/// Default uniqueness ratio of semi-global matching (percent).
+pub const SGM_UNIQUENESS_RATIO: u32 = 10;
 
 fn param_err(name: &'static str, value: impl ToString, allowed: &str) -> MatchError {
     MatchError::Param {
@@ -136,8 +160,18 @@ fn param_err(name: &'static str, value: impl ToString, allowed: &str) -> MatchEr
 }
 
 impl MatcherParams {
-    /// Checks every parameter on its own (image-size checks happen per frame).
+    /// Checks every parameter on its own (image-size checks happen per frame): the
+    /// shared ones, then those of `algorithm`.
     pub fn validate(&self) -> Result<(), MatchError> {
+        self.validate_shared()?;
+        match self.algorithm {
+            Algorithm::Bm => self.validate_block(),
+            Algorithm::Sgm => self.sgm.validate(),
+        }
+    }
+
+    /// The block matcher's own fields.
+    pub(crate) fn validate_block(&self) -> Result<(), MatchError> {
         let w = self.correlation_window_size;
         if !(WINDOW_MIN..=WINDOW_MAX).contains(&w) || w & 1 == 0 {
             return Err(param_err(
@@ -146,6 +180,18 @@ impl MatcherParams {
                 "an odd number in 5..=21",
             ));
         }
+        let p = self.prefilter_size;
+        if !(PREFILTER_SIZE_MIN..=PREFILTER_SIZE_MAX).contains(&p) || p & 1 == 0 {
+            return Err(param_err("prefilter_size", p, "an odd number in 5..=255"));
+        }
+        if self.prefilter_cap == 0 || self.prefilter_cap > PREFILTER_CAP_MAX {
+            return Err(param_err("prefilter_cap", self.prefilter_cap, "1..=63"));
+        }
+        Ok(())
+    }
+
+    /// The fields both matchers use: range, threads, speckle.
+    pub(crate) fn validate_shared(&self) -> Result<(), MatchError> {
         if self.disparity_range == 0 {
             return Err(param_err("disparity_range", 0, "at least 1"));
         }
@@ -164,13 +210,6 @@ impl MatcherParams {
                 format!("[{}, {}]", self.min_disparity, max_d),
                 "disparities must lie in [-4000, 4000] (1/8-px i16 output)",
             ));
-        }
-        let p = self.prefilter_size;
-        if !(PREFILTER_SIZE_MIN..=PREFILTER_SIZE_MAX).contains(&p) || p & 1 == 0 {
-            return Err(param_err("prefilter_size", p, "an odd number in 5..=255"));
-        }
-        if self.prefilter_cap == 0 || self.prefilter_cap > PREFILTER_CAP_MAX {
-            return Err(param_err("prefilter_cap", self.prefilter_cap, "1..=63"));
         }
         if !(self.speckle_range_px.is_finite() && self.speckle_range_px >= 0.0) {
             return Err(param_err(
@@ -203,6 +242,12 @@ impl MatcherParams {
     /// `rows` shifted by its start, gives the same disparities bit for bit: this is what
     /// a distributed host sends each worker instead of the whole pair.
     pub fn input_rows(&self, rows: Range<usize>, height: usize) -> Range<usize> {
+        if self.algorithm == Algorithm::Sgm {
+            // the band's context rows (one more for the median), and the census window
+            // and the gradient's 3x3 Sobel around them
+            let margin = self.sgm.band_overlap_rows + 1 + self.sgm.census_radius().1.max(1);
+            return rows.start.saturating_sub(margin)..(rows.end + margin).min(height);
+        }
         let margin = self.radius() + 1 + self.prefilter_radius();
         let end = (rows.end + margin).min(height);
         let start = rows.start.saturating_sub(margin).min(end);

@@ -245,7 +245,7 @@ fn accept_bits(
     n: usize,
 ) -> u32 {
     #[cfg(target_arch = "x86_64")]
-    if simd == Simd::Avx2 && n == ACCEPT_BLOCK {
+    if matches!(simd, Simd::Avx2 | Simd::Avx512) && n == ACCEPT_BLOCK {
         let (b, c, s2, t) = (
             &row.best[x0..],
             &row.cost[x0..],

@@ -14,6 +14,9 @@ pub enum Simd {
     Sse41,
     /// x86_64 AVX2 (16 disparities per register).
     Avx2,
+    /// x86_64 AVX-512 BW (32 disparities per register; the block matcher runs its AVX2
+    /// kernel on it).
+    Avx512,
 }
 
 impl Simd {
@@ -31,6 +34,13 @@ impl Simd {
             Simd::Sse41 => std::arch::is_x86_feature_detected!("sse4.1"),
             #[cfg(target_arch = "x86_64")]
             Simd::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512bw")
+                    && std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("popcnt")
+            }
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -38,7 +48,7 @@ impl Simd {
 }
 
 fn probe() -> Simd {
-    [Simd::Avx2, Simd::Sse41]
+    [Simd::Avx512, Simd::Avx2, Simd::Sse41]
         .into_iter()
         .find(|s| s.is_supported())
         .unwrap_or(Simd::Portable)

@@ -1,11 +1,11 @@
 //! The instrumented stereo engine (the paper's `StereoEngine`): three stages,
 //! [`StereoEngine::rectify`] (`preProcessImages`), [`StereoEngine::disparity`]
-//! (`generateDisparity`, by `parallax_matcher::BlockMatcher`) and
+//! (`generateDisparity`, by `parallax_matcher::Matcher`: block or semi-global matching) and
 //! [`StereoEngine::point_cloud`] (`generatePtCloud`); [`StereoEngine::process`] runs all
 //! three on a pair and returns a [`Frame`] with each stage's timing.
 
 use parallax_image::{Image, INVALID_DISPARITY};
-use parallax_matcher::{BlockMatcher, MatcherParams};
+use parallax_matcher::{Matcher, MatcherParams};
 
 use crate::calib::{RectifiedGeometry, StereoCalibration};
 use parallax_geometry::{GroundFromCamera, GroundPose};
@@ -61,7 +61,7 @@ pub struct Frame {
 /// The stereo engine: keeps the matcher and the rectifier (maps) between frames.
 pub struct StereoEngine {
     config: EngineConfig,
-    matcher: BlockMatcher,
+    matcher: Matcher,
     rectifier: Option<Rectifier>,
     /// The config's pose as a transform, validated once.
     ground_from_camera: Option<GroundFromCamera>,
@@ -77,7 +77,7 @@ impl StereoEngine {
             .as_ref()
             .map(GroundFromCamera::from_pose)
             .transpose()?;
-        let matcher = BlockMatcher::new(config.matcher.clone())?;
+        let matcher = Matcher::new(config.matcher.clone())?;
         Ok(Self {
             config,
             matcher,

@@ -9,7 +9,7 @@ use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
-use parallax_matcher::{BlockMatcher, MatcherParams, SpeckleScratch};
+use parallax_matcher::{Matcher, MatcherParams, SpeckleScratch};
 use zenoh::bytes::ZBytes;
 use zenoh::sample::SampleKind;
 use zenoh::Wait;
@@ -92,7 +92,7 @@ pub struct Host {
     rx: Receiver<Event>,
     /// One publisher per worker: each gets only the rows of the pair its band reads.
     pair_publishers: BTreeMap<u64, zenoh::pubsub::Publisher<'static>>,
-    matcher: BlockMatcher,
+    matcher: Matcher,
     /// Buffers of the seam pass of the speckle filter over the merged map.
     speckle: SpeckleScratch,
     live: BTreeSet<u64>,
@@ -139,7 +139,7 @@ impl Host {
             })
             .wait()
             .map_err(|e| TransportError::zenoh("subscribing to worker liveliness", e))?;
-        let matcher = BlockMatcher::new(options.params.clone())?;
+        let matcher = Matcher::new(options.params.clone())?;
         Ok(Self {
             session: session.clone(),
             options,

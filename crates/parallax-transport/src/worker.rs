@@ -5,7 +5,7 @@ use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use parallax_image::GrayImage;
-use parallax_matcher::BlockMatcher;
+use parallax_matcher::Matcher;
 use zenoh::bytes::ZBytes;
 use zenoh::Wait;
 
@@ -67,7 +67,7 @@ pub struct Worker {
     rx: Receiver<Event>,
     band_key: String,
     probe_reply_key: String,
-    matcher: Option<(Vec<u8>, BlockMatcher)>,
+    matcher: Option<(Vec<u8>, Matcher)>,
     /// `WorkerOptions::local_pair` with its digest.
     local: Option<LocalPair>,
     stats: WorkerStats,
@@ -310,13 +310,13 @@ impl Worker {
 
     /// The cached matcher if the parameters are the same, else a new one.
     fn matcher_for<'m>(
-        cache: &'m mut Option<(Vec<u8>, BlockMatcher)>,
+        cache: &'m mut Option<(Vec<u8>, Matcher)>,
         params_json: &[u8],
         params: parallax_matcher::MatcherParams,
-    ) -> Result<&'m mut BlockMatcher, parallax_matcher::MatchError> {
+    ) -> Result<&'m mut Matcher, parallax_matcher::MatchError> {
         let cached = match cache.take() {
             Some((json, m)) if json.as_slice() == params_json => (json, m),
-            _ => (params_json.to_vec(), BlockMatcher::new(params)?),
+            _ => (params_json.to_vec(), Matcher::new(params)?),
         };
         Ok(&mut cache.insert(cached).1)
     }

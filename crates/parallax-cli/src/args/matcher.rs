@@ -1,8 +1,12 @@
-//! Matcher flags shared by `disparity`, `bench stereo` and the distributed commands.
-//! Names follow ROS `stereo_image_proc`; defaults are those of
-//! `parallax_matcher::MatcherParams::default()`.
+//! Matcher flags shared by every command that matches (`disparity`, `cloud`, `terrain`,
+//! `bench stereo`, `distributed`, `demo`). Names follow ROS `stereo_image_proc`, with
+//! OpenCV's names as aliases; defaults are those of `parallax_matcher::MatcherParams::default()`
+//! (block matching) and `MatcherParams::sgm()`; each command picks its default algorithm.
 
-use parallax_matcher::{LrCheck, MatcherParams, Prefilter, Subpixel};
+use parallax_matcher::{Algorithm, LrCheck, MatcherParams, Prefilter, Subpixel};
+
+pub use crate::args::sgm::AlgorithmArg;
+use crate::args::sgm::SgmArgs;
 
 /// The matcher's own defaults, so the flags cannot drift from the library.
 static DEFAULTS: std::sync::LazyLock<MatcherParams> =
@@ -37,9 +41,15 @@ pub enum LrCheckArg {
     Full,
 }
 
-/// Block-matcher options (ROS `stereo_image_proc` names).
+/// Matcher options (ROS `stereo_image_proc` names, OpenCV's as aliases).
 #[derive(clap::Args, Clone, Debug)]
 pub struct MatcherArgs {
+    /// Disparity algorithm: `sgm` (semi-global, dense) or `bm` (block matching, fastest).
+    /// The default depends on the command (see its help and the README).
+    #[arg(long, value_enum)]
+    pub algorithm: Option<AlgorithmArg>,
+    #[command(flatten)]
+    pub sgm: SgmArgs,
     /// Correlation window side in pixels, odd, 5..=21. Larger windows match more
     /// pixels in weak texture but blur depth edges. Speed does not depend on it.
     #[arg(
@@ -71,7 +81,7 @@ pub struct MatcherArgs {
     pub prefilter_size: usize,
     /// Prefilter responses are clamped to [-cap, cap] (1..=63); a smaller cap limits
     /// the weight of strong edges and saturated pixels.
-    #[arg(long, default_value_t = DEFAULTS.prefilter_cap)]
+    #[arg(long, visible_alias = "pre-filter-cap", default_value_t = DEFAULTS.prefilter_cap)]
     pub prefilter_cap: u8,
     /// Texture (confidence) filter: a pixel is invalid when the sum over its window
     /// of |prefiltered - cap| is below this (0 = off). Flat or saturated areas fail it.
@@ -80,11 +90,12 @@ pub struct MatcherArgs {
     /// Uniqueness ratio in percent: a pixel is invalid when some disparity other than
     /// the winner and its two neighbours costs at most (1 + ratio/100) x the winner
     /// (OpenCV semantics; 0 = only exact ties are rejected). Typical 5..=15.
-    #[arg(long, default_value_t = DEFAULTS.uniqueness_ratio)]
-    pub uniqueness_ratio: u32,
+    /// Default 15 for bm, 10 for sgm.
+    #[arg(long)]
+    pub uniqueness_ratio: Option<u32>,
     /// Speckle filter: connected regions of similar disparity of at most this many
     /// pixels become invalid (0 = off).
-    #[arg(long, default_value_t = DEFAULTS.speckle_size)]
+    #[arg(long, visible_alias = "speckle-window-size", default_value_t = DEFAULTS.speckle_size)]
     pub speckle_size: usize,
     /// Speckle filter: neighbours whose disparities differ by at most this many
     /// pixels belong to one region (pixels, not OpenCV's 1/16 units).
@@ -92,7 +103,12 @@ pub struct MatcherArgs {
     pub speckle_range: f32,
     /// Left-right consistency: a pixel is invalid when the right image's best match
     /// differs from it by more than this many whole pixels (negative = off).
-    #[arg(long, default_value_t = DEFAULTS.lr_max_diff, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        visible_alias = "disp12-max-diff",
+        default_value_t = DEFAULTS.lr_max_diff,
+        allow_negative_numbers = true
+    )]
     pub lr_max_diff: i32,
     /// Left-right check kind: `full` (default) also asks the right image's own best
     /// match; `claims` is OpenCV's cheaper test (denser, more occlusion errors).
@@ -109,8 +125,25 @@ pub struct MatcherArgs {
 }
 
 impl MatcherArgs {
-    pub fn params(&self) -> MatcherParams {
+    /// The algorithm of `--algorithm`, or the command's `default`.
+    pub fn algorithm(&self, default: Algorithm) -> Algorithm {
+        match self.algorithm {
+            Some(AlgorithmArg::Bm) => Algorithm::Bm,
+            Some(AlgorithmArg::Sgm) => Algorithm::Sgm,
+            None => default,
+        }
+    }
+
+    /// The parameters, with `default` the command's algorithm when `--algorithm` is not given.
+    pub fn params(&self, default: Algorithm) -> MatcherParams {
+        let algorithm = self.algorithm(default);
+        let base = match algorithm {
+            Algorithm::Bm => MatcherParams::default(),
+            Algorithm::Sgm => MatcherParams::sgm(),
+        };
         MatcherParams {
+            algorithm,
+            sgm: self.sgm.params(),
             correlation_window_size: self.window,
             min_disparity: self.min_disparity,
             disparity_range: self.num_disparities,
@@ -123,7 +156,7 @@ impl MatcherArgs {
             prefilter_size: self.prefilter_size,
             prefilter_cap: self.prefilter_cap,
             texture_threshold: self.texture_threshold,
-            uniqueness_ratio: self.uniqueness_ratio,
+            uniqueness_ratio: self.uniqueness_ratio.unwrap_or(base.uniqueness_ratio),
             speckle_size: self.speckle_size,
             speckle_range_px: self.speckle_range,
             lr_max_diff: self.lr_max_diff,
@@ -155,15 +188,39 @@ mod tests {
     #[test]
     fn no_flags_give_the_library_defaults() {
         let cli = Cli::try_parse_from(["parallax"]).unwrap();
-        let got = serde_json::to_value(cli.matcher.params()).unwrap();
+        let got = serde_json::to_value(cli.matcher.params(Algorithm::Bm)).unwrap();
         let want = serde_json::to_value(MatcherParams::default()).unwrap();
         assert_eq!(got, want);
+        let got = serde_json::to_value(cli.matcher.params(Algorithm::Sgm)).unwrap();
+        let want = serde_json::to_value(MatcherParams::sgm()).unwrap();
+        assert_eq!(got, want);
+    }
+
+    #[test]
+    fn algorithm_flag_overrides_the_command_default() {
+        let cli = Cli::try_parse_from(["parallax", "--algorithm", "bm", "--disp12-max-diff", "2"])
+            .unwrap();
+        let p = cli.matcher.params(Algorithm::Sgm);
+        assert_eq!(
+            (p.algorithm, p.uniqueness_ratio, p.lr_max_diff),
+            (Algorithm::Bm, 15, 2)
+        );
+        let cli = Cli::try_parse_from([
+            "parallax", "--mode", "sgbm", "--p2", "200", "--census", "7x7",
+        ])
+        .unwrap();
+        let p = cli.matcher.params(Algorithm::Sgm);
+        assert_eq!(
+            (p.sgm.p2, p.sgm.census_width, p.uniqueness_ratio),
+            (200, 7, 10)
+        );
+        assert!(Cli::try_parse_from(["parallax", "--census", "9by7"]).is_err());
     }
 
     #[test]
     fn refine_edges_can_be_turned_off() {
         let cli = Cli::try_parse_from(["parallax", "--refine-edges", "false"]).unwrap();
-        assert!(!cli.matcher.params().refine_edges);
+        assert!(!cli.matcher.params(Algorithm::Bm).refine_edges);
         assert!(Cli::try_parse_from(["parallax", "--refine-edges", "maybe"]).is_err());
     }
 }

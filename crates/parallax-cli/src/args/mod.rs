@@ -7,4 +7,5 @@ pub mod pair_input;
 pub mod pose;
 pub mod preprocess;
 pub mod session;
+pub mod sgm;
 pub mod terrain_map;

@@ -1,6 +1,7 @@
 //! `parallax bench stereo`: the paper's stereo benchmark (Section 5.1, Table 2). The loop is
 //! `parallax_lab::stereo_bench`; this module parses flags, shows progress and prints.
 
+use parallax_matcher::Algorithm;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context};
@@ -88,7 +89,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(f) => BenchInput::files(&f.left, &f.right, f.calibration()?.as_ref(), pose)?,
     };
     let sizes = input.sizes(&specs)?;
-    let params = args.matcher.params();
+    let params = args.matcher.params(Algorithm::Bm);
     let progress = progress_bar((sizes.len() * args.runs) as u64);
     let mut current = None;
     let report = benchmark(&input, &sizes, &params, args.runs, |size| {

@@ -1,6 +1,7 @@
 //! `parallax cloud`: rectify, match and reproject a calibrated pair into a PLY cloud, in
 //! the left camera optical frame or, given the camera height (and tilt), the ground frame.
 
+use parallax_matcher::Algorithm;
 use std::path::PathBuf;
 
 use anyhow::Context;
@@ -53,7 +54,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .required_calibration("a point cloud needs the rig's geometry")?;
     let pair = args.pair.load(Some(&calib), args.preprocess.decimate)?;
     let config = EngineConfig {
-        matcher: args.matcher.params(),
+        matcher: args.matcher.params(Algorithm::Sgm),
         alpha: args.preprocess.alpha(),
         cloud: true,
         ground,

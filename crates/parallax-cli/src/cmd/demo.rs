@@ -9,6 +9,7 @@
 //! 5. the stage timings on this machine (best of N, as the paper's Table 2);
 //! 6. the design report again, with this machine's measured coefficients.
 
+use parallax_matcher::Algorithm;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -96,7 +97,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .context("the built-in scene has no tilt")?,
     };
     let mut engine = StereoEngine::new(EngineConfig {
-        matcher: args.matcher.params(),
+        matcher: args.matcher.params(Algorithm::Sgm),
         ground: Some(pose),
         ..Default::default()
     })?;
@@ -169,7 +170,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let report = benchmark(
         &input,
         &[(size, 1)],
-        &args.matcher.params(),
+        &args.matcher.params(Algorithm::Sgm),
         args.runs,
         |_| {},
     )?;

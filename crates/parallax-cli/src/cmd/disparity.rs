@@ -1,6 +1,7 @@
 //! `parallax disparity`: rectify (when calibrated) and match a pair; writes PFM (float,
 //! `inf` = none) or 16-bit PNG (d·256, 0 = none); `--timings` prints the stage times.
 
+use parallax_matcher::Algorithm;
 use std::path::{Path, PathBuf};
 
 use parallax_image::{write_disparity_png16, write_pfm};
@@ -68,7 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let calib = args.pair.calibration()?;
     let pair = args.pair.load(calib.as_ref(), args.preprocess.decimate)?;
     let config = EngineConfig {
-        matcher: args.matcher.params(),
+        matcher: args.matcher.params(Algorithm::Sgm),
         alpha: args.preprocess.alpha(),
         cloud: false,
         ..EngineConfig::default()

@@ -3,6 +3,7 @@
 //! The measurement is `parallax_lab::distributed`; this module parses flags, starts the
 //! workers and prints.
 
+use parallax_matcher::Algorithm;
 use std::ffi::OsString;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -20,6 +21,8 @@ use crate::spawn::{free_loopback_port, Children};
 
 /// Arguments of `parallax distributed`.
 #[derive(clap::Args)]
+// Zenoh's `--mode` (peer/client) came first here: the SGM path set is `--sgm-mode`
+#[command(mut_arg("sgm_mode", |a| a.long("sgm-mode").visible_alias(None)))]
 pub struct Args {
     /// Number of hosts N, host 1 included (N − 1 workers).
     #[arg(long, default_value_t = 2)]
@@ -127,7 +130,7 @@ fn validate(args: &Args) -> anyhow::Result<()> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     crate::out::prepare_optional_output("--json", args.json.as_deref())?;
     validate(&args)?;
-    let params = args.matcher.params();
+    let params = args.matcher.params(Algorithm::Bm);
     params.validate()?;
     let (scene, left, right) = args.input.load()?;
     let mut session_args = args.session.clone();

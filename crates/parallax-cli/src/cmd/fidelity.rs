@@ -2,6 +2,8 @@
 //! directories with ground truth; the work is `parallax_lab::fidelity`, this command
 //! parses flags and prints.
 
+use crate::args::matcher::AlgorithmArg;
+use parallax_matcher::MatcherParams;
 use std::path::PathBuf;
 
 use anyhow::Context;
@@ -45,9 +47,12 @@ pub struct Args {
     /// Disparity of the measured maps: the matcher, or the (decimated) GT disparity (scorer check).
     #[arg(long, value_parser = ["matcher", "gt"], default_value = "matcher")]
     pub source: String,
-    /// Matcher correlation window (odd).
+    /// Matcher correlation window (odd; block matching).
     #[arg(long, default_value_t = 9)]
     pub window: usize,
+    /// Disparity algorithm of the measured maps (sgm: semi-global with its defaults).
+    #[arg(long, value_enum, default_value_t = AlgorithmArg::Sgm)]
+    pub algorithm: AlgorithmArg,
     /// Map depth forward and width across, metres.
     #[arg(long, default_value_t = parallax_terrain::DEFAULT_DEPTH_M)]
     pub depth_m: f32,
@@ -143,6 +148,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         },
         ..FidelityConfig::default()
     };
+    if args.algorithm == AlgorithmArg::Sgm {
+        cfg.matcher = MatcherParams::sgm();
+    }
     cfg.matcher.correlation_window_size = args.window;
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;

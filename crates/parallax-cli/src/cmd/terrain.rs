@@ -2,6 +2,7 @@
 //! stereo pair — a 2.5-D grid with goodness, written as `map.png`, `goodness.pfm`,
 //! `elevation.pfm`, `count.pfm` and `map.json` (see `crates/parallax-terrain/README.md`).
 
+use parallax_matcher::Algorithm;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -95,7 +96,7 @@ fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
         .context("--right is required unless --disparity is given")?;
     let pair = load_pair(left, right, Some(&calib), args.preprocess.decimate)?;
     let config = EngineConfig {
-        matcher: args.matcher.params(),
+        matcher: args.matcher.params(Algorithm::Sgm),
         alpha: args.preprocess.alpha(),
         cloud_intensity: false,
         ..EngineConfig::default()

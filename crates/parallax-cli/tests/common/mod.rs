@@ -62,3 +62,36 @@ pub fn assert_fails_mentioning(args: &[&str], needle: &str) -> String {
 pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
+
+/// Whether python3 has numpy and cv2; skips (prints SKIP) without them, fails under CI=true.
+pub fn python_has_opencv() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import cv2, numpy"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !ok {
+        assert!(
+            std::env::var("CI").map(|v| v != "true").unwrap_or(true),
+            "CI=true: python3 with numpy and opencv-python-headless is required"
+        );
+        eprintln!("SKIP: python3 with numpy and cv2 not available");
+    }
+    ok
+}
+
+/// `shared/tools/eval_disparity.py EST GT --gt-scale S`, its JSON line.
+pub fn score(est: &Path, gt: &Path, gt_scale: &str) -> serde_json::Value {
+    let tools = parallax_image::testdata::shared_data_dir()
+        .and_then(|d| d.parent().map(|p| p.join("tools/eval_disparity.py")))
+        .expect("shared/tools beside shared/data");
+    let o = Command::new("python3")
+        .arg(tools)
+        .arg(est)
+        .arg(gt)
+        .args(["--gt-scale", gt_scale])
+        .output()
+        .expect("run eval_disparity.py");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("eval_disparity.py prints JSON")
+}

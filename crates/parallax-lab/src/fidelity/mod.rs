@@ -21,7 +21,7 @@ use parallax_bench::{ImageSize, SizeSpec};
 use parallax_design::{acuity, equations};
 use parallax_geometry::GroundFromCamera;
 use parallax_image::{decimate_gray, decimate_mean_f32, decimation_steps, GrayImage, Image};
-use parallax_matcher::{BlockMatcher, MatcherParams};
+use parallax_matcher::{Matcher, MatcherParams};
 use parallax_scene::{HeightGrid, Rock, Scene, SceneCalib, DISPARITY_FILE};
 use parallax_stereo::disparity_to_points_camera;
 use parallax_terrain::{
@@ -331,7 +331,7 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, La
                         .max(1),
                     ..cfg.matcher.clone()
                 };
-                let mut m = BlockMatcher::new(params).map_err(|e| {
+                let mut m = Matcher::new(params).map_err(|e| {
                     LabError::context(
                         "invalid scene parameter matcher (expected valid matcher parameters)",
                         e,

@@ -29,7 +29,7 @@ pub(crate) fn add_row(simd: Simd, g: &Geometry, l: &[u8], r: &[u8], hsad: &mut [
     assert_buffers(g, l, r, hsad);
     match simd {
         #[cfg(target_arch = "x86_64")]
-        Simd::Avx2 => {
+        Simd::Avx2 | Simd::Avx512 => {
             // SAFETY: AVX2 support was checked when the matcher chose `simd`; buffer
             // sizes were checked by `assert_buffers`.
             unsafe { x86::add_row_avx2(g, l, r, hsad) }
@@ -51,7 +51,7 @@ pub(crate) fn match_row(simd: Simd, g: &Geometry, rows: &RowPair<'_>, s: &mut Ke
     assert!(s.cmat.len() == (g.width + 1) * g.cost_stride() && s.row.right.len() == g.width);
     match simd {
         #[cfg(target_arch = "x86_64")]
-        Simd::Avx2 => {
+        Simd::Avx2 | Simd::Avx512 => {
             // SAFETY: AVX2 support was checked when the matcher chose `simd`; buffer
             // sizes were checked above.
             unsafe { x86::match_row_avx2(g, rows, s) }

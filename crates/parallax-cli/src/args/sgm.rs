@@ -1,0 +1,77 @@
+//! Semi-global matching flags, named as OpenCV StereoSGBM's parameters where one exists;
+//! defaults are those of `parallax_matcher::SgmParams::default()`.
+
+use parallax_matcher::{SgmParams, SgmPaths};
+
+static DEFAULTS: std::sync::LazyLock<SgmParams> = std::sync::LazyLock::new(SgmParams::default);
+
+/// The matcher on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AlgorithmArg {
+    /// SVS-style block matching: fastest, sparse on weak texture, bit-identical bands.
+    Bm,
+    /// Semi-global matching (census cost, 8 or 5 paths): dense and the most accurate.
+    Sgm,
+}
+
+/// The path set on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModeArg {
+    /// Eight paths, two passes (OpenCV MODE_HH's set).
+    #[value(alias = "hh")]
+    Paths8,
+    /// Five paths in one pass (OpenCV MODE_SGBM's set): faster, no cost volume.
+    #[value(alias = "sgbm")]
+    Paths5,
+}
+
+/// SGM-only options (ignored by `--algorithm bm`).
+#[derive(clap::Args, Clone, Debug)]
+pub struct SgmArgs {
+    /// SGM penalty of a 1-px disparity step between neighbours, in census bits.
+    #[arg(long, default_value_t = DEFAULTS.p1)]
+    pub p1: u16,
+    /// SGM penalty of a larger disparity jump, in census bits (p1 < p2 <= 1000).
+    #[arg(long, default_value_t = DEFAULTS.p2)]
+    pub p2: u16,
+    /// SGM path set (`--sgm-mode` too; on `distributed`, whose `--mode` is Zenoh's, only
+    /// `--sgm-mode`).
+    #[arg(id = "sgm_mode", long = "mode", visible_alias = "sgm-mode", value_enum, default_value_t = ModeArg::Paths8)]
+    pub mode: ModeArg,
+    /// SGM census window, WxH (odd sides, W*H - 1 <= 64), e.g. 9x7, 7x7, 5x5.
+    #[arg(long, default_value = "9x7", value_parser = parse_census)]
+    pub census: (usize, usize),
+    /// SGM rows of context above and below each band (threads, distributed hosts).
+    #[arg(long, default_value_t = DEFAULTS.band_overlap_rows)]
+    pub band_overlap_rows: usize,
+    /// SGM 3x3 median of the map before the speckle filter (as StereoSGBM).
+    #[arg(long, default_value_t = DEFAULTS.median_filter, action = clap::ArgAction::Set)]
+    pub median_filter: bool,
+}
+
+fn parse_census(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("{s:?}: expected WxH, e.g. 9x7");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    Ok((
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    ))
+}
+
+impl SgmArgs {
+    pub fn params(&self) -> SgmParams {
+        SgmParams {
+            p1: self.p1,
+            p2: self.p2,
+            paths: match self.mode {
+                ModeArg::Paths8 => SgmPaths::Paths8,
+                ModeArg::Paths5 => SgmPaths::Paths5,
+            },
+            census_width: self.census.0,
+            census_height: self.census.1,
+            band_overlap_rows: self.band_overlap_rows,
+            median_filter: self.median_filter,
+            ..SgmParams::default()
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! The path recurrence of semi-global matching, one image row at a time:
+//!
+//! `L_r(p, d) = C(p, d) + min(L_r(p−r, d), L_r(p−r, d±1) + P1, min_k L_r(p−r, k) + P2)
+//!              − min_k L_r(p−r, k)`
+//!
+//! written once over [`Lanes`] and instantiated per instruction set. A path slot holds
+//! `dp` lanes between two sentinels, so the `d ± 1` neighbours are plain unaligned loads;
+//! a pixel with no predecessor on a path reads the all-zero slot (`L_r = C`).
+
+use super::buffers::PathRow;
+use super::lanes::Lanes;
+use super::params::PATH_SENTINEL;
+
+/// Everything a row pass reads and writes besides its path rows.
+pub(crate) struct RowCtx<'a> {
+    pub width: usize,
+    pub dp: usize,
+    pub p1: u8,
+    pub p2: u8,
+    /// The row's matching costs, `width * dp`.
+    pub cost: &'a [u8],
+    /// The zero slot (`dp` zeros) read by pixels without a predecessor.
+    pub zero: &'a [u8],
+}
+
+/// Updates `NP` paths of one pixel and writes `s_out = s_in + Σ paths` in u16 (`s_in`
+/// may be `s_out` itself, or null for 0). Returns each path's new minimum.
+///
+/// The `d ± 1` neighbours are the slot's own lane groups shifted by one lane, the lane
+/// beyond either end being [`PATH_SENTINEL`]: aligned loads only.
+///
+/// # Safety
+/// `c` has `dp` lanes, `s_in`/`s_out` `dp` u16 lanes; each `prev[i]` has `dp` readable
+/// lanes; each `out[i]` has `dp` writable lanes; `dp` is a multiple of `L::N`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn steps<L: Lanes, const NP: usize>(
+    c: *const u8,
+    prev: [*const u8; NP],
+    pmin: [u8; NP],
+    out: [*mut u8; NP],
+    s_in: *const u16,
+    s_out: *mut u16,
+    dp: usize,
+    (p1, p2): (u8, u8),
+) -> [u8; NP] {
+    // plain loops, not array `map`: a closure call would not inherit the caller's
+    // target features, and its intrinsics would stay out of line
+    let vp1 = L::splat(p1);
+    let mut pm = [vp1; NP];
+    let mut pm2 = [vp1; NP];
+    for i in 0..NP {
+        pm[i] = L::splat(pmin[i]);
+        pm2[i] = L::splat(pmin[i].saturating_add(p2));
+    }
+    let mut mins = [L::splat(u8::MAX); NP];
+    let sentinel = L::splat(PATH_SENTINEL);
+    let mut k = 0;
+    while k < dp {
+        // SAFETY: every pointer is valid for lanes 0..dp and k - N, k + N are only read
+        // inside them (see the contract).
+        unsafe {
+            let cv = L::load(c.add(k));
+            let mut acc = L::acc_load(if s_in.is_null() { s_in } else { s_in.add(k) });
+            for i in 0..NP {
+                let p = prev[i].add(k);
+                let same = L::load(p);
+                let lower = if k == 0 {
+                    sentinel
+                } else {
+                    L::load(p.sub(L::N))
+                };
+                let upper = if k + L::N == dp {
+                    sentinel
+                } else {
+                    L::load(p.add(L::N))
+                };
+                let below = L::adds(L::shift_up(same, lower), vp1);
+                let above = L::adds(L::shift_down(same, upper), vp1);
+                let t = L::min(L::min(same, below), L::min(above, pm2[i]));
+                // t >= pmin: every candidate is at least the predecessor's minimum
+                let v = L::adds(cv, L::sub(t, pm[i]));
+                L::store(out[i].add(k), v);
+                mins[i] = L::min(mins[i], v);
+                acc = L::acc_add(acc, v);
+            }
+            L::acc_store(s_out.add(k), acc);
+        }
+        k += L::N;
+    }
+    let mut out_mins = [0u8; NP];
+    for i in 0..NP {
+        out_mins[i] = L::hmin(mins[i]);
+    }
+    out_mins
+}
+
+/// Lane 0 of slot `x` of `row` (or of the zero slot), with its minimum.
+#[inline(always)]
+fn slot(row: Option<&PathRow>, x: Option<usize>, zero: &[u8], dp: usize) -> (*const u8, u8) {
+    match (row, x) {
+        (Some(r), Some(x)) => (r.lanes.as_slice()[x * dp..].as_ptr(), r.mins[x]),
+        _ => (zero.as_ptr(), 0),
+    }
+}
+
+/// How a row pass runs its horizontal paths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Horizontal {
+    /// Left→right fused with the vertical paths (x ascending), then right→left added in
+    /// a loop of its own: the five-path pass.
+    BothDirections,
+    /// Left→right fused, x ascending: the eight-path top-down pass.
+    LeftToRight,
+    /// Right→left fused, x descending: the eight-path bottom-up pass (each pass has one
+    /// horizontal dependency chain for the vertical work to overlap).
+    RightToLeft,
+}
+
+/// One row of a pass: the three paths from the previous row of the pass (straight, from
+/// the left, from the right) and the horizontal path(s) into `s_out = s_in + Σ paths`
+/// (`width * dp`). `prev` is `None` on the pass's first row.
+///
+/// # Safety
+/// Buffers sized by `PathRow::prepare(width, dp)`, `lr` two slots, `s_in`/`s_out`
+/// `width * dp` lanes, `dp` a multiple of `L::N`.
+#[inline(always)]
+pub(crate) unsafe fn row_pass<L: Lanes>(
+    ctx: &RowCtx<'_>,
+    prev: Option<[&PathRow; 3]>,
+    cur: [&mut PathRow; 3],
+    lr: &mut [u8],
+    s_in: Option<&[u16]>,
+    s_out: &mut [u16],
+    horizontal: Horizontal,
+) {
+    let (w, dp) = (ctx.width, ctx.dp);
+    let ps = dp;
+    let pen = (ctx.p1, ctx.p2);
+    let [cs, cl, cr] = cur;
+    let mut lr_min = 0u8;
+    let s_base = s_in.map_or(std::ptr::null(), <[u16]>::as_ptr);
+    let descending = horizontal == Horizontal::RightToLeft;
+    for i in 0..w {
+        let x = if descending { w - 1 - i } else { i };
+        let [ps_, pl, pr] = match prev {
+            Some([a, b, c]) => [Some(a), Some(b), Some(c)],
+            None => [None; 3],
+        };
+        let straight = slot(ps_, Some(x), ctx.zero, ps);
+        let from_left = slot(pl, x.checked_sub(1), ctx.zero, ps);
+        let from_right = slot(pr, (x + 1 < w).then_some(x + 1), ctx.zero, ps);
+        let c = ctx.cost[x * dp..].as_ptr();
+        let s_in_x = if s_base.is_null() {
+            s_base
+        } else {
+            // SAFETY: `s_in` has width * dp lanes.
+            unsafe { s_base.add(x * dp) }
+        };
+        let s_out_x = s_out[x * dp..].as_mut_ptr();
+        let outs = [
+            cs.lanes.as_mut_slice()[x * ps..].as_mut_ptr(),
+            cl.lanes.as_mut_slice()[x * ps..].as_mut_ptr(),
+            cr.lanes.as_mut_slice()[x * ps..].as_mut_ptr(),
+        ];
+        // the horizontal predecessor is the pixel visited just before
+        let (prev_h, h_pmin) = if i == 0 {
+            (ctx.zero.as_ptr(), 0)
+        } else {
+            (lr[((i - 1) & 1) * ps..].as_ptr(), lr_min)
+        };
+        let out_h = lr[(i & 1) * ps..].as_mut_ptr();
+        // SAFETY: slots and rows sized as the contract says.
+        let m = unsafe {
+            steps::<L, 4>(
+                c,
+                [straight.0, from_left.0, from_right.0, prev_h],
+                [straight.1, from_left.1, from_right.1, h_pmin],
+                [outs[0], outs[1], outs[2], out_h],
+                s_in_x,
+                s_out_x,
+                dp,
+                pen,
+            )
+        };
+        (cs.mins[x], cl.mins[x], cr.mins[x], lr_min) = (m[0], m[1], m[2], m[3]);
+    }
+    if horizontal == Horizontal::BothDirections {
+        // right → left, added in place
+        for x in (0..w).rev() {
+            let (prev_rl, rl_pmin) = if x + 1 == w {
+                (ctx.zero.as_ptr(), 0)
+            } else {
+                (lr[((x + 1) & 1) * ps..].as_ptr(), lr_min)
+            };
+            let out_rl = lr[(x & 1) * ps..].as_mut_ptr();
+            let s = s_out[x * dp..].as_mut_ptr();
+            let c = ctx.cost[x * dp..].as_ptr();
+            // SAFETY: as above; `s` is read before it is written at each lane group.
+            let m = unsafe { steps::<L, 1>(c, [prev_rl], [rl_pmin], [out_rl], s, s, dp, pen) };
+            lr_min = m[0];
+        }
+    }
+}

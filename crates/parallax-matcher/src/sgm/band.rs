@@ -1,0 +1,300 @@
+//! One band of rows through semi-global matching: census of its context rows, the
+//! top-down pass (five paths), for eight paths the bottom-up pass (three more) over the
+//! band's stored sums, then the per-row decision. Every buffer is kept between frames.
+
+use std::ops::Range;
+
+use parallax_image::GrayImage;
+
+use super::aggregate::{Horizontal, RowCtx};
+use super::buffers::{Aligned, PathRow};
+use super::cost::CostInputs;
+use super::kernels;
+use super::params::SgmPaths;
+use super::wta::WtaParams;
+use crate::simd::Simd;
+
+/// What a band needs from the matcher's parameters.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BandSpec {
+    pub simd: Simd,
+    pub paths: SgmPaths,
+    pub census_radius: (usize, usize),
+    pub p1: u8,
+    pub p2: u8,
+    /// Weight of the gradient term in sixteenths (0 = census only), and its cap.
+    pub grad_weight: u8,
+    pub grad_cap: u8,
+    pub wta: WtaParams,
+}
+
+/// A band's buffers.
+#[derive(Default)]
+pub(crate) struct SgmBand {
+    census_l: Vec<u64>,
+    census_r: Vec<u64>,
+    grad_l: Vec<u8>,
+    grad_r: Vec<u8>,
+    prefilter: crate::prefilter::PrefilterScratch,
+    pad: Vec<u8>,
+    plane: Vec<u8>,
+    cost: Aligned,
+    sums: Vec<u16>,
+    volume: Vec<u16>,
+    prev: [PathRow; 3],
+    cur: [PathRow; 3],
+    lr: Aligned,
+    zero: Aligned,
+    right_best: Vec<u32>,
+    /// The median filter's copy of the band.
+    pub(crate) median_scratch: Vec<i16>,
+    /// The band's rows and one more on each side, before the median.
+    pub(crate) decided: Vec<i16>,
+    shape: Option<(usize, usize)>,
+}
+
+impl SgmBand {
+    pub(crate) fn bytes(&self) -> usize {
+        8 * (self.census_l.capacity() + self.census_r.capacity())
+            + self.grad_l.capacity()
+            + self.grad_r.capacity()
+            + self.pad.capacity()
+            + self.plane.capacity()
+            + self.cost.bytes()
+            + 2 * (self.sums.capacity() + self.volume.capacity())
+            + self
+                .prev
+                .iter()
+                .chain(&self.cur)
+                .map(PathRow::bytes)
+                .sum::<usize>()
+            + self.lr.bytes()
+            + self.zero.bytes()
+            + 4 * self.right_best.capacity()
+            + 2 * (self.median_scratch.capacity() + self.decided.capacity())
+    }
+
+    fn prepare(&mut self, width: usize, dp: usize) {
+        if self.shape == Some((width, dp)) {
+            return;
+        }
+        for r in self.prev.iter_mut().chain(self.cur.iter_mut()) {
+            r.prepare(width, dp);
+        }
+        self.sums = vec![0; width * dp];
+        self.lr.resize(2 * dp, 0);
+        self.zero.resize(dp, 0);
+        self.shape = Some((width, dp));
+    }
+
+    /// Disparity codes of image rows `out_rows` (inside `context`) into `out`
+    /// (`out_rows.len() * width`), with the paths started at the context's edges.
+    pub(crate) fn run(
+        &mut self,
+        spec: &BandSpec,
+        left: &GrayImage,
+        right: &GrayImage,
+        context: Range<usize>,
+        out_rows: Range<usize>,
+        out: &mut [i16],
+    ) {
+        let w = left.width();
+        let dp = spec.wta.dp;
+        self.prepare(w, dp);
+        // five paths need no context below the band
+        let context = match spec.paths {
+            SgmPaths::Paths5 => context.start..out_rows.end,
+            SgmPaths::Paths8 => context,
+        };
+        let n = context.len();
+        self.census_l.resize(n * w, 0);
+        self.census_r.resize(n * w, 0);
+        let (rad, simd) = (spec.census_radius, spec.simd);
+        kernels::census(
+            simd,
+            left,
+            context.clone(),
+            rad,
+            &mut self.census_l,
+            &mut self.pad,
+            &mut self.plane,
+        );
+        kernels::census(
+            simd,
+            right,
+            context.clone(),
+            rad,
+            &mut self.census_r,
+            &mut self.pad,
+            &mut self.plane,
+        );
+        if spec.grad_weight > 0 {
+            self.gradients(spec, left, right, context.clone());
+        }
+        let eight = spec.paths == SgmPaths::Paths8;
+        let row_len = w * dp;
+        if eight {
+            self.volume.resize(n * row_len, 0);
+        }
+        // eight paths keep every row's costs for the bottom-up pass; five need one row
+        self.cost.ensure(if eight { n * row_len } else { row_len });
+        for k in 0..n {
+            let at = if eight { k * row_len } else { 0 };
+            self.fill_cost(spec, k, w, dp, at);
+            let Self {
+                prev,
+                cur,
+                lr,
+                zero,
+                cost,
+                sums,
+                volume,
+                ..
+            } = self;
+            let s_out: &mut [u16] = if eight {
+                &mut volume[k * row_len..(k + 1) * row_len]
+            } else {
+                sums
+            };
+            let cost = &cost.as_slice()[at..at + row_len];
+            let ctx = RowCtx {
+                width: w,
+                dp,
+                p1: spec.p1,
+                p2: spec.p2,
+                cost,
+                zero: zero.as_slice(),
+            };
+            let [a, b, c] = &*prev;
+            let p = (k > 0).then_some([a, b, c]);
+            let [x, y, z] = cur;
+            let h = if eight {
+                Horizontal::LeftToRight
+            } else {
+                Horizontal::BothDirections
+            };
+            kernels::row_pass(
+                spec.simd,
+                &ctx,
+                p,
+                [x, y, z],
+                lr.as_mut_slice(),
+                None,
+                s_out,
+                h,
+            );
+            std::mem::swap(prev, cur);
+            let y_img = context.start + k;
+            if !eight && out_rows.contains(&y_img) {
+                let o = (y_img - out_rows.start) * w;
+                kernels::decide_row(
+                    spec.simd,
+                    &spec.wta,
+                    sums,
+                    &mut out[o..o + w],
+                    &mut self.right_best,
+                );
+            }
+        }
+        if !eight {
+            return;
+        }
+        for k in (0..n).rev() {
+            let Self {
+                prev,
+                cur,
+                lr,
+                zero,
+                cost,
+                sums,
+                volume,
+                ..
+            } = self;
+            let cost = &cost.as_slice()[k * row_len..(k + 1) * row_len];
+            let ctx = RowCtx {
+                width: w,
+                dp,
+                p1: spec.p1,
+                p2: spec.p2,
+                cost,
+                zero: zero.as_slice(),
+            };
+            let [a, b, c] = &*prev;
+            let p = (k + 1 < n).then_some([a, b, c]);
+            let [x, y, z] = cur;
+            let s_in = &volume[k * w * dp..(k + 1) * w * dp];
+            kernels::row_pass(
+                spec.simd,
+                &ctx,
+                p,
+                [x, y, z],
+                lr.as_mut_slice(),
+                Some(s_in),
+                sums,
+                Horizontal::RightToLeft,
+            );
+            std::mem::swap(prev, cur);
+            let y_img = context.start + k;
+            if out_rows.contains(&y_img) {
+                let o = (y_img - out_rows.start) * w;
+                kernels::decide_row(
+                    spec.simd,
+                    &spec.wta,
+                    sums,
+                    &mut out[o..o + w],
+                    &mut self.right_best,
+                );
+            }
+        }
+    }
+
+    /// x-Sobel responses (capped, as StereoSGBM's prefilter) of the context rows.
+    fn gradients(
+        &mut self,
+        spec: &BandSpec,
+        left: &GrayImage,
+        right: &GrayImage,
+        rows: Range<usize>,
+    ) {
+        let w = left.width();
+        let pf = crate::prefilter::PrefilterSpec {
+            kind: crate::Prefilter::Xsobel,
+            size: 9,
+            cap: spec.grad_cap,
+            pad: 0,
+        };
+        for (img, out) in [(left, &mut self.grad_l), (right, &mut self.grad_r)] {
+            out.resize(rows.len() * w, 0);
+            for (k, y) in rows.clone().enumerate() {
+                crate::prefilter::prefilter_row(
+                    &pf,
+                    img,
+                    y,
+                    &mut out[k * w..(k + 1) * w],
+                    &mut self.prefilter,
+                );
+            }
+        }
+    }
+
+    /// The costs of context row `k` into `self.cost` from offset `at`.
+    fn fill_cost(&mut self, spec: &BandSpec, k: usize, w: usize, dp: usize, at: usize) {
+        fn row(v: &[u8], on: bool, k: usize, w: usize) -> &[u8] {
+            if on {
+                &v[k * w..(k + 1) * w]
+            } else {
+                &v[..0]
+            }
+        }
+        let on = spec.grad_weight > 0;
+        let inputs = CostInputs {
+            census_l: &self.census_l[k * w..(k + 1) * w],
+            census_r: &self.census_r[k * w..(k + 1) * w],
+            grad_l: row(&self.grad_l, on, k, w),
+            grad_r: row(&self.grad_r, on, k, w),
+            grad_weight: spec.grad_weight,
+        };
+        let out = &mut self.cost.as_mut_slice()[at..at + w * dp];
+        kernels::cost_row(spec.simd, &inputs, spec.wta.min_d, spec.wta.range, dp, out);
+    }
+}

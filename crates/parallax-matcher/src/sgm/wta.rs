@@ -1,0 +1,134 @@
+//! Winner-take-all on the summed path costs of one row, with OpenCV StereoSGBM's
+//! filters: uniqueness, parabola sub-pixel to 1/8 px, and the left-right check against
+//! the right image's winners read along the cost volume's diagonals.
+
+use super::cost::valid_lanes;
+use crate::codes::{INVALID_CODE, SUBPIXEL_SCALE};
+
+/// Settings of the per-row decision.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WtaParams {
+    pub min_d: i32,
+    pub range: usize,
+    pub dp: usize,
+    /// Percent; a pixel whose second best (beyond ±1 of the winner) costs at most
+    /// `min · 100 / (100 − ratio)` is invalid.
+    pub uniqueness_ratio: u32,
+    /// Whole pixels; negative = off.
+    pub lr_max_diff: i32,
+    /// See `SgmParams::reject_cut_range`.
+    pub reject_cut_range: bool,
+}
+
+/// One pixel's decision: the winning lane, its cost and the best cost beyond ±1 lane.
+pub(crate) struct Winner {
+    pub best: usize,
+    pub min: u16,
+    pub second: u16,
+}
+
+/// The winner of pixel x over lanes `0..range`, updating the right image's winners
+/// from the lanes `lo..hi` whose right pixel is inside the image: `right_best[xr + dp]`
+/// is the least `(cost << 16) | lane` key of right pixel xr.
+#[inline(always)]
+pub(crate) fn winner_scalar(
+    p: &WtaParams,
+    sx: &[u16],
+    x: usize,
+    (lo, hi): (usize, usize),
+    right_best: &mut [u32],
+) -> Winner {
+    let all = &sx[..p.range];
+    let min = all.iter().copied().fold(u16::MAX, u16::min);
+    let best = all.iter().position(|&v| v == min).unwrap_or(0);
+    let below = all[..best.saturating_sub(1)].iter().copied();
+    let above = all.get(best + 2..).unwrap_or(&[]).iter().copied();
+    let second = below.chain(above).fold(u16::MAX, u16::min);
+    // ties go to the smaller lane, as a scan in increasing x then lane would give
+    let xr0 = x as i64 - i64::from(p.min_d) + p.dp as i64;
+    for (j, &v) in all.iter().enumerate().take(hi).skip(lo) {
+        let r = &mut right_best[(xr0 - j as i64) as usize];
+        *r = (*r).min((u32::from(v) << 16) | j as u32);
+    }
+    Winner { best, min, second }
+}
+
+/// Decides one row: `s` is `width * dp` summed costs; writes 1/8-px codes to `out`.
+/// `pixel` decides a pixel whose lanes are all valid (a vector kernel or
+/// [`winner_scalar`]); `right_best` is scratch.
+#[inline(always)]
+pub(crate) fn decide_row_with(
+    p: &WtaParams,
+    s: &[u16],
+    out: &mut [i16],
+    right_best: &mut Vec<u32>,
+    pixel: impl Fn(&[u16], usize, &mut [u32]) -> Winner,
+) {
+    let w = out.len();
+    right_best.clear();
+    right_best.resize(w + p.dp, u32::MAX);
+    let scale = SUBPIXEL_SCALE;
+    let keep = 100u32.saturating_sub(p.uniqueness_ratio);
+    for (x, o) in out.iter_mut().enumerate() {
+        let (lo, hi) = valid_lanes(x as i64, w as i64, p.min_d, p.range);
+        if lo == hi {
+            *o = INVALID_CODE;
+            continue;
+        }
+        let sx = &s[x * p.dp..(x + 1) * p.dp];
+        let win = if lo == 0 && hi == p.range {
+            pixel(sx, x, right_best)
+        } else {
+            winner_scalar(p, sx, x, (lo, hi), right_best)
+        };
+        let Winner { best, min, second } = win;
+        // a cut range whose winner is its last lane, or too short to test uniqueness
+        // lanes past the image edge compared the edge pixel: a winner there, or at the
+        // last lane inside, most likely matches outside the image
+        let cut =
+            p.reject_cut_range && ((hi < p.range && best + 1 >= hi) || (lo > 0 && best <= lo));
+        // `<=`: an exact tie (a flat patch) is rejected, not answered with the first lane
+        if cut || u64::from(second) * u64::from(keep) <= u64::from(min) * 100 {
+            *o = INVALID_CODE;
+            continue;
+        }
+        let mut code = best as i32 * scale;
+        if best > 0 && best + 1 < p.range {
+            let (a, b) = (i32::from(sx[best - 1]), i32::from(sx[best + 1]));
+            let denom = (a + b - 2 * i32::from(min)).max(1);
+            code += ((a - b) * scale + denom) / (2 * denom);
+        }
+        *o = (code + p.min_d * scale) as i16;
+    }
+    if p.lr_max_diff >= 0 {
+        lr_check(p, out, right_best);
+    }
+}
+
+/// OpenCV's disp12MaxDiff test: a pixel is invalid when neither the floor nor the ceiling
+/// of its disparity leads to a right pixel whose own winner agrees within `lr_max_diff`.
+fn lr_check(p: &WtaParams, out: &mut [i16], right_best: &[u32]) {
+    let w = out.len() as i64;
+    let right_d = |xr: i64| -> Option<i64> {
+        let key = right_best[(xr + p.dp as i64) as usize];
+        (key != u32::MAX).then(|| i64::from(key & 0xFFFF) + i64::from(p.min_d))
+    };
+    let scale = i64::from(SUBPIXEL_SCALE);
+    for x in 0..w {
+        let code = out[x as usize];
+        if code == INVALID_CODE {
+            continue;
+        }
+        let c = i64::from(code);
+        let (d_floor, d_ceil) = (c.div_euclid(scale), (c + scale - 1).div_euclid(scale));
+        // as OpenCV: a right pixel outside the image or without a winner does not reject
+        let fails = |d: i64| {
+            let xr = x - d;
+            (0..w).contains(&xr)
+                && right_d(xr).is_some_and(|dr| (dr - d).abs() > i64::from(p.lr_max_diff))
+        };
+        if fails(d_floor) && fails(d_ceil) {
+            out[x as usize] = INVALID_CODE;
+        }
+    }
+}
