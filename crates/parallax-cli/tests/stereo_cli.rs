@@ -351,3 +351,51 @@ fn sgm_disparity_matches_the_engine_bit_exactly() {
         "{right} of {valid} at {SHIFT_PX} px"
     );
 }
+
+/// The output's folder is created before the work (and a folder given as the file is
+/// refused before it), as every other command does.
+#[test]
+fn disparity_and_cloud_make_their_output_folder_first() {
+    let dir = TempDir::new("out-folders");
+    let (l, r, c) = synthetic(dir.path());
+    let nested = dir.path().join("a/b/d.pfm");
+    let (ok, _, err) = parallax(&[
+        "disparity",
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--num-disparities",
+        "16",
+        "--out",
+        s(&nested),
+    ]);
+    assert!(ok && nested.is_file(), "{err}");
+    let ply = dir.path().join("c/d/cloud.ply");
+    let (ok, _, err) = parallax(&[
+        "cloud",
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--calib",
+        s(&c),
+        "--num-disparities",
+        "16",
+        "--out",
+        s(&ply),
+    ]);
+    assert!(ok && ply.is_file(), "{err}");
+    let (ok, _, err) = parallax(&[
+        "disparity",
+        "--left",
+        s(&l),
+        "--right",
+        s(&r),
+        "--num-disparities",
+        "16",
+        "--out",
+        s(dir.path()),
+    ]);
+    assert!(!ok && err.contains("expected a .pfm or .png"), "{err}");
+}

@@ -49,6 +49,7 @@ fn header_token(reader: &mut impl BufRead, path: &Path) -> Result<String, ImageE
 pub fn read_pfm(path: impl AsRef<Path>) -> Result<Image<f32>, ImageError> {
     let path = path.as_ref();
     let file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
+    let file_len = file.metadata().map_err(|e| io_err(path, e))?.len();
     let mut reader = BufReader::new(file);
     let magic = header_token(&mut reader, path)?;
     let channels = match magic.as_str() {
@@ -82,6 +83,16 @@ pub fn read_pfm(path: impl AsRef<Path>) -> Result<Image<f32>, ImageError> {
         })?;
     let little_endian = scale < 0.0;
     let n = width * height * channels;
+    // the header alone must not decide how much memory is allocated
+    if (n as u64) * 4 > file_len {
+        return Err(pfm_err(
+            path,
+            format!(
+                "truncated: the header says {width}x{height}x{channels} ({} bytes of data) but the file has {file_len} bytes",
+                n * 4
+            ),
+        ));
+    }
     let mut bytes = vec![0u8; n * 4];
     reader.read_exact(&mut bytes).map_err(|e| {
         if e.kind() == std::io::ErrorKind::UnexpectedEof {

@@ -59,7 +59,7 @@ pub enum CalibError {
         #[source]
         source: toml::ser::Error,
     },
-    #[error("{path}: matrix `{key}` is singular or not a valid camera matrix: {message}")]
+    #[error("{path}: matrix `{key}` is not valid (singular, not finite, or not of its kind): {message}")]
     Singular {
         path: PathBuf,
         key: String,

@@ -217,8 +217,13 @@ pub fn read_ply(path: &Path) -> Result<PointCloud, StereoError> {
         _ => return Err(ply_err(path, "vertex needs x, y and z properties")),
     };
     let ii = index("intensity");
-    let mut points = Vec::with_capacity(n);
-    let mut intensity = ii.map(|_| Vec::with_capacity(n));
+    // reserve no more than the file could hold (at least 2 bytes per property in ASCII)
+    let file_len = std::fs::metadata(path)
+        .map(|m| m.len() as usize)
+        .unwrap_or(0);
+    let cap = n.min(file_len / (2 * props.len().max(1)));
+    let mut points = Vec::with_capacity(cap);
+    let mut intensity = ii.map(|_| Vec::with_capacity(cap));
     let mut values = vec![0f64; props.len()];
     match format {
         PlyFormat::Ascii => {

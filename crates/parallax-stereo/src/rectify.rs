@@ -122,7 +122,10 @@ pub fn stereo_rectify(
             calib.source
         ))
     })?;
-    let om = Rotation3::from_matrix(&ext.rotation).scaled_axis();
+    // bounded: `from_matrix` iterates until convergence, which a bad matrix never reaches
+    // (the calibration's validation already refused anything but a rotation)
+    let om =
+        Rotation3::from_matrix_eps(&ext.rotation, 1e-12, 100, Rotation3::identity()).scaled_axis();
     let r_half = Rotation3::new(-om * 0.5).into_inner();
     let t = r_half * ext.translation_m;
     if t.x.abs() <= t.y.abs() {

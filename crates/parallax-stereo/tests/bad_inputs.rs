@@ -75,6 +75,26 @@ fn broken_calibrations_name_file_and_key() {
             &["toml_missing_right.toml", "right"],
         ),
         ("binary_junk.yml", &["binary_junk.yml", "UTF-8"]),
+        // NaN, infinities and matrices that are no rotation never reach the rotation
+        // routines (nalgebra's iteration never returned on them: a hang)
+        (
+            "opencv_nan_R.yml",
+            &["opencv_nan_R.yml", "`R`", "non-finite"],
+        ),
+        (
+            "opencv_not_a_rotation.yml",
+            &["opencv_not_a_rotation.yml", "`R`", "not a rotation"],
+        ),
+        ("kitti_nan_P1.txt", &["kitti_nan_P1.txt", "non-finite"]),
+        // absurd but finite values are refused with the accepted range
+        (
+            "calib_huge_focal.txt",
+            &["calib_huge_focal.txt", "focal", "100000"],
+        ),
+        (
+            "calib_huge_baseline.txt",
+            &["calib_huge_baseline.txt", "baseline", "implausible"],
+        ),
         ("ros_left_ok.yaml", &["ros_left_ok.yaml", "one camera"]),
         ("does_not_exist.yml", &["does_not_exist.yml"]),
         // Sizes and offsets are checked, never cast (1e30 as usize saturates, 640.5 truncates).
@@ -97,6 +117,19 @@ fn broken_calibrations_name_file_and_key() {
     ];
     for (file, needles) in cases {
         assert_err_mentions(load_calibration(&[bad(file)]), needles);
+    }
+}
+
+#[test]
+fn nan_in_a_ros_camera_info_names_the_file() {
+    for (right, needle) in [
+        ("ros_right_nan_cx.yaml", "non-finite"),
+        ("ros_right_nan_distortion.yaml", "distortion"),
+    ] {
+        assert_err_mentions(
+            load_calibration(&[bad("ros_left_ok.yaml"), bad(right)]),
+            &[right, needle],
+        );
     }
 }
 
@@ -130,6 +163,11 @@ fn broken_images_and_pfm_are_errors() {
     for f in ["wrong_header.pfm", "short_data.pfm", "bad_scale.pfm"] {
         assert_err_mentions(read_pfm(bad(f)), &[f]);
     }
+    // 18 bytes that claim 65536 x 65536 x 3 floats: refused before any allocation
+    assert_err_mentions(
+        read_pfm(bad("pfm_header_only.pfm")),
+        &["pfm_header_only.pfm", "truncated", "has 18 bytes"],
+    );
 }
 
 #[test]

@@ -48,6 +48,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // the output's folder is made (or refused) before any work
+    crate::out::prepare_output_file("--out", &args.out)?;
     let ground = args.pose.pose_if_given()?;
     let calib = args
         .pair

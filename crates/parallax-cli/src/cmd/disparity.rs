@@ -66,6 +66,8 @@ fn out_format(path: &Path) -> anyhow::Result<OutFormat> {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let format = out_format(&args.out)?;
+    // the output's folder is made (or refused) before any work
+    crate::out::prepare_output_file("--out", &args.out)?;
     let calib = args.pair.calibration()?;
     let pair = args.pair.load(calib.as_ref(), args.preprocess.decimate)?;
     let config = EngineConfig {

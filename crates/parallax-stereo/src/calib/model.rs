@@ -464,22 +464,105 @@ impl StereoCalibration {
         if let Some(size) = self.image_size {
             image_size_from_numbers(path, "image size", size.width as f64, size.height as f64)?;
         }
+        if self.baseline_m > MAX_BASELINE_M {
+            return Err(CalibError::invalid(
+                path,
+                format!(
+                    "baseline {} m is implausible (expected 1 mm to {MAX_BASELINE_M} m; are the units millimetres?)",
+                    self.baseline_m
+                ),
+            ));
+        }
+        for (name, cam) in [("left", &self.left), ("right", &self.right)] {
+            if let Some(v) = cam.distortion.coeffs.iter().find(|v| !v.is_finite()) {
+                return Err(CalibError::invalid(
+                    path,
+                    format!("{name} distortion coefficient {v} is not finite"),
+                ));
+            }
+        }
         if let Some(e) = &self.extrinsics {
-            let det = e.rotation.determinant();
-            if (det - 1.0).abs() > ROTATION_DET_TOLERANCE {
-                return Err(CalibError::Singular {
-                    path: path.to_path_buf(),
-                    key: "R".into(),
-                    message: format!("rotation has determinant {det:.4}, expected 1"),
-                });
+            check_rotation(path, "R", &e.rotation)?;
+            if e.translation_m.iter().any(|v| !v.is_finite()) {
+                return Err(CalibError::invalid(
+                    path,
+                    "translation T contains a non-finite value",
+                ));
+            }
+        }
+        if let Some(r) = &self.rectification {
+            check_rotation(path, "rectification R (left)", &r.r_left)?;
+            check_rotation(path, "rectification R (right)", &r.r_right)?;
+            for (key, p) in [
+                ("projection P (left)", &r.p_left),
+                ("projection P (right)", &r.p_right),
+            ] {
+                check_projection(path, key, p)?;
             }
         }
         Ok(())
     }
 }
 
-/// How far from 1 a rotation's determinant may be before it is rejected.
-const ROTATION_DET_TOLERANCE: f64 = 1e-3;
+/// How far a rotation may be from orthonormal (max |RᵀR − I| entry, |det − 1|) before it is
+/// rejected: a matrix that is not a rotation must never reach the rotation routines.
+const ROTATION_TOLERANCE: f64 = 1e-3;
+/// Largest focal length accepted, px (a 100 000-px focal length is a telescope or a typo).
+pub(crate) const MAX_FOCAL_PX: f64 = 1e5;
+/// Largest baseline accepted, metres.
+pub(crate) const MAX_BASELINE_M: f64 = 100.0;
+
+/// A rotation must be finite and orthonormal with determinant +1.
+pub(crate) fn check_rotation(path: &Path, key: &str, r: &Matrix3<f64>) -> Result<(), CalibError> {
+    let singular = |message: String| CalibError::Singular {
+        path: path.to_path_buf(),
+        key: key.to_string(),
+        message,
+    };
+    if r.iter().any(|v| !v.is_finite()) {
+        return Err(singular("rotation contains a non-finite value".into()));
+    }
+    let off = (r.transpose() * r - Matrix3::identity()).abs().max();
+    if !off.is_finite() || off > ROTATION_TOLERANCE {
+        return Err(singular(format!(
+            "not a rotation: RᵀR differs from the identity by {off:.3e} (tolerance {ROTATION_TOLERANCE})"
+        )));
+    }
+    let det = r.determinant();
+    if !det.is_finite() || (det - 1.0).abs() > ROTATION_TOLERANCE {
+        return Err(singular(format!(
+            "rotation has determinant {det:.4}, expected 1"
+        )));
+    }
+    Ok(())
+}
+
+/// A projection matrix must be finite with a plausible positive focal length.
+fn check_projection(path: &Path, key: &str, p: &Matrix3x4<f64>) -> Result<(), CalibError> {
+    if p.iter().any(|v| !v.is_finite()) {
+        return Err(CalibError::Singular {
+            path: path.to_path_buf(),
+            key: key.to_string(),
+            message: "contains a non-finite value".into(),
+        });
+    }
+    check_focal(path, key, p[(0, 0)], p[(1, 1)])
+}
+
+/// Focal lengths in (0, MAX_FOCAL_PX].
+fn check_focal(path: &Path, key: &str, fx: f64, fy: f64) -> Result<(), CalibError> {
+    let ok = |f: f64| f > 0.0 && f <= MAX_FOCAL_PX;
+    if !(ok(fx) && ok(fy)) {
+        return Err(CalibError::Singular {
+            path: path.to_path_buf(),
+            key: key.to_string(),
+            message: format!(
+                "focal lengths fx = {fx}, fy = {fy} must be in (0, {MAX_FOCAL_PX}] px"
+            ),
+        });
+    }
+    Ok(())
+}
 
 /// A camera matrix must have positive finite focal lengths, a finite principal point and
 /// last row `0 0 1`.
@@ -496,13 +579,7 @@ pub(crate) fn check_camera_matrix(
     if k.iter().any(|v| !v.is_finite()) {
         return Err(singular("contains a non-finite value".into()));
     }
-    if !(k[(0, 0)] > 0.0 && k[(1, 1)] > 0.0) {
-        return Err(singular(format!(
-            "focal lengths fx = {}, fy = {} must be positive",
-            k[(0, 0)],
-            k[(1, 1)]
-        )));
-    }
+    check_focal(path, key, k[(0, 0)], k[(1, 1)])?;
     if k[(2, 0)] != 0.0 || k[(2, 1)] != 0.0 || k[(2, 2)] != 1.0 || k[(1, 0)] != 0.0 {
         return Err(singular("expected [fx s cx; 0 fy cy; 0 0 1]".into()));
     }
