@@ -473,6 +473,25 @@ pub fn probe_ms(
     Ok((median(&lat_ms), min_of(&lat_ms)))
 }
 
+/// Fraction of pixels of `a` and `b` (same size) that differ by more than `tol_px` or are
+/// valid in one only; 1 when the sizes differ.
+pub fn differ_fraction(a: &Image<f32>, b: &Image<f32>, tol_px: f32) -> f64 {
+    if a.width() != b.width() || a.height() != b.height() {
+        return 1.0;
+    }
+    let n = a.data().len().max(1);
+    let differ = a
+        .data()
+        .iter()
+        .zip(b.data())
+        .filter(|(x, y)| match (x.is_finite(), y.is_finite()) {
+            (true, true) => (*x - *y).abs() > tol_px,
+            (fa, fb) => fa != fb,
+        })
+        .count();
+    differ as f64 / n as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -516,23 +535,4 @@ mod tests {
         let p = terms(8).predict(1, false, 90.0);
         assert_eq!(p.eq4_ms, 90.0);
     }
-}
-
-/// Fraction of pixels of `a` and `b` (same size) that differ by more than `tol_px` or are
-/// valid in one only; 1 when the sizes differ.
-pub fn differ_fraction(a: &Image<f32>, b: &Image<f32>, tol_px: f32) -> f64 {
-    if a.width() != b.width() || a.height() != b.height() {
-        return 1.0;
-    }
-    let n = a.data().len().max(1);
-    let differ = a
-        .data()
-        .iter()
-        .zip(b.data())
-        .filter(|(x, y)| match (x.is_finite(), y.is_finite()) {
-            (true, true) => (*x - *y).abs() > tol_px,
-            (fa, fb) => fa != fb,
-        })
-        .count();
-    differ as f64 / n as f64
 }

@@ -89,6 +89,17 @@ pub fn disparity_to_points_camera(
     geometry: &RectifiedGeometry,
     intensity: Option<&GrayImage>,
 ) -> Result<PointCloud, StereoError> {
+    check_inputs(disparity, geometry, intensity)?;
+    Ok(reproject(disparity, geometry, intensity, None))
+}
+
+/// The disparity has the rectified size, the intensity the disparity's, and the geometry
+/// a positive focal length and baseline.
+fn check_inputs(
+    disparity: &Image<f32>,
+    geometry: &RectifiedGeometry,
+    intensity: Option<&GrayImage>,
+) -> Result<(), StereoError> {
     let (w, h) = (disparity.width(), disparity.height());
     if geometry.width != 0 && (geometry.width != w || geometry.height != h) {
         return Err(StereoError::Param {
@@ -116,26 +127,81 @@ pub fn disparity_to_points_camera(
             allowed: "positive focal length and baseline".into(),
         });
     }
-    let mut points = Vec::with_capacity(w * h);
-    for y in 0..h {
-        for (x, &d) in disparity.row(y).iter().enumerate() {
-            points.push(match geometry.depth_m(f64::from(d)) {
-                Some(z) => [
-                    ((x as f64 - geometry.cx_px) * z / geometry.f_px) as f32,
-                    ((y as f64 - geometry.cy_px) * z / geometry.fy_px) as f32,
-                    z as f32,
-                ],
-                None => NAN3,
-            });
+    Ok(())
+}
+
+/// [`disparity_to_points_camera`] straight into the ground frame: one pass with the camera
+/// → ground transform composed into the per-pixel ray (`g = z · R·ray + t`, the ray
+/// `((x − cx)/f, (y − cy)/fy, 1)` split into a per-column and a per-row part), so no
+/// trigonometry and no second pass over the points.
+pub fn disparity_to_points_in_ground(
+    disparity: &Image<f32>,
+    geometry: &RectifiedGeometry,
+    intensity: Option<&GrayImage>,
+    ground_from_camera: &GroundFromCamera,
+) -> Result<PointCloud, StereoError> {
+    check_inputs(disparity, geometry, intensity)?;
+    Ok(reproject(
+        disparity,
+        geometry,
+        intensity,
+        Some(ground_from_camera),
+    ))
+}
+
+/// The reprojection of a checked disparity map, in f32: camera frame, or ground frame
+/// with `ground`.
+fn reproject(
+    disparity: &Image<f32>,
+    g: &RectifiedGeometry,
+    intensity: Option<&GrayImage>,
+    ground: Option<&GroundFromCamera>,
+) -> PointCloud {
+    let (w, h) = (disparity.width(), disparity.height());
+    let fb = (g.f_px * g.baseline_m) as f32;
+    let doffs = g.doffs_px as f32;
+    let ray_x: Vec<f32> = (0..w)
+        .map(|x| ((x as f64 - g.cx_px) / g.f_px) as f32)
+        .collect();
+    // the transform's columns (camera axes in the ground frame) and offset
+    let (r, t) = match ground {
+        Some(gc) => {
+            let r = gc.rotation();
+            let col = |j: usize| [r[0][j] as f32, r[1][j] as f32, r[2][j] as f32];
+            (
+                [col(0), col(1), col(2)],
+                [0.0, 0.0, gc.camera_height_m() as f32],
+            )
+        }
+        None => (
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            [0.0; 3],
+        ),
+    };
+    let mut points = vec![NAN3; w * h];
+    for (y, out) in points.chunks_exact_mut(w.max(1)).enumerate().take(h) {
+        let ray_y = ((y as f64 - g.cy_px) / g.fy_px) as f32;
+        // R · (0, ray_y, 1): the part of R·ray shared by the row
+        let base = [0, 1, 2].map(|k| r[1][k] * ray_y + r[2][k]);
+        for ((p, &d), &ax) in out.iter_mut().zip(disparity.row(y)).zip(&ray_x) {
+            let denom = d + doffs;
+            if d.is_finite() && denom > 0.0 {
+                let z = fb / denom;
+                *p = [0, 1, 2].map(|k| z * (ax * r[0][k] + base[k]) + t[k]);
+            }
         }
     }
-    Ok(PointCloud {
+    PointCloud {
         width: w,
         height: h,
         points,
         intensity: intensity.map(|i| i.data().to_vec()),
-        frame: CloudFrame::CameraOptical,
-    })
+        frame: if ground.is_some() {
+            CloudFrame::Ground
+        } else {
+            CloudFrame::CameraOptical
+        },
+    }
 }
 
 /// The ground-frame cloud of a camera-frame cloud (computed in f64).
@@ -162,17 +228,16 @@ pub fn ground_cloud_from_camera(
     }
 }
 
-/// [`disparity_to_points_camera`] followed by [`ground_cloud_from_camera`].
+/// The ground-frame cloud of a disparity map for a camera `pose` (the one-pass
+/// [`disparity_to_points_in_ground`]).
 pub fn disparity_to_points_ground(
     disparity: &Image<f32>,
     geometry: &RectifiedGeometry,
     pose: &GroundPose,
     intensity: Option<&GrayImage>,
 ) -> Result<PointCloud, StereoError> {
-    Ok(ground_cloud_from_camera(
-        &disparity_to_points_camera(disparity, geometry, intensity)?,
-        &GroundFromCamera::from_pose(pose)?,
-    ))
+    let t = GroundFromCamera::from_pose(pose)?;
+    disparity_to_points_in_ground(disparity, geometry, intensity, &t)
 }
 
 #[cfg(test)]
@@ -205,6 +270,34 @@ mod tests {
             "{p:?}"
         );
         assert!(c.points[0][0].is_nan());
+    }
+
+    /// The one-pass ground cloud equals the camera cloud moved by the transform (f32
+    /// arithmetic: within a micrometre at these ranges).
+    #[test]
+    fn one_pass_ground_cloud_equals_camera_cloud_moved() {
+        let g = geometry();
+        let d = Image::from_fn(g.width, g.height, |x, y| {
+            if (x + y) % 7 == 0 {
+                f32::INFINITY
+            } else {
+                4.0 + (x % 13) as f32 * 0.5
+            }
+        });
+        let t = GroundFromCamera::from_height_tilt(1.44, 15.0).unwrap();
+        let cam = disparity_to_points_camera(&d, &g, None).unwrap();
+        let moved = ground_cloud_from_camera(&cam, &t);
+        let fused = disparity_to_points_in_ground(&d, &g, None, &t).unwrap();
+        assert_eq!(fused.frame, CloudFrame::Ground);
+        for (a, b) in moved.points.iter().zip(&fused.points) {
+            for k in 0..3 {
+                assert!(
+                    a[k].is_nan() == b[k].is_nan()
+                        && (a[k].is_nan() || (a[k] - b[k]).abs() < 1e-5 * a[k].abs().max(1.0)),
+                    "{a:?} vs {b:?}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -10,7 +10,7 @@ use parallax_matcher::{Matcher, MatcherParams};
 use crate::calib::{RectifiedGeometry, StereoCalibration};
 use parallax_geometry::{GroundFromCamera, GroundPose};
 
-use crate::cloud::{disparity_to_points_camera, ground_cloud_from_camera, PointCloud};
+use crate::cloud::{disparity_to_points_camera, disparity_to_points_in_ground, PointCloud};
 use crate::error::StereoError;
 use crate::instrument::{
     Instrument, StageTiming, STAGE_DISPARITY, STAGE_POINT_CLOUD, STAGE_RECTIFY,
@@ -168,11 +168,10 @@ impl StereoEngine {
         geometry: &RectifiedGeometry,
     ) -> Result<PointCloud, StereoError> {
         let intensity = self.config.cloud_intensity.then_some(&rectified.left);
-        let cloud = disparity_to_points_camera(disparity, geometry, intensity)?;
-        Ok(match &self.ground_from_camera {
-            Some(ground_from_camera) => ground_cloud_from_camera(&cloud, ground_from_camera),
-            None => cloud,
-        })
+        match &self.ground_from_camera {
+            Some(t) => disparity_to_points_in_ground(disparity, geometry, intensity, t),
+            None => disparity_to_points_camera(disparity, geometry, intensity),
+        }
     }
 
     /// Runs the three stages on one pair, timing each.

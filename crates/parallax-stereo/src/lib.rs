@@ -11,6 +11,7 @@ mod error;
 pub mod instrument;
 pub mod ply;
 pub mod rectify;
+mod remap_simd;
 pub mod source;
 
 pub use calib::{
@@ -18,7 +19,8 @@ pub use calib::{
     ImageSize, Rectification, RectifiedGeometry, StereoCalibration,
 };
 pub use cloud::{
-    disparity_to_points_camera, disparity_to_points_ground, ground_cloud_from_camera, PointCloud,
+    disparity_to_points_camera, disparity_to_points_ground, disparity_to_points_in_ground,
+    ground_cloud_from_camera, PointCloud,
 };
 pub use engine::{EngineConfig, Frame, StereoEngine};
 pub use error::{CalibError, StereoError};

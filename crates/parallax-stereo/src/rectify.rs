@@ -7,6 +7,8 @@
 //! disparity whose left pixel, or matched right pixel, is invalid, so the matcher's
 //! output never uses invented pixels.
 
+use std::sync::Arc;
+
 use nalgebra::{Matrix3, Matrix3x4, Rotation3, Vector3};
 use parallax_image::{GrayImage, Image};
 
@@ -228,7 +230,18 @@ pub struct RemapTable {
     pub map_y: Image<f32>,
     /// Size of the raw image the map samples.
     pub source: ImageSize,
+    /// Fixed-point form, built once (OpenCV's `convertMaps` to CV_16SC2 + interpolation
+    /// table): per output pixel the raw index of its top-left tap (`NO_TAP` = invalid)...
+    taps: Vec<u32>,
+    /// ...and its position inside the 2x2 taps in 1/32 px, `fx | fy << 8` (0..=32 each).
+    fracs: Vec<u16>,
+    /// The validity mask of every remapped image (it depends on the map only).
+    valid: Arc<Image<u8>>,
 }
+
+use crate::remap_simd::{self, NO_TAP};
+/// Sub-pixel positions of the fixed-point maps: 1/32 px (OpenCV's INTER_TAB_SIZE).
+const TAB: i64 = 32;
 
 impl RemapTable {
     /// The map of one camera: rectified pixel → `(P[:, :3] R)^-1` → distort → raw pixel.
@@ -259,41 +272,83 @@ impl RemapTable {
                 map_y.set(u, v, sy as f32);
             }
         }
+        let (taps, fracs) = fixed_point_maps(&map_x, &map_y, source);
+        let valid = Arc::new(
+            Image::from_vec(
+                output.width,
+                output.height,
+                taps.iter()
+                    .map(|&t| if t == NO_TAP { 0 } else { MASK_VALID })
+                    .collect(),
+            )
+            .map_err(|e| rect_err(e.to_string()))?,
+        );
         Ok(Self {
             map_x,
             map_y,
             source,
+            taps,
+            fracs,
+            valid,
         })
     }
 
     /// Bilinear remap of `raw`; returns the image and its validity mask (255 valid).
-    /// A pixel is valid when its source lies inside `[0, w-1] x [0, h-1]`.
-    pub fn apply(&self, raw: &GrayImage) -> (GrayImage, Image<u8>) {
+    /// A pixel is valid when its source lies inside `[0, w-1] x [0, h-1]`. Integer
+    /// arithmetic on the fixed-point maps: the weights are OpenCV's exactly (products of
+    /// 1/32-px fractions, summing to 1024), so a pixel equals `cv2.remap`'s with the same
+    /// maps converted to CV_16SC2.
+    pub fn apply(&self, raw: &GrayImage) -> (GrayImage, Arc<Image<u8>>) {
         let (w, h) = (self.map_x.width(), self.map_x.height());
-        let (sw, sh) = (raw.width(), raw.height());
         let mut out = GrayImage::new(w, h, 0);
-        let mut mask = Image::new(w, h, 0u8);
-        let max_x = sw as f32 - 1.0;
-        let max_y = sh as f32 - 1.0;
-        let src = raw.data();
-        for (i, (&sx, &sy)) in self.map_x.data().iter().zip(self.map_y.data()).enumerate() {
-            if !(sx >= 0.0 && sy >= 0.0 && sx <= max_x && sy <= max_y) {
-                continue;
-            }
-            let x0 = (sx.floor() as usize).min(sw.saturating_sub(2));
-            let y0 = (sy.floor() as usize).min(sh.saturating_sub(2));
-            let (fx, fy) = (sx - x0 as f32, sy - y0 as f32);
-            let x1 = (x0 + 1).min(sw - 1);
-            let y1 = (y0 + 1).min(sh - 1);
-            let p = |x: usize, y: usize| f32::from(src[y * sw + x]);
-            let top = p(x0, y0) + fx * (p(x1, y0) - p(x0, y0));
-            let bottom = p(x0, y1) + fx * (p(x1, y1) - p(x0, y1));
-            let value = top + fy * (bottom - top);
-            out.data_mut()[i] = value.round().clamp(0.0, 255.0) as u8;
-            mask.data_mut()[i] = MASK_VALID;
+        if raw.width() != self.source.width || raw.height() != self.source.height {
+            // the caller checked the size; no pixel without a source
+            return (out, Arc::new(Image::new(w, h, 0u8)));
         }
-        (out, mask)
+        // a tap is at most (sh-2)*sw + sw-2: all four of its pixels are inside
+        remap_simd::remap(
+            &self.taps,
+            &self.fracs,
+            raw.data(),
+            raw.width(),
+            out.data_mut(),
+        );
+        (out, self.valid.clone())
     }
+}
+
+/// The fixed-point maps of float maps `map_x`, `map_y` over a `source`-sized raw image:
+/// positions rounded to 1/32 px (ties to even, as OpenCV), a tap at the last row or
+/// column moved one back with fraction 32 so the 2x2 taps stay inside.
+fn fixed_point_maps(
+    map_x: &Image<f32>,
+    map_y: &Image<f32>,
+    source: ImageSize,
+) -> (Vec<u32>, Vec<u16>) {
+    let (sw, sh) = (source.width as i64, source.height as i64);
+    let mut taps = vec![NO_TAP; map_x.len()];
+    let mut fracs = vec![0u16; map_x.len()];
+    if sw < 2 || sh < 2 {
+        return (taps, fracs);
+    }
+    let (max_x, max_y) = ((sw - 1) as f32, (sh - 1) as f32);
+    for (k, (&sx, &sy)) in map_x.data().iter().zip(map_y.data()).enumerate() {
+        if !(sx >= 0.0 && sy >= 0.0 && sx <= max_x && sy <= max_y) {
+            continue;
+        }
+        let split = |v: f32, size: i64| {
+            let q = (f64::from(v) * TAB as f64).round_ties_even() as i64;
+            let (mut i, mut f) = (q.div_euclid(TAB), q.rem_euclid(TAB));
+            if i >= size - 1 {
+                (i, f) = (size - 2, TAB);
+            }
+            (i, f)
+        };
+        let ((x0, fx), (y0, fy)) = (split(sx, sw), split(sy, sh));
+        taps[k] = (y0 * sw + x0) as u32;
+        fracs[k] = (fx | fy << 8) as u16;
+    }
+    (taps, fracs)
 }
 
 /// A rectified pair with validity masks (`None` = every pixel valid).
@@ -301,8 +356,9 @@ impl RemapTable {
 pub struct RectifiedPair {
     pub left: GrayImage,
     pub right: GrayImage,
-    pub left_valid: Option<Image<u8>>,
-    pub right_valid: Option<Image<u8>>,
+    /// Shared with the rectifier: the masks depend on the calibration only.
+    pub left_valid: Option<Arc<Image<u8>>>,
+    pub right_valid: Option<Arc<Image<u8>>>,
 }
 
 /// Rectifies pairs of one calibration; maps are computed once in [`Rectifier::new`].

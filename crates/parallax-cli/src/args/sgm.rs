@@ -36,7 +36,7 @@ pub struct SgmArgs {
     pub p2: u16,
     /// SGM path set (`--sgm-mode` too; on `distributed`, whose `--mode` is Zenoh's, only
     /// `--sgm-mode`).
-    #[arg(id = "sgm_mode", long = "mode", visible_alias = "sgm-mode", value_enum, default_value_t = ModeArg::Paths8)]
+    #[arg(id = "sgm_mode", long = "mode", visible_alias = "sgm-mode", value_name = "MODE", value_enum, default_value_t = ModeArg::Paths8)]
     pub mode: ModeArg,
     /// SGM census window, WxH (odd sides, W*H - 1 <= 64), e.g. 9x7, 7x7, 5x5.
     #[arg(long, default_value = "9x7", value_parser = parse_census)]
