@@ -6,7 +6,8 @@ use std::path::Path;
 
 use parallax_image::{gray_to_rgb, load_rgb, read_disparity, RgbImage};
 use parallax_stereo::{
-    disparity_to_points_camera, EngineConfig, StereoCalibration, StereoEngine, StereoPair,
+    disparity_to_points_camera, EngineConfig, RectifiedGeometry, StereoCalibration, StereoEngine,
+    StereoPair,
 };
 
 use crate::LabError;
@@ -17,6 +18,8 @@ pub struct CameraCloud {
     pub image: RgbImage,
     /// rectify + disparity + point cloud, ms (`None` for a given disparity map).
     pub stereo_ms: Option<f64>,
+    /// The rectified pair's geometry (focal length, baseline: the stereo error model).
+    pub geometry: RectifiedGeometry,
 }
 
 /// Reprojects the disparity map in `disparity` (PFM or 16-bit KITTI PNG) of the rectified
@@ -50,6 +53,7 @@ pub fn camera_cloud_from_disparity(
         points: cloud.points,
         image,
         stereo_ms: None,
+        geometry,
     })
 }
 
@@ -65,12 +69,15 @@ pub fn camera_cloud_from_pair(
     })?;
     let frame = engine.process(pair)?;
     let stereo_ms = frame.timings.iter().map(|t| t.wall_ms()).sum();
-    let cloud = frame.cloud.ok_or_else(|| LabError::Input {
+    let no_geometry = || LabError::Input {
         what: "no point cloud was produced (the calibration has no rectified geometry)".into(),
-    })?;
+    };
+    let cloud = frame.cloud.ok_or_else(no_geometry)?;
+    let geometry = frame.geometry.ok_or_else(no_geometry)?;
     Ok(CameraCloud {
         points: cloud.points,
         image: gray_to_rgb(&frame.rectified.left),
         stereo_ms: Some(stereo_ms),
+        geometry,
     })
 }

@@ -5,6 +5,7 @@
 use parallax_bench::SizeSpec;
 use parallax_lab::fidelity::{study_scene, summarize, DisparitySource, FidelityConfig};
 use parallax_scene::{render_scene, SceneParams};
+use parallax_terrain::{StepFrom, TerrainParams};
 
 fn scene(seed: u64) -> parallax_scene::Scene {
     render_scene(&SceneParams {
@@ -26,9 +27,16 @@ fn map_from_gt_disparity_has_full_recall_and_no_false_alarms() {
     let mut eligible = 0;
     for seed in [21, 22] {
         let s = scene(seed);
+        // The exact disparity samples the ground unevenly (dense on rock faces turned to
+        // the camera), so cell *means* near a rock differ from the uniform heightGT's; the
+        // point extremes do not, which makes this the scorer's exact self-check.
         let cfg = FidelityConfig {
             sizes: vec![SizeSpec::Factor(1)],
             source: DisparitySource::GroundTruth,
+            terrain: TerrainParams {
+                step_from: StepFrom::PointExtremes,
+                ..TerrainParams::default()
+            },
             ..FidelityConfig::default()
         };
         let study = study_scene(&s, &cfg).unwrap();

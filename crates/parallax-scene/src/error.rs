@@ -10,6 +10,9 @@ pub enum SceneError {
     Image(#[from] parallax_image::ImageError),
     #[error(transparent)]
     Calibration(#[from] parallax_stereo::CalibError),
+    /// A robot pose of a drive the trajectory format cannot hold.
+    #[error(transparent)]
+    Geometry(#[from] parallax_geometry::GeometryError),
     /// Reading or writing the file failed; the OS error is the source.
     #[error("{path}")]
     Io {

@@ -5,6 +5,7 @@
 //! scores maps built from these scenes against their truth is `parallax_lab::fidelity`.
 
 mod camera;
+mod drive;
 mod error;
 mod field;
 mod io;
@@ -13,9 +14,10 @@ mod render;
 mod scene;
 pub mod texture;
 
-use parallax_image::INVALID_DISPARITY;
-
 pub use camera::{focal_from_fov, RigCamera, SceneCalib};
+pub use drive::{
+    render_drive, write_drive, DRIVE_FRAME_PREFIX, MAX_DRIVE_FRAMES, MAX_DRIVE_STEP_M, POSES_FILE,
+};
 pub use error::SceneError;
 pub use field::{build_field, FieldParams, HeightGrid, Rock, RockField, SampleGrid};
 pub use io::{calib_text, load_kitti_scene, load_scene, parse_calib, write_scene};
@@ -45,7 +47,7 @@ pub const GRID_FORWARD_M: f64 = 12.0;
 /// Rocks are placed between these forward distances, within this fraction of the
 /// field of view's half-width.
 pub const ROCK_Y_RANGE_M: (f64, f64) = (1.6, 9.0);
-const ROCK_FOV_FRACTION: f64 = 0.85;
+pub(crate) const ROCK_FOV_FRACTION: f64 = 0.85;
 /// Sun elevation and azimuth (from +y towards +x).
 pub const SUN_ELEVATION_DEG: f64 = 40.0;
 pub const SUN_AZIMUTH_DEG: f64 = -35.0;
@@ -111,7 +113,7 @@ fn check(
     }
 }
 
-fn validate(p: &SceneParams) -> Result<(), SceneError> {
+pub(crate) fn validate(p: &SceneParams) -> Result<(), SceneError> {
     check(
         "width",
         (8..=8192).contains(&p.width),
@@ -201,78 +203,11 @@ pub fn rig_calib(p: &SceneParams) -> SceneCalib {
 
 /// Renders a rock field: the field, both views, the exact disparity of the left
 /// view's pixel centres (f·b/Z), and the rocks and height grid as ground truth.
+/// The first frame of [`render_drive`] is this scene, byte for byte.
 pub fn render_scene(p: &SceneParams) -> Result<Scene, SceneError> {
     validate(p)?;
-    let columns = (2.0 * p.grid_half_width_m / p.grid_cell_m).round() as usize + 1;
-    let rows = (p.grid_forward_m / p.grid_cell_m).round() as usize + 1;
-    let geometry = SampleGrid {
-        x_min_m: -p.grid_half_width_m,
-        y_max_m: p.grid_forward_m,
-        cell_m: p.grid_cell_m,
-        columns,
-        rows,
-    };
-    let half_fov_tan = (p.fov_deg.to_radians() / 2.0).tan();
-    let field = build_field(&FieldParams {
-        seed: p.seed,
-        rocks: p.rocks,
-        rock_height_m: ROCK_HEIGHT_RANGE_M,
-        ground_roughness_m: p.ground_roughness_m,
-        geometry,
-        rock_y_range_m: (
-            ROCK_Y_RANGE_M.0,
-            ROCK_Y_RANGE_M.1.min(p.grid_forward_m - 1.0),
-        ),
-        rock_x_per_y: ROCK_FOV_FRACTION * half_fov_tan,
-    });
-    let mut calib = rig_calib(p);
-    let light = Lighting::new(p.seed, SUN_ELEVATION_DEG, SUN_AZIMUTH_DEG);
-    let left_cam = RigCamera::new(&calib, p.camera_height_m, p.tilt_deg, 0.0);
-    let right_cam = RigCamera::new(&calib, p.camera_height_m, p.tilt_deg, p.baseline_m);
-    let left = render_view(
-        &field,
-        &left_cam,
-        p.width,
-        p.height,
-        p.supersample,
-        p.noise_sigma,
-        &light,
-        0,
-    );
-    let right = render_view(
-        &field,
-        &right_cam,
-        p.width,
-        p.height,
-        p.supersample,
-        p.noise_sigma,
-        &light,
-        1,
-    );
-    let fb = calib.focal_px * p.baseline_m;
-    let disparity = left.depth_m.map(|z| {
-        if z.is_finite() && z > 0.0 {
-            (fb / f64::from(z)) as f32
-        } else {
-            INVALID_DISPARITY
-        }
-    });
-    let max_d = disparity
-        .data()
-        .iter()
-        .filter(|d| d.is_finite())
-        .fold(0.0f32, |a, &b| a.max(b));
-    calib.ndisp = ((max_d.ceil() as usize + 1).div_ceil(16) * 16).max(16);
-    Ok(Scene {
-        name: format!("seed{}", p.seed),
-        dir: None,
-        left: left.image,
-        right: right.image,
-        disparity_gt: Some(disparity),
-        calib,
-        rocks: Some(field.rocks.clone()),
-        height_gt: Some(field.grid),
-    })
+    let field = drive::build_drive_field(p, 0.0);
+    Ok(drive::render_frame(&field, p, 0, 0.0))
 }
 
 /// Width × height of the built-in scene's fast settings: 2 cm grid, 8 m forward,

@@ -59,7 +59,9 @@ pub enum CalibError {
         #[source]
         source: toml::ser::Error,
     },
-    #[error("{path}: matrix `{key}` is not valid (singular, not finite, or not of its kind): {message}")]
+    #[error(
+        "{path}: matrix `{key}` is not valid (singular, not finite, or not of its kind): {message}"
+    )]
     Singular {
         path: PathBuf,
         key: String,

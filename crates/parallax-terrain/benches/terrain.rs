@@ -4,43 +4,11 @@
 //! `cargo bench -p parallax-terrain --bench terrain`
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use parallax_geometry::GroundFromCamera;
 use parallax_terrain::{TerrainMapper, TerrainParams};
 
 #[path = "../tests/common/mod.rs"]
 mod common;
-use common::uniform;
-
-/// Hyperion's camera: 1.44 m up, looking 15° down; 320x240 with a 62.6° field of view.
-const CAMERA_HEIGHT_M: f32 = 1.44;
-const TILT_DEG: f32 = 15.0;
-const FOV_DEG: f32 = 62.6;
-
-/// The organised ground cloud of a `width x height` camera over gently bumpy ground
-/// (pixels above the horizon are NaN, as an organised stereo cloud has them).
-fn frame_cloud(width: usize, height: usize) -> Vec<[f32; 3]> {
-    let f = width as f32 / (2.0 * (FOV_DEG.to_radians() / 2.0).tan());
-    let (cx, cy) = (width as f32 / 2.0, height as f32 / 2.0);
-    let t = GroundFromCamera::from_height_tilt(f64::from(CAMERA_HEIGHT_M), f64::from(TILT_DEG))
-        .unwrap();
-    let mut out = Vec::with_capacity(width * height);
-    for v in 0..height {
-        for u in 0..width {
-            let ray = [(u as f32 - cx) / f, (v as f32 - cy) / f, 1.0];
-            let g = t.apply_f32(ray);
-            let drop = CAMERA_HEIGHT_M - g[2]; // metres fallen per unit of ray
-            if drop <= 1e-3 {
-                out.push([f32::NAN; 3]);
-                continue;
-            }
-            let s = CAMERA_HEIGHT_M / drop;
-            let (x, y) = (g[0] * s, g[1] * s);
-            let bump = 0.05 * (x * 3.0).sin() * (y * 2.0).cos();
-            out.push([x, y, bump]);
-        }
-    }
-    out
-}
+use common::{frame_cloud, uniform};
 
 /// `n` points spread uniformly over the default map (every point lands in a cell, in
 /// random order: the cache-unfriendly case).

@@ -6,7 +6,7 @@
 //! Keeping u, v small makes the per-point sums exact enough that the plane fit sees the
 //! true position of every point, not only its cell.
 
-use crate::GridGeometry;
+use crate::{GridGeometry, HeightVariance};
 
 /// The statistics of one cell's points.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,6 +25,25 @@ impl CellAccum {
         z_max: f32::NEG_INFINITY,
         sums: [0.0; 9],
     };
+
+    /// Adds one point at offset (u, v) from the cell centre (cell units), height `z` (m).
+    #[inline(always)]
+    pub fn add(&mut self, u: f64, v: f64, z: f32) {
+        let zd = f64::from(z);
+        self.n += 1;
+        self.z_min = self.z_min.min(z);
+        self.z_max = self.z_max.max(z);
+        let s = &mut self.sums;
+        s[0] += u;
+        s[1] += v;
+        s[2] += zd;
+        s[3] += u * u;
+        s[4] += u * v;
+        s[5] += v * v;
+        s[6] += u * zd;
+        s[7] += v * zd;
+        s[8] += zd * zd;
+    }
 }
 
 /// Adds every finite point inside the grid to its cell; returns how many were binned.
@@ -59,23 +78,44 @@ pub(crate) fn bin_points(
         };
         let u = f64::from(fx - col as f32 - 0.5);
         let v = f64::from(row as f32 + 0.5 - fy);
-        let zd = f64::from(z);
-        cell.n += 1;
-        cell.z_min = cell.z_min.min(z);
-        cell.z_max = cell.z_max.max(z);
-        let s = &mut cell.sums;
-        s[0] += u;
-        s[1] += v;
-        s[2] += zd;
-        s[3] += u * u;
-        s[4] += u * v;
-        s[5] += v * v;
-        s[6] += u * zd;
-        s[7] += v * zd;
-        s[8] += zd * zd;
+        cell.add(u, v, z);
         binned += 1;
     }
     binned
+}
+
+/// Σ of the height variances (m²) of the points [`bin_points`] bins, per cell, into
+/// `sums` (cleared first). `variance` per point must match `points` (checked by the caller).
+pub(crate) fn bin_variance_sums(
+    geometry: &GridGeometry,
+    points: &[[f32; 3]],
+    variance: HeightVariance<'_>,
+    max_height_m: f32,
+    sums: &mut [f64],
+) {
+    sums.fill(0.0);
+    let z_cap = max_height_m.min(f32::MAX);
+    let inv_cell = 1.0 / geometry.cell_m;
+    let (x_left, y_far) = (geometry.x_min_m, geometry.y_max_m());
+    let (cols_f, rows_f, cols) = (geometry.cols as f32, geometry.rows as f32, geometry.cols);
+    for (k, &p) in points.iter().enumerate() {
+        let [x, y, z] = p;
+        let fx = (x - x_left) * inv_cell;
+        let fy = (y_far - y) * inv_cell;
+        if !(fx >= 0.0 && fx < cols_f && fy >= 0.0 && fy < rows_f && z >= -f32::MAX && z <= z_cap) {
+            continue;
+        }
+        let var = match variance {
+            HeightVariance::Constant(v) => v,
+            HeightVariance::PerPoint(v) => v.get(k).copied().unwrap_or(0.0),
+            HeightVariance::Stereo(noise) => noise.height_variance_m2(p),
+        };
+        if let Some(s) = sums.get_mut(fy as usize * cols + fx as usize) {
+            if var.is_finite() && var >= 0.0 {
+                *s += f64::from(var);
+            }
+        }
+    }
 }
 
 #[cfg(test)]

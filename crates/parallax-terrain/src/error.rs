@@ -38,6 +38,9 @@ pub enum TerrainError {
         width: usize,
         height: usize,
     },
+    /// Per-point height variances that do not match the points one to one.
+    #[error("{variances} height variances for {points} points: expected one per point")]
+    VarianceCount { variances: usize, points: usize },
     /// Reading or writing a raster failed.
     #[error(transparent)]
     Image(#[from] ImageError),

@@ -65,18 +65,102 @@ pub fn hazard(value: f32, critical: f32) -> f32 {
 
 /// Goodness of a cell: `1 − max(h_slope, h_roughness, h_step)`, the worst hazard wins.
 /// With no plane (`fit == None`) the cell is unknown (NaN) unless its step alone is
-/// critical, in which case it is 0.
+/// critical, in which case it is 0. The same as [`goodness_with_margins`] with no margins.
 pub fn goodness(fit: Option<PlaneFit>, step_m: f32, params: &TerrainParams) -> f32 {
-    let h_step = hazard(step_m, params.max_step_m);
-    match fit {
-        Some(f) => {
-            let h_slope = hazard(f.slope_deg, params.max_slope_deg);
-            let h_rough = hazard(f.roughness_m, params.max_roughness_m);
-            1.0 - h_slope.max(h_rough).max(h_step)
+    goodness_with_margins(fit, step_m, &Margins::default(), params)
+}
+
+/// The uncertainty margins k·σ of a patch's statistics (0 = certain).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Margins {
+    /// k·σ of the step, m: the step surely there is `step − step_m`.
+    pub step_m: f32,
+    /// How much larger the step may be within its uncertainty, m (0: `step_m`).
+    pub step_up_m: f32,
+    /// k·σ of the slope, degrees.
+    pub slope_deg: f32,
+    /// k·σ of the roughness, m.
+    pub roughness_m: f32,
+}
+
+impl Margins {
+    /// The margins of a patch of `side` cells of `cell_m` whose cell mean heights have
+    /// standard deviation up to `sigma_m`, at slope `slope_deg`, with `k` sigmas:
+    /// - step (max − min of two heights): σ_step = √2·σ;
+    /// - slope: the least-squares gradient over N = side² cells spread uniformly over
+    ///   L = side·cell_m has σ_g = σ·√12/(L·√N), and d(atan g)/dg = cos²(slope);
+    /// - roughness (RMS residual, which noise inflates by about σ): σ.
+    pub fn from_height_sigma(
+        sigma_m: f32,
+        side: usize,
+        cell_m: f32,
+        slope_deg: f32,
+        k: f32,
+    ) -> Self {
+        if !(sigma_m > 0.0 && k > 0.0) {
+            return Self::default();
         }
-        None if h_step >= 1.0 => 0.0,
-        None => f32::NAN,
+        let (s, n) = (side.max(1) as f32, (side.max(1) * side.max(1)) as f32);
+        let sigma_gradient = sigma_m * 12f32.sqrt() / (s * cell_m * n.sqrt());
+        let cos = if slope_deg.is_finite() {
+            slope_deg.to_radians().cos()
+        } else {
+            1.0
+        };
+        Self {
+            step_m: k * std::f32::consts::SQRT_2 * sigma_m,
+            step_up_m: 0.0,
+            slope_deg: k * (sigma_gradient * cos * cos).to_degrees(),
+            roughness_m: k * sigma_m,
+        }
     }
+}
+
+/// Goodness with uncertainty: step and slope enter their hazards at `value − margin`
+/// (roughness at `√(r² − m²)`: noise adds to an RMS residual in quadrature), so a cell
+/// is unsafe only when a statistic exceeds its unsafe level by more than its own
+/// uncertainty: `goodness = 1 − max_s clamp((v_s − m_s)/c_s, 0, 1)`. A cell that is not
+/// unsafe so, but where the step or slope could be unsafe within its margin
+/// (`v_s + m_s` past the unsafe level) while its margin is at least
+/// `undecided_fraction · c_s`, is **unknown** (NaN): too uncertain to decide.
+pub fn goodness_with_margins(
+    fit: Option<PlaneFit>,
+    step_m: f32,
+    margins: &Margins,
+    params: &TerrainParams,
+) -> f32 {
+    // Unsafe when the hazard exceeds this (goodness below unsafe_below).
+    let unsafe_hazard = 1.0 - params.unsafe_below;
+    let frac = params.undecided_fraction;
+    let term = |v: f32, down: f32, up: f32, c: f32| {
+        let h = hazard(v - down, c);
+        let undecided = down.max(up) >= frac * c && hazard(v + up, c) > unsafe_hazard;
+        (h, undecided)
+    };
+    let step_up = if margins.step_up_m > 0.0 {
+        margins.step_up_m
+    } else {
+        margins.step_m
+    };
+    let (h_step, u_step) = term(step_m, margins.step_m, step_up, params.max_step_m);
+    let (worst, undecided) = match fit {
+        Some(f) => {
+            let m = margins.slope_deg;
+            let (h_slope, u_slope) = term(f.slope_deg, m, m, params.max_slope_deg);
+            // Noise adds to the RMS residual in quadrature, and the residual is measured
+            // from the points themselves: the margin is removed in quadrature and never
+            // leaves a cell undecided.
+            let (r, m) = (f.roughness_m, margins.roughness_m);
+            let h_rough = hazard((r * r - m * m).max(0.0).sqrt(), params.max_roughness_m);
+            (h_slope.max(h_rough).max(h_step), u_step || u_slope)
+        }
+        None if h_step >= 1.0 => return 0.0,
+        None => return f32::NAN,
+    };
+    if worst.is_nan() || (undecided && worst <= unsafe_hazard) {
+        return f32::NAN;
+    }
+    1.0 - worst
 }
 
 #[cfg(test)]
@@ -126,5 +210,38 @@ mod tests {
         assert_eq!(goodness(Some(fit), p.max_step_m * 3.0, &p), 0.0);
         assert!(goodness(None, 0.0, &p).is_nan());
         assert_eq!(goodness(None, p.max_step_m, &p), 0.0);
+    }
+
+    #[test]
+    fn a_margin_makes_a_noisy_step_safe_and_a_huge_one_unknown() {
+        let p = TerrainParams::default();
+        let flat = Some(PlaneFit {
+            slope_deg: 1.0,
+            roughness_m: 0.01,
+        });
+        // A 0.19 m step is unsafe when certain ...
+        assert!(goodness(flat, 0.19, &p) < p.unsafe_below);
+        // ... safe-ish when 0.1 m of it is noise (margin below half the critical 0.2 m) ...
+        let m = Margins {
+            step_m: 0.09,
+            ..Margins::default()
+        };
+        let g = goodness_with_margins(flat, 0.19, &m, &p);
+        assert!(g >= p.unsafe_below && g.is_finite(), "{g}");
+        // ... unknown when the margin is too large to decide ...
+        let m = Margins {
+            step_m: 0.15,
+            ..Margins::default()
+        };
+        assert!(goodness_with_margins(flat, 0.19, &m, &p).is_nan());
+        // ... and still unsafe when it exceeds the critical value by more than the margin.
+        assert!(goodness_with_margins(flat, 0.5, &m, &p) < p.unsafe_below);
+        // A clearly flat cell with a large margin is decided: safe.
+        assert!(goodness_with_margins(flat, 0.0, &m, &p) >= p.safe_above);
+        let z = Margins::from_height_sigma(0.0, 5, 0.125, 0.0, 2.0);
+        assert_eq!(z, Margins::default());
+        let m = Margins::from_height_sigma(0.02, 5, 0.125, 0.0, 2.0);
+        assert!((m.step_m - 0.0566).abs() < 1e-3 && (m.roughness_m - 0.04).abs() < 1e-6);
+        assert!((m.slope_deg - 2.0 * (0.02f32 * 12f32.sqrt() / 3.125).to_degrees()).abs() < 1e-4);
     }
 }

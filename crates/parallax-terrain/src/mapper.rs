@@ -1,12 +1,10 @@
 //! The Stereo Mapper stage: [`TerrainMapper::map`] turns ground-frame points into a
 //! [`TerrainMap`], reusing every buffer from frame to frame.
 
-use crate::binning::{bin_points, CellAccum};
-use crate::goodness::{fit_plane, goodness};
-use crate::integral::{cell_moments, Moments, SummedAreaTable, CHANNELS};
-use crate::map::{CellClass, ClassCounts, Layer, TerrainMap};
-use crate::sliding::{sliding_2d, SlidingBuffers};
-use crate::{GridGeometry, StepFrom, TerrainError, TerrainParams};
+use crate::binning::{bin_points, bin_variance_sums, CellAccum};
+use crate::evaluate::Evaluator;
+use crate::map::TerrainMap;
+use crate::{GridGeometry, HeightVariance, TerrainError, TerrainParams};
 
 /// Builds terrain maps with fixed options; one per camera stream.
 ///
@@ -23,18 +21,16 @@ use crate::{GridGeometry, StepFrom, TerrainError, TerrainParams};
 /// ```
 #[derive(Clone, Debug)]
 pub struct TerrainMapper {
-    params: TerrainParams,
-    geometry: GridGeometry,
-    radius: usize,
     cells: Vec<CellAccum>,
-    moments: Vec<Moments>,
-    sat: SummedAreaTable,
-    z_max_in: Vec<f32>,
-    z_min_in: Vec<f32>,
-    patch_max: Vec<f32>,
-    patch_min: Vec<f32>,
-    sliding: SlidingBuffers,
-    map: TerrainMap,
+    /// Σ of the points' height variances per cell (m²), and the cells' σ (m).
+    variance_sums: Vec<f64>,
+    sigma: Vec<f32>,
+    /// Whether the binned points came with variances.
+    with_variance: bool,
+    /// Observed / modelled spread ratios of the known cells (scratch) and the last scale.
+    ratios: Vec<f64>,
+    noise_scale: f64,
+    eval: Evaluator,
 }
 
 impl TerrainMapper {
@@ -49,48 +45,31 @@ impl TerrainMapper {
         params: TerrainParams,
         geometry: GridGeometry,
     ) -> Result<Self, TerrainError> {
-        params.validate()?;
-        let geometry = GridGeometry::new(
-            geometry.cell_m,
-            geometry.cols,
-            geometry.rows,
-            geometry.x_min_m,
-            geometry.y_min_m,
-        )?;
-        let params = TerrainParams {
-            cell_m: geometry.cell_m,
-            ..params
-        };
-        let n = geometry.len();
+        let (params, geometry) = checked_grid(params, geometry)?;
         Ok(Self {
-            radius: params.patch_radius_cells(),
-            params,
-            geometry,
-            cells: vec![CellAccum::EMPTY; n],
-            moments: vec![[0.0; CHANNELS]; n],
-            sat: SummedAreaTable::default(),
-            z_max_in: vec![0.0; n],
-            z_min_in: vec![0.0; n],
-            patch_max: vec![0.0; n],
-            patch_min: vec![0.0; n],
-            sliding: SlidingBuffers::default(),
-            map: TerrainMap::new(geometry),
+            cells: vec![CellAccum::EMPTY; geometry.len()],
+            variance_sums: vec![0.0; geometry.len()],
+            sigma: vec![0.0; geometry.len()],
+            with_variance: false,
+            ratios: Vec::new(),
+            noise_scale: 1.0,
+            eval: Evaluator::new(params, geometry),
         })
     }
 
     /// The options in use.
     pub fn params(&self) -> &TerrainParams {
-        &self.params
+        &self.eval.params
     }
 
     /// The grid.
     pub fn geometry(&self) -> &GridGeometry {
-        &self.geometry
+        &self.eval.geometry
     }
 
     /// Patch radius in cells (the patch is `2r + 1` cells square).
     pub fn patch_radius_cells(&self) -> usize {
-        self.radius
+        self.eval.radius
     }
 
     /// The whole stage: [`bin`](Self::bin) then [`evaluate`](Self::evaluate). Points are
@@ -101,147 +80,128 @@ impl TerrainMapper {
         self.evaluate()
     }
 
+    /// The whole stage with each point's height variance (m²): the cells' height
+    /// uncertainty enters goodness (`TerrainParams::uncertainty_sigmas`). A cell's σ² is
+    /// its points' mean variance (the sensor part, taken as fully correlated within a
+    /// cell), times the frame's noise scale s² = max(1, median over known cells of
+    /// (height spread in the cell) / (the model's point variance there)): a sensor
+    /// noisier than its model shows as scatter on the flat ground most cells are, while
+    /// the scatter at a rock's edge (terrain, not error) does not move the median.
+    /// Errors only when per-point variances do not match the points in number.
+    pub fn map_with_variance(
+        &mut self,
+        points: &[[f32; 3]],
+        variance: HeightVariance<'_>,
+    ) -> Result<&TerrainMap, TerrainError> {
+        if let HeightVariance::PerPoint(v) = variance {
+            if v.len() != points.len() {
+                return Err(TerrainError::VarianceCount {
+                    variances: v.len(),
+                    points: points.len(),
+                });
+            }
+        }
+        self.bin(points);
+        let (g, cap) = (self.eval.geometry, self.eval.params.max_height_m);
+        bin_variance_sums(&g, points, variance, cap, &mut self.variance_sums);
+        // The sensor may be noisier than the model: scale the model's variances by the
+        // median (over known cells) of the observed height spread in a cell against the
+        // model's point variance there, never below 1.
+        self.ratios.clear();
+        for (c, v) in self.cells.iter().zip(&self.variance_sums) {
+            if c.n >= self.eval.params.min_points && *v > 0.0 {
+                let n = f64::from(c.n);
+                let mean = c.sums[2] / n;
+                let spread = (c.sums[8] / n - mean * mean).max(0.0);
+                self.ratios.push(spread / (v / n));
+            }
+        }
+        let scale = if self.ratios.is_empty() {
+            1.0
+        } else {
+            let mid = self.ratios.len() / 2;
+            let (_, m, _) = self.ratios.select_nth_unstable_by(mid, f64::total_cmp);
+            m.max(1.0)
+        };
+        self.noise_scale = scale.sqrt();
+        for ((s, c), v) in self
+            .sigma
+            .iter_mut()
+            .zip(&self.cells)
+            .zip(&self.variance_sums)
+        {
+            *s = if c.n == 0 {
+                f32::NAN
+            } else {
+                (scale * v / f64::from(c.n)).sqrt() as f32
+            };
+        }
+        self.with_variance = true;
+        Ok(self.evaluate())
+    }
+
     /// Step 1: clears the cells and bins the points in one pass; returns how many fell
     /// inside the map.
     pub fn bin(&mut self, points: &[[f32; 3]]) -> usize {
         self.cells.fill(CellAccum::EMPTY);
-        let n = bin_points(
-            &self.geometry,
-            points,
-            self.params.max_height_m,
-            &mut self.cells,
-        );
-        self.map.points_binned = n;
-        n
+        self.with_variance = false;
+        self.eval.map.points_binned = 0;
+        self.bin_more(points)
     }
 
     /// Step 1 for several clouds (e.g. bands of one frame): adds without clearing.
     pub fn bin_more(&mut self, points: &[[f32; 3]]) -> usize {
         let n = bin_points(
-            &self.geometry,
+            &self.eval.geometry,
             points,
-            self.params.max_height_m,
+            self.eval.params.max_height_m,
             &mut self.cells,
         );
-        self.map.points_binned += n;
+        self.eval.map.points_binned += n;
         n
     }
 
     /// Step 2: cell layers, summed-area tables, sliding max/min, plane fits, goodness
     /// and classes from the binned points.
     pub fn evaluate(&mut self) -> &TerrainMap {
-        self.cell_layers();
-        self.sat
-            .build(&self.moments, self.geometry.cols, self.geometry.rows);
-        let (cols, rows, r) = (self.geometry.cols, self.geometry.rows, self.radius);
-        sliding_2d(
-            &self.z_max_in,
-            cols,
-            rows,
-            r,
-            true,
-            &mut self.sliding,
-            &mut self.patch_max,
-        );
-        sliding_2d(
-            &self.z_min_in,
-            cols,
-            rows,
-            r,
-            false,
-            &mut self.sliding,
-            &mut self.patch_min,
-        );
-        self.patch_layers();
-        &self.map
+        let sigma = self.with_variance.then_some(self.sigma.as_slice());
+        self.eval.evaluate(&self.cells, sigma)
+    }
+
+    /// √s² of the last [`map_with_variance`](Self::map_with_variance): how much noisier
+    /// than its model the frame looked (1 at most as noisy).
+    pub fn noise_scale(&self) -> f64 {
+        self.noise_scale
+    }
+
+    /// σ of each cell's mean height from the last [`map_with_variance`](Self::map_with_variance), m
+    /// (NaN for empty cells); `None` after points without variances.
+    pub fn height_sigma_m(&self) -> Option<&[f32]> {
+        self.with_variance.then_some(self.sigma.as_slice())
     }
 
     /// The last map.
     pub fn last_map(&self) -> &TerrainMap {
-        &self.map
+        &self.eval.map
     }
+}
 
-    fn cell_layers(&mut self) {
-        let (cols, rows) = (self.geometry.cols, self.geometry.rows);
-        let min_points = self.params.min_points;
-        let means = self.params.step_from == StepFrom::CellMeans;
-        let layers = &mut self.map.layers;
-        for row in 0..rows {
-            let row_from_near = rows - 1 - row;
-            for col in 0..cols {
-                let i = row * cols + col;
-                let cell = &self.cells[i];
-                let n = cell.n;
-                layers[Layer::Count.slot()][i] = n as f32;
-                if n == 0 {
-                    for l in [
-                        Layer::MinHeight,
-                        Layer::MaxHeight,
-                        Layer::MeanHeight,
-                        Layer::Variance,
-                    ] {
-                        layers[l.slot()][i] = f32::NAN;
-                    }
-                } else {
-                    let nf = f64::from(n);
-                    let mean = cell.sums[2] / nf;
-                    let var = (cell.sums[8] / nf - mean * mean).max(0.0);
-                    layers[Layer::MinHeight.slot()][i] = cell.z_min;
-                    layers[Layer::MaxHeight.slot()][i] = cell.z_max;
-                    layers[Layer::MeanHeight.slot()][i] = mean as f32;
-                    layers[Layer::Variance.slot()][i] = var as f32;
-                }
-                if n >= min_points {
-                    self.moments[i] = cell_moments(cell, col, row_from_near);
-                    if means {
-                        let mean = (cell.sums[2] / f64::from(n)) as f32;
-                        self.z_max_in[i] = mean;
-                        self.z_min_in[i] = mean;
-                    } else {
-                        self.z_max_in[i] = cell.z_max;
-                        self.z_min_in[i] = cell.z_min;
-                    }
-                } else {
-                    self.moments[i] = [0.0; CHANNELS];
-                    self.z_max_in[i] = f32::NEG_INFINITY;
-                    self.z_min_in[i] = f32::INFINITY;
-                }
-            }
-        }
-    }
-
-    fn patch_layers(&mut self) {
-        let (cols, rows, r) = (self.geometry.cols, self.geometry.rows, self.radius);
-        let cell_m = f64::from(self.geometry.cell_m);
-        let min_points = self.params.min_points;
-        let (safe_above, unsafe_below) = (self.params.safe_above, self.params.unsafe_below);
-        let mut counts = ClassCounts::default();
-        let layers = &mut self.map.layers;
-        for row in 0..rows {
-            let (r0, r1) = (row.saturating_sub(r), (row + r).min(rows - 1));
-            for col in 0..cols {
-                let i = row * cols + col;
-                let (mut slope, mut rough, mut step, mut good) =
-                    (f32::NAN, f32::NAN, f32::NAN, f32::NAN);
-                if self.cells[i].n >= min_points {
-                    let (c0, c1) = (col.saturating_sub(r), (col + r).min(cols - 1));
-                    let fit = fit_plane(&self.sat.rect(c0, r0, c1, r1), cell_m);
-                    step = self.patch_max[i] - self.patch_min[i];
-                    if let Some(f) = fit {
-                        slope = f.slope_deg;
-                        rough = f.roughness_m;
-                    }
-                    good = goodness(fit, step, &self.params);
-                }
-                layers[Layer::Slope.slot()][i] = slope;
-                layers[Layer::Roughness.slot()][i] = rough;
-                layers[Layer::Step.slot()][i] = step;
-                layers[Layer::Goodness.slot()][i] = good;
-                let class = CellClass::from_goodness(good, safe_above, unsafe_below);
-                self.map.classes[i] = class;
-                counts.add(class);
-            }
-        }
-        self.map.counts = counts;
-    }
+/// Validates `params` and `geometry` together; the params take the grid's cell side.
+pub(crate) fn checked_grid(
+    params: TerrainParams,
+    geometry: GridGeometry,
+) -> Result<(TerrainParams, GridGeometry), TerrainError> {
+    params.validate()?;
+    let geometry = GridGeometry::new(
+        geometry.cell_m,
+        geometry.cols,
+        geometry.rows,
+        geometry.x_min_m,
+        geometry.y_min_m,
+    )?;
+    let params = TerrainParams {
+        cell_m: geometry.cell_m,
+        ..params
+    };
+    Ok((params, geometry))
 }

@@ -22,6 +22,12 @@ pub const DEFAULT_MAX_ROUGHNESS_M: f32 = 0.08;
 pub const DEFAULT_SAFE_ABOVE: f32 = 0.5;
 /// Default: goodness < this is unsafe.
 pub const DEFAULT_UNSAFE_BELOW: f32 = 0.2;
+/// Default k of the uncertainty margin: each statistic enters its hazard as
+/// `value − k·σ` (σ its own standard deviation from the cells' height variance).
+pub const DEFAULT_UNCERTAINTY_SIGMAS: f32 = 2.0;
+/// Default: a statistic whose margin k·σ is at least this fraction of its critical
+/// value, and which could be unsafe within that margin, leaves its cell unknown.
+pub const DEFAULT_UNDECIDED_FRACTION: f32 = 0.75;
 
 /// Which per-cell heights the step (largest height difference in the patch) is taken over.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -29,10 +35,11 @@ pub const DEFAULT_UNSAFE_BELOW: f32 = 0.2;
 pub enum StepFrom {
     /// Highest point minus lowest point of the patch's known cells (the literal
     /// definition; sees obstacles smaller than a cell, but also every outlier point).
-    #[default]
     PointExtremes,
     /// Highest minus lowest cell **mean** height of the patch: robust to point noise,
-    /// blind to obstacles much narrower than a cell.
+    /// blind to obstacles much narrower than a cell (the default: see the README's
+    /// *Robust defaults* for the measurements).
+    #[default]
     CellMeans,
 }
 
@@ -64,6 +71,11 @@ pub struct TerrainParams {
     pub safe_above: f32,
     /// Goodness < `unsafe_below` is unsafe; between the two is somewhat safe.
     pub unsafe_below: f32,
+    /// k: each statistic's hazard is taken at `value − k·σ` (0 ignores the uncertainty).
+    pub uncertainty_sigmas: f32,
+    /// A statistic with `k·σ ≥ undecided_fraction · critical` that could be unsafe
+    /// within its margin makes an otherwise not-unsafe cell unknown.
+    pub undecided_fraction: f32,
 }
 
 impl Default for TerrainParams {
@@ -76,11 +88,13 @@ impl Default for TerrainParams {
             patch_m: DEFAULT_PATCH_M,
             max_slope_deg: DEFAULT_MAX_SLOPE_DEG,
             max_step_m: DEFAULT_MAX_STEP_M,
-            step_from: StepFrom::PointExtremes,
+            step_from: StepFrom::CellMeans,
             max_roughness_m: DEFAULT_MAX_ROUGHNESS_M,
             max_height_m: f32::INFINITY,
             safe_above: DEFAULT_SAFE_ABOVE,
             unsafe_below: DEFAULT_UNSAFE_BELOW,
+            uncertainty_sigmas: DEFAULT_UNCERTAINTY_SIGMAS,
+            undecided_fraction: DEFAULT_UNDECIDED_FRACTION,
         }
     }
 }
@@ -136,6 +150,14 @@ impl TerrainParams {
                 expected: "a height above the ground > 0 m (inf: keep every point)",
             });
         }
+        if !(self.uncertainty_sigmas.is_finite() && self.uncertainty_sigmas >= 0.0) {
+            return Err(TerrainError::InvalidParam {
+                name: "uncertainty_sigmas",
+                value: f64::from(self.uncertainty_sigmas),
+                expected: "a finite k >= 0 (0: ignore the uncertainty)",
+            });
+        }
+        positive("undecided_fraction", self.undecided_fraction)?;
         if self.min_points == 0 {
             return Err(TerrainError::InvalidParam {
                 name: "min_points",

@@ -1,7 +1,7 @@
 //! The fast mapper (summed-area tables, sliding max/min) against the plain definition:
 //! for every cell, gather the points of the patch's known cells and fit the plane directly.
 
-use parallax_terrain::{CellClass, Layer, TerrainMapper, TerrainParams};
+use parallax_terrain::{CellClass, Layer, StepFrom, TerrainMapper, TerrainParams};
 
 mod common;
 use common::uniform;
@@ -33,6 +33,8 @@ fn fast_layers_equal_the_direct_definition() {
         width_m: 6.0,
         depth_m: 7.0,
         patch_m: 1.0,
+        // The literal definition below takes the step over the points.
+        step_from: StepFrom::PointExtremes,
         ..TerrainParams::default()
     };
     let pts = cloud();

@@ -239,8 +239,16 @@ fn a_single_outlier_point_is_a_step_for_extremes_but_not_for_means() {
         .unwrap()
         .geometry();
     let (col, row) = g.cell_of(0.3, 5.3).unwrap();
-    let extremes = map_of(TerrainParams::default(), &pts);
+    let extremes = map_of(
+        TerrainParams {
+            step_from: StepFrom::PointExtremes,
+            ..TerrainParams::default()
+        },
+        &pts,
+    );
     assert_eq!(extremes.class(col, row), CellClass::Unsafe);
+    // Cell means are the default.
+    assert_eq!(TerrainParams::default().step_from, StepFrom::CellMeans);
     let means = map_of(
         TerrainParams {
             step_from: StepFrom::CellMeans,

@@ -26,9 +26,10 @@ pub struct TerrainMapArgs {
     /// Critical step h_obs, metres: the largest height difference in the patch.
     #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_STEP_M)]
     pub max_step_m: f32,
-    /// Heights the step is measured over: `extremes` (highest − lowest point of the
-    /// patch) or `means` (highest − lowest cell mean; robust to noisy points).
-    #[arg(long, value_enum, default_value_t = StepFromArg::Extremes)]
+    /// Heights the step is measured over: `means` (highest − lowest cell mean; robust to
+    /// noisy points, the default) or `extremes` (highest − lowest point of the patch;
+    /// sees obstacles narrower than a cell, but turns point noise into obstacles).
+    #[arg(long, value_enum, default_value_t = StepFromArg::Means)]
     pub step_from: StepFromArg,
     /// Critical roughness (RMS residual of the patch plane), metres.
     #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_ROUGHNESS_M)]
@@ -43,6 +44,25 @@ pub struct TerrainMapArgs {
     /// Goodness below this is unsafe (red); in between is somewhat safe (yellow).
     #[arg(long, default_value_t = parallax_terrain::DEFAULT_UNSAFE_BELOW)]
     pub unsafe_below: f32,
+    /// Uncertainty margin k: a statistic counts at its value less k of its own σ, from the
+    /// cells' height variance (stereo error model, σ_Z = Z²·σ_d/(f·b) along each ray,
+    /// scaled up when a frame scatters more than the model): the step with each extreme
+    /// cell's own σ, the slope with the patch's gradient error, the roughness in
+    /// quadrature. 0 ignores the uncertainty.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_UNCERTAINTY_SIGMAS)]
+    pub uncertainty_sigmas: f32,
+    /// A cell is unknown (too uncertain to decide) when a statistic could be unsafe
+    /// within its margin k·σ and that margin is at least this fraction of its critical
+    /// value.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_UNDECIDED_FRACTION)]
+    pub undecided_fraction: f32,
+    /// σ_d of the stereo error model, px: the matcher's sub-pixel disparity noise
+    /// [default: 0.21, SGM's, measured on rendered rock fields; see the README]. Stereo
+    /// input only: a PLY cloud carries no calibration, and a given --disparity map (e.g.
+    /// ground truth) is not the matcher's, so their maps ignore uncertainty unless this
+    /// is given.
+    #[arg(long)]
+    pub disparity_sigma_px: Option<f64>,
     /// Pixels per cell side in map.png.
     #[arg(long, default_value_t = parallax_terrain::DEFAULT_PX_PER_CELL)]
     pub px_per_cell: usize,
@@ -90,6 +110,8 @@ impl TerrainMapArgs {
             max_height_m: self.max_height_m.unwrap_or(f32::INFINITY),
             safe_above: self.safe_above,
             unsafe_below: self.unsafe_below,
+            uncertainty_sigmas: self.uncertainty_sigmas,
+            undecided_fraction: self.undecided_fraction,
         }
     }
 
@@ -102,6 +124,12 @@ impl TerrainMapArgs {
             };
             anyhow::Error::new(e).context(format!("bad terrain options ({flag})"))
         })
+    }
+
+    /// σ_d for maps matched by Parallax (`--disparity-sigma-px` or the measured default).
+    pub fn matcher_sigma_px(&self) -> f64 {
+        self.disparity_sigma_px
+            .unwrap_or(parallax_terrain::DEFAULT_DISPARITY_SIGMA_PX)
     }
 
     /// The picture's options (`--px-per-cell` in 1..=64).
@@ -129,6 +157,9 @@ fn flag_of(field: &str) -> &'static str {
         "max_height_m" => "--max-height-m",
         "safe_above" => "--safe-above",
         "unsafe_below" => "--unsafe-below",
+        "uncertainty_sigmas" => "--uncertainty-sigmas",
+        "undecided_fraction" => "--undecided-fraction",
+        "disparity_sigma_px" => "--disparity-sigma-px",
         _ => "terrain options",
     }
 }

@@ -13,6 +13,7 @@ pub mod fit;
 pub mod rectify;
 pub mod render;
 pub mod terrain;
+pub mod terrain_sequence;
 pub mod worker;
 
 /// `parallax bench …`

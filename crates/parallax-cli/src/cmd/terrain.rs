@@ -15,7 +15,8 @@ use parallax_lab::terrain_input::{
 use parallax_stereo::cloud::CloudFrame;
 use parallax_stereo::{read_ply, source::load_pair, EngineConfig};
 use parallax_terrain::{
-    fit_ground_plane, overlay_classes, write_map_files, GroundFitParams, Layer,
+    fit_ground_plane, overlay_classes, write_map_files, GroundFitParams, HeightVariance, Layer,
+    StereoErrorModel, StereoHeightNoise,
 };
 
 use crate::args::matcher::MatcherArgs;
@@ -33,14 +34,36 @@ use crate::args::terrain_map::TerrainMapArgs;
 ///
 /// Goodness per cell = 1 − max(slope/max-slope, roughness/max-roughness, step/max-step),
 /// each term clamped to [0, 1], from a plane fitted over a patch of --patch-m around the
-/// cell; cells with fewer than --min-points points are unknown.
+/// cell; cells with fewer than --min-points points are unknown. With stereo input each
+/// point carries a height variance (σ_Z = Z²·σ_d/(f·b) along its ray, σ_d =
+/// --disparity-sigma-px): a cell is unsafe only when its step, slope or roughness exceeds
+/// the limit by more than --uncertainty-sigmas of its own uncertainty, and unknown when
+/// that uncertainty is too large to decide (--undecided-fraction).
+///
+/// `--sequence DIR` fuses a drive into one map: DIR holds one folder per frame (im0.png,
+/// im1.png, calib.txt; sorted by name, as `parallax render --frames` writes) and the
+/// poses (`--poses`, default DIR/poses.txt: TUM `t x y z qx qy qz qw`, one line per
+/// frame, `#` comments; the robot base in odom, REP-103 x forward, y left, z up, the
+/// base origin on the ground under the left camera). Each frame's points are folded into
+/// one map in the FIRST frame's ground frame (per-cell Kalman height and variance with a
+/// 3σ outlier gate); the files are the single-frame ones plus variance.pfm (fused height
+/// variance, m²). The grid is --extent-m grown by the drive: forward by the farthest
+/// frame, sideways by the largest lateral offset on both sides (so an 8-frame drive of
+/// 0.5 m a frame needs nothing set; a drive that turns needs a wider --extent-m).
+/// A progress line per frame goes to stderr.
 #[derive(clap::Args)]
-#[command(group(clap::ArgGroup::new("input").required(true).args(["cloud", "left"])))]
+#[command(group(clap::ArgGroup::new("input").required(true).args(["cloud", "left", "sequence"])))]
 pub struct Args {
     /// PLY point cloud (from `parallax cloud`). Its `comment frame` line says the frame;
     /// a camera-frame cloud needs --camera-height-m and --tilt-deg (or --fit-ground).
-    #[arg(long, conflicts_with_all = ["left", "right", "calib", "disparity"])]
+    #[arg(long, conflicts_with_all = ["left", "right", "calib", "disparity", "sequence"])]
     pub cloud: Option<PathBuf>,
+    /// A drive: one folder per frame (Middlebury layout), fused into one map (see above).
+    #[arg(long, conflicts_with_all = ["left", "right", "calib", "disparity"])]
+    pub sequence: Option<PathBuf>,
+    /// The drive's poses, TUM format, one per frame folder (default DIR/poses.txt).
+    #[arg(long, requires = "sequence")]
+    pub poses: Option<PathBuf>,
     /// Left image of the pair.
     #[arg(long, requires = "calib")]
     pub left: Option<PathBuf>,
@@ -124,6 +147,9 @@ fn camera_pose(args: &Args, points: &[[f32; 3]]) -> anyhow::Result<GroundFromCam
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(dir) = &args.sequence {
+        return super::terrain_sequence::run(&args, dir);
+    }
     let params = args.map.params();
     let render = args.map.render_options()?;
     // Before any stereo work: the grid (--cell-m, --extent-m) and map.png must fit.
@@ -131,7 +157,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     render
         .image_size(mapper.geometry())
         .with_context(|| format!("--px-per-cell {}", args.map.px_per_cell))?;
-    let (ground_points, image, stereo_ms) = match (&args.cloud, &args.left) {
+    let (ground_points, image, stereo_ms, noise) = match (&args.cloud, &args.left) {
         (Some(path), _) => {
             let cloud = read_ply(path)?;
             let points = match cloud.frame {
@@ -150,20 +176,37 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     pts
                 }
             };
-            (points, None, None)
+            (points, None, None, None)
         }
         (None, Some(left)) => {
             let cam = pair_cloud(&args, left)?;
             let pose = camera_pose(&args, &cam.points)?;
             let mut pts = cam.points;
             pose.apply_in_place(&mut pts);
-            (pts, Some(cam.image), cam.stereo_ms)
+            let sigma = match args.disparity {
+                Some(_) => args.map.disparity_sigma_px,
+                None => Some(args.map.matcher_sigma_px()),
+            };
+            let noise = sigma
+                .map(|disparity_sigma_px| {
+                    let model = StereoErrorModel {
+                        focal_px: cam.geometry.f_px,
+                        baseline_m: cam.geometry.baseline_m,
+                        disparity_sigma_px,
+                    };
+                    StereoHeightNoise::new(&model, &pose).context("--disparity-sigma-px")
+                })
+                .transpose()?;
+            (pts, Some(cam.image), cam.stereo_ms, noise)
         }
-        (None, None) => bail!("give --cloud or --left/--right/--calib"),
+        (None, None) => bail!("give --cloud, --left/--right/--calib or --sequence"),
     };
     let patch_cells = 2 * mapper.patch_radius_cells() + 1;
     let start = Instant::now();
-    let map = mapper.map(&ground_points);
+    let map = match &noise {
+        Some(noise) => mapper.map_with_variance(&ground_points, HeightVariance::Stereo(noise))?,
+        None => mapper.map(&ground_points),
+    };
     let terrain_ms = start.elapsed().as_secs_f64() * 1e3;
     let files = write_map_files(&args.out, map, &params, patch_cells, &render)?;
     let g = map.geometry();

@@ -10,26 +10,30 @@
 
 pub mod figures;
 pub mod fit;
+pub mod matching;
+pub mod points;
 mod result;
 pub mod score;
 pub mod summary;
 
 use std::path::PathBuf;
 
-use parallax_bench::stats::upper_median;
 use parallax_bench::{ImageSize, SizeSpec};
 use parallax_design::{acuity, equations};
 use parallax_geometry::GroundFromCamera;
-use parallax_image::{decimate_gray, decimate_mean_f32, decimation_steps, GrayImage, Image};
-use parallax_matcher::{Matcher, MatcherParams};
-use parallax_scene::{HeightGrid, Rock, Scene, SceneCalib, DISPARITY_FILE};
-use parallax_stereo::disparity_to_points_camera;
+use parallax_matcher::MatcherParams;
+use parallax_scene::{Rock, Scene, DISPARITY_FILE};
 use parallax_terrain::{
-    fit_ground_plane, GroundFitParams, Layer, TerrainMap, TerrainMapper, TerrainParams,
+    fit_ground_plane, GroundFitParams, Layer, TerrainMap, TerrainParams, DEFAULT_DISPARITY_SIGMA_PX,
 };
 use serde::{Deserialize, Serialize};
 
 use crate::LabError;
+use matching::decimate_pair;
+pub use matching::{height_noise, match_pair, Matched};
+pub use points::{
+    camera_points, disparity_noise, fov_deg, ground_points, height_points, map_of, measured_map,
+};
 pub use result::FidelityResult;
 pub use score::{known_range_m, score_map, MapScore, RangeBin, RockObservation, ScoreParams};
 pub use summary::{summarize, SizeCellSummary};
@@ -41,13 +45,6 @@ pub const OBSTACLE_HEIGHT_M: f64 = 0.2;
 /// Default depth of the known-range bands and the known fraction.
 pub const BAND_M: f64 = 0.5;
 pub const KNOWN_FRACTION: f64 = 0.5;
-/// Disparity search ranges are rounded up to this multiple.
-const DISPARITY_RANGE_MULTIPLE: usize = 16;
-/// Extra disparities searched beyond the largest ground-truth disparity.
-const DISPARITY_MARGIN_PX: usize = 4;
-/// Robust σ from the median absolute deviation of a normal distribution.
-const MAD_TO_SIGMA: f64 = 1.4826;
-
 /// The decimation factor that makes `spec` from a `width × height` scene (`native` is /1);
 /// the message says why there is none.
 pub fn decimation_factor(spec: &SizeSpec, width: usize, height: usize) -> Result<usize, String> {
@@ -62,7 +59,7 @@ pub fn decimation_factor(spec: &SizeSpec, width: usize, height: usize) -> Result
 /// Where the disparity of the measured map comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum DisparitySource {
-    /// Parallax's block matcher on the (decimated) pair.
+    /// Parallax's matcher (`matcher.algorithm`: block or semi-global) on the (decimated) pair.
     Matcher,
     /// The scene's ground-truth disparity, decimated (a self-check of the scorer).
     GroundTruth,
@@ -80,6 +77,9 @@ pub struct FidelityConfig {
     pub terrain: TerrainParams,
     pub score: ScoreParams,
     pub source: DisparitySource,
+    /// σ_d of the stereo error model behind each measured point's height variance, px
+    /// (0: the measured maps ignore uncertainty).
+    pub disparity_sigma_px: f64,
 }
 
 impl Default for FidelityConfig {
@@ -99,6 +99,7 @@ impl Default for FidelityConfig {
                 obstacle_height_m: OBSTACLE_HEIGHT_M,
             },
             source: DisparitySource::Matcher,
+            disparity_sigma_px: DEFAULT_DISPARITY_SIGMA_PX,
         }
     }
 }
@@ -115,28 +116,6 @@ pub struct SceneMaps {
 pub struct SceneStudy {
     pub results: Vec<FidelityResult>,
     pub maps: SceneMaps,
-}
-
-fn decimate_pair(
-    scene: &Scene,
-    factor: usize,
-) -> Result<(GrayImage, GrayImage, Option<Image<f32>>), LabError> {
-    let (mut l, mut r, mut d) = (
-        scene.left.clone(),
-        scene.right.clone(),
-        scene.disparity_gt.clone(),
-    );
-    let steps = decimation_steps(factor).ok_or_else(|| LabError::Size {
-        what: format!("decimation factor {factor} is not a power of two"),
-    })?;
-    for step in steps {
-        l = decimate_gray(&l, step)?;
-        r = decimate_gray(&r, step)?;
-        d = d
-            .map(|g| decimate_mean_f32(&g, step, 1.0 / step as f32))
-            .transpose()?;
-    }
-    Ok((l, r, d))
 }
 
 /// The scene's directory (or its name, for a scene built in memory).
@@ -162,18 +141,6 @@ fn study_cause(scene: &Scene, what: &str, source: impl Into<LabError>) -> LabErr
     )
 }
 
-/// Camera-frame points of a disparity map (NaN = none).
-fn camera_points(d: &Image<f32>, calib: &SceneCalib) -> Result<Vec<[f32; 3]>, LabError> {
-    let cloud =
-        disparity_to_points_camera(d, &calib.rectified_geometry(), None).map_err(|source| {
-            LabError::StereoAt {
-                what: "disparity: missing a valid point cloud".into(),
-                source,
-            }
-        })?;
-    Ok(cloud.points)
-}
-
 /// The ground pose: from `camera_height_m`/`tilt_deg` when the calibration has them,
 /// else fitted to the ground-truth cloud (RANSAC plane, `parallax-terrain`).
 pub fn ground_pose(scene: &Scene) -> Result<GroundFromCamera, LabError> {
@@ -192,66 +159,6 @@ pub fn ground_pose(scene: &Scene) -> Result<GroundFromCamera, LabError> {
     let pts = camera_points(gt, c)?;
     fit_ground_plane(&pts, &GroundFitParams::default())
         .map_err(|e| study_cause(scene, "a ground plane in the GT cloud", e))
-}
-
-fn ground_points(camera: &[[f32; 3]], pose: &GroundFromCamera) -> Vec<[f32; 3]> {
-    camera
-        .iter()
-        .filter(|p| p.iter().all(|v| v.is_finite()))
-        .map(|&p| pose.apply_f32(p))
-        .collect()
-}
-
-fn height_points(h: &HeightGrid) -> Vec<[f32; 3]> {
-    let g = &h.geometry;
-    let mut pts = Vec::with_capacity(g.columns * g.rows);
-    for j in 0..g.rows {
-        let y = (g.y_max_m - j as f64 * g.cell_m) as f32;
-        for i in 0..g.columns {
-            let x = (g.x_min_m + i as f64 * g.cell_m) as f32;
-            pts.push([x, y, h.heights_m[j * g.columns + i]]);
-        }
-    }
-    pts
-}
-
-fn map_of(
-    params: &TerrainParams,
-    cell_m: f64,
-    points: &[[f32; 3]],
-    min_points: Option<u32>,
-) -> Result<TerrainMap, LabError> {
-    let p = TerrainParams {
-        cell_m: cell_m as f32,
-        min_points: min_points.unwrap_or(params.min_points),
-        ..params.clone()
-    };
-    let mut mapper = TerrainMapper::new(p).map_err(|e| {
-        LabError::context(
-            "invalid scene parameter terrain (expected valid terrain-map options)",
-            e,
-        )
-    })?;
-    Ok(mapper.map(points).clone())
-}
-
-/// Robust σ (1.4826 × the upper-median absolute deviation from the upper median) and
-/// density of `d` against `gt` (pixels valid in `gt`).
-pub fn disparity_noise(d: &Image<f32>, gt: &Image<f32>) -> (Option<f64>, Option<f64>) {
-    let e = crate::disparity_score::errors_against_truth(d, gt);
-    if e.errors_px.is_empty() {
-        return (None, (e.truth_pixels > 0).then_some(0.0));
-    }
-    let m = upper_median(&e.errors_px);
-    let dev: Vec<f64> = e.errors_px.iter().map(|x| (x - m).abs()).collect();
-    let mad = upper_median(&dev);
-    (Some(MAD_TO_SIGMA * mad), e.density())
-}
-
-/// Horizontal field of view of a calibration, degrees: Γ = 2 atan(W / 2f), the inverse of
-/// `parallax_design::equations::focal_length_px`.
-pub fn fov_deg(c: &SceneCalib) -> f64 {
-    2.0 * (c.width as f64 / (2.0 * c.focal_px)).atan().to_degrees()
 }
 
 /// Runs the study on one scene.
@@ -307,47 +214,17 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, La
                 (d, Some(0.0), Some(1.0))
             }
             DisparitySource::Matcher => {
-                let max_gt = gt_k
-                    .as_ref()
-                    .map(|g| {
-                        g.data()
-                            .iter()
-                            .filter(|v| v.is_finite())
-                            .fold(0.0f32, |a, &b| a.max(b))
-                    })
-                    .unwrap_or(0.0);
-                // A corrupt GT (say 1e30 px) must not overflow the range: no disparity
-                // searched can exceed the image width anyway.
-                let max_gt_px = (max_gt.ceil() as usize).min(left.width());
-                let wanted =
-                    (max_gt_px + DISPARITY_MARGIN_PX).max(calib.ndisp.min(left.width() / 2));
-                let range = wanted.div_ceil(DISPARITY_RANGE_MULTIPLE) * DISPARITY_RANGE_MULTIPLE;
-                let params = MatcherParams {
-                    disparity_range: range
-                        .min(
-                            left.width()
-                                .saturating_sub(cfg.matcher.correlation_window_size + 1),
-                        )
-                        .max(1),
-                    ..cfg.matcher.clone()
-                };
-                let mut m = Matcher::new(params).map_err(|e| {
-                    LabError::context(
-                        "invalid scene parameter matcher (expected valid matcher parameters)",
-                        e,
-                    )
-                })?;
-                let d = m
-                    .compute(&left, &right)
+                let m = match_pair(&left, &right, gt_k.as_ref(), &calib, &cfg.matcher)
                     .map_err(|e| study_cause(scene, &format!("a matchable pair at {size}"), e))?;
-                let (n, dens) = gt_k
-                    .as_ref()
-                    .map(|g| disparity_noise(&d, g))
-                    .unwrap_or((None, None));
-                (d, n, dens)
+                (m.disparity, m.noise_px, m.density)
             }
         };
         let points = ground_points(&camera_points(&disparity, &calib)?, &pose);
+        // The GT disparity (the scorer's self-check) has no matcher noise.
+        let height_sigma = match cfg.source {
+            DisparitySource::GroundTruth => None,
+            DisparitySource::Matcher => height_noise(&calib, &pose, cfg.disparity_sigma_px)?,
+        };
         let fov = fov_deg(&calib);
         let columns = left.width() as u32;
         let half_h = cfg.score.obstacle_height_m * equations::NYQUIST_RESOLVE_FRACTION;
@@ -355,7 +232,7 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, La
             equations::detection_range_m(half_h, calib.baseline_m, columns, fov, DISPARITY_STEP_PX);
         let predicted = equations::ground_range_m(d12, camera_height_m);
         for (k, &cell) in cfg.cells_m.iter().enumerate() {
-            let map = map_of(&cfg.terrain, cell, &points, None)?;
+            let map = measured_map(&cfg.terrain, cell, &points, height_sigma.as_ref())?;
             let (_, truth) = &truth_maps[k];
             let s = score_map(
                 &map,

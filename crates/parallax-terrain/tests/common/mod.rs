@@ -1,6 +1,9 @@
 //! Helpers shared by the terrain tests and its benchmark.
 #![allow(dead_code)] // each user takes its own subset
 
+use parallax_geometry::GroundFromCamera;
+use parallax_terrain::{FusedTerrainMap, FusionParams, TerrainParams};
+
 /// A deterministic uniform generator on [0, 1) (a 64-bit LCG from `seed`; 24 bits a draw).
 pub fn uniform(seed: u64) -> impl FnMut() -> f32 {
     let mut state = seed;
@@ -10,4 +13,57 @@ pub fn uniform(seed: u64) -> impl FnMut() -> f32 {
             .wrapping_add(1_442_695_040_888_963_407);
         (state >> 40) as f32 / (1u64 << 24) as f32
     }
+}
+
+/// Hyperion's camera: 1.44 m up, looking 15° down; 320x240 with a 62.6° field of view.
+pub const CAMERA_HEIGHT_M: f32 = 1.44;
+pub const TILT_DEG: f32 = 15.0;
+pub const FOV_DEG: f32 = 62.6;
+
+/// The organised ground cloud of a `width x height` camera over gently bumpy ground
+/// (pixels above the horizon are NaN, as an organised stereo cloud has them).
+pub fn frame_cloud(width: usize, height: usize) -> Vec<[f32; 3]> {
+    let f = width as f32 / (2.0 * (FOV_DEG.to_radians() / 2.0).tan());
+    let (cx, cy) = (width as f32 / 2.0, height as f32 / 2.0);
+    let t = GroundFromCamera::from_height_tilt(f64::from(CAMERA_HEIGHT_M), f64::from(TILT_DEG))
+        .unwrap();
+    let mut out = Vec::with_capacity(width * height);
+    for v in 0..height {
+        for u in 0..width {
+            let ray = [(u as f32 - cx) / f, (v as f32 - cy) / f, 1.0];
+            let g = t.apply_f32(ray);
+            let drop = CAMERA_HEIGHT_M - g[2]; // metres fallen per unit of ray
+            if drop <= 1e-3 {
+                out.push([f32::NAN; 3]);
+                continue;
+            }
+            let s = CAMERA_HEIGHT_M / drop;
+            let (x, y) = (g[0] * s, g[1] * s);
+            let bump = 0.05 * (x * 3.0).sin() * (y * 2.0).cos();
+            out.push([x, y, bump]);
+        }
+    }
+    out
+}
+
+/// A fused map over the default grid with the default fusion options and `window_m`.
+pub fn fused_map(window_m: Option<f32>) -> FusedTerrainMap {
+    let fusion = FusionParams {
+        window_m,
+        ..FusionParams::default()
+    };
+    FusedTerrainMap::new(TerrainParams::default(), fusion).unwrap()
+}
+
+/// A 1 m × 1 m patch of floor at height `z` (cols 28-35, rows 56-63), 16 points a cell.
+pub fn patch(z: f32) -> Vec<[f32; 3]> {
+    (0..32 * 32)
+        .map(|i| {
+            [
+                (i % 32) as f32 * 0.03125 - 0.49,
+                (i / 32) as f32 * 0.03125 + 2.01,
+                z,
+            ]
+        })
+        .collect()
 }

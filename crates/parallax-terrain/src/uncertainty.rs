@@ -1,0 +1,180 @@
+//! Height uncertainty of stereo points from the first-order stereo error model.
+//!
+//! Depth Z = f·b/d (f focal length in px, b baseline in m, d disparity in px), so a
+//! disparity error σ_d (px) gives the depth error σ_Z = Z²·σ_d/(f·b) (m; SPEC).
+//!
+//! The error moves a point **along its own viewing ray**: the pixel fixes the normalised
+//! image coordinates, P = Z·(x_n, y_n, 1), so δP = (δZ/Z)·P. In the ground frame the ray
+//! from the camera centre C = (0, 0, H) to the point p has vertical component p_z − H,
+//! so the height error is
+//!
+//! ```text
+//! σ_h = σ_Z · (H − p_z) / Z  =  Z · (H − p_z) · σ_d / (f · b)      [m]
+//! ```
+//!
+//! the range error σ_range = σ_Z·|p − C|/Z times the ray's vertical direction cosine
+//! (H − p_z)/|p − C|. On flat ground at distance y this is σ_Z·H/√(y² + H²) with Z read as
+//! the slant range (SPEC's approximation): far smaller than σ_Z, because grazing rays are
+//! nearly horizontal.
+
+use parallax_geometry::GroundFromCamera;
+
+use crate::TerrainError;
+
+/// Default σ_d, px: the sub-pixel noise of Parallax's default matcher (SGM, window 9),
+/// measured on rendered rock fields against their exact disparity (`disp0GT.pfm`;
+/// robust σ = 1.4826·MAD over every pixel valid in both): 0.198-0.215 px on eight
+/// 640x480 Hyperion fields (camera 1.44 m, tilt 15°, seeds 11-18) at the renderer's
+/// default sensor noise σ 1.5 grey levels (0.54-0.58 px at σ 6, 0.94-0.97 px at σ 12:
+/// a noisier sensor is caught by the mapper's per-frame noise scale, or pass
+/// `--disparity-sigma-px`). See the terrain README, *Robust defaults*.
+pub const DEFAULT_DISPARITY_SIGMA_PX: f64 = 0.21;
+
+/// The stereo rig's error model: focal length, baseline and disparity noise.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StereoErrorModel {
+    /// Focal length of the rectified pair, px.
+    pub focal_px: f64,
+    /// Baseline, m.
+    pub baseline_m: f64,
+    /// Standard deviation of the disparity, px (the matcher's sub-pixel noise).
+    pub disparity_sigma_px: f64,
+}
+
+impl StereoErrorModel {
+    /// Errors unless focal length and baseline are finite and > 0 and σ_d finite and ≥ 0.
+    pub fn validate(&self) -> Result<(), TerrainError> {
+        let check = |name, value: f64, ok: bool, expected| {
+            if ok {
+                Ok(())
+            } else {
+                Err(TerrainError::InvalidParam {
+                    name,
+                    value,
+                    expected,
+                })
+            }
+        };
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        check(
+            "focal_px",
+            self.focal_px,
+            positive(self.focal_px),
+            "a finite value > 0",
+        )?;
+        check(
+            "baseline_m",
+            self.baseline_m,
+            positive(self.baseline_m),
+            "a finite value > 0",
+        )?;
+        let s = self.disparity_sigma_px;
+        check(
+            "disparity_sigma_px",
+            s,
+            s.is_finite() && s >= 0.0,
+            "a finite value >= 0",
+        )
+    }
+
+    /// σ_Z = Z²·σ_d/(f·b), m, at depth `depth_m` along the optical axis.
+    pub fn depth_sigma_m(&self, depth_m: f64) -> f64 {
+        depth_m * depth_m * self.disparity_sigma_px / (self.focal_px * self.baseline_m)
+    }
+}
+
+/// Per-point height noise of one camera over the ground: [`StereoErrorModel`] with the
+/// camera's pose, evaluated on ground-frame points (see the module docs for the formula).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StereoHeightNoise {
+    /// The optical axis in ground coordinates (unit).
+    axis: [f32; 3],
+    camera_height_m: f32,
+    /// σ_d / (f·b), 1/m.
+    scale_per_m: f32,
+}
+
+impl StereoHeightNoise {
+    /// The noise of `model` for a camera placed by `ground_from_camera`.
+    pub fn new(
+        model: &StereoErrorModel,
+        ground_from_camera: &GroundFromCamera,
+    ) -> Result<Self, TerrainError> {
+        model.validate()?;
+        // The camera z axis in ground coordinates is column 2 of R (ground ← camera).
+        let r = ground_from_camera.rotation();
+        Ok(Self {
+            axis: [r[0][2], r[1][2], r[2][2]].map(|v| v as f32),
+            camera_height_m: ground_from_camera.camera_height_m() as f32,
+            scale_per_m: (model.disparity_sigma_px / (model.focal_px * model.baseline_m)) as f32,
+        })
+    }
+
+    /// σ_h = Z·(H − z)·σ_d/(f·b), m, of ground point `p` (Z its depth along the axis).
+    #[inline]
+    pub fn height_sigma_m(&self, p: [f32; 3]) -> f32 {
+        let dz = p[2] - self.camera_height_m;
+        let depth_m = self.axis[0] * p[0] + self.axis[1] * p[1] + self.axis[2] * dz;
+        (depth_m * dz * self.scale_per_m).abs()
+    }
+
+    /// σ_h², m².
+    #[inline]
+    pub fn height_variance_m2(&self, p: [f32; 3]) -> f32 {
+        let s = self.height_sigma_m(p);
+        s * s
+    }
+
+    /// σ_h² of every point into `out` (cleared first; NaN for non-finite points).
+    pub fn height_variances_m2(&self, points: &[[f32; 3]], out: &mut Vec<f32>) {
+        out.clear();
+        out.extend(points.iter().map(|&p| self.height_variance_m2(p)));
+    }
+}
+
+/// The height variance of each point a frame adds to a
+/// [`FusedTerrainMap`](crate::FusedTerrainMap).
+#[derive(Clone, Copy, Debug)]
+pub enum HeightVariance<'a> {
+    /// Every point the same, m².
+    Constant(f32),
+    /// One per point, m², in the order of the points (lengths must match).
+    PerPoint(&'a [f32]),
+    /// From the stereo error model, evaluated on each point of the frame.
+    Stereo(&'a StereoHeightNoise),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn level_camera_height_error_follows_the_ray_cosine() {
+        let model = StereoErrorModel {
+            focal_px: 500.0,
+            baseline_m: 0.2,
+            disparity_sigma_px: 0.25,
+        };
+        let t = GroundFromCamera::from_height_tilt(1.5, 0.0).unwrap();
+        let noise = StereoHeightNoise::new(&model, &t).unwrap();
+        // A ground point 6 m ahead: Z = 6, σ_Z = 36·0.25/100 = 0.09 m, σ_h = σ_Z·1.5/6.
+        let s = noise.height_sigma_m([0.0, 6.0, 0.0]);
+        assert!((model.depth_sigma_m(6.0) - 0.09).abs() < 1e-12);
+        assert!((s - 0.0225).abs() < 1e-6, "{s}");
+        // A point at camera height has a horizontal ray: no height error.
+        assert_eq!(noise.height_sigma_m([1.0, 6.0, 1.5]), 0.0);
+        // Looking straight down the ray is vertical: σ_h = σ_Z.
+        let down = GroundFromCamera::from_height_tilt(1.5, 90.0).unwrap();
+        let noise = StereoHeightNoise::new(&model, &down).unwrap();
+        let s = noise.height_sigma_m([0.0, 0.0, 0.0]);
+        assert!(
+            (f64::from(s) - model.depth_sigma_m(1.5)).abs() < 1e-7,
+            "{s}"
+        );
+        let bad = StereoErrorModel {
+            baseline_m: 0.0,
+            ..model
+        };
+        assert!(StereoHeightNoise::new(&bad, &t).is_err());
+    }
+}
