@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod out;
 mod args;
 mod cmd;
+mod diagnose;
 mod spawn;
 
 /// Parallax — stereo perception for mobile robots, after Wagner et al., "Principles of

@@ -399,3 +399,45 @@ fn disparity_and_cloud_make_their_output_folder_first() {
     ]);
     assert!(!ok && err.contains("expected a .pfm or .png"), "{err}");
 }
+
+/// Left and right swapped passes silently no more: the command says so (both matchers).
+#[test]
+fn swapped_images_are_named_as_the_likely_cause() {
+    let Some(d) = parallax_image::testdata::shared_data_or_skip("middlebury2003/cones") else {
+        return;
+    };
+    let dir = TempDir::new("swapped");
+    let out = dir.path().join("d.pfm");
+    for algorithm in ["sgm", "bm"] {
+        let (ok, _, err) = parallax(&[
+            "disparity",
+            "--algorithm",
+            algorithm,
+            "--left",
+            s(&d.join("im6.png")),
+            "--right",
+            s(&d.join("im2.png")),
+            "--num-disparities",
+            "64",
+            "--out",
+            s(&out),
+        ]);
+        assert!(ok, "{err}");
+        assert!(
+            err.contains("left and right look swapped"),
+            "{algorithm}: {err}"
+        );
+    }
+    let (ok, _, err) = parallax(&[
+        "disparity",
+        "--left",
+        s(&d.join("im2.png")),
+        "--right",
+        s(&d.join("im6.png")),
+        "--num-disparities",
+        "64",
+        "--out",
+        s(&out),
+    ]);
+    assert!(ok && !err.contains("warning"), "{err}");
+}

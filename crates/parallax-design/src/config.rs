@@ -13,6 +13,10 @@ use crate::error::{from_toml_error, DesignError};
 use crate::robot::Robot;
 use crate::schema::{self, Kind, SECTIONS};
 
+/// Sections a `parallax fit` profile carries as its record (the fit and the machine it
+/// measured), read by people, not by the design.
+const PROFILE_RECORD_SECTIONS: [&str; 2] = ["fit", "machine"];
+
 /// The keys of `[compute]` that give the power one way or the other; a layer that sets one
 /// removes the other from the layers below it.
 const POWER_KEYS: [&str; 2] = ["chi_w_ns", "power_w"];
@@ -146,6 +150,10 @@ impl RobotLoader {
                 ));
                 continue;
             };
+            if PROFILE_RECORD_SECTIONS.contains(&name.as_str()) {
+                // what `parallax fit` records beside [compute] (its inputs): not for design
+                continue;
+            }
             if !SECTIONS.contains(&name.as_str()) {
                 self.warnings.push(format!(
                     "{label}: ignoring section [{name}] (not a robot section)"

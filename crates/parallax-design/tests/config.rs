@@ -177,8 +177,12 @@ fn profile_merges_compute_and_ignores_metadata() {
         robot.compute.clock_mhz,
         presets::hyperion().compute.clock_mhz
     );
+    // [machine] and [fit] are the profile's own record (`parallax fit` writes them): no
+    // warning about them (issue #19)
     assert!(
-        warnings.iter().any(|w| w.contains("[machine]")),
+        !warnings
+            .iter()
+            .any(|w| w.contains("[machine]") || w.contains("[fit]")),
         "{warnings:?}"
     );
     assert!(
@@ -199,10 +203,12 @@ fn profile_merges_compute_and_ignores_metadata() {
 
 #[test]
 fn robot_file_ignores_foreign_sections() {
-    let text = format!("{HYPERION_TOML}\n[fit]\nresidual_ms = 0.2\n");
+    let text = format!("{HYPERION_TOML}\n[fit]\nresidual_ms = 0.2\n\n[wheels]\ncount = 4\n");
     let loader = RobotLoader::from_toml_str(&text, "robot.toml").unwrap();
     assert_eq!(loader.build().unwrap(), presets::hyperion());
-    assert_eq!(loader.warnings().len(), 1);
+    // the foreign [wheels] is named; a profile's [fit] record is skipped quietly
+    assert_eq!(loader.warnings().len(), 1, "{:?}", loader.warnings());
+    assert!(loader.warnings()[0].contains("[wheels]"));
 }
 
 #[test]

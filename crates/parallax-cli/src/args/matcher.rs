@@ -55,7 +55,8 @@ pub struct MatcherArgs {
     #[arg(
         long = "window",
         visible_alias = "correlation-window-size",
-        default_value_t = DEFAULTS.correlation_window_size
+        default_value_t = DEFAULTS.correlation_window_size,
+        value_parser = odd_window
     )]
     pub window: usize,
     /// Smallest disparity searched, in pixels (may be negative).
@@ -77,11 +78,16 @@ pub struct MatcherArgs {
     #[arg(long, value_enum, default_value_t = PrefilterArg::Xsobel)]
     pub prefilter: PrefilterArg,
     /// Window of the normalised-response prefilter (odd, 5..=255); unused by xsobel and log.
-    #[arg(long, default_value_t = DEFAULTS.prefilter_size)]
+    #[arg(long, default_value_t = DEFAULTS.prefilter_size, value_parser = odd_prefilter_size)]
     pub prefilter_size: usize,
     /// Prefilter responses are clamped to [-cap, cap] (1..=63); a smaller cap limits
     /// the weight of strong edges and saturated pixels.
-    #[arg(long, visible_alias = "pre-filter-cap", default_value_t = DEFAULTS.prefilter_cap)]
+    #[arg(
+        long,
+        visible_alias = "pre-filter-cap",
+        default_value_t = DEFAULTS.prefilter_cap,
+        value_parser = clap::value_parser!(u8).range(1..=i64::from(parallax_matcher::PREFILTER_CAP_MAX))
+    )]
     pub prefilter_cap: u8,
     /// Texture (confidence) filter: a pixel is invalid when the sum over its window
     /// of |prefiltered - cap| is below this (0 = off). Flat or saturated areas fail it.
@@ -122,6 +128,32 @@ pub struct MatcherArgs {
     /// support become invalid (`false` = the plain SVS / StereoBM filters).
     #[arg(long, default_value_t = DEFAULTS.refine_edges, action = clap::ArgAction::Set)]
     pub refine_edges: bool,
+}
+
+/// An odd number in `min..=max`, so the error names the flag the user typed.
+fn odd_in(s: &str, min: usize, max: usize) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(v) if (min..=max).contains(&v) && v % 2 == 1 => Ok(v),
+        _ => Err(format!(
+            "expected an odd number of pixels in {min}..={max}, got {s:?}"
+        )),
+    }
+}
+
+fn odd_window(s: &str) -> Result<usize, String> {
+    odd_in(
+        s,
+        parallax_matcher::WINDOW_MIN,
+        parallax_matcher::WINDOW_MAX,
+    )
+}
+
+fn odd_prefilter_size(s: &str) -> Result<usize, String> {
+    odd_in(
+        s,
+        parallax_matcher::PREFILTER_SIZE_MIN,
+        parallax_matcher::PREFILTER_SIZE_MAX,
+    )
 }
 
 impl MatcherArgs {
@@ -215,6 +247,20 @@ mod tests {
             (200, 7, 10)
         );
         assert!(Cli::try_parse_from(["parallax", "--census", "9by7"]).is_err());
+    }
+
+    #[test]
+    fn a_bad_window_names_the_flag_the_user_typed() {
+        let e = Cli::try_parse_from(["parallax", "--window", "8"])
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("--window") && e.contains("odd number"), "{e}");
+        let e = Cli::try_parse_from(["parallax", "--pre-filter-cap", "64"])
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("--prefilter-cap"), "{e}");
     }
 
     #[test]

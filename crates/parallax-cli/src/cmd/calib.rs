@@ -16,8 +16,9 @@ pub enum CalibCommand {
 #[derive(clap::Args)]
 pub struct ShowArgs {
     /// One stereo calibration (OpenCV YAML, Middlebury/ETH3D calib.txt, KITTI calib or
-    /// calib_cam_to_cam.txt, Parallax TOML), or two ROS camera_info YAML files (left, right).
-    #[arg(required = true, num_args = 1..=2)]
+    /// calib_cam_to_cam.txt, Parallax TOML), or two ROS camera_info YAML files (left, right),
+    /// given as two arguments or as `LEFT.yaml,RIGHT.yaml` like every `--calib`.
+    #[arg(required = true, num_args = 1..=2, value_delimiter = ',')]
     pub files: Vec<PathBuf>,
     /// Print JSON (keys fx_px, fy_px, cx_px, cy_px, baseline_m, width, height, rectified, …).
     #[arg(long)]

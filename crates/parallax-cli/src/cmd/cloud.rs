@@ -64,6 +64,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let mut engine = StereoEngine::new(config)?;
     let frame = engine.process(&pair)?;
+    crate::diagnose::warn_if_sparse(&mut engine, &pair, &frame.disparity);
     let cloud = frame
         .cloud
         .context("no point cloud was produced (the calibration has no rectified geometry)")?;
