@@ -30,6 +30,9 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run the whole story on a built-in default (start here).
+    #[command(
+        after_help = "Example:\n  parallax demo                      # writes into ./out/demo (--out DIR to change)\n\nWrites: DIR/scene/ (im0.png, im1.png, calib.txt, disp0GT.pfm, heightGT.pfm, heightGT.json, rocks.json), DIR/disparity.pfm, DIR/terrain/ (map.png, goodness.pfm, elevation.pfm, count.pfm, map.json); the tables go to stdout."
+    )]
     Demo(cmd::demo::Args),
     /// Evaluate the configuration equations (eq. 1-18) for one robot.
     Design(cmd::design::DesignArgs),
@@ -39,12 +42,24 @@ enum Command {
     #[command(subcommand)]
     Calib(cmd::calib::CalibCommand),
     /// Rectify a stereo pair from its calibration.
+    #[command(
+        after_help = "Example:\n  parallax rectify --left L.png --right R.png --calib crates/parallax-stereo/calib/mynteye_s.yml --out rect/\n\nWrites: OUT/left.png, right.png, calib.txt (the rectified rig), and with --maps left_map_x.pfm, left_map_y.pfm, right_map_x.pfm, right_map_y.pfm."
+    )]
     Rectify(cmd::rectify::Args),
     /// Compute the disparity map of a stereo pair.
+    #[command(
+        after_help = "Examples:\n  parallax disparity --left im0.png --right im1.png --num-disparities 64 --out d.pfm\n  parallax disparity --left L.png --right R.png --calib rig.yml --algorithm bm --out d.png --timings\n\nWrites: OUT (.pfm: float pixels, inf = none; .png: 16-bit, value/256 px, 0 = none). Default algorithm: sgm."
+    )]
     Disparity(cmd::disparity::Args),
     /// Compute a point cloud (PLY) from a stereo pair.
+    #[command(
+        after_help = "Example:\n  parallax cloud --left L.png --right R.png --calib calib.txt --camera-height-m 1.44 --tilt-deg 15 --out cloud.ply\n\nWrites: OUT (PLY, binary little-endian unless --ascii; a `comment frame` line names its frame)."
+    )]
     Cloud(cmd::cloud::Args),
     /// Build a 2.5-D terrain map with goodness from a cloud or a stereo pair.
+    #[command(
+        after_help = "Examples:\n  parallax terrain --cloud cloud.ply --out map/\n  parallax terrain --left L.png --right R.png --calib calib.txt --camera-height-m 1.44 --tilt-deg 15 --out map/\n  parallax terrain --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --out fused/\n\nWrites: OUT/map.png, overlay.png (with a pair), goodness.pfm, elevation.pfm, count.pfm, map.json (and variance.pfm for --sequence)."
+    )]
     Terrain(cmd::terrain::Args),
     /// Benchmarks in the paper's manner (100-best).
     #[command(subcommand)]
@@ -52,12 +67,21 @@ enum Command {
     /// Fit alpha, beta and scaling exponents from benchmark results.
     Fit(cmd::fit::Args),
     /// Render a synthetic rock field with exact ground truth.
+    #[command(
+        after_help = "Examples:\n  parallax render --seed 7 --out scenes/s7\n  parallax render --frames 8 --step-m 0.5 --out drive/\n\nWrites: OUT/im0.png, im1.png, calib.txt, disp0GT.pfm, heightGT.pfm, heightGT.json, rocks.json (per frame_NNN/ with --frames, and poses.txt)."
+    )]
     Render(cmd::render::Args),
     /// Score terrain-map fidelity against ground truth across resolutions and cells.
+    #[command(
+        after_help = "Example:\n  parallax fidelity --scenes scenes/* --json fidelity.json --out report/ --fit\n\nColumns: known_m = range out to which cells are known (m); recall = rocks >= 0.2 m inside it covered by an unsafe cell; rocks = how many were scored; FA = false alarms (truly safe known cells called unsafe); det_m = measured detection range (m, > = lower bound); eq12_m = the paper's eq. 12 y_max; acuity_m = the acuity model's prediction; sigma = disparity noise against GT (px); dens = share of pixels with a disparity.\nWrites: --json FILE, and with --out DIR a map figure per scene and a recall-against-range plot per cell."
+    )]
     Fidelity(cmd::fidelity::Args),
     /// Serve disparity bands to a distributed host 1 over Zenoh.
     Worker(cmd::worker::Args),
     /// Run stereo distributed over N hosts (paper Figure 1) and check eq. 4.
+    #[command(
+        after_help = "Examples:\n  parallax distributed --workers 3 --spawn --frames 20 --json d.json\n  parallax distributed --workers 3 --spawn --algorithm sgm --json d.json   # reports differ_over_1px_fraction\n\nWrites: --json FILE (the report: frames, predictions, network terms, identical_to_single_host)."
+    )]
     Distributed(cmd::distributed::Args),
 }
 

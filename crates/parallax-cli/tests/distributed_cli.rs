@@ -86,7 +86,11 @@ fn check_spawned_with(hosts: usize, extra: &[&str]) {
         "3",
     ];
     options.extend(extra);
-    run_ok(&distributed_args(&options, &out));
+    let text = run_ok(&distributed_args(&options, &out));
+    assert!(
+        text.contains("report ->"),
+        "the --json file is announced:\n{text}"
+    );
     let r = read_json(&out);
     assert_eq!(r["workers"], hosts);
     assert_eq!(r["pair_at_workers"], extra.contains(&"--pair-at-workers"));

@@ -257,9 +257,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             many => serde_json::to_string_pretty(many)?,
         };
         crate::out::write_file(path, text.as_bytes())?;
+        outln!("results -> {}", path.display());
     }
     if let Some(path) = &args.plot {
         plot(path, &args.title, &all, args.link_mbit)?;
+        outln!("plot -> {}", path.display());
     }
     Ok(())
 }

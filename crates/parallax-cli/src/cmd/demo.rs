@@ -31,7 +31,7 @@ const DEMO_WIDTH: usize = 320;
 /// Arguments of `parallax demo`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Where the scene, disparity, cloud and terrain map are written.
+    /// Where the scene, the disparity map and the terrain map are written (no cloud file).
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
     /// Timed repetitions of each stage (the minimum is reported, as the paper's "100-best").
@@ -51,6 +51,10 @@ fn heading(title: &str) -> anyhow::Result<()> {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     anyhow::ensure!(args.runs >= 1, "--runs must be at least 1");
+    outln!(
+        "writing the scene, disparity and terrain map into {}",
+        args.out.display()
+    );
     anyhow::ensure!(
         (80..=1280).contains(&args.width) && args.width.is_multiple_of(4),
         "--width must be a multiple of 4 between 80 and 1280, got {}",

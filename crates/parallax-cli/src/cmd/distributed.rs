@@ -243,6 +243,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     print_summary(&report)?;
     if let Some(path) = &args.json {
         crate::out::write_file(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+        outln!("report -> {}", path.display());
     }
     drop(host);
     drop(children);
