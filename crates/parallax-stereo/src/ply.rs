@@ -137,6 +137,20 @@ const MAX_PLY_VERTICES: usize = 100_000_000;
 pub fn read_ply(path: &Path) -> Result<PointCloud, StereoError> {
     let file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
     let mut reader = BufReader::new(file);
+    // the magic first, as bytes: a PNG or any binary file renamed .ply is "not a PLY file",
+    // not a UTF-8 error
+    let mut magic = [0u8; 4];
+    let got = reader.read(&mut magic).map_err(|e| io_err(path, e))?;
+    if got < 4 || &magic[..3] != b"ply" || !matches!(magic[3], b'\n' | b'\r') {
+        return Err(ply_err(
+            path,
+            "not a PLY file (it does not start with the `ply` line)",
+        ));
+    }
+    if magic[3] == b'\r' && reader.fill_buf().map_err(|e| io_err(path, e))?.first() == Some(&b'\n')
+    {
+        reader.consume(1);
+    }
     let mut line = String::new();
     let mut next_line = |reader: &mut BufReader<std::fs::File>| -> Result<String, StereoError> {
         line.clear();
@@ -146,9 +160,6 @@ pub fn read_ply(path: &Path) -> Result<PointCloud, StereoError> {
         }
         Ok(line.trim_end().to_string())
     };
-    if next_line(&mut reader)? != "ply" {
-        return Err(ply_err(path, "missing `ply` magic line"));
-    }
     let mut format = None;
     let mut frame = CloudFrame::CameraOptical;
     let mut vertex_count = None;

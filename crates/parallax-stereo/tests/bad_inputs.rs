@@ -277,3 +277,13 @@ fn engine_rejects_bad_alpha_and_ground_pose_up_front() {
         assert!(StereoEngine::new(config).is_ok());
     }
 }
+
+#[test]
+fn a_png_renamed_ply_is_not_a_ply_file() {
+    let dir = std::env::temp_dir().join(format!("parallax-png-as-ply-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fake = dir.join("cloud.ply");
+    std::fs::copy(bad("left_64x48.png"), &fake).unwrap();
+    assert_err_mentions(read_ply(&fake), &["cloud.ply", "not a PLY file"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
