@@ -78,6 +78,9 @@ enum Command {
     Fidelity(cmd::fidelity::Args),
     /// Serve disparity bands to a distributed host 1 over Zenoh.
     Worker(cmd::worker::Args),
+    /// Run the engine on a stream of frames (decode → stereo → terrain on their own
+    /// threads) and measure the loop: stage times, latency, fps, drops.
+    Run(cmd::run::Args),
     /// Run stereo distributed over N hosts (paper Figure 1) and check eq. 4.
     #[command(
         after_help = "Examples:\n  parallax distributed --workers 3 --spawn --frames 20 --json d.json\n  parallax distributed --workers 3 --spawn --algorithm sgm --json d.json   # reports differ_over_1px_fraction\n\nWrites: --json FILE (the report: frames, predictions, network terms, identical_to_single_host)."
@@ -93,6 +96,7 @@ fn main() -> std::process::ExitCode {
         Command::Sweep(a) => cmd::design::run_sweep(a),
         Command::Calib(c) => cmd::calib::run(c),
         Command::Rectify(a) => cmd::rectify::run(a),
+        Command::Run(a) => cmd::run::run_command(a),
         Command::Disparity(a) => cmd::disparity::run(a),
         Command::Cloud(a) => cmd::cloud::run(a),
         Command::Terrain(a) => cmd::terrain::run(a),

@@ -12,6 +12,7 @@ pub mod fidelity;
 pub mod fit;
 pub mod rectify;
 pub mod render;
+pub mod run;
 pub mod terrain;
 pub mod terrain_sequence;
 pub mod worker;

@@ -23,34 +23,14 @@ use parallax_terrain::{
 use super::terrain::Args;
 use crate::args::pair::load_optional_calibration;
 
-/// The files of one frame folder.
-const LEFT: &str = "im0.png";
-const RIGHT: &str = "im1.png";
-const CALIB: &str = "calib.txt";
-/// Default pose file inside the sequence folder.
-const POSES: &str = "poses.txt";
+use parallax_pipeline::{
+    Sequence, FRAME_CALIB as CALIB, FRAME_LEFT as LEFT, FRAME_RIGHT as RIGHT,
+    SEQUENCE_POSES as POSES,
+};
 
-/// The frame folders of `dir`: its sub-folders holding `im0.png`, sorted by name.
+/// The frame folders of `dir` (the one listing `parallax run` uses too).
 fn frame_dirs(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    let entries = std::fs::read_dir(dir)
-        .with_context(|| format!("--sequence {}: cannot list the folder", dir.display()))?;
-    let mut frames = Vec::new();
-    for entry in entries {
-        let path = entry
-            .with_context(|| format!("--sequence {}: cannot list the folder", dir.display()))?
-            .path();
-        if path.is_dir() && path.join(LEFT).is_file() {
-            frames.push(path);
-        }
-    }
-    frames.sort();
-    if frames.is_empty() {
-        bail!(
-            "--sequence {}: no frame folders (expected sub-folders with {LEFT}, {RIGHT} and {CALIB}, as `parallax render --frames` writes)",
-            dir.display()
-        );
-    }
-    Ok(frames)
+    Sequence::frame_dirs(dir).with_context(|| format!("--sequence {}", dir.display()))
 }
 
 /// The fused map's grid: the `--extent-m` grid (in the first frame's ground frame) grown

@@ -1,0 +1,147 @@
+//! `parallax run --sequence`: every frame comes out with the files and maps of the
+//! single-frame commands, the loop reports its measurements, and real time drops frames
+//! (counted) rather than falling behind.
+
+mod common;
+use common::{parallax, read_json, stderr, Scratch};
+
+fn render_drive(dir: &std::path::Path, frames: &str) {
+    let o = parallax(&[
+        "render",
+        "--frames",
+        frames,
+        "--step-m",
+        "0.25",
+        "--width",
+        "320",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn every_frame_comes_out_as_the_single_frame_commands_make_it() {
+    let s = Scratch::new("run-seq");
+    let drive = s.join("drive");
+    render_drive(&drive, "3");
+    let (out, json) = (s.join("frames"), s.join("loop.json"));
+    let o = parallax(&[
+        "run",
+        "--sequence",
+        drive.to_str().unwrap(),
+        "--camera-height-m",
+        "1.44",
+        "--tilt-deg",
+        "15",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = read_json(&json);
+    assert_eq!(
+        (
+            r["frames_in"].as_u64(),
+            r["frames_out"].as_u64(),
+            r["dropped"].as_u64()
+        ),
+        (Some(3), Some(3), Some(0))
+    );
+    for key in ["median_ms", "p99_ms"] {
+        assert!(r["latency"][key].as_f64().unwrap() > 0.0, "{key}");
+    }
+    let stages: Vec<&str> = r["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["stage"].as_str().unwrap())
+        .collect();
+    assert_eq!(stages, ["decode", "stereo", "terrain"]);
+    assert!(r["fps"].as_f64().unwrap() > 0.0);
+    // frame 1's disparity equals `parallax disparity` on the same pair and calibration
+    let f = drive.join("frame_001");
+    let single = s.join("single.pfm");
+    let o = parallax(&[
+        "disparity",
+        "--left",
+        f.join("im0.png").to_str().unwrap(),
+        "--right",
+        f.join("im1.png").to_str().unwrap(),
+        "--calib",
+        f.join("calib.txt").to_str().unwrap(),
+        "--out",
+        single.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = parallax_image::read_pfm(&single).unwrap();
+    let b = parallax_image::read_pfm(out.join("frame_001/disparity.pfm")).unwrap();
+    assert!(a
+        .data()
+        .iter()
+        .zip(b.data())
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
+    for file in ["map.png", "goodness.pfm", "map.json"] {
+        assert!(out.join("frame_002").join(file).is_file(), "{file}");
+    }
+}
+
+#[test]
+fn real_time_faster_than_the_engine_drops_and_counts() {
+    let s = Scratch::new("run-rt");
+    let drive = s.join("drive");
+    render_drive(&drive, "8");
+    let json = s.join("rt.json");
+    let o = parallax(&[
+        "run",
+        "--sequence",
+        drive.to_str().unwrap(),
+        "--camera-height-m",
+        "1.44",
+        "--tilt-deg",
+        "15",
+        "--realtime",
+        "--fps",
+        "1000",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = read_json(&json);
+    let (inn, out, dropped) = (
+        r["frames_in"].as_u64().unwrap(),
+        r["frames_out"].as_u64().unwrap(),
+        r["dropped"].as_u64().unwrap(),
+    );
+    assert_eq!(inn, 8);
+    assert!(
+        dropped > 0 && out + dropped == inn,
+        "{out} out + {dropped} dropped of {inn}"
+    );
+}
+
+#[test]
+fn a_missing_mount_or_folder_is_a_clear_error() {
+    let s = Scratch::new("run-bad");
+    let o = parallax(&[
+        "run",
+        "--sequence",
+        s.path().to_str().unwrap(),
+        "--camera-height-m",
+        "1.44",
+        "--tilt-deg",
+        "15",
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("no frame folders"),
+        "{}",
+        stderr(&o)
+    );
+    let o = parallax(&["run", "--sequence", s.path().to_str().unwrap()]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--camera-height-m"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -1,0 +1,255 @@
+//! The loop: a reader thread (decode, and in real time the recorded pace), a stereo thread
+//! (one engine, so the rectifier's maps and the matcher's buffers are built once), and a
+//! terrain thread that also writes the frame's files; bounded queues between them, so the
+//! stages overlap and the loop runs at its slowest stage's rate.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use parallax_geometry::GroundFromCamera;
+use parallax_image::{write_pfm, Image};
+use parallax_stereo::{EngineConfig, StereoEngine};
+use parallax_terrain::{
+    write_map_files, HeightVariance, RenderOptions, StereoErrorModel, StereoHeightNoise,
+    TerrainMapper, TerrainParams,
+};
+
+use crate::error::PipelineError;
+use crate::queue::FrameQueue;
+use crate::report::{latency_summary, stage_summary, LoopReport};
+use crate::sequence::Sequence;
+
+/// How the loop runs.
+#[derive(Clone)]
+pub struct RunOptions {
+    /// The engine; its `ground` pose (the camera mount) is required for the maps.
+    pub engine: EngineConfig,
+    pub terrain: TerrainParams,
+    pub render: RenderOptions,
+    /// The matcher's sub-pixel noise for the maps' height variance, px.
+    pub disparity_sigma_px: f64,
+    /// Replay at the recorded pace, dropping the oldest waiting frame when a stage falls
+    /// behind (counted); otherwise as fast as possible with nothing dropped.
+    pub realtime: bool,
+    /// The frames' rate, replacing their pose stamps (`None`: the stamps, else 10 fps).
+    pub fps: Option<f64>,
+    /// Frames waiting between two stages.
+    pub queue_capacity: usize,
+    /// Per-frame files (OUT/<frame>/disparity.pfm and the map files), if given.
+    pub out: Option<PathBuf>,
+}
+
+/// A frame between stages, with the instant it arrived.
+struct InFlight<T> {
+    name: String,
+    arrived: Instant,
+    data: T,
+}
+
+/// The terrain stage's samples: its own times, the stereo times and the latencies, ms.
+type TerrainSamples = (Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// One frame's stereo result.
+struct StereoOut {
+    disparity: Image<f32>,
+    points: Vec<[f32; 3]>,
+    focal_px: f64,
+    baseline_m: f64,
+    stereo_ms: f64,
+}
+
+/// Runs `sequence` through the loop; `on_frame(frames_out, frames_total, dropped,
+/// latency_ms)` is called as each frame's map is done (progress lines).
+pub fn run(
+    sequence: &Sequence,
+    options: &RunOptions,
+    on_frame: &(dyn Fn(usize, usize, usize, f64) + Sync),
+) -> Result<LoopReport, PipelineError> {
+    let pose = options
+        .engine
+        .ground
+        .ok_or_else(|| PipelineError::Sequence {
+            path: sequence.dir.clone(),
+            problem: "the maps need the camera mount (--camera-height-m and --tilt-deg)".into(),
+        })?;
+    let ground_from_camera = GroundFromCamera::from_pose(&pose)?;
+    // check the settings before any thread starts
+    let mut engine =
+        StereoEngine::new(options.engine.clone()).map_err(|source| PipelineError::Stereo {
+            frame: "(settings)".into(),
+            source,
+        })?;
+    let mut mapper =
+        TerrainMapper::new(options.terrain.clone()).map_err(|source| PipelineError::Terrain {
+            frame: "(settings)".into(),
+            source,
+        })?;
+    let cap = options.queue_capacity.max(1);
+    let to_stereo = Arc::new(FrameQueue::new(cap));
+    let to_terrain = Arc::new(FrameQueue::new(cap));
+    let start = Instant::now();
+    let n = sequence.len();
+    std::thread::scope(|scope| {
+        let reader = scope.spawn(|| -> Result<Vec<f64>, PipelineError> {
+            let mut decode_ms = Vec::with_capacity(n);
+            let first_stamp = sequence.load(0, options.fps)?.stamp_s;
+            for i in 0..n {
+                let t = Instant::now();
+                let frame = sequence.load(i, options.fps)?;
+                decode_ms.push(ms(t.elapsed()));
+                if options.realtime {
+                    let due = Duration::from_secs_f64((frame.stamp_s - first_stamp).max(0.0));
+                    if let Some(wait) = due.checked_sub(start.elapsed()) {
+                        std::thread::sleep(wait);
+                    }
+                }
+                let item = InFlight {
+                    name: frame.name,
+                    arrived: Instant::now(),
+                    data: frame.pair,
+                };
+                let open = if options.realtime {
+                    to_stereo.push_dropping_oldest(item)
+                } else {
+                    to_stereo.push(item)
+                };
+                if !open {
+                    break;
+                }
+            }
+            to_stereo.close();
+            Ok(decode_ms)
+        });
+        let stereo = scope.spawn(|| -> Result<(), PipelineError> {
+            let result = (|| {
+                while let Some(f) = to_stereo.pop() {
+                    let t = Instant::now();
+                    let frame =
+                        engine
+                            .process(&f.data)
+                            .map_err(|source| PipelineError::Stereo {
+                                frame: f.name.clone(),
+                                source,
+                            })?;
+                    let geometry = frame.geometry.ok_or_else(|| PipelineError::Sequence {
+                        path: sequence.dir.join(&f.name),
+                        problem: "the calibration gives no rectified geometry (no metric cloud)"
+                            .into(),
+                    })?;
+                    let points = frame.cloud.map(|c| c.points).unwrap_or_default();
+                    let out = StereoOut {
+                        disparity: frame.disparity,
+                        points,
+                        focal_px: geometry.f_px,
+                        baseline_m: geometry.baseline_m,
+                        stereo_ms: ms(t.elapsed()),
+                    };
+                    let item = InFlight {
+                        name: f.name,
+                        arrived: f.arrived,
+                        data: out,
+                    };
+                    let open = if options.realtime {
+                        to_terrain.push_dropping_oldest(item)
+                    } else {
+                        to_terrain.push(item)
+                    };
+                    if !open {
+                        break;
+                    }
+                }
+                Ok(())
+            })();
+            to_terrain.close();
+            // unblock the reader if this stage failed
+            to_stereo.close();
+            result
+        });
+        let terrain = (|| -> Result<TerrainSamples, PipelineError> {
+            let (mut terrain_ms, mut stereo_ms, mut latency_ms) =
+                (Vec::new(), Vec::new(), Vec::new());
+            while let Some(f) = to_terrain.pop() {
+                let t = Instant::now();
+                let terrain_err = |source| PipelineError::Terrain {
+                    frame: f.name.clone(),
+                    source,
+                };
+                let model = StereoErrorModel {
+                    focal_px: f.data.focal_px,
+                    baseline_m: f.data.baseline_m,
+                    disparity_sigma_px: options.disparity_sigma_px,
+                };
+                let noise =
+                    StereoHeightNoise::new(&model, &ground_from_camera).map_err(terrain_err)?;
+                let map = mapper
+                    .map_with_variance(&f.data.points, HeightVariance::Stereo(&noise))
+                    .map_err(terrain_err)?;
+                if let Some(out) = &options.out {
+                    let dir = out.join(&f.name);
+                    let write_err = |path: PathBuf, message: String| PipelineError::Write {
+                        frame: f.name.clone(),
+                        path,
+                        message,
+                    };
+                    let patch = 2 * mapper_patch(&options.terrain) + 1;
+                    write_map_files(&dir, map, &options.terrain, patch, &options.render)
+                        .map_err(|e| write_err(dir.clone(), e.to_string()))?;
+                    let d = dir.join("disparity.pfm");
+                    write_pfm(&d, &f.data.disparity)
+                        .map_err(|e| write_err(d.clone(), e.to_string()))?;
+                }
+                terrain_ms.push(ms(t.elapsed()));
+                stereo_ms.push(f.data.stereo_ms);
+                let latency = ms(f.arrived.elapsed());
+                latency_ms.push(latency);
+                on_frame(
+                    latency_ms.len(),
+                    n,
+                    to_stereo.dropped() + to_terrain.dropped(),
+                    latency,
+                );
+            }
+            Ok((terrain_ms, stereo_ms, latency_ms))
+        })();
+        // a failed terrain stage stops the others
+        to_terrain.close();
+        to_stereo.close();
+        let stereo_result = stereo
+            .join()
+            .map_err(|_| PipelineError::StageLost { stage: "stereo" })?;
+        let decode_ms = reader
+            .join()
+            .map_err(|_| PipelineError::StageLost { stage: "decode" })??;
+        let (terrain_ms, stereo_ms, latency_ms) = terrain?;
+        stereo_result?;
+        let wall_s = start.elapsed().as_secs_f64();
+        let stages = vec![
+            stage_summary("decode", &decode_ms),
+            stage_summary("stereo", &stereo_ms),
+            stage_summary("terrain", &terrain_ms),
+        ];
+        let slowest = stages.iter().map(|s| s.median_ms).fold(0.0, f64::max);
+        Ok(LoopReport {
+            frames_in: decode_ms.len(),
+            frames_out: latency_ms.len(),
+            dropped: to_stereo.dropped() + to_terrain.dropped(),
+            realtime: options.realtime,
+            latency: latency_summary(&latency_ms),
+            fps: latency_ms.len() as f64 / wall_s.max(1e-9),
+            wall_s,
+            slowest_stage_fps: if slowest > 0.0 { 1e3 / slowest } else { 0.0 },
+            stages,
+        })
+    })
+}
+
+/// The patch radius in cells the mapper uses (as `TerrainMapper::patch_radius_cells`).
+fn mapper_patch(params: &TerrainParams) -> usize {
+    let cells = f64::from(params.patch_m) / f64::from(params.cell_m);
+    ((cells - 1.0) / 2.0).round().max(0.0) as usize
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
