@@ -14,6 +14,7 @@ fn help_has_an_example_and_the_files_written() {
         "render",
         "fidelity",
         "distributed",
+        "run",
     ] {
         let o = parallax(&[cmd, "--help"]);
         assert!(o.status.success(), "{cmd} --help");
