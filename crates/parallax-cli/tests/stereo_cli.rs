@@ -441,3 +441,17 @@ fn swapped_images_are_named_as_the_likely_cause() {
     ]);
     assert!(ok && !err.contains("warning"), "{err}");
 }
+
+/// An unknown image size is `null` everywhere in `calib show --json`, never 0.
+#[test]
+fn unknown_size_is_null_in_calib_show_json() {
+    let Some(d) = parallax_image::testdata::shared_data_or_skip("kitti2012_000070/calib") else {
+        return;
+    };
+    let (ok, out, err) = parallax(&["calib", "show", s(&d.join("000070.txt")), "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["width"].is_null(), "{v}");
+    assert!(v["rectified_geometry"]["width"].is_null(), "{v}");
+    assert!(v["rectified_geometry"]["f_px"].as_f64().unwrap() > 0.0);
+}

@@ -55,7 +55,15 @@ pub fn calibration_json(c: &StereoCalibration) -> serde_json::Value {
         "distortion_right": c.right.distortion.coeffs,
         "has_extrinsics": c.extrinsics.is_some(),
         "has_file_rectification": c.rectification.is_some(),
-        "rectified_geometry": c.geometry(),
+        // one convention for an unknown size: null, as at the top (the geometry's own 0)
+        "rectified_geometry": c.geometry().map(|g| {
+            let mut v = serde_json::to_value(g).unwrap_or(serde_json::Value::Null);
+            if g.width == 0 || g.height == 0 {
+                v["width"] = serde_json::Value::Null;
+                v["height"] = serde_json::Value::Null;
+            }
+            v
+        }),
         "notes": c.notes,
     })
 }
