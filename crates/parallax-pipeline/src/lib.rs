@@ -4,6 +4,41 @@
 //! with a bounded [`queue::FrameQueue`] between them; [`run`] returns the
 //! [`LoopReport`] (JSON keys `frames_in`, `frames_out`, `dropped`, `stages`, `latency`,
 //! `fps`).
+//!
+//! The whole pipeline as a library, on the built-in rendered rock field (the same calls take
+//! your own pair: `parallax_stereo::source::load_pair` and `load_calibration`):
+//!
+//! ```
+//! use parallax_geometry::GroundPose;
+//! use parallax_matcher::MatcherParams;
+//! use parallax_stereo::{EngineConfig, StereoCalibration, StereoEngine, StereoPair};
+//! use parallax_terrain::{TerrainMapper, TerrainParams};
+//!
+//! let scene = parallax_scene::builtin_scene(320, 240)?;
+//! let calibration = StereoCalibration::from_geometry(&scene.calib.rectified_geometry(), "built-in");
+//! let pair = StereoPair {
+//!     name: "builtin".into(),
+//!     left: scene.left,
+//!     right: scene.right,
+//!     calibration: Some(calibration),
+//!     left_path: None,
+//!     right_path: None,
+//! };
+//! let mut engine = StereoEngine::new(EngineConfig {
+//!     matcher: MatcherParams { disparity_range: 64, ..MatcherParams::sgm() },
+//!     ground: Some(GroundPose { camera_height_m: 1.44, tilt_deg: 25.0 }),
+//!     ..EngineConfig::default()
+//! })?;
+//! let frame = engine.process(&pair)?;            // rectify → disparity → cloud, timed
+//! let cloud = frame.cloud.expect("a calibrated pair gives a cloud");
+//! let mut mapper = TerrainMapper::new(TerrainParams::default())?;
+//! let counts = mapper.map(&cloud.points).class_counts();
+//! assert!(counts.known() > 0);
+//! for t in &frame.timings {
+//!     println!("{}: {:.2} ms", t.stage, t.wall_ms());
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod error;
 pub mod queue;
