@@ -175,6 +175,9 @@ impl RobotLoader {
                         target.remove(other);
                     }
                 }
+                if let Some(note) = hold_chi_across_a_new_clock(target, &entries, label) {
+                    self.warnings.push(note);
+                }
             }
             for (key, value) in entries {
                 let full = format!("{name}.{key}");
@@ -201,6 +204,38 @@ impl RobotLoader {
         }
         Ok(())
     }
+}
+
+/// A layer that changes `clock_mhz` but gives no power over a lower layer's `power_w`
+/// (the power at the old clock): the CPU's χ = P·T_clk (eq. 16) is what stays, so the
+/// power is turned into χ at the old clock and scales with the new one (eq. 15). Returns
+/// the note saying so.
+fn hold_chi_across_a_new_clock(
+    target: &mut toml::Table,
+    entries: &toml::Table,
+    label: &str,
+) -> Option<String> {
+    let new_clock = entries
+        .get("clock_mhz")?
+        .as_float()
+        .or_else(|| entries.get("clock_mhz")?.as_integer().map(|v| v as f64))?;
+    if POWER_KEYS.iter().any(|k| entries.contains_key(*k)) {
+        return None;
+    }
+    let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+    let old_clock = target.get("clock_mhz").and_then(number)?;
+    let power_w = target.get("power_w").and_then(number)?;
+    if !(old_clock > 0.0 && new_clock > 0.0) || old_clock == new_clock {
+        return None;
+    }
+    let chi = crate::equations::power_coefficient_w_ns(power_w, 1e3 / old_clock);
+    target.remove("power_w");
+    target.insert("chi_w_ns".into(), toml::Value::Float(chi));
+    Some(format!(
+        "{label}: compute.clock_mhz {old_clock} -> {new_clock} MHz: power_w {power_w} W was the power at {old_clock} MHz, \
+         so the CPU's chi = {chi:.1} W ns (eq. 16) is held and the power scales with the clock (eq. 15); \
+         set compute.power_w too to hold the power instead"
+    ))
 }
 
 /// Loads a robot the way `parallax design` does: `robot_file` or else `preset`, then each

@@ -282,3 +282,35 @@ fn unterminated_value_names_its_line_and_key() {
     assert!(err.starts_with("bad.toml:"), "{err}");
     assert!(err.contains("key `robot.width_m` from line 3"), "{err}");
 }
+
+/// A new clock over a robot that gives `power_w` holds χ (eq. 16), so the power scales with
+/// the clock (eq. 15), and says so (issue #19 item 3); giving the power too holds the power.
+#[test]
+fn a_new_clock_scales_power_through_chi() {
+    let (robot, warnings) = load_robot(None, "hyperion", &[], &["compute.clock_mhz=200"]).unwrap();
+    let base = presets::hyperion();
+    let chi = base.compute.chi_w_ns();
+    assert!((robot.compute.chi_w_ns() - chi).abs() < 1e-9, "chi held");
+    let report = evaluate(&robot);
+    assert!(
+        (report.power_cpu_w - chi / 5.0).abs() < 1e-9,
+        "P = chi / T_clk at 200 MHz"
+    );
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("chi") && w.contains("scales with the clock")),
+        "{warnings:?}"
+    );
+    let (robot, _) = load_robot(
+        None,
+        "hyperion",
+        &[],
+        &["compute.clock_mhz=200", "compute.power_w=21"],
+    )
+    .unwrap();
+    assert!(
+        (evaluate(&robot).power_cpu_w - 21.0).abs() < 1e-9,
+        "power held when given"
+    );
+}
