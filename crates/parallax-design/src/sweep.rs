@@ -65,6 +65,10 @@ pub struct CpuEntry {
     pub network_ms: Option<f64>,
     /// Where the numbers come from.
     pub source: String,
+    /// α and β come from a stated scaling assumption, not a measurement: every row and
+    /// point of this CPU is marked so.
+    #[serde(default)]
+    pub assumed: bool,
 }
 
 impl Catalog {
@@ -180,6 +184,8 @@ pub struct SweepPoint {
     pub fov_deg: f64,
     /// Field of view required (deg).
     pub fov_required_deg: f64,
+    /// The CPU's α and β are assumed, not measured (its catalog entry says so).
+    pub assumed: bool,
 }
 
 /// The result of a sweep.
@@ -266,6 +272,7 @@ fn point(entry: &CpuEntry, r: &DesignReport, limits: &SweepLimits) -> SweepPoint
         y_max_m: r.y_max_m,
         fov_deg: r.fov_deg,
         fov_required_deg: r.fov_required_deg,
+        assumed: entry.assumed,
     }
 }
 
@@ -310,22 +317,26 @@ pub fn sweep(
     })
 }
 
-/// The feasible points not dominated in (power, D_response), by increasing power.
+/// The feasible points no other feasible point beats on all three objectives at once —
+/// lower power, shorter D_response, longer obstacle-detection range y_max (eq. 12) — and
+/// strictly on one; by increasing power, then D_response.
 pub fn pareto_front(points: &[SweepPoint]) -> Vec<SweepPoint> {
-    let mut feasible: Vec<&SweepPoint> = points.iter().filter(|p| p.feasible).collect();
-    feasible.sort_by(|a, b| {
+    let feasible: Vec<&SweepPoint> = points.iter().filter(|p| p.feasible).collect();
+    let dominates = |a: &SweepPoint, b: &SweepPoint| {
+        a.power_w <= b.power_w
+            && a.d_response_m <= b.d_response_m
+            && a.y_max_m >= b.y_max_m
+            && (a.power_w < b.power_w || a.d_response_m < b.d_response_m || a.y_max_m > b.y_max_m)
+    };
+    let mut front: Vec<SweepPoint> = feasible
+        .iter()
+        .filter(|p| !feasible.iter().any(|q| dominates(q, p)))
+        .map(|p| (*p).clone())
+        .collect();
+    front.sort_by(|a, b| {
         a.power_w
             .total_cmp(&b.power_w)
             .then(a.d_response_m.total_cmp(&b.d_response_m))
     });
-    let mut front: Vec<SweepPoint> = Vec::new();
-    for p in feasible {
-        if front
-            .last()
-            .is_none_or(|last| p.d_response_m < last.d_response_m)
-        {
-            front.push(p.clone());
-        }
-    }
     front
 }

@@ -67,10 +67,27 @@ fn sweep_ranks_by_power_and_front_is_not_dominated() {
         let dominated = feasible.iter().any(|p| {
             p.power_w <= f.power_w
                 && p.d_response_m <= f.d_response_m
-                && (p.power_w < f.power_w || p.d_response_m < f.d_response_m)
+                && p.y_max_m >= f.y_max_m
+                && (p.power_w < f.power_w
+                    || p.d_response_m < f.d_response_m
+                    || p.y_max_m > f.y_max_m)
         });
         assert!(!dominated, "{f:?}");
     }
+    // range is an objective: the longest-range feasible point is on the front
+    let best_range = feasible.iter().map(|p| p.y_max_m).fold(0.0, f64::max);
+    assert!(result.pareto_front.iter().any(|f| f.y_max_m == best_range));
+    // every modern board's rows say their alpha/beta are assumed
+    assert!(result
+        .configurations
+        .iter()
+        .filter(|p| p.cpu.starts_with("Raspberry"))
+        .all(|p| p.assumed));
+    assert!(result
+        .configurations
+        .iter()
+        .filter(|p| p.cpu.contains("Hyperion"))
+        .all(|p| !p.assumed));
 }
 
 #[test]
@@ -94,6 +111,7 @@ fn front_of_paper_cpus_trades_power_for_response() {
     )
     .unwrap();
     assert!(result.pareto_front.len() > 1);
+    // at one image size y_max is the same for all, so the front is the power / D_response trade
     assert!(result
         .pareto_front
         .windows(2)

@@ -208,7 +208,11 @@ fn header() -> String {
 fn row(p: &SweepPoint) -> String {
     format!(
         "{:<48} {:>6.0} {:>2} {:>8} {:>9.1} {:>9.2} {:>8.1} {:>6.2}",
-        p.cpu,
+        if p.assumed {
+            format!("{} *", p.cpu)
+        } else {
+            p.cpu.clone()
+        },
         p.clock_mhz,
         p.cpus,
         format!("{}x{}", p.columns, p.rows),
@@ -254,10 +258,19 @@ fn format_sweep(result: &parallax_design::sweep::SweepResult, top: usize) -> Str
         );
     }
     let _ = writeln!(out);
-    let _ = writeln!(out, "Pareto front (power against D_response):");
+    let _ = writeln!(
+        out,
+        "Pareto front (lower power, shorter D_response, longer y_max):"
+    );
     let _ = writeln!(out, "{}", header());
     for p in &result.pareto_front {
         let _ = writeln!(out, "{}", row(p));
+    }
+    if result.configurations.iter().any(|p| p.assumed) {
+        let _ = writeln!(
+            out,
+            "* alpha and beta assumed, not measured (see the catalog's header): measure them with `parallax bench stereo` + `parallax fit --profile`"
+        );
     }
     let mut reasons: std::collections::BTreeMap<String, usize> = Default::default();
     for p in result.configurations.iter().filter(|p| !p.feasible) {
