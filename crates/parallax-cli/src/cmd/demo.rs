@@ -20,7 +20,9 @@ use parallax_geometry::GroundPose;
 use parallax_lab::demo::measured_hyperion;
 use parallax_lab::disparity_score::errors_against_truth;
 use parallax_lab::stereo_bench::{benchmark, BenchInput};
-use parallax_stereo::{load_calibration, source::load_pair, EngineConfig, StereoEngine};
+use parallax_stereo::{
+    load_calibration, source::load_pair, EngineConfig, StereoCalibration, StereoEngine, StereoPair,
+};
 use parallax_terrain::{write_map_files, RenderOptions, TerrainMapper, TerrainParams};
 
 use crate::args::matcher::MatcherArgs;
@@ -165,9 +167,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "5. Stage timings on this machine, best of {} (paper Table 2 layout)",
         args.runs
     ))?;
+    // the same work as `parallax bench stereo`: the pair as a raw pinhole pair, so the
+    // rectify stage remaps it (the rendered pair itself is already rectified and would
+    // only be copied)
+    let mut raw =
+        StereoCalibration::from_geometry(&scene.calib.rectified_geometry(), "built-in scene");
+    raw.rectified = false;
     let input = BenchInput {
         description: scene.name.clone(),
-        pair,
+        pair: StereoPair {
+            calibration: Some(raw),
+            ..pair
+        },
         pose,
     };
     let size = input.native_size();
@@ -181,7 +192,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     out!("{}", table2::render(&[&report]));
     let measured = measured_hyperion(&report, size)?;
     outln!(
-        "(paper, 700 MHz Pentium III at 320x240: pre 5.0, disparity 45.9, point cloud 27.1, total 78.0 ms)"
+        "(paper, 700 MHz Pentium III at 320x240: pre 5.0, disparity 45.9, point cloud 27.1, total 78.0 ms; \
+         here the pair is remapped as a raw pinhole pair, the work `parallax bench stereo` times)"
     );
     outln!(
         "measured terrain factor (stereo + terrain) / stereo = {:.2} (the paper assumed 3, eq. 18)",
