@@ -382,3 +382,26 @@ mod tests {
         assert_eq!(load_gray(&p).unwrap(), img);
     }
 }
+
+#[cfg(test)]
+mod format_tests {
+    use super::*;
+
+    /// TIFF and BMP load as PNG does (issue #19: "The image format Tiff is not supported").
+    #[test]
+    fn tiff_and_bmp_load_like_png() {
+        let dir = std::env::temp_dir().join(format!("parallax-formats-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let grey = image::GrayImage::from_fn(37, 21, |x, y| image::Luma([(x * 7 + y * 11) as u8]));
+        let mut loaded = Vec::new();
+        for ext in ["png", "tif", "bmp"] {
+            let path = dir.join(format!("g.{ext}"));
+            grey.save(&path).unwrap();
+            loaded.push(load_gray(&path).unwrap());
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(loaded[0].data(), loaded[1].data());
+        assert_eq!(loaded[0].data(), loaded[2].data());
+        assert_eq!(loaded[0].data(), grey.as_raw().as_slice());
+    }
+}
