@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Regenerates the README figures of docs/terrain: for each real pair, `parallax terrain`
-on the dataset's ground-truth disparity (the reference, independent of the matcher), then
-the class overlay on the left image beside the top-down map, one small PNG per scene.
+on the dataset's ground-truth disparity (the reference, independent of the matcher) and,
+for KITTI 2012 000070, on Parallax's own matcher too (`*_sgm.png`), then the class overlay
+on the left image beside the top-down map, one small PNG per scene.
 
 Run from the repository root after `cargo build --release -p parallax-cli`:
     python3 docs/terrain/make_figures.py [--data ../shared/data]
@@ -36,6 +37,11 @@ def scenes(data: pathlib.Path, tmp: pathlib.Path):
     yield "kitti2012_000070", [
         "--left", k12 / "colored_0/000070_10.png", "--calib", k12 / "calib/000070.txt",
         "--disparity", k12 / "disp_occ/000070_10.png", *KITTI_MAP]
+    # the same frame through Parallax's own matcher (SGM, the command's default), to show
+    # beside the ground-truth map
+    yield "kitti2012_000070_sgm", [
+        "--left", k12 / "colored_0/000070_10.png", "--right", k12 / "colored_1/000070_10.png",
+        "--calib", k12 / "calib/000070.txt", *KITTI_MAP]
     calib15 = tmp / "kitti2015_calib.txt"
     calib15.write_text(KITTI2015_CALIB)
     k15 = data / "kitti2015_3frames"
