@@ -183,6 +183,24 @@ impl SessionOptions {
         Ok(config)
     }
 
+    /// The endpoints this session listens on beyond the loopback interface: there, any host
+    /// on the network can read the pairs and send bands (no TLS, no access control yet).
+    pub fn exposed_endpoints(&self) -> Vec<String> {
+        self.listen
+            .iter()
+            .filter(|e| {
+                let addr = socket_addr_of(e).unwrap_or_default();
+                let host = addr.rsplit_once(':').map_or(addr.as_str(), |(h, _)| h);
+                let host = host.trim_start_matches('[').trim_end_matches(']');
+                !(host == "localhost"
+                    || host
+                        .parse::<std::net::IpAddr>()
+                        .is_ok_and(|ip| ip.is_loopback()))
+            })
+            .cloned()
+            .collect()
+    }
+
     /// Opens the session (one per process).
     pub fn open(&self) -> Result<zenoh::Session, TransportError> {
         let config = self.to_config()?;
@@ -235,6 +253,22 @@ pub(crate) fn express_put(
         .express(true)
         .wait()
         .map_err(|e| TransportError::zenoh(format!("publishing on {key}"), e))
+}
+
+#[cfg(test)]
+mod exposure_tests {
+    use super::*;
+
+    #[test]
+    fn only_non_loopback_listeners_are_exposed() {
+        let mut o = SessionOptions::peer_listening("tcp/127.0.0.1:7447");
+        o.listen.push("tcp/[::1]:7448".into());
+        o.listen.push("tcp/localhost:7449".into());
+        assert!(o.exposed_endpoints().is_empty());
+        o.listen.push("tcp/0.0.0.0:7450".into());
+        o.listen.push("tcp/192.168.1.5:7451".into());
+        assert_eq!(o.exposed_endpoints().len(), 2);
+    }
 }
 
 #[cfg(test)]

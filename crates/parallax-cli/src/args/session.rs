@@ -49,6 +49,11 @@ impl SessionArgs {
             overrides,
         };
         options.settings()?; // validates endpoints early, with a clear message
+        for endpoint in options.exposed_endpoints() {
+            eprintln!(
+                "warning: listening on {endpoint}: the link is unauthenticated and unencrypted — any host that reaches it can read the pairs and send bands (see the threat model in crates/parallax-transport/README.md)"
+            );
+        }
         Ok(options)
     }
 
