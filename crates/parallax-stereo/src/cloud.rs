@@ -90,7 +90,13 @@ pub fn disparity_to_points_camera(
     intensity: Option<&GrayImage>,
 ) -> Result<PointCloud, StereoError> {
     check_inputs(disparity, geometry, intensity)?;
-    Ok(reproject(disparity, geometry, intensity, None))
+    Ok(reproject(
+        disparity,
+        geometry,
+        intensity,
+        None,
+        f64::INFINITY,
+    ))
 }
 
 /// The disparity has the rectified size, the intensity the disparity's, and the geometry
@@ -146,6 +152,34 @@ pub fn disparity_to_points_in_ground(
         geometry,
         intensity,
         Some(ground_from_camera),
+        f64::INFINITY,
+    ))
+}
+
+/// The cloud the engine makes: camera frame, or ground frame with `ground`, without the
+/// points farther than `max_range_m` (depth along the optical axis, metres; infinite = all):
+/// a far tail of a few px of disparity would otherwise put points hundreds of metres away.
+pub fn disparity_to_points(
+    disparity: &Image<f32>,
+    geometry: &RectifiedGeometry,
+    intensity: Option<&GrayImage>,
+    ground: Option<&GroundFromCamera>,
+    max_range_m: f64,
+) -> Result<PointCloud, StereoError> {
+    check_inputs(disparity, geometry, intensity)?;
+    if max_range_m.is_nan() || max_range_m <= 0.0 {
+        return Err(StereoError::Param {
+            name: "max_range_m",
+            value: max_range_m.to_string(),
+            allowed: "a positive number of metres (inf = no limit)".into(),
+        });
+    }
+    Ok(reproject(
+        disparity,
+        geometry,
+        intensity,
+        ground,
+        max_range_m,
     ))
 }
 
@@ -156,10 +190,13 @@ fn reproject(
     g: &RectifiedGeometry,
     intensity: Option<&GrayImage>,
     ground: Option<&GroundFromCamera>,
+    max_range_m: f64,
 ) -> PointCloud {
     let (w, h) = (disparity.width(), disparity.height());
     let fb = (g.f_px * g.baseline_m) as f32;
     let doffs = g.doffs_px as f32;
+    // z = fb / (d + doffs) <= max  <=>  d + doffs >= fb / max (0 for no limit)
+    let min_denom = (g.f_px * g.baseline_m / max_range_m).max(0.0) as f32;
     let ray_x: Vec<f32> = (0..w)
         .map(|x| ((x as f64 - g.cx_px) / g.f_px) as f32)
         .collect();
@@ -185,7 +222,7 @@ fn reproject(
         let base = [0, 1, 2].map(|k| r[1][k] * ray_y + r[2][k]);
         for ((p, &d), &ax) in out.iter_mut().zip(disparity.row(y)).zip(&ray_x) {
             let denom = d + doffs;
-            if d.is_finite() && denom > 0.0 {
+            if d.is_finite() && denom > 0.0 && denom >= min_denom {
                 let z = fb / denom;
                 *p = [0, 1, 2].map(|k| z * (ax * r[0][k] + base[k]) + t[k]);
             }
@@ -298,6 +335,21 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The range limit drops the far tail (small disparities) and keeps the rest.
+    #[test]
+    fn a_range_limit_drops_the_far_tail() {
+        let g = geometry(); // f b = 10 m px
+        let d = Image::from_fn(g.width, g.height, |x, _| if x < 2 { 1.0 } else { 5.0 });
+        let all = disparity_to_points(&d, &g, None, None, f64::INFINITY).unwrap();
+        assert_eq!(all.valid_count(), g.width * g.height);
+        // z = 10 m at 1 px, 2 m at 5 px: a 5 m limit keeps only the 5-px points
+        let near = disparity_to_points(&d, &g, None, None, 5.0).unwrap();
+        assert_eq!(near.valid_count(), (g.width - 2) * g.height);
+        assert!(near.valid().all(|(p, _)| p[2] <= 5.0));
+        assert!(disparity_to_points(&d, &g, None, None, 0.0).is_err());
+        assert!(disparity_to_points(&d, &g, None, None, f64::NAN).is_err());
     }
 
     #[test]

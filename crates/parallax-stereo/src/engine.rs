@@ -10,7 +10,7 @@ use parallax_matcher::{Matcher, MatcherParams};
 use crate::calib::{RectifiedGeometry, StereoCalibration};
 use parallax_geometry::{GroundFromCamera, GroundPose};
 
-use crate::cloud::{disparity_to_points_camera, disparity_to_points_in_ground, PointCloud};
+use crate::cloud::{disparity_to_points, PointCloud};
 use crate::error::StereoError;
 use crate::instrument::{
     Instrument, StageTiming, STAGE_DISPARITY, STAGE_POINT_CLOUD, STAGE_RECTIFY,
@@ -30,7 +30,14 @@ pub struct EngineConfig {
     pub ground: Option<GroundPose>,
     /// Attach the rectified left grey level to each point.
     pub cloud_intensity: bool,
+    /// Points farther than this (depth, metres) are left out of the cloud; `None` = the
+    /// depth of [`CLOUD_MIN_DISPARITY_PX`] of disparity, `Some(inf)` = every point.
+    pub max_range_m: Option<f64>,
 }
+
+/// The smallest disparity the cloud keeps by default, px: below 2 px the matcher's
+/// sub-pixel noise (0.2 px measured, more under sensor noise) is over 10 % of the depth.
+pub const CLOUD_MIN_DISPARITY_PX: f64 = 2.0;
 
 impl Default for EngineConfig {
     fn default() -> Self {
@@ -40,6 +47,7 @@ impl Default for EngineConfig {
             cloud: true,
             ground: None,
             cloud_intensity: true,
+            max_range_m: None,
         }
     }
 }
@@ -168,10 +176,17 @@ impl StereoEngine {
         geometry: &RectifiedGeometry,
     ) -> Result<PointCloud, StereoError> {
         let intensity = self.config.cloud_intensity.then_some(&rectified.left);
-        match &self.ground_from_camera {
-            Some(t) => disparity_to_points_in_ground(disparity, geometry, intensity, t),
-            None => disparity_to_points_camera(disparity, geometry, intensity),
-        }
+        let max_range_m = self.config.max_range_m.unwrap_or_else(|| {
+            geometry.f_px * geometry.baseline_m
+                / (CLOUD_MIN_DISPARITY_PX + geometry.doffs_px).max(1e-9)
+        });
+        disparity_to_points(
+            disparity,
+            geometry,
+            intensity,
+            self.ground_from_camera.as_ref(),
+            max_range_m,
+        )
     }
 
     /// Runs the three stages on one pair, timing each.

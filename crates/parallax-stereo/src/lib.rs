@@ -19,10 +19,10 @@ pub use calib::{
     ImageSize, Rectification, RectifiedGeometry, StereoCalibration,
 };
 pub use cloud::{
-    disparity_to_points_camera, disparity_to_points_ground, disparity_to_points_in_ground,
-    ground_cloud_from_camera, PointCloud,
+    disparity_to_points, disparity_to_points_camera, disparity_to_points_ground,
+    disparity_to_points_in_ground, ground_cloud_from_camera, PointCloud,
 };
-pub use engine::{EngineConfig, Frame, StereoEngine};
+pub use engine::{EngineConfig, Frame, StereoEngine, CLOUD_MIN_DISPARITY_PX};
 pub use error::{CalibError, StereoError};
 pub use instrument::{Instrument, StageTiming};
 pub use ply::{read_ply, write_ply, PlyFormat};

@@ -38,6 +38,10 @@ pub struct Args {
     /// Leave out the intensity property.
     #[arg(long)]
     pub no_intensity: bool,
+    /// Leave out points farther than this (depth, metres; `inf` keeps every point). Default:
+    /// the depth of 2 px of disparity, below which the sub-pixel noise is over 10 % of the depth.
+    #[arg(long)]
+    pub max_range_m: Option<f64>,
     #[command(flatten)]
     pub preprocess: PreprocessArgs,
     #[command(flatten)]
@@ -61,6 +65,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         cloud: true,
         ground,
         cloud_intensity: !args.no_intensity,
+        max_range_m: args.max_range_m,
     };
     let mut engine = StereoEngine::new(config)?;
     let frame = engine.process(&pair)?;

@@ -85,6 +85,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
             cloud: true,
             ground: Some(ground),
             cloud_intensity: false,
+            max_range_m: None,
         },
         terrain: args.map.params(),
         render: args.map.render_options()?,
