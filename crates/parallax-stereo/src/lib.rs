@@ -5,6 +5,7 @@
 
 pub mod calib;
 pub mod cloud;
+pub mod diagnose;
 pub mod distortion;
 pub mod engine;
 mod error;

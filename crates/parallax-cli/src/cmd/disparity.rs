@@ -83,17 +83,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         OutFormat::Pfm => write_pfm(&args.out, &frame.disparity)?,
         OutFormat::Png => write_disparity_png16(&args.out, &frame.disparity)?,
     }
-    let valid = frame
-        .disparity
-        .data()
-        .iter()
-        .filter(|d| d.is_finite())
-        .count();
     outln!(
         "disparity {}x{}: {:.1} % valid -> {}",
         frame.disparity.width(),
         frame.disparity.height(),
-        100.0 * valid as f64 / frame.disparity.len().max(1) as f64,
+        100.0 * parallax_stereo::diagnose::valid_fraction(&frame.disparity),
         args.out.display()
     );
     if args.timings {
