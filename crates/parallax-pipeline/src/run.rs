@@ -93,13 +93,13 @@ pub fn run(
     std::thread::scope(|scope| {
         let reader = scope.spawn(|| -> Result<Vec<f64>, PipelineError> {
             let mut decode_ms = Vec::with_capacity(n);
-            let first_stamp = sequence.load(0, options.fps)?.stamp_s;
             for i in 0..n {
                 let t = Instant::now();
                 let frame = sequence.load(i, options.fps)?;
                 decode_ms.push(ms(t.elapsed()));
                 if options.realtime {
-                    let due = Duration::from_secs_f64((frame.stamp_s - first_stamp).max(0.0));
+                    // stamps count from the first frame (0 s): no second load of frame 0 for its stamp
+                    let due = Duration::from_secs_f64(frame.stamp_s.max(0.0));
                     if let Some(wait) = due.checked_sub(start.elapsed()) {
                         std::thread::sleep(wait);
                     }
