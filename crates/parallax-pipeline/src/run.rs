@@ -169,6 +169,8 @@ pub fn run(
         let terrain = (|| -> Result<TerrainSamples, PipelineError> {
             let (mut terrain_ms, mut stereo_ms, mut latency_ms) =
                 (Vec::new(), Vec::new(), Vec::new());
+            // the map files' patch side, as `parallax terrain` passes it
+            let patch = 2 * mapper.patch_radius_cells() + 1;
             while let Some(f) = to_terrain.pop() {
                 let t = Instant::now();
                 let terrain_err = |source| PipelineError::Terrain {
@@ -192,7 +194,6 @@ pub fn run(
                         path,
                         message,
                     };
-                    let patch = 2 * mapper_patch(&options.terrain) + 1;
                     write_map_files(&dir, map, &options.terrain, patch, &options.render)
                         .map_err(|e| write_err(dir.clone(), e.to_string()))?;
                     let d = dir.join("disparity.pfm");
@@ -242,12 +243,6 @@ pub fn run(
             stages,
         })
     })
-}
-
-/// The patch radius in cells the mapper uses (as `TerrainMapper::patch_radius_cells`).
-fn mapper_patch(params: &TerrainParams) -> usize {
-    let cells = f64::from(params.patch_m) / f64::from(params.cell_m);
-    ((cells - 1.0) / 2.0).round().max(0.0) as usize
 }
 
 fn ms(d: Duration) -> f64 {
