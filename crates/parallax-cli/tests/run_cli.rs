@@ -138,6 +138,22 @@ fn a_missing_mount_or_folder_is_a_clear_error() {
         "{}",
         stderr(&o)
     );
+    let o = parallax(&[
+        "run",
+        "--sequence",
+        s.path().to_str().unwrap(),
+        "--camera-height-m",
+        "1.44",
+        "--tilt-deg",
+        "15",
+        "--queue",
+        "0",
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--queue"),
+        "{}",
+        stderr(&o)
+    );
     let o = parallax(&["run", "--sequence", s.path().to_str().unwrap()]);
     assert!(
         !o.status.success() && stderr(&o).contains("--camera-height-m"),

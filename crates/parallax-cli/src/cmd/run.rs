@@ -66,6 +66,9 @@ pub struct Args {
 
 pub fn run_command(args: Args) -> anyhow::Result<()> {
     crate::out::prepare_optional_output("--json", args.json.as_deref())?;
+    if args.queue == Some(0) {
+        anyhow::bail!("--queue must be at least 1 (frames waiting between two stages)");
+    }
     if let Some(fps) = args.fps {
         anyhow::ensure!(
             fps.is_finite() && fps > 0.0,
