@@ -72,10 +72,12 @@ pub fn python_has_opencv() -> bool {
         .unwrap_or(false);
     if !ok {
         assert!(
-            std::env::var("CI").map(|v| v != "true").unwrap_or(true),
+            !parallax_image::testdata::under_ci(),
             "CI=true: python3 with numpy and opencv-python-headless is required"
         );
-        eprintln!("SKIP: python3 with numpy and cv2 not available");
+        parallax_image::testdata::announce_skip(
+            "python3 with numpy and cv2 not available (pip install numpy opencv-python-headless)",
+        );
     }
     ok
 }
