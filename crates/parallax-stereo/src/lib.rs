@@ -16,8 +16,8 @@ mod remap_simd;
 pub mod source;
 
 pub use calib::{
-    load_calibration, CalibFormat, CameraIntrinsics, Distortion, DistortionModel, Extrinsics,
-    ImageSize, Rectification, RectifiedGeometry, StereoCalibration,
+    load_calibration, load_calibration_with_cameras, CalibFormat, CameraIntrinsics, Distortion,
+    DistortionModel, Extrinsics, ImageSize, Rectification, RectifiedGeometry, StereoCalibration,
 };
 pub use cloud::{
     disparity_to_points, disparity_to_points_camera, disparity_to_points_ground,

@@ -65,7 +65,10 @@ pub fn load_pair(
     }
     let calibration = match calibration {
         Some(c) => {
-            let c = c.clone().with_image_size(l.width(), l.height());
+            let c = c
+                .clone()
+                .for_image_size(l.width(), l.height())
+                .with_image_size(l.width(), l.height());
             c.check_image_size(l.width(), l.height(), &left.display().to_string())?;
             Some(c.scaled(decimation)?)
         }

@@ -4,7 +4,9 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use parallax_stereo::{load_calibration, source::load_pair, StereoCalibration, StereoPair};
+use parallax_stereo::{
+    load_calibration_with_cameras, source::load_pair, StereoCalibration, StereoPair,
+};
 
 const LEFT_HELP: &str = "Left image";
 const RIGHT_HELP: &str = "Right image";
@@ -13,6 +15,25 @@ const CALIB_HELP: &str = "Calibration: one stereo file, or LEFT.yaml,RIGHT.yaml 
 /// The `--calib` help of the commands that require it (`#[command(mut_arg(..))]`).
 pub const REQUIRED_CALIB_HELP: &str =
     "Calibration: one stereo file, or LEFT.yaml,RIGHT.yaml (ROS camera_info)";
+
+const CAMERAS_HELP: &str = "Cameras of a KITTI calibration file (P0..P3 or \
+                            calib_cam_to_cam.txt), LEFT,RIGHT: 0,1 grey (the default) or 2,3 \
+                            colour. Images of the file's rectified size (S_rect) are taken as \
+                            already rectified";
+
+/// `--cameras L,R`: two camera numbers.
+pub fn parse_cameras(text: &str) -> Result<(u8, u8), String> {
+    let bad = || format!("expected LEFT,RIGHT camera numbers such as 2,3, got '{text}'");
+    let (l, r) = text.split_once(',').ok_or_else(bad)?;
+    let l: u8 = l.trim().parse().map_err(|_| bad())?;
+    let r: u8 = r.trim().parse().map_err(|_| bad())?;
+    if l > 3 || r > 3 || l == r {
+        return Err(format!(
+            "KITTI has cameras 0-3 (0/1 grey, 2/3 colour); give two different ones, got '{text}'"
+        ));
+    }
+    Ok((l, r))
+}
 
 /// A stereo pair given as two image files and its calibration.
 #[derive(clap::Args, Clone, Debug)]
@@ -23,6 +44,8 @@ pub struct PairArgs {
     pub right: PathBuf,
     #[arg(long, value_delimiter = ',', help = CALIB_HELP)]
     pub calib: Vec<PathBuf>,
+    #[arg(long, value_parser = parse_cameras, requires = "calib", help = CAMERAS_HELP)]
+    pub cameras: Option<(u8, u8)>,
 }
 
 /// The same flags for a command that can also run without a pair (a built-in scene):
@@ -35,6 +58,8 @@ pub struct OptionalPairArgs {
     pub right: Option<PathBuf>,
     #[arg(long, value_delimiter = ',', requires = "left", help = CALIB_HELP)]
     pub calib: Vec<PathBuf>,
+    #[arg(long, value_parser = parse_cameras, requires = "calib", help = CAMERAS_HELP)]
+    pub cameras: Option<(u8, u8)>,
 }
 
 impl OptionalPairArgs {
@@ -45,6 +70,7 @@ impl OptionalPairArgs {
                 left: left.clone(),
                 right: right.clone(),
                 calib: self.calib.clone(),
+                cameras: self.cameras,
             }),
             _ => None,
         }
@@ -54,7 +80,7 @@ impl OptionalPairArgs {
 impl PairArgs {
     /// The calibration, if `--calib` was given.
     pub fn calibration(&self) -> anyhow::Result<Option<StereoCalibration>> {
-        load_optional_calibration(&self.calib)
+        load_optional_calibration(&self.calib, self.cameras)
     }
 
     /// The calibration a command cannot do without (`what` says what needs it).
@@ -73,12 +99,16 @@ impl PairArgs {
     }
 }
 
-/// The calibration of `--calib` files (none when the list is empty).
-pub fn load_optional_calibration(calib: &[PathBuf]) -> anyhow::Result<Option<StereoCalibration>> {
+/// The calibration of `--calib` files (none when the list is empty), with the
+/// `--cameras` choice of a KITTI file.
+pub fn load_optional_calibration(
+    calib: &[PathBuf],
+    cameras: Option<(u8, u8)>,
+) -> anyhow::Result<Option<StereoCalibration>> {
     if calib.is_empty() {
         return Ok(None);
     }
     Ok(Some(
-        load_calibration(calib).context("cannot load calibration")?,
+        load_calibration_with_cameras(calib, cameras).context("cannot load calibration")?,
     ))
 }

@@ -88,6 +88,9 @@ impl PairInputArgs {
             for c in &files.calib {
                 f.extend(["--calib".into(), c.clone().into_os_string()]);
             }
+            if let Some((l, r)) = files.cameras {
+                f.extend(["--cameras".into(), format!("{l},{r}").into()]);
+            }
             f.extend([
                 "--alpha".into(),
                 self.rectification.alpha.to_string().into(),

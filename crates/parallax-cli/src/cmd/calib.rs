@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use parallax_stereo::{load_calibration, StereoCalibration};
+use parallax_stereo::{load_calibration_with_cameras, StereoCalibration};
 
 #[derive(clap::Subcommand)]
 pub enum CalibCommand {
@@ -23,6 +23,26 @@ pub struct ShowArgs {
     /// Print JSON (keys fx_px, fy_px, cx_px, cy_px, baseline_m, width, height, rectified, …).
     #[arg(long)]
     pub json: bool,
+    /// Cameras of a KITTI calibration file, LEFT,RIGHT (0,1 grey, the default; 2,3 colour).
+    #[arg(long, value_parser = crate::args::pair::parse_cameras)]
+    pub cameras: Option<(u8, u8)>,
+    /// Describe the calibration for images of this size, WIDTHxHEIGHT (a raw KITTI
+    /// cam_to_cam file met by its rectified size is taken as already rectified).
+    #[arg(long, value_parser = parse_size)]
+    pub image_size: Option<(usize, usize)>,
+}
+
+fn parse_size(text: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("expected WIDTHxHEIGHT such as 1242x375, got '{text}'");
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if w == 0 || h == 0 {
+        return Err(bad());
+    }
+    Ok((w, h))
 }
 
 pub fn run(command: CalibCommand) -> anyhow::Result<()> {
@@ -69,7 +89,12 @@ pub fn calibration_json(c: &StereoCalibration) -> serde_json::Value {
 }
 
 fn show(args: ShowArgs) -> anyhow::Result<()> {
-    let c = load_calibration(&args.files).context("cannot load calibration")?;
+    let mut c = load_calibration_with_cameras(&args.files, args.cameras)
+        .context("cannot load calibration")?;
+    if let Some((w, h)) = args.image_size {
+        c = c.for_image_size(w, h).with_image_size(w, h);
+        c.check_image_size(w, h, "--image-size")?;
+    }
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&calibration_json(&c))?);
         return Ok(());

@@ -73,6 +73,9 @@ pub struct Args {
     /// Calibration of the pair (one file, or LEFT.yaml,RIGHT.yaml).
     #[arg(long, value_delimiter = ',', requires = "left")]
     pub calib: Vec<PathBuf>,
+    /// Cameras of a KITTI calibration file, LEFT,RIGHT (0,1 grey, the default; 2,3 colour).
+    #[arg(long, value_parser = crate::args::pair::parse_cameras, requires = "calib")]
+    pub cameras: Option<(u8, u8)>,
     /// Use this disparity map of the (already rectified) left image instead of matching:
     /// PFM (px, inf = none) or 16-bit KITTI PNG (d·256, 0 = none).
     #[arg(long, requires = "left")]
@@ -102,7 +105,7 @@ pub struct Args {
 }
 
 fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
-    let calib = load_optional_calibration(&args.calib)?
+    let calib = load_optional_calibration(&args.calib, args.cameras)?
         .context("--left needs --calib (the pair's calibration)")?;
     if let Some(disparity) = &args.disparity {
         if args.preprocess.decimate != 1 {

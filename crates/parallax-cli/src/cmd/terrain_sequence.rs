@@ -96,7 +96,7 @@ pub fn run(args: &Args, dir: &Path) -> anyhow::Result<()> {
     for (k, (frame, robot)) in frames.iter().zip(&poses).enumerate() {
         let t0 = Instant::now();
         let calib_path = frame.join(CALIB);
-        let calib = load_optional_calibration(std::slice::from_ref(&calib_path))?
+        let calib = load_optional_calibration(std::slice::from_ref(&calib_path), None)?
             .with_context(|| format!("{}: no calibration", calib_path.display()))?;
         let pair = load_pair(
             &frame.join(LEFT),

@@ -18,9 +18,34 @@ fn looks_like_yaml(text: &str) -> bool {
 /// TOML) or two files (ROS `camera_info` YAML, left then right). The format is detected
 /// from the content; errors name the file and the missing key or bad value.
 pub fn load_calibration(paths: &[PathBuf]) -> Result<StereoCalibration, CalibError> {
+    load_calibration_with_cameras(paths, None)
+}
+
+/// [`load_calibration`] with a camera choice for KITTI files (`P0..P3` and
+/// `calib_cam_to_cam.txt` hold four cameras: 0/1 grey, 2/3 colour): `cameras` =
+/// `(left, right)`, each 0..=3, or `None` for the grey pair. A choice given for any other
+/// format is an error (it would be silently meaningless).
+pub fn load_calibration_with_cameras(
+    paths: &[PathBuf],
+    cameras: Option<(u8, u8)>,
+) -> Result<StereoCalibration, CalibError> {
+    if let (Some((l, r)), Some(first)) = (cameras, paths.first()) {
+        if l > 3 || r > 3 || l == r {
+            return Err(CalibError::invalid(
+                first,
+                format!("cameras {l},{r}: KITTI has cameras 0-3 (0/1 grey, 2/3 colour); give two different ones"),
+            ));
+        }
+    }
     match paths {
-        [one] => load_one(one),
-        [left, right] => load_ros_pair(left, right),
+        [one] => load_one(one, cameras),
+        [left, right] => match cameras {
+            Some((l, r)) => Err(CalibError::invalid(
+                left,
+                format!("--cameras {l},{r} chooses cameras of one KITTI calibration file, not of a camera_info pair"),
+            )),
+            None => load_ros_pair(left, right),
+        },
         [] => Err(CalibError::invalid(
             Path::new("<none>"),
             "no calibration file given",
@@ -35,14 +60,20 @@ pub fn load_calibration(paths: &[PathBuf]) -> Result<StereoCalibration, CalibErr
     }
 }
 
-fn load_one(path: &Path) -> Result<StereoCalibration, CalibError> {
+fn load_one(path: &Path, cameras: Option<(u8, u8)>) -> Result<StereoCalibration, CalibError> {
     let text = read(path)?;
-    let (l, r) = kitti::default_pair();
+    let (l, r) = cameras.unwrap_or_else(kitti::default_pair);
     if kitti::looks_like_cam_to_cam(&text) {
         return kitti::cam_to_cam(path, &text, l, r);
     }
     if kitti::looks_like_projections(&text) {
         return kitti::projections(path, &text, l, r);
+    }
+    if let Some((l, r)) = cameras {
+        return Err(CalibError::invalid(
+            path,
+            format!("--cameras {l},{r} chooses cameras of a KITTI calibration file, and this is not one"),
+        ));
     }
     if middlebury::looks_like(&text) {
         return middlebury::parse(path, &text);

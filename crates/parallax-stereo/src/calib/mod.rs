@@ -18,7 +18,7 @@ mod ros;
 mod toml_format;
 mod yaml;
 
-pub use detect::load_calibration;
+pub use detect::{load_calibration, load_calibration_with_cameras};
 pub use kitti::{load_kitti_cam_to_cam, load_kitti_projections};
 pub use middlebury::{geometry_to_middlebury, parse_middlebury, MiddleburyFile};
 pub use model::{

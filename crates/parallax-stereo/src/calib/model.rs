@@ -385,6 +385,37 @@ impl StereoCalibration {
         })
     }
 
+    /// The calibration for images of `width x height`. A raw calibration whose file also
+    /// gives the rectified projections and size (KITTI `calib_cam_to_cam.txt`:
+    /// `P_rect_xx`, `S_rect_xx`) met by images of exactly the rectified size describes
+    /// images that are already rectified (KITTI's `image_02`/`image_03`): it becomes the
+    /// rectified pinhole pair of those projections, with a note saying so. Anything else
+    /// is returned unchanged (the size check then reports a mismatch).
+    pub fn for_image_size(self, width: usize, height: usize) -> Self {
+        let size = ImageSize { width, height };
+        let rect = match (&self.rectification, self.image_size) {
+            (Some(r), Some(raw)) if !self.rectified && raw != size && r.size == Some(size) => {
+                r.clone()
+            }
+            _ => return self,
+        };
+        let f = rect.p_left[(0, 0)];
+        let baseline_m = (rect.p_left[(0, 3)] - rect.p_right[(0, 3)]) / f;
+        let mut notes = self.notes.clone();
+        notes.push(format!(
+            "the images are {width}x{height}, the file's rectified size: taken as already rectified (its rectified projections, no remap)"
+        ));
+        Self::rectified_pinhole_pair(
+            rect.p_left.fixed_view::<3, 3>(0, 0).into(),
+            rect.p_right.fixed_view::<3, 3>(0, 0).into(),
+            baseline_m,
+            Some(size),
+            self.source,
+            self.format,
+            notes,
+        )
+    }
+
     /// Fills an unknown image size (e.g. KITTI `P0..P3`), or checks a known one.
     pub fn with_image_size(mut self, width: usize, height: usize) -> Self {
         if self.image_size.is_none() {
