@@ -14,7 +14,7 @@ import tempfile
 
 from PIL import Image
 
-HEIGHT_PX = 300  # height of each composite
+HEIGHT_PX = 440  # height of each composite (the pictures' legend strips stay readable)
 GAP_PX = 6
 
 # KITTI 2015 ships no calibration here; these frames are 1242 px wide like the 2011_09_26
@@ -29,7 +29,7 @@ height=375
 ndisp=128
 """
 
-KITTI_MAP = ["--camera-height-m", "1.65", "--tilt-deg", "0", "--extent-m", "16x24", "--cell-m", "0.25"]
+KITTI_MAP = ["--camera-height-m", "1.65", "--tilt-deg", "0", "--extent-m", "16x24", "--cell-m", "0.25", "--px-per-cell", "4"]
 
 
 def scenes(data: pathlib.Path, tmp: pathlib.Path):
@@ -55,14 +55,14 @@ def scenes(data: pathlib.Path, tmp: pathlib.Path):
             "--left", eth / f"two_view_training/{scene}/im0.png",
             "--calib", eth / f"two_view_training/{scene}/calib.txt",
             "--disparity", eth / f"two_view_training_gt/{scene}/disp0GT.pfm",
-            "--fit-ground", "--extent-m", "8x10", *extra]
+            "--fit-ground", "--extent-m", "8x10", "--px-per-cell", "4", *extra]
 
 
 def composite(out_dir: pathlib.Path, target: pathlib.Path):
     overlay = Image.open(out_dir / "overlay.png").convert("RGB")
     top = Image.open(out_dir / "map.png").convert("RGB")
     overlay = overlay.resize((round(overlay.width * HEIGHT_PX / overlay.height), HEIGHT_PX), Image.LANCZOS)
-    top = top.resize((round(top.width * HEIGHT_PX / top.height), HEIGHT_PX), Image.NEAREST)
+    top = top.resize((round(top.width * HEIGHT_PX / top.height), HEIGHT_PX), Image.LANCZOS)
     canvas = Image.new("RGB", (overlay.width + GAP_PX + top.width, HEIGHT_PX), (255, 255, 255))
     canvas.paste(overlay, (0, 0))
     canvas.paste(top, (overlay.width + GAP_PX, 0))

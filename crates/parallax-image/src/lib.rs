@@ -16,6 +16,7 @@ mod io;
 mod pfm;
 mod size;
 pub mod testdata;
+pub mod text;
 
 pub use convert::{gray_to_rgb, read_disparity};
 pub use decimate::{decimate_gray, decimate_mean_f32, decimation_steps};

@@ -1,8 +1,8 @@
 //! What every figure of Parallax shares: the embedded font, its registration, the chart
 //! styles (sizes, margins, text sizes) and the colours.
 //!
-//! Text uses DejaVu Sans (`assets/DejaVuSans.ttf`, Bitstream Vera licence, see
-//! `assets/LICENSE-DejaVu.txt`), embedded and registered once as the [`FONT_FAMILY`] family,
+//! Text uses DejaVu Sans (embedded by `parallax_image::text`, Bitstream Vera licence, see
+//! `crates/parallax-image/assets/LICENSE-DejaVu.txt`), registered once as the [`FONT_FAMILY`] family,
 //! so a figure's pixels do not depend on the fonts of the machine that draws it.
 
 use std::sync::OnceLock;
@@ -13,7 +13,7 @@ use plotters::style::{FontStyle, RGBColor};
 use crate::LabError;
 
 /// The embedded font (DejaVu Sans).
-pub static FONT_TTF: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+pub use parallax_image::text::FONT_TTF;
 /// The family every figure names; [`register_font`] maps it to [`FONT_TTF`].
 pub const FONT_FAMILY: &str = "sans-serif";
 

@@ -197,7 +197,13 @@ fn figures_are_written_as_png() {
     let maps = dir.path().join("maps.png");
     let recall = dir.path().join("recall.png");
     parallax_lab::fidelity::figures::write_scene_maps(&study.maps, &maps).unwrap();
-    parallax_lab::fidelity::figures::write_recall_plot(&study.results, 0.25, &recall).unwrap();
+    parallax_lab::fidelity::figures::write_recall_plot(
+        &study.results,
+        0.25,
+        "Parallax block matching disparity",
+        &recall,
+    )
+    .unwrap();
     for path in [maps, recall] {
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{}", path.display());

@@ -46,7 +46,8 @@ pub use mapper::TerrainMapper;
 pub use output::{map_json, write_map_files, MapFiles};
 pub use params::*;
 pub use render::{
-    overlay_classes, render_top_down, RenderOptions, DEFAULT_PX_PER_CELL, MAX_RENDER_PIXELS,
+    overlay_classes, render_map_picture, render_top_down, with_class_legend, RenderOptions,
+    DEFAULT_PX_PER_CELL, MAX_RENDER_PIXELS, SAFE_RGB, SOMEWHAT_SAFE_RGB, UNKNOWN_RGB, UNSAFE_RGB,
 };
 pub use uncertainty::{
     HeightVariance, StereoErrorModel, StereoHeightNoise, DEFAULT_DISPARITY_SIGMA_PX,

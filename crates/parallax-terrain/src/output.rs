@@ -1,4 +1,5 @@
-//! The files of a map: `map.png`, `goodness.pfm`, `elevation.pfm`, `count.pfm` (one
+//! The files of a map: `map.png` (the top-down picture with its labels and legend),
+//! `goodness.pfm`, `elevation.pfm`, `count.pfm` (one
 //! pixel per cell, row 0 the far edge, column 0 the left edge) and `map.json`.
 
 use std::path::{Path, PathBuf};
@@ -6,7 +7,7 @@ use std::path::{Path, PathBuf};
 use parallax_image::{save_rgb_png, write_pfm};
 use serde_json::json;
 
-use crate::{render_top_down, Layer, RenderOptions, TerrainError, TerrainMap, TerrainParams};
+use crate::{render_map_picture, Layer, RenderOptions, TerrainError, TerrainMap, TerrainParams};
 
 /// An f32 as the f64 with the same shortest decimal form (0.2, not 0.200000003).
 fn tidy(v: f32) -> f64 {
@@ -76,7 +77,8 @@ pub fn write_map_files(
         count_pfm: dir.join("count.pfm"),
         json: dir.join("map.json"),
     };
-    save_rgb_png(&files.png, &render_top_down(map, render))?;
+    let picture = render_map_picture(map, render, params.safe_above, params.unsafe_below);
+    save_rgb_png(&files.png, &picture)?;
     write_pfm(&files.goodness_pfm, &map.layer_image(Layer::Goodness))?;
     write_pfm(&files.elevation_pfm, &map.layer_image(Layer::MeanHeight))?;
     write_pfm(&files.count_pfm, &map.layer_image(Layer::Count))?;

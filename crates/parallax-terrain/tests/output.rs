@@ -3,8 +3,9 @@
 
 use parallax_image::{read_pfm, RgbImage};
 use parallax_terrain::{
-    map_json, overlay_classes, render_top_down, write_map_files, CellClass, Layer, RenderOptions,
-    TerrainError, TerrainMapper, TerrainParams,
+    map_json, overlay_classes, render_map_picture, render_top_down, with_class_legend,
+    write_map_files, CellClass, Layer, RenderOptions, TerrainError, TerrainMapper, TerrainParams,
+    SAFE_RGB, SOMEWHAT_SAFE_RGB, UNKNOWN_RGB, UNSAFE_RGB,
 };
 
 /// A floor over x ∈ [-1, 1], y ∈ [1, 9] with a 0.5 m wall strip at y ∈ [7, 7.25].
@@ -91,6 +92,87 @@ fn top_down_png_has_class_colours_rings_robot_and_scale_bar() {
     assert_eq!(img.get(32 * k, 80 * k - 4), [255, 255, 255]);
     // The scale bar (white) starts one cell in from the left, near the bottom.
     assert_eq!(img.get(k + 2, 80 * k - 2 * k + 1), [255, 255, 255]);
+}
+
+/// Pixels of exactly `rgb` in rows `y0..y1`.
+fn count_rgb(img: &RgbImage, y0: usize, y1: usize, rgb: [u8; 3]) -> usize {
+    (y0..y1)
+        .flat_map(|y| (0..img.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| img.get(x, y) == rgb)
+        .count()
+}
+
+#[test]
+fn map_picture_labels_rings_and_bar_and_carries_a_legend_with_its_source() {
+    let mut mapper = TerrainMapper::new(TerrainParams::default()).unwrap();
+    let map = mapper.map(&scene());
+    let k = 8;
+    let options = RenderOptions {
+        caption: Some("made by the output test".into()),
+        ..RenderOptions::default()
+    };
+    let body = render_top_down(map, &options);
+    let picture = render_map_picture(map, &options, 0.5, 0.2);
+    assert_eq!(picture.width, body.width);
+    assert!(
+        picture.height > body.height + 30,
+        "a legend strip under the map"
+    );
+    // the legend shows every class colour as a swatch
+    for rgb in [SAFE_RGB, SOMEWHAT_SAFE_RGB, UNSAFE_RGB, UNKNOWN_RGB] {
+        assert!(
+            count_rgb(&picture, body.height, picture.height, rgb) > 20,
+            "{rgb:?}"
+        );
+    }
+    // ring labels: white label boxes with dark text where the body had none
+    let (mut changed, mut dark) = (0, 0);
+    for y in 0..body.height {
+        for x in 0..body.width {
+            let (p, b) = (picture.get(x, y), body.get(x, y));
+            if p != b {
+                changed += 1;
+                if p[0] < 60 && p[1] < 60 && p[2] < 60 {
+                    dark += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        changed > 500 && dark > 100,
+        "labels: {changed} changed, {dark} dark"
+    );
+    // the label of the 2 m ring sits on the ring, 25° left of straight ahead
+    let g = map.geometry();
+    let (x_m, y_m) = (
+        -2.0 * 25f32.to_radians().sin(),
+        2.0 * 25f32.to_radians().cos(),
+    );
+    let (c, r) = g.cell_of(x_m, y_m).unwrap();
+    let around = (r * k - 6..r * k + 6)
+        .flat_map(|y| (c * k - 8..c * k + 8).map(move |x| (x, y)))
+        .filter(|&(x, y)| picture.get(x, y) == [255, 255, 255])
+        .count();
+    assert!(around > 40, "a white label box at the 2 m ring: {around}");
+    // without rings or bar, nothing is written over the map body
+    let bare = RenderOptions {
+        ring_every_m: 0.0,
+        scale_bar_m: 0.0,
+        ..options.clone()
+    };
+    let plain = render_map_picture(map, &bare, 0.5, 0.2);
+    let body = render_top_down(map, &bare);
+    assert!((0..body.height).all(|y| (0..body.width).all(|x| plain.get(x, y) == body.get(x, y))));
+}
+
+#[test]
+fn overlay_legend_is_stacked_under_the_image() {
+    let image = RgbImage::new(320, 100, [90, 90, 90]);
+    let out = with_class_legend(&image, "made by a test", 0.5, 0.2);
+    assert_eq!(out.width, 320);
+    assert!(out.height > 130);
+    assert_eq!(out.get(10, 10), [90, 90, 90]);
+    assert!(count_rgb(&out, 100, out.height, UNSAFE_RGB) > 20);
 }
 
 #[test]

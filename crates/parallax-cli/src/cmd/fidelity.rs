@@ -176,7 +176,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(out) = &args.out {
         for &cell in &args.cells_m {
             let path = out.join(format!("recall_vs_range_{:.0}mm.png", cell * 1000.0));
-            figures::write_recall_plot(&results, cell, &path)
+            figures::write_recall_plot(&results, cell, &cfg.source_label(), &path)
                 .with_context(|| format!("writing {}", path.display()))?;
         }
     }

@@ -10,6 +10,7 @@ use anyhow::Context;
 use parallax_matcher::Algorithm;
 use parallax_pipeline::{run, LoopReport, RunOptions, Sequence};
 use parallax_stereo::EngineConfig;
+use parallax_terrain::RenderOptions;
 
 use crate::args::matcher::MatcherArgs;
 use crate::args::pose::PoseArgs;
@@ -91,7 +92,14 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
             max_range_m: None,
         },
         terrain: args.map.params(),
-        render: args.map.render_options()?,
+        render: RenderOptions {
+            caption: Some(format!(
+                "Parallax terrain map of one frame of {}: Parallax {} disparity",
+                args.sequence.display(),
+                args.matcher.params(Algorithm::Sgm).algorithm.display_name()
+            )),
+            ..args.map.render_options()?
+        },
         disparity_sigma_px: args.map.matcher_sigma_px(),
         realtime: args.realtime,
         fps: args.fps,

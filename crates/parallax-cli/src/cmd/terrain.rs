@@ -15,8 +15,8 @@ use parallax_lab::terrain_input::{
 use parallax_stereo::cloud::CloudFrame;
 use parallax_stereo::{read_ply, source::load_pair, EngineConfig};
 use parallax_terrain::{
-    fit_ground_plane, overlay_classes, write_map_files, GroundFitParams, HeightVariance, Layer,
-    StereoErrorModel, StereoHeightNoise,
+    fit_ground_plane, overlay_classes, with_class_legend, write_map_files, GroundFitParams,
+    HeightVariance, Layer, StereoErrorModel, StereoHeightNoise,
 };
 
 use crate::args::matcher::MatcherArgs;
@@ -149,12 +149,40 @@ fn camera_pose(args: &Args, points: &[[f32; 3]]) -> anyhow::Result<GroundFromCam
     }
 }
 
+/// What made the map, for its picture: the input and, for a pair, the matcher.
+fn caption(args: &Args) -> String {
+    // the file with its folder: KITTI's left image and disparity share a file name
+    let name = |p: &Path| {
+        let parts: Vec<_> = p.iter().collect();
+        let tail = &parts[parts.len().saturating_sub(2)..];
+        tail.iter()
+            .map(|c| c.to_string_lossy())
+            .collect::<Vec<_>>()
+            .join("/")
+    };
+    match (&args.cloud, &args.left, &args.disparity) {
+        (Some(ply), _, _) => format!("Parallax terrain map of the cloud {}", name(ply)),
+        (None, Some(left), Some(d)) => format!(
+            "Parallax terrain map of {} with the given disparity {} (not Parallax's matcher)",
+            name(left),
+            name(d)
+        ),
+        (None, Some(left), None) => format!(
+            "Parallax terrain map of {}: Parallax {} disparity",
+            name(left),
+            args.matcher.params(Algorithm::Sgm).algorithm.display_name()
+        ),
+        (None, None, _) => "Parallax terrain map".to_string(),
+    }
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(dir) = &args.sequence {
         return super::terrain_sequence::run(&args, dir);
     }
     let params = args.map.params();
-    let render = args.map.render_options()?;
+    let mut render = args.map.render_options()?;
+    render.caption = Some(caption(&args));
     // Before any stereo work: the grid (--cell-m, --extent-m) and map.png must fit.
     let mut mapper = args.map.mapper()?;
     render
@@ -255,7 +283,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let Some(image) = image else {
             bail!("--overlay needs a stereo pair (the PLY cloud has no image)");
         };
-        let overlay = overlay_classes(&image, &ground_points, map)?;
+        let overlay = with_class_legend(
+            &overlay_classes(&image, &ground_points, map)?,
+            render.caption.as_deref().unwrap_or_default(),
+            params.safe_above,
+            params.unsafe_below,
+        );
         let path = args.out.join("overlay.png");
         save_rgb_png(&path, &overlay)?;
         outln!("wrote {}", path.display());

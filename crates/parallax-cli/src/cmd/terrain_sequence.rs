@@ -77,7 +77,12 @@ pub fn run(args: &Args, dir: &Path) -> anyhow::Result<()> {
             dir.display()
         )
     })?;
-    let render = args.map.render_options()?;
+    let mut render = args.map.render_options()?;
+    render.caption = Some(format!(
+        "Parallax map fused over the drive {} (first frame's ground frame): Parallax {} disparity",
+        dir.display(),
+        args.matcher.params(Algorithm::Sgm).algorithm.display_name()
+    ));
     args.map.mapper()?; // the options, checked with their flags' names
     let geometry = drive_grid(args, &poses)?;
     render

@@ -23,6 +23,18 @@ const TITLE_PX: u32 = 18;
 const MARGIN_PX: usize = 8;
 const HEADER_PX: usize = 28;
 const ROW_LABEL_PX: usize = 70;
+/// The legend lines under the map figure.
+const FOOTER_PX: u32 = 14;
+const FOOTER_LINE_PX: usize = 18;
+
+/// What the map figure's marks mean, and what made its maps.
+fn legend_lines(source: &str) -> Vec<String> {
+    vec![
+        format!("Columns: 'truth' = the map of the scene's height ground truth (heightGT); the others = maps from {source} at that image size."),
+        "Rows: cell size. Classes: green safe, yellow somewhat safe, red unsafe, grey unknown.".to_string(),
+        format!("Black circles: rocks >= {:.0} cm (h_obs, the ones recall counts); blue circles: smaller rocks. Arcs: range rings every 1 m from the camera; bar: 1 m.", OBSTACLE_HEIGHT_M * 100.0),
+    ]
+}
 
 fn plot_err(path: &Path, e: impl std::error::Error + Send + Sync + 'static) -> LabError {
     LabError::draw(path, e)
@@ -114,7 +126,8 @@ pub fn write_scene_maps(maps: &SceneMaps, path: &Path) -> Result<(), LabError> {
         .unwrap_or(1);
     let ncols = rows.iter().map(Vec::len).max().unwrap_or(1);
     let w = ROW_LABEL_PX + ncols * (pw + MARGIN_PX);
-    let h = HEADER_PX * 2 + rows.len() * (ph + MARGIN_PX);
+    let legend = legend_lines(&maps.source);
+    let h = HEADER_PX * 2 + rows.len() * (ph + MARGIN_PX) + legend.len() * FOOTER_LINE_PX;
     let mut canvas = RgbImage::new(w, h, [255, 255, 255]);
     for (ri, row) in rows.iter().enumerate() {
         for (ci, (_, p)) in row.iter().enumerate() {
@@ -147,6 +160,13 @@ pub fn write_scene_maps(maps: &SceneMaps, path: &Path) -> Result<(), LabError> {
                     .map_err(|e| plot_err(path, e))?;
             }
         }
+        let footer_top = HEADER_PX * 2 + rows.len() * (ph + MARGIN_PX);
+        let small = (FONT_FAMILY, FOOTER_PX).into_font().color(&BLACK);
+        for (li, line) in legend.iter().enumerate() {
+            let y = (footer_top + li * FOOTER_LINE_PX) as i32;
+            root.draw_text(line, &small, (MARGIN_PX as i32, y))
+                .map_err(|e| plot_err(path, e))?;
+        }
         for (ri, (cell, _)) in maps.truth.iter().enumerate() {
             let y = (HEADER_PX * 2 + ri * (ph + MARGIN_PX) + ph / 2) as i32;
             root.draw_text(&format!("{:.1} cm", cell * 100.0), &style, (4, y))
@@ -160,18 +180,23 @@ pub fn write_scene_maps(maps: &SceneMaps, path: &Path) -> Result<(), LabError> {
 
 /// Recall against range (rocks ≥ h_obs pooled over all scenes, 1 m bins) per image
 /// size, one figure per cell size.
+/// `source` says what made the maps (see [`super::FidelityConfig::source_label`]).
 pub fn write_recall_plot(
     results: &[FidelityResult],
     cell_m: f64,
+    source: &str,
     path: &Path,
 ) -> Result<(), LabError> {
-    drawn_atomically(path, |file| draw_recall_plot(results, cell_m, file, path))
+    drawn_atomically(path, |file| {
+        draw_recall_plot(results, cell_m, source, file, path)
+    })
 }
 
 /// [`write_recall_plot`] drawn into `file` (errors name `path`).
 fn draw_recall_plot(
     results: &[FidelityResult],
     cell_m: f64,
+    source: &str,
     file: &Path,
     path: &Path,
 ) -> Result<(), LabError> {
@@ -194,7 +219,10 @@ fn draw_recall_plot(
     root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("Obstacle recall vs range, {:.1} cm cells", cell_m * 100.0),
+            format!(
+                "Obstacle recall vs range, {:.1} cm cells: maps from {source}",
+                cell_m * 100.0
+            ),
             (FONT_FAMILY, style.caption_px),
         )
         .margin(style.margin_px)
@@ -253,6 +281,21 @@ fn draw_recall_plot(
                 .map_err(|e| plot_err(path, e))?;
         }
     }
+    // Legend entries for the marks shared by every size (empty series: a label only).
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+        .map_err(|e| plot_err(path, e))?
+        .label("dots: pooled recall in 1 m bins")
+        .legend(|(x, y)| Circle::new((x + 9, y), 3, BLACK.filled()));
+    chart
+        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+        .map_err(|e| plot_err(path, e))?
+        .label("dashed: eq. 12 predicted detection range")
+        .legend(|(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (5, 0)], BLACK.stroke_width(1))
+                + PathElement::new(vec![(9, 0), (14, 0)], BLACK.stroke_width(1))
+        });
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))

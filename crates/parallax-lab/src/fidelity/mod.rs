@@ -82,6 +82,23 @@ pub struct FidelityConfig {
     pub disparity_sigma_px: f64,
 }
 
+impl FidelityConfig {
+    /// What makes the measured maps, for figures ("Parallax SGM disparity").
+    pub fn source_label(&self) -> String {
+        match self.source {
+            DisparitySource::Matcher => {
+                format!(
+                    "Parallax {} disparity",
+                    self.matcher.algorithm.display_name()
+                )
+            }
+            DisparitySource::GroundTruth => {
+                "the scene's ground-truth disparity (scorer self-check)".to_string()
+            }
+        }
+    }
+}
+
 impl Default for FidelityConfig {
     fn default() -> Self {
         Self {
@@ -107,6 +124,8 @@ impl Default for FidelityConfig {
 /// The maps of one scene, for the figures: truth per cell, measured per (size, cell).
 pub struct SceneMaps {
     pub scene: String,
+    /// What made the measured maps (e.g. "Parallax SGM disparity"), for the figure.
+    pub source: String,
     pub truth: Vec<(f64, TerrainMap)>,
     pub measured: Vec<(String, f64, TerrainMap)>,
     pub rocks: Option<Vec<Rock>>,
@@ -284,6 +303,7 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, La
         results,
         maps: SceneMaps {
             scene: scene.name.clone(),
+            source: cfg.source_label(),
             truth: truth_maps,
             measured: measured_maps,
             rocks: scene.rocks.clone(),

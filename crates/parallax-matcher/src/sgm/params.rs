@@ -16,6 +16,16 @@ pub enum Algorithm {
     Sgm,
 }
 
+impl Algorithm {
+    /// The matcher's name in captions and reports ("block matching", "SGM").
+    pub fn display_name(self) -> &'static str {
+        match self {
+            Algorithm::Bm => "block matching",
+            Algorithm::Sgm => "SGM",
+        }
+    }
+}
+
 /// The path set of the aggregation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
