@@ -48,12 +48,12 @@ enum Command {
     Rectify(cmd::rectify::Args),
     /// Compute the disparity map of a stereo pair.
     #[command(
-        after_help = "Examples:\n  parallax disparity --left im0.png --right im1.png --num-disparities 64 --out d.pfm\n  parallax disparity --left L.png --right R.png --calib rig.yml --algorithm bm --out d.png --timings\n\nWrites: OUT (.pfm: float pixels, inf = none; .png: 16-bit, value/256 px, 0 = none). Default algorithm: sgm."
+        after_help = "Examples:\n  parallax disparity --left im0.png --right im1.png --num-disparities 64 --out d.pfm\n  parallax disparity --left L.png --right R.png --calib rig.yml --algorithm bm --out d.png --timings\n\nWrites: OUT (.pfm: float pixels, inf = none; .png: 16-bit, value/256 px, 0 = none); with --depth FILE the depth image (.png: ROS 16UC1 mm, 0 = none; .pfm: ROS 32FC1 m, inf = none); with --color FILE.png a colourised picture with its colour bar. Default algorithm: sgm."
     )]
     Disparity(cmd::disparity::Args),
     /// Compute a point cloud (PLY) from a stereo pair.
     #[command(
-        after_help = "Example:\n  parallax cloud --left L.png --right R.png --calib calib.txt --camera-height-m 1.44 --tilt-deg 15 --out cloud.ply\n\nWrites: OUT (PLY, binary little-endian unless --ascii; a `comment frame` line names its frame)."
+        after_help = "Example:\n  parallax cloud --left L.png --right R.png --calib calib.txt --camera-height-m 1.44 --tilt-deg 15 --out cloud.ply\n\nWrites: OUT (PLY, binary little-endian unless --ascii; a `comment frame` line names its frame: camera_optical, ground, or with --rep103 ground_rep103 = x forward, y left, z up; --organized keeps one point per pixel, NaN for none, with `comment organized W H`)."
     )]
     Cloud(cmd::cloud::Args),
     /// Build a 2.5-D terrain map with goodness from a cloud or a stereo pair.

@@ -247,6 +247,37 @@ pub fn write_disparity_png16(
     save_png(path, &buf)
 }
 
+/// Writes a depth map (metres, non-finite = none) as a ROS `16UC1` depth image: a 16-bit
+/// grey PNG of millimetres, 0 = no value. Depths beyond 65.535 m do not fit and are
+/// written as 0 too; returns how many there were.
+pub fn write_depth_png16_mm(
+    path: impl AsRef<Path>,
+    depth_m: &Image<f32>,
+) -> Result<usize, ImageError> {
+    let path = path.as_ref();
+    let mut beyond = 0usize;
+    let raw: Vec<u16> = depth_m
+        .data()
+        .iter()
+        .map(|&z| {
+            let mm = (f64::from(z) * 1000.0).round();
+            if !(z.is_finite() && mm >= 1.0) {
+                0
+            } else if mm > f64::from(u16::MAX) {
+                beyond += 1;
+                0
+            } else {
+                mm as u16
+            }
+        })
+        .collect();
+    let buf: ImageBuffer<Luma<u16>, Vec<u16>> =
+        ImageBuffer::from_raw(depth_m.width() as u32, depth_m.height() as u32, raw)
+            .ok_or_else(|| encode_err(path, "buffer size mismatch"))?;
+    save_png(path, &buf)?;
+    Ok(beyond)
+}
+
 /// Reads a KITTI 16-bit disparity PNG (d = value / 256; 0 becomes invalid).
 pub fn read_disparity_png16(path: impl AsRef<Path>) -> Result<Image<f32>, ImageError> {
     let path = path.as_ref();

@@ -8,6 +8,7 @@
 //! [`INVALID_DISPARITY`]) means "no value" — never zero.
 
 pub mod atomic;
+pub mod colour;
 mod convert;
 mod decimate;
 mod error;
@@ -24,7 +25,7 @@ pub use error::ImageError;
 pub use image::{FloatImage, GrayImage, Image};
 pub use io::{
     load_gray, load_gray_u16, load_rgb, luma_601, luma_png, read_disparity_png16, save_gray_png,
-    save_rgb_png, write_disparity_png16, RgbImage,
+    save_rgb_png, write_depth_png16_mm, write_disparity_png16, RgbImage,
 };
 pub use pfm::{read_pfm, write_pfm};
 pub use size::{parse_pair_x, split_pair_x, ImageSize};

@@ -17,6 +17,9 @@ pub enum CloudFrame {
     CameraOptical,
     /// Ground frame: x right, y forward, z up, origin on the ground below the left camera.
     Ground,
+    /// The same ground frame in ROS REP-103 axes (a robot base): x forward, y left, z up,
+    /// same origin.
+    GroundRep103,
 }
 
 impl CloudFrame {
@@ -24,6 +27,7 @@ impl CloudFrame {
         match self {
             Self::CameraOptical => "camera_optical",
             Self::Ground => "ground",
+            Self::GroundRep103 => "ground_rep103",
         }
     }
 
@@ -31,9 +35,21 @@ impl CloudFrame {
         match name {
             "camera_optical" => Some(Self::CameraOptical),
             "ground" => Some(Self::Ground),
+            "ground_rep103" => Some(Self::GroundRep103),
             _ => None,
         }
     }
+}
+
+/// A ground-frame point (x right, y forward, z up) in REP-103 axes (x forward, y left,
+/// z up), as `RigidTransform::base_from_ground` maps it.
+pub fn rep103_from_ground(p: [f32; 3]) -> [f32; 3] {
+    [p[1], -p[0], p[2]]
+}
+
+/// The inverse of [`rep103_from_ground`].
+pub fn ground_from_rep103(p: [f32; 3]) -> [f32; 3] {
+    [-p[1], p[0], p[2]]
 }
 
 /// An organised point cloud: `width x height` points, NaN where there is none.
@@ -76,6 +92,23 @@ impl PointCloud {
     /// Number of valid points.
     pub fn valid_count(&self) -> usize {
         self.valid().count()
+    }
+
+    /// The cloud in `frame`, for the ground frame's two axis conventions
+    /// ([`CloudFrame::Ground`] ↔ [`CloudFrame::GroundRep103`]); `None` for a change to or
+    /// from the camera frame (that needs the camera's pose).
+    pub fn in_ground_axes(mut self, frame: CloudFrame) -> Option<Self> {
+        let convert: fn([f32; 3]) -> [f32; 3] = match (self.frame, frame) {
+            (a, b) if a == b => return Some(self),
+            (CloudFrame::Ground, CloudFrame::GroundRep103) => rep103_from_ground,
+            (CloudFrame::GroundRep103, CloudFrame::Ground) => ground_from_rep103,
+            _ => return None,
+        };
+        for p in &mut self.points {
+            *p = convert(*p);
+        }
+        self.frame = frame;
+        Some(self)
     }
 }
 

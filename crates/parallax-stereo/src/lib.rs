@@ -5,6 +5,7 @@
 
 pub mod calib;
 pub mod cloud;
+pub mod depth;
 pub mod diagnose;
 pub mod distortion;
 pub mod engine;
@@ -21,11 +22,12 @@ pub use calib::{
 };
 pub use cloud::{
     disparity_to_points, disparity_to_points_camera, disparity_to_points_ground,
-    disparity_to_points_in_ground, ground_cloud_from_camera, PointCloud,
+    disparity_to_points_in_ground, ground_cloud_from_camera, ground_from_rep103,
+    rep103_from_ground, PointCloud,
 };
 pub use engine::{EngineConfig, Frame, StereoEngine, CLOUD_MIN_DISPARITY_PX};
 pub use error::{CalibError, StereoError};
 pub use instrument::{Instrument, StageTiming};
-pub use ply::{read_ply, write_ply, PlyFormat};
+pub use ply::{read_ply, read_ply_in_frame, write_ply, write_ply_organized, PlyFormat};
 pub use rectify::{RectifiedPair, Rectifier, RemapTable};
 pub use source::{DatasetSource, FilePairSource, StereoPair, StereoSource};

@@ -5,7 +5,8 @@ use parallax_matcher::Algorithm;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use parallax_stereo::{write_ply, EngineConfig, PlyFormat, StereoEngine};
+use parallax_stereo::cloud::CloudFrame;
+use parallax_stereo::{write_ply, write_ply_organized, EngineConfig, PlyFormat, StereoEngine};
 
 use crate::args::matcher::MatcherArgs;
 use crate::args::pair::PairArgs;
@@ -38,6 +39,14 @@ pub struct Args {
     /// Leave out the intensity property.
     #[arg(long)]
     pub no_intensity: bool,
+    /// Write the ground-frame cloud in ROS REP-103 axes (x forward, y left, z up; same
+    /// origin) instead of the paper's (x right, y forward, z up). Needs --camera-height-m.
+    #[arg(long, requires = "camera_height_m")]
+    pub rep103: bool,
+    /// Write an organised cloud: one point per pixel of the left image, row-major, NaN where
+    /// there is none, with a `comment organized W H` line (as ROS organised PointCloud2).
+    #[arg(long)]
+    pub organized: bool,
     /// Leave out points farther than this (depth, metres; `inf` keeps every point). Default:
     /// the depth of 2 px of disparity, below which the sub-pixel noise is over 10 % of the depth.
     #[arg(long)]
@@ -70,15 +79,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut engine = StereoEngine::new(config)?;
     let frame = engine.process(&pair)?;
     crate::diagnose::warn_if_sparse(&mut engine, &pair, &frame.disparity);
-    let cloud = frame
+    let mut cloud = frame
         .cloud
         .context("no point cloud was produced (the calibration has no rectified geometry)")?;
+    if args.rep103 {
+        cloud = cloud
+            .in_ground_axes(CloudFrame::GroundRep103)
+            .context("--rep103 needs the ground frame (--camera-height-m)")?;
+    }
     let format = if args.ascii {
         PlyFormat::Ascii
     } else {
         PlyFormat::BinaryLittleEndian
     };
-    let n = write_ply(&args.out, &cloud, format)?;
+    let n = if args.organized {
+        write_ply_organized(&args.out, &cloud, format)?
+    } else {
+        write_ply(&args.out, &cloud, format)?
+    };
     outln!(
         "{n} points ({} frame) -> {}",
         cloud.frame.name(),

@@ -4,7 +4,10 @@
 use parallax_matcher::Algorithm;
 use std::path::{Path, PathBuf};
 
-use parallax_image::{write_disparity_png16, write_pfm};
+use anyhow::Context;
+use parallax_image::colour::float_map_picture;
+use parallax_image::{save_rgb_png, write_depth_png16_mm, write_disparity_png16, write_pfm};
+use parallax_stereo::depth::depth_from_disparity;
 use parallax_stereo::{EngineConfig, StageTiming, StereoEngine};
 
 use crate::args::matcher::MatcherArgs;
@@ -26,6 +29,15 @@ pub struct Args {
     /// Print each stage's wall time and CPU cycles.
     #[arg(long)]
     pub timings: bool,
+    /// Also write the depth image (needs --calib): FILE.png as ROS 16UC1 (16-bit
+    /// millimetres, 0 = none, depths past 65.5 m too) or FILE.pfm as ROS 32FC1 (float
+    /// metres, inf = none).
+    #[arg(long)]
+    pub depth: Option<PathBuf>,
+    /// Also write a colourised disparity picture for people (PNG: Turbo colours, black =
+    /// no match, a colour bar in px and what made it).
+    #[arg(long)]
+    pub color: Option<PathBuf>,
 }
 
 /// Prints a stage table (ms and cycles).
@@ -68,6 +80,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let format = out_format(&args.out)?;
     // the output's folder is made (or refused) before any work
     crate::out::prepare_output_file("--out", &args.out)?;
+    let depth_format = match &args.depth {
+        Some(path) => {
+            anyhow::ensure!(
+                !args.pair.calib.is_empty(),
+                "--depth needs --calib (depth = focal length x baseline / disparity)"
+            );
+            let f = out_format(path).map_err(|_| {
+                anyhow::anyhow!(
+                    "--depth {}: expected FILE.png (16UC1 mm) or FILE.pfm (32FC1 m)",
+                    path.display()
+                )
+            })?;
+            crate::out::prepare_output_file("--depth", path)?;
+            Some(f)
+        }
+        None => None,
+    };
+    if let Some(path) = &args.color {
+        anyhow::ensure!(
+            matches!(out_format(path), Ok(OutFormat::Png)),
+            "--color {}: expected a .png file name",
+            path.display()
+        );
+        crate::out::prepare_output_file("--color", path)?;
+    }
     let calib = args.pair.calibration()?;
     let pair = args.pair.load(calib.as_ref(), args.preprocess.decimate)?;
     let config = EngineConfig {
@@ -90,6 +127,37 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         100.0 * parallax_stereo::diagnose::valid_fraction(&frame.disparity),
         args.out.display()
     );
+    if let (Some(path), Some(depth_format)) = (&args.depth, depth_format) {
+        let geometry = frame
+            .geometry
+            .context("--depth: the calibration gives no rectified geometry")?;
+        let depth = depth_from_disparity(&frame.disparity, &geometry);
+        match depth_format {
+            OutFormat::Pfm => {
+                write_pfm(path, &depth)?;
+                outln!("depth (32FC1, m, inf = none) -> {}", path.display());
+            }
+            OutFormat::Png => {
+                let beyond = write_depth_png16_mm(path, &depth)?;
+                outln!("depth (16UC1, mm, 0 = none) -> {}", path.display());
+                if beyond > 0 {
+                    eprintln!("warning: {beyond} pixels deeper than 65.535 m are 0 in the 16-bit depth (use .pfm to keep them)");
+                }
+            }
+        }
+    }
+    if let Some(path) = &args.color {
+        let caption = format!(
+            "Parallax {} disparity of {}",
+            args.matcher.params(Algorithm::Sgm).algorithm.display_name(),
+            args.pair.left.display()
+        );
+        save_rgb_png(
+            path,
+            &float_map_picture(&frame.disparity, &caption, "px", true),
+        )?;
+        outln!("colour picture -> {}", path.display());
+    }
     if args.timings {
         print_timings(&frame.timings)?;
     }

@@ -13,7 +13,7 @@ use parallax_lab::terrain_input::{
     camera_cloud_from_disparity, camera_cloud_from_pair, CameraCloud,
 };
 use parallax_stereo::cloud::CloudFrame;
-use parallax_stereo::{read_ply, source::load_pair, EngineConfig};
+use parallax_stereo::{read_ply_in_frame, source::load_pair, EngineConfig};
 use parallax_terrain::{
     fit_ground_plane, overlay_classes, with_class_legend, write_map_files, GroundFitParams,
     HeightVariance, Layer, StereoErrorModel, StereoHeightNoise,
@@ -58,6 +58,11 @@ pub struct Args {
     /// a camera-frame cloud needs --camera-height-m and --tilt-deg (or --fit-ground).
     #[arg(long, conflicts_with_all = ["left", "right", "calib", "disparity", "sequence"])]
     pub cloud: Option<PathBuf>,
+    /// The frame of a --cloud whose file has no `comment frame` line (a file that names
+    /// another frame is an error): camera-optical (x right, y down, z forward), ground
+    /// (x right, y forward, z up) or ground-rep103 (x forward, y left, z up).
+    #[arg(long, value_enum, requires = "cloud")]
+    pub cloud_frame: Option<CloudFrameArg>,
     /// A drive: one folder per frame (Middlebury layout), fused into one map (see above).
     #[arg(long, conflicts_with_all = ["left", "right", "calib", "disparity"])]
     pub sequence: Option<PathBuf>,
@@ -149,6 +154,24 @@ fn camera_pose(args: &Args, points: &[[f32; 3]]) -> anyhow::Result<GroundFromCam
     }
 }
 
+/// `--cloud-frame`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CloudFrameArg {
+    CameraOptical,
+    Ground,
+    GroundRep103,
+}
+
+impl CloudFrameArg {
+    fn frame(self) -> CloudFrame {
+        match self {
+            Self::CameraOptical => CloudFrame::CameraOptical,
+            Self::Ground => CloudFrame::Ground,
+            Self::GroundRep103 => CloudFrame::GroundRep103,
+        }
+    }
+}
+
 /// What made the map, for its picture: the input and, for a pair, the matcher.
 fn caption(args: &Args) -> String {
     // the file with its folder: KITTI's left image and disparity share a file name
@@ -190,9 +213,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("--px-per-cell {}", args.map.px_per_cell))?;
     let (ground_points, image, stereo_ms, noise) = match (&args.cloud, &args.left) {
         (Some(path), _) => {
-            let cloud = read_ply(path)?;
+            let mut cloud = read_ply_in_frame(path, args.cloud_frame.map(CloudFrameArg::frame))?;
+            if cloud.frame == CloudFrame::GroundRep103 {
+                cloud = cloud
+                    .in_ground_axes(CloudFrame::Ground)
+                    .context("REP-103 axes to the ground frame")?;
+            }
             let points = match cloud.frame {
-                CloudFrame::Ground => {
+                CloudFrame::Ground | CloudFrame::GroundRep103 => {
                     if args.pose.any_given() || args.fit_ground {
                         bail!("{}: the cloud is already in the ground frame; drop --camera-height-m/--tilt-deg/--fit-ground", path.display());
                     }
