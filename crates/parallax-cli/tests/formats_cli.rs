@@ -78,7 +78,10 @@ fn depth_images_follow_ros_conventions_and_the_colour_picture_has_its_bar() {
     let disparity = read_pfm(&d).unwrap();
     let depth_m = read_pfm(&zm).unwrap();
     let depth_mm = load_gray_u16(&zmm).unwrap();
-    let g = load_calibration(std::slice::from_ref(&c)).unwrap().geometry().unwrap();
+    let g = load_calibration(std::slice::from_ref(&c))
+        .unwrap()
+        .geometry()
+        .unwrap();
     let mut checked = 0;
     for y in (0..240).step_by(7) {
         for x in (0..320).step_by(7) {

@@ -11,7 +11,7 @@ use parallax_design::{evaluate, Robot};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::full_palette::{BLUE_700, GREY_400, RED_700};
+use plotters::style::full_palette::{BLUE_700, GREY_400, ORANGE_700, RED_700};
 
 use crate::figure::{drawn_atomically, register_font, CHART, FONT_FAMILY, SERIES_COLOURS};
 use crate::LabError;
@@ -50,6 +50,8 @@ pub struct Chart {
     pub lines: Vec<Series>,
     /// Point sets (drawn as dots).
     pub scatter: Vec<Series>,
+    /// Points to ring (open circles over the dots), with the legend saying why.
+    pub rings: Vec<Series>,
     /// Horizontal reference lines (label, y).
     pub hlines: Vec<(String, f64)>,
     /// Logarithmic x axis.
@@ -97,6 +99,7 @@ pub fn figure6(robot: &Robot) -> Chart {
         y_label: "y_max (eq. 12) [m]".to_string(),
         lines,
         scatter: Vec::new(),
+        rings: Vec::new(),
         hlines: vec![(
             format!("eq. 13 requirement {:.2} m", report.y_max_required_m),
             report.y_max_required_m,
@@ -136,6 +139,7 @@ pub fn figure7(robot: &Robot) -> Chart {
         y_label: "D_response (eq. 6) [cm]".to_string(),
         lines,
         scatter: Vec::new(),
+        rings: Vec::new(),
         hlines: vec![("3 cm (paper)".to_string(), 3.0)],
         x_log: false,
         y_log: true,
@@ -167,6 +171,16 @@ pub fn power_vs_response(sweep: &SweepResult) -> Chart {
                 .collect(),
         }],
         scatter: vec![pick(false), pick(true)],
+        // the catalog's unmeasured CPUs: their α/β (so time and power) are assumptions
+        rings: vec![Series {
+            label: "ringed: CPU alpha/beta assumed, not measured".to_string(),
+            points: sweep
+                .configurations
+                .iter()
+                .filter(|p| p.assumed)
+                .map(|p| (p.d_response_m * CM_PER_M, p.power_w))
+                .collect(),
+        }],
         hlines: Vec::new(),
         x_log: true,
         y_log: true,
@@ -270,6 +284,13 @@ where
         .map_err(e)?
         .label(series.label.clone())
         .legend(move |(px, py)| Circle::new((px + 10, py), 4, colour.filled()));
+    }
+    for series in chart.rings.iter().filter(|s| !s.points.is_empty()) {
+        let style = ORANGE_700.stroke_width(2);
+        ctx.draw_series(series.points.iter().map(|&p| Circle::new(p, 6, style)))
+            .map_err(e)?
+            .label(series.label.clone())
+            .legend(move |(px, py)| Circle::new((px + 10, py), 6, style));
     }
     let (x_lo, x_hi) = extent(chart, false, chart.x_log);
     for (label, level) in &chart.hlines {
