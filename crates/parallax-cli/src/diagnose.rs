@@ -2,7 +2,10 @@
 //! (the diagnosis is `parallax_stereo::diagnose`).
 
 use parallax_image::Image;
-use parallax_stereo::diagnose::{diagnose_sparse_map, SparseCause};
+use parallax_stereo::diagnose::{
+    diagnose_sparse_map, implausible_ground_fit, principal_point_misfit, GroundFitProblem,
+    SparseCause,
+};
 use parallax_stereo::{StereoEngine, StereoPair};
 
 /// Prints a warning on stderr when `disparity` (of `pair`, made by `engine`) is implausibly
@@ -30,6 +33,40 @@ pub fn warn_if_sparse(
         "warning: only {:.1} % of the pixels have a disparity; likely cause: {cause}",
         100.0 * sparse.valid_fraction
     );
+    eprintln!("{text}");
+    Some(text)
+}
+
+/// Warns when the pair's calibration does not fit its images (principal point far off
+/// the image centre: likely another camera's calibration). Returns the warning.
+pub fn warn_if_calibration_misfits(pair: &StereoPair) -> Option<String> {
+    let calib = pair.calibration.as_ref()?;
+    let m = principal_point_misfit(calib, pair.left.width(), pair.left.height())?;
+    let text = format!(
+        "warning: the calibration's principal point ({:.1}, {:.1}) px is far from the centre of these {}x{} images: it is likely another camera's calibration (a KITTI P-file has no image size; --cameras picks its camera){}",
+        m.cx_px,
+        m.cy_px,
+        m.width,
+        m.height,
+        match calib.image_size {
+            Some(s) if s.width != m.width || s.height != m.height => format!("; it was made for {}x{}", s.width, s.height),
+            _ => String::new(),
+        }
+    );
+    eprintln!("{text}");
+    Some(text)
+}
+
+/// Warns when a fitted ground pose is implausible, with its likely cause.
+pub fn warn_if_ground_fit_implausible(camera_height_m: f64, tilt_deg: f64) -> Option<String> {
+    let text = match implausible_ground_fit(camera_height_m, tilt_deg)? {
+        GroundFitProblem::LooksUp { tilt_deg } => format!(
+            "warning: the fitted ground is tilted {tilt_deg:.1} deg (the camera would look up at its own ground); likely cause: left and right swapped (--left is the left camera's image), or a wall taken for the ground: give --camera-height-m and --tilt-deg"
+        ),
+        GroundFitProblem::TooLow { camera_height_m } => format!(
+            "warning: the fitted ground is only {camera_height_m:.3} m below the camera; likely cause: left and right swapped, or a near surface taken for the ground: give --camera-height-m and --tilt-deg"
+        ),
+    };
     eprintln!("{text}");
     Some(text)
 }

@@ -119,3 +119,95 @@ fn bad_camera_choices_are_clear_errors() {
         "WIDTHxHEIGHT",
     );
 }
+
+/// #19 item 6: a KITTI P-file (no image size) on other images, a raw pair without its
+/// calibration, and a swapped pair whose fitted ground is implausible are warned about
+/// with the likely cause.
+#[test]
+fn a_foreign_calibration_and_an_implausible_ground_fit_are_warned_about() {
+    let (Some(kitti), Some(mynt)) = (
+        shared_data_or_skip("kitti2012_000070"),
+        shared_data_or_skip("evision_mynteye_s_raw/shot"),
+    ) else {
+        return;
+    };
+    let scratch = Scratch::new("kitti-foreign");
+    let (l, r) = (mynt.join("Limg_0.png"), mynt.join("Rimg_0.png"));
+    let p = |x: &std::path::Path| x.to_str().unwrap().to_string();
+    let out = p(&scratch.join("d.pfm"));
+    let o = parallax(&[
+        "disparity",
+        "--left",
+        &p(&l),
+        "--right",
+        &p(&r),
+        "--calib",
+        &p(&kitti.join("calib/000070.txt")),
+        "--out",
+        &out,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("likely another camera's calibration"),
+        "{}",
+        stderr(&o)
+    );
+    let rig = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../parallax-stereo/calib/mynteye_s.yml"
+    );
+    // the right calibration: no such warning
+    let o = parallax(&[
+        "disparity",
+        "--left",
+        &p(&l),
+        "--right",
+        &p(&r),
+        "--calib",
+        rig,
+        "--out",
+        &out,
+    ]);
+    assert!(
+        o.status.success() && !stderr(&o).contains("another camera"),
+        "{}",
+        stderr(&o)
+    );
+    // swapped, with the ground fitted: the fit looks up at its own ground
+    let map = p(&scratch.join("map"));
+    let o = parallax(&[
+        "terrain",
+        "--left",
+        &p(&r),
+        "--right",
+        &p(&l),
+        "--calib",
+        rig,
+        "--fit-ground",
+        "--out",
+        &map,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("look up at its own ground") && err.contains("swapped"),
+        "{err}"
+    );
+    let o = parallax(&[
+        "terrain",
+        "--left",
+        &p(&l),
+        "--right",
+        &p(&r),
+        "--calib",
+        rig,
+        "--fit-ground",
+        "--out",
+        &map,
+    ]);
+    assert!(
+        o.status.success() && !stderr(&o).contains("fitted ground"),
+        "{}",
+        stderr(&o)
+    );
+}

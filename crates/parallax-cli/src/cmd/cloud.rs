@@ -78,6 +78,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let mut engine = StereoEngine::new(config)?;
     let frame = engine.process(&pair)?;
+    crate::diagnose::warn_if_calibration_misfits(&pair);
     crate::diagnose::warn_if_sparse(&mut engine, &pair, &frame.disparity);
     let mut cloud = frame
         .cloud

@@ -115,6 +115,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let mut engine = StereoEngine::new(config)?;
     let frame = engine.process(&pair)?;
+    crate::diagnose::warn_if_calibration_misfits(&pair);
     crate::diagnose::warn_if_sparse(&mut engine, &pair, &frame.disparity);
     match format {
         OutFormat::Pfm => write_pfm(&args.out, &frame.disparity)?,

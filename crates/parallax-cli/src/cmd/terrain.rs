@@ -126,6 +126,7 @@ fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
         .as_ref()
         .context("--right is required unless --disparity is given")?;
     let pair = load_pair(left, right, Some(&calib), args.preprocess.decimate)?;
+    crate::diagnose::warn_if_calibration_misfits(&pair);
     let config = EngineConfig {
         matcher: args.matcher.params(Algorithm::Sgm),
         alpha: args.preprocess.alpha(),
@@ -144,6 +145,7 @@ fn camera_pose(args: &Args, points: &[[f32; 3]]) -> anyhow::Result<GroundFromCam
             pose.camera_height_m(),
             pose.tilt_deg()
         );
+        crate::diagnose::warn_if_ground_fit_implausible(pose.camera_height_m(), pose.tilt_deg());
         return Ok(pose);
     }
     match args.pose.pose_if_both()? {
