@@ -89,6 +89,31 @@ fn candidates() -> Vec<Candidate> {
     out
 }
 
+/// The matcher of the sweep: SGM's defaults, with `PARALLAX_SWEEP_MATCHER="key=value …"`
+/// overrides (uniqueness, p1, p2, speckle, speckle_range, lr) to study the matcher's part.
+fn sweep_matcher() -> MatcherParams {
+    let mut m = MatcherParams::sgm();
+    for kv in std::env::var("PARALLAX_SWEEP_MATCHER")
+        .unwrap_or_default()
+        .split_whitespace()
+    {
+        let Some((k, v)) = kv.split_once('=') else {
+            continue;
+        };
+        let Ok(x) = v.parse::<f64>() else { continue };
+        match k {
+            "uniqueness" => m.uniqueness_ratio = x as u32,
+            "p1" => m.sgm.p1 = x as _,
+            "p2" => m.sgm.p2 = x as _,
+            "speckle" => m.speckle_size = x as usize,
+            "speckle_range" => m.speckle_range_px = x as f32,
+            "lr" => m.lr_max_diff = x as i32,
+            _ => eprintln!("PARALLAX_SWEEP_MATCHER: unknown key {k}"),
+        }
+    }
+    m
+}
+
 #[derive(Default, Clone)]
 struct Tally {
     worst_recall: f64,
@@ -125,7 +150,7 @@ fn sweep_terrain_defaults() -> anyhow::Result<()> {
             &scene.right,
             Some(&gt),
             &scene.calib,
-            &MatcherParams::sgm(),
+            &sweep_matcher(),
         )?;
         let (sigma_d, _) = disparity_noise(&m.disparity, &gt);
         let points = ground_points(&camera_points(&m.disparity, &scene.calib)?, &pose);
