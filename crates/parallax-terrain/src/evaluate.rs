@@ -7,6 +7,7 @@ use crate::goodness::{fit_plane, goodness_with_margins, Margins};
 use crate::integral::{cell_moments, Moments, SummedAreaTable, CHANNELS};
 use crate::map::{CellClass, ClassCounts, Layer, TerrainMap};
 use crate::margins::PatchMargins;
+use crate::reference::PatchReference;
 use crate::sliding::{sliding_2d, SlidingBuffers};
 use crate::{GridGeometry, StepFrom, TerrainParams};
 
@@ -25,6 +26,8 @@ pub(crate) struct Evaluator {
     /// The uncertainty's patch bounds, valid when `uncertain`.
     margins: PatchMargins,
     uncertain: bool,
+    /// The patch median reference, filled for `StepFrom::MedianReference`.
+    reference: PatchReference,
     sliding: SlidingBuffers,
     pub map: TerrainMap,
 }
@@ -45,6 +48,7 @@ impl Evaluator {
             patch_min: vec![0.0; n],
             margins: PatchMargins::default(),
             uncertain: false,
+            reference: PatchReference::default(),
             sliding: SlidingBuffers::default(),
             map: TerrainMap::new(geometry),
         }
@@ -69,6 +73,11 @@ impl Evaluator {
                 &mut self.sliding,
             );
             self.uncertain = true;
+        }
+        if self.params.step_from == StepFrom::MedianReference {
+            let dims = (self.geometry.cols, self.geometry.rows, self.radius);
+            let sigma = if self.uncertain { sigma_m } else { None };
+            self.reference.compute(&self.z_max_in, sigma, dims);
         }
         self.sat
             .build(&self.moments, self.geometry.cols, self.geometry.rows);
@@ -98,7 +107,7 @@ impl Evaluator {
     fn cell_layers(&mut self, cells: &[CellAccum]) {
         let (cols, rows) = (self.geometry.cols, self.geometry.rows);
         let min_points = self.params.min_points;
-        let means = self.params.step_from == StepFrom::CellMeans;
+        let means = self.params.step_from != StepFrom::PointExtremes;
         let layers = &mut self.map.layers;
         for row in 0..rows {
             let row_from_near = rows - 1 - row;
@@ -150,6 +159,7 @@ impl Evaluator {
         let min_points = self.params.min_points;
         let (safe_above, unsafe_below) = (self.params.safe_above, self.params.unsafe_below);
         let (side, k) = (2 * r + 1, self.params.uncertainty_sigmas);
+        let median_ref = self.params.step_from == StepFrom::MedianReference;
         let mut counts = ClassCounts::default();
         let layers = &mut self.map.layers;
         for row in 0..rows {
@@ -162,12 +172,24 @@ impl Evaluator {
                     let (c0, c1) = (col.saturating_sub(r), (col + r).min(cols - 1));
                     let fit = fit_plane(&self.sat.rect(c0, r0, c1, r1), cell_m);
                     step = self.patch_max[i] - self.patch_min[i];
+                    let reference = median_ref.then(|| {
+                        let (m, s) = (self.reference.median[i], self.reference.sigma[i]);
+                        (m, k * s)
+                    });
+                    if let Some((m, _)) = reference {
+                        step = (self.patch_max[i] - m).max(m - self.patch_min[i]);
+                    }
                     if let Some(f) = fit {
                         slope = f.slope_deg;
                         rough = f.roughness_m;
                     }
                     let margins = if self.uncertain {
-                        let (sigma, step_lo, step_hi) = self.margins.at(i);
+                        let (sigma, mut step_lo, mut step_hi) = self.margins.at(i);
+                        if let Some((m, km)) = reference {
+                            let [top_lo, bottom_lo, top_hi, bottom_hi] = self.margins.extremes(i);
+                            step_lo = ((top_lo - (m + km)).max((m - km) - bottom_lo)).max(0.0);
+                            step_hi = (top_hi - (m - km)).max((m + km) - bottom_hi);
+                        }
                         Margins {
                             step_m: step - step_lo,
                             step_up_m: step_hi - step,

@@ -29,6 +29,8 @@ mod mapper;
 mod margins;
 mod output;
 mod params;
+mod ray_slope;
+mod reference;
 mod render;
 mod sliding;
 mod uncertainty;

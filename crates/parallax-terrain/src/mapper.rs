@@ -4,6 +4,7 @@
 use crate::binning::{bin_points, bin_variance_sums, CellAccum};
 use crate::evaluate::Evaluator;
 use crate::map::TerrainMap;
+use crate::ray_slope::widen_for_range_error;
 use crate::{GridGeometry, HeightVariance, TerrainError, TerrainParams};
 
 /// Builds terrain maps with fixed options; one per camera stream.
@@ -30,6 +31,8 @@ pub struct TerrainMapper {
     /// Observed / modelled spread ratios of the known cells (scratch) and the last scale.
     ratios: Vec<f64>,
     noise_scale: f64,
+    /// Scratch of the slope range-error widening.
+    widen: Vec<f32>,
     eval: Evaluator,
 }
 
@@ -53,6 +56,7 @@ impl TerrainMapper {
             with_variance: false,
             ratios: Vec::new(),
             noise_scale: 1.0,
+            widen: Vec::new(),
             eval: Evaluator::new(params, geometry),
         })
     }
@@ -87,6 +91,10 @@ impl TerrainMapper {
     /// (height spread in the cell) / (the model's point variance there)): a sensor
     /// noisier than its model shows as scatter on the flat ground most cells are, while
     /// the scatter at a rock's edge (terrain, not error) does not move the median.
+    /// With the stereo model and `TerrainParams::slope_range_error`, each σ is then
+    /// widened by the height error the points' range error makes where the cell means
+    /// slope along the ray (a rock's flank, shifted towards the camera, raises the cells
+    /// in front of it; see the `ray_slope` module).
     /// Errors only when per-point variances do not match the points in number.
     pub fn map_with_variance(
         &mut self,
@@ -135,6 +143,18 @@ impl TerrainMapper {
             } else {
                 (scale * v / f64::from(c.n)).sqrt() as f32
             };
+        }
+        if let (HeightVariance::Stereo(noise), true) =
+            (variance, self.eval.params.slope_range_error)
+        {
+            widen_for_range_error(
+                &mut self.sigma,
+                &self.cells,
+                &g,
+                self.eval.params.min_points,
+                noise.camera_height_m(),
+                &mut self.widen,
+            );
         }
         self.with_variance = true;
         Ok(self.evaluate())

@@ -66,6 +66,12 @@ impl PatchMargins {
         }
     }
 
+    /// (max(top − kσ), min(bottom + kσ), max(top + kσ), min(bottom − kσ)) of cell `i`.
+    pub fn extremes(&self, i: usize) -> [f32; 4] {
+        let o = &self.out;
+        [o[1][i], o[2][i], o[3][i], o[4][i]]
+    }
+
     /// (patch max σ, step_lo, step_hi) of cell `i` after [`compute`](Self::compute).
     pub fn at(&self, i: usize) -> (f32, f32, f32) {
         let o = &self.out;

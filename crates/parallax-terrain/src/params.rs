@@ -41,6 +41,12 @@ pub enum StepFrom {
     /// *Robust defaults* for the measurements).
     #[default]
     CellMeans,
+    /// The larger of (highest cell mean − the patch's median cell mean) and (median −
+    /// lowest cell mean): the reference is the patch's ground, robust to a rock covering
+    /// less than half the patch and far less noisy than one cell (σ_ref ≈ 1.25·σ/√n over
+    /// n cells), so pure noise gives about 2σ where max − min gives about 4σ. Counts
+    /// only one side of a slope (the slope hazard sees slopes).
+    MedianReference,
 }
 
 /// Options of the Stereo Mapper. Lengths in metres, angles in degrees.
@@ -76,6 +82,13 @@ pub struct TerrainParams {
     /// A statistic with `k·σ ≥ undecided_fraction · critical` that could be unsafe
     /// within its margin makes an otherwise not-unsafe cell unknown.
     pub undecided_fraction: f32,
+    /// Single frame, stereo error model: widen each cell's σ by the height error its
+    /// range error makes where the ground slopes along the ray (see
+    /// [`TerrainMapper::map_with_variance`](crate::TerrainMapper::map_with_variance)).
+    /// Off by default: with k 1.25 and undecided fraction 0.4 it beat the defaults on 18
+    /// rendered fields but not on 5 held-out ones (terrain README, *Robust defaults*).
+    #[serde(default)]
+    pub slope_range_error: bool,
 }
 
 impl Default for TerrainParams {
@@ -95,6 +108,7 @@ impl Default for TerrainParams {
             unsafe_below: DEFAULT_UNSAFE_BELOW,
             uncertainty_sigmas: DEFAULT_UNCERTAINTY_SIGMAS,
             undecided_fraction: DEFAULT_UNDECIDED_FRACTION,
+            slope_range_error: false,
         }
     }
 }

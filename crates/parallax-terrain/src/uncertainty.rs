@@ -110,6 +110,11 @@ impl StereoHeightNoise {
         })
     }
 
+    /// The camera's height above the ground origin, m.
+    pub fn camera_height_m(&self) -> f32 {
+        self.camera_height_m
+    }
+
     /// σ_h = Z·(H − z)·σ_d/(f·b), m, of ground point `p` (Z its depth along the axis).
     #[inline]
     pub fn height_sigma_m(&self, p: [f32; 3]) -> f32 {

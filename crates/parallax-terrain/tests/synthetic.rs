@@ -281,3 +281,34 @@ fn a_single_outlier_point_is_a_step_for_extremes_but_not_for_means() {
         assert_eq!(map.class(c, r), CellClass::Unsafe, "{step_from:?}");
     }
 }
+
+#[test]
+fn the_median_reference_step_sees_a_box_from_the_ground_and_half_a_ramp() {
+    use parallax_terrain::StepFrom;
+    let params = TerrainParams {
+        step_from: StepFrom::MedianReference,
+        ..TerrainParams::default()
+    };
+    let g = *TerrainMapper::new(params.clone()).unwrap().geometry();
+    // A 0.3 m box: from the ground (the patch median at its edge) up to the box is 0.3 m.
+    let boxed = grid_points(0.0625, |x, y| {
+        if (0.0..1.0).contains(&x) && (5.0..6.0).contains(&y) {
+            0.3
+        } else {
+            0.0
+        }
+    });
+    let map = map_of(params.clone(), &boxed);
+    let (c, r) = g.cell_of(0.03, 5.5).unwrap();
+    assert_eq!(map.class(c, r), CellClass::Unsafe);
+    assert!((map.value(Layer::Step, c, r) - 0.3).abs() < 1e-4);
+    // Flat ground far from the box: no step.
+    let (c, r) = g.cell_of(-2.0, 3.0).unwrap();
+    assert!(map.value(Layer::Step, c, r).abs() < 1e-6);
+    // A uniform 0.1 m-per-cell ramp along y: max − min over the 5-cell patch is 0.4 m,
+    // from the median (the centre) to either end 0.2 m.
+    let ramp = map_of(params, &grid_points(0.0625, |_, y| 0.8 * y));
+    let (c, r) = g.cell_of(0.0, 5.0).unwrap();
+    let step = ramp.value(Layer::Step, c, r);
+    assert!((step - 0.2).abs() < 0.01, "{step}");
+}

@@ -27,8 +27,10 @@ pub struct TerrainMapArgs {
     #[arg(long, default_value_t = parallax_terrain::DEFAULT_MAX_STEP_M)]
     pub max_step_m: f32,
     /// Heights the step is measured over: `means` (highest − lowest cell mean; robust to
-    /// noisy points, the default) or `extremes` (highest − lowest point of the patch;
-    /// sees obstacles narrower than a cell, but turns point noise into obstacles).
+    /// noisy points, the default), `extremes` (highest − lowest point of the patch;
+    /// sees obstacles narrower than a cell, but turns point noise into obstacles) or
+    /// `median` (from the patch's median cell mean to its highest or lowest: less noise,
+    /// but a rock wider than half the patch lifts the median).
     #[arg(long, value_enum, default_value_t = StepFromArg::Means)]
     pub step_from: StepFromArg,
     /// Critical roughness (RMS residual of the patch plane), metres.
@@ -56,6 +58,14 @@ pub struct TerrainMapArgs {
     /// value.
     #[arg(long, default_value_t = parallax_terrain::DEFAULT_UNDECIDED_FRACTION)]
     pub undecided_fraction: f32,
+    /// Widen each cell's σ by the height error its range error makes where the ground
+    /// slopes along the ray (a disparity error moves points along their rays, mostly
+    /// horizontally at range, so a rock's flank shifted towards the camera raises the
+    /// cells in front of it). Stereo input only; off keeps the vertical error alone (the
+    /// default: see the terrain README, *Robust defaults*, for where it helps; it pairs
+    /// with --uncertainty-sigmas 1.25 --undecided-fraction 0.4).
+    #[arg(long)]
+    pub slope_range_error: bool,
     /// σ_d of the stereo error model, px: the matcher's sub-pixel disparity noise
     /// [default: 0.21, SGM's, measured on rendered rock fields; see the README]. Stereo
     /// input only: a PLY cloud carries no calibration, and a given --disparity map (e.g.
@@ -75,6 +85,8 @@ pub enum StepFromArg {
     Extremes,
     /// Highest minus lowest cell mean height in the patch.
     Means,
+    /// From the patch's median cell mean to its highest or lowest cell mean.
+    Median,
 }
 
 /// Parses `WIDTHxDEPTH` (metres), e.g. `8x10`.
@@ -105,6 +117,7 @@ impl TerrainMapArgs {
             step_from: match self.step_from {
                 StepFromArg::Extremes => StepFrom::PointExtremes,
                 StepFromArg::Means => StepFrom::CellMeans,
+                StepFromArg::Median => StepFrom::MedianReference,
             },
             max_roughness_m: self.max_roughness_m,
             max_height_m: self.max_height_m.unwrap_or(f32::INFINITY),
@@ -112,6 +125,7 @@ impl TerrainMapArgs {
             unsafe_below: self.unsafe_below,
             uncertainty_sigmas: self.uncertainty_sigmas,
             undecided_fraction: self.undecided_fraction,
+            slope_range_error: self.slope_range_error,
         }
     }
 
