@@ -11,9 +11,13 @@
 //! Each scene is matched once (SGM, the default matcher); every candidate then maps and
 //! scores the same points. Prints one line per scene and candidate (and each missed rock),
 //! then per noise level (the directory name's `_nSIGMA` suffix) the pooled recall and the
-//! worst scene. `PARALLAX_SWEEP_GRID="means,K,SIGMA_D,MAX_STEP,UNDECIDED extremes,…"` sets
-//! the candidates (step statistic, k, σ_d px, critical step m, undecided fraction);
-//! `PARALLAX_SWEEP_CALIBRATE=1` also prints how the cells' σ compares with their real error.
+//! worst scene. `PARALLAX_SWEEP_GRID="means,K,SIGMA_D,MAX_STEP,UNDECIDED[,ERROR] extremes,…"`
+//! sets the candidates (step statistic `means`, `extremes` or `median`, k, σ_d px, critical
+//! step m, undecided fraction, and optionally `ray` or `vertical`: with or without the slope
+//! range error, default the library's); `PARALLAX_SWEEP_CALIBRATE=1` also prints how the
+//! first candidate's cell σ compares with their real error; `PARALLAX_SWEEP_FA_DETAIL=1`
+//! where the false alarms lie (distance to the truth's hazards, range, which statistic);
+//! `PARALLAX_SWEEP_DUMP=s23_n6` every false alarm of the scenes whose path contains it.
 //! The scenes of the README: `parallax render --seed S --tilt-deg 15 --noise-sigma N --out
 //! scenes/sS_nN` (choosing seeds 11-18, validation seeds 21-25 and 41-45).
 
@@ -39,48 +43,73 @@ struct Candidate {
 fn candidates() -> Vec<Candidate> {
     let mut out = Vec::new();
     let base = TerrainParams::default();
-    let grid: Vec<(&str, StepFrom, f32, f64, f32, f32)> = std::env::var("PARALLAX_SWEEP_GRID")
-        .ok()
-        .map(|g| {
-            g.split_whitespace()
-                .filter_map(|c| {
-                    let f: Vec<&str> = c.split(',').collect();
-                    let step = if f.first()? == &"extremes" {
-                        ("extremes", StepFrom::PointExtremes)
-                    } else {
-                        ("means", StepFrom::CellMeans)
-                    };
-                    Some((
-                        step.0,
-                        step.1,
-                        f.get(1)?.parse().ok()?,
-                        f.get(2)?.parse().ok()?,
-                        f.get(3)?.parse().ok()?,
-                        f.get(4)?.parse().ok()?,
-                    ))
-                })
-                .collect()
-        })
-        .unwrap_or_else(|| {
-            vec![
-                ("extremes", StepFrom::PointExtremes, 0.0, 0.0, 0.2, 0.5),
-                ("extremes", StepFrom::PointExtremes, 2.0, 0.21, 0.2, 0.5),
-                ("means", StepFrom::CellMeans, 0.0, 0.0, 0.2, 0.5),
-                ("means", StepFrom::CellMeans, 1.0, 0.21, 0.2, 0.5),
-                ("means", StepFrom::CellMeans, 2.0, 0.21, 0.2, 0.5),
-                ("means", StepFrom::CellMeans, 3.0, 0.21, 0.2, 0.5),
-                ("means", StepFrom::CellMeans, 2.0, 0.21, 0.18, 0.5),
-                ("means", StepFrom::CellMeans, 3.0, 0.21, 0.18, 0.5),
-            ]
-        });
-    for (step_name, step_from, k, sigma_px, max_step_m, undecided) in grid {
+    let grid: Vec<(&str, StepFrom, f32, f64, f32, f32, bool)> =
+        std::env::var("PARALLAX_SWEEP_GRID")
+            .ok()
+            .map(|g| {
+                g.split_whitespace()
+                    .filter_map(|c| {
+                        let f: Vec<&str> = c.split(',').collect();
+                        let step = match *f.first()? {
+                            "extremes" => ("extremes", StepFrom::PointExtremes),
+                            "median" => ("median", StepFrom::MedianReference),
+                            _ => ("means", StepFrom::CellMeans),
+                        };
+                        let ray = match f.get(5).copied() {
+                            Some("vertical") => false,
+                            Some("ray") => true,
+                            _ => base.slope_range_error,
+                        };
+                        Some((
+                            step.0,
+                            step.1,
+                            f.get(1)?.parse().ok()?,
+                            f.get(2)?.parse().ok()?,
+                            f.get(3)?.parse().ok()?,
+                            f.get(4)?.parse().ok()?,
+                            ray,
+                        ))
+                    })
+                    .collect()
+            })
+            .unwrap_or_else(|| {
+                vec![
+                    (
+                        "extremes",
+                        StepFrom::PointExtremes,
+                        0.0,
+                        0.0,
+                        0.2,
+                        0.5,
+                        false,
+                    ),
+                    (
+                        "extremes",
+                        StepFrom::PointExtremes,
+                        2.0,
+                        0.21,
+                        0.2,
+                        0.5,
+                        false,
+                    ),
+                    ("means", StepFrom::CellMeans, 0.0, 0.0, 0.2, 0.5, false),
+                    ("means", StepFrom::CellMeans, 1.0, 0.21, 0.2, 0.5, false),
+                    ("means", StepFrom::CellMeans, 2.0, 0.21, 0.2, 0.5, false),
+                    ("means", StepFrom::CellMeans, 3.0, 0.21, 0.2, 0.5, false),
+                    ("means", StepFrom::CellMeans, 2.0, 0.21, 0.18, 0.5, false),
+                    ("means", StepFrom::CellMeans, 3.0, 0.21, 0.18, 0.5, false),
+                ]
+            });
+    for (step_name, step_from, k, sigma_px, max_step_m, undecided, ray) in grid {
+        let error = if ray { "ray" } else { "vertical" };
         out.push(Candidate {
-            name: format!("{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided}"),
+            name: format!("{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided} {error}"),
             params: TerrainParams {
                 step_from,
                 uncertainty_sigmas: k,
                 max_step_m,
                 undecided_fraction: undecided,
+                slope_range_error: ray,
                 ..base.clone()
             },
             sigma_px,
@@ -166,7 +195,7 @@ fn sweep_terrain_defaults() -> anyhow::Result<()> {
         let visible: Vec<bool> = seen.layer(Layer::Count).iter().map(|&n| n >= 1.0).collect();
         println!("{dir}: sigma_d {sigma_d:?} px (robust, SGM vs disp0GT)");
         if std::env::var("PARALLAX_SWEEP_CALIBRATE").is_ok() {
-            calibrate(&scene, &pose, &points, &truth)?;
+            calibrate(&scene, &pose, &points, &truth, &cands[0].params)?;
         }
         let slot = match tallies.iter().position(|(n, _)| *n == noise_level) {
             Some(i) => i,
@@ -208,6 +237,20 @@ fn sweep_terrain_defaults() -> anyhow::Result<()> {
                 s.known_cells,
                 s.known_range_m
             );
+            if std::env::var("PARALLAX_SWEEP_DUMP").is_ok_and(|d| dir.contains(&d)) {
+                dump_fa(
+                    &scene,
+                    &pose,
+                    &points,
+                    &truth,
+                    &c.params,
+                    c.sigma_px,
+                    s.known_range_m,
+                )?;
+            }
+            if std::env::var("PARALLAX_SWEEP_FA_DETAIL").is_ok() {
+                fa_detail(&map, &truth, s.known_range_m);
+            }
             for r in near.iter().filter(|r| !r.detected) {
                 println!(
                     "    missed rock {} at y {:.2} m, {:.3} m high (known {})",
@@ -234,6 +277,135 @@ fn sweep_terrain_defaults() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Where the false alarms lie: by distance (cells, Chebyshev) to the nearest cell the
+/// truth calls unsafe, and by range (1 m bins).
+fn fa_detail(map: &parallax_terrain::TerrainMap, truth: &parallax_terrain::TerrainMap, range: f64) {
+    use parallax_terrain::CellClass;
+    let g = map.geometry();
+    let (mut by_dist, mut by_y) = ([0usize; 5], [0usize; 10]);
+    // The nearest truth-unsafe cell lies nearer the robot (the alarm is behind it), level,
+    // or farther.
+    let mut side = [0usize; 3];
+    // Which raw statistic is largest against its critical value: step, slope, roughness.
+    let mut worst = [0usize; 3];
+    let p = TerrainParams::default();
+    for row in 0..g.rows {
+        for col in 0..g.cols {
+            let (_, y) = g.cell_centre(col, row);
+            if f64::from(y) > range
+                || truth.class(col, row) != CellClass::Safe
+                || map.class(col, row) != CellClass::Unsafe
+            {
+                continue;
+            }
+            let (mut d, mut at) = (4, 1);
+            for rr in row.saturating_sub(3)..=(row + 3).min(g.rows - 1) {
+                for cc in col.saturating_sub(3)..=(col + 3).min(g.cols - 1) {
+                    let dd = rr.abs_diff(row).max(cc.abs_diff(col));
+                    if truth.class(cc, rr) == CellClass::Unsafe && dd < d {
+                        d = dd;
+                        at = if rr > row {
+                            0
+                        } else if rr == row {
+                            1
+                        } else {
+                            2
+                        };
+                    }
+                }
+            }
+            side[at] += 1;
+            let h = [
+                map.value(Layer::Step, col, row) / p.max_step_m,
+                map.value(Layer::Slope, col, row) / p.max_slope_deg,
+                map.value(Layer::Roughness, col, row) / p.max_roughness_m,
+            ];
+            let w = (0..3)
+                .max_by(|&a, &b| h[a].partial_cmp(&h[b]).unwrap_or(std::cmp::Ordering::Less))
+                .unwrap_or(0);
+            worst[w] += 1;
+            by_dist[d] += 1;
+            by_y[(y as usize).min(9)] += 1;
+        }
+    }
+    println!("    FA cells by distance to truth-unsafe 0..3,4+ {by_dist:?}, by range 0..9 m {by_y:?}, hazard nearer/level/farther {side:?}, worst raw step/slope/roughness {worst:?}");
+}
+
+/// Every false alarm of one map: the patch's highest and lowest cell means (offset, measured,
+/// true, σ).
+fn dump_fa(
+    scene: &parallax_scene::Scene,
+    pose: &parallax_geometry::GroundFromCamera,
+    points: &[[f32; 3]],
+    truth: &parallax_terrain::TerrainMap,
+    params: &TerrainParams,
+    sigma_px: f64,
+    range: f64,
+) -> anyhow::Result<()> {
+    use parallax_terrain::{CellClass, HeightVariance, TerrainMapper};
+    let noise =
+        height_noise(&scene.calib, pose, sigma_px)?.ok_or_else(|| anyhow::anyhow!("no noise"))?;
+    let mut mapper = TerrainMapper::new(TerrainParams {
+        cell_m: CELL_M as f32,
+        ..params.clone()
+    })?;
+    let map = mapper
+        .map_with_variance(points, HeightVariance::Stereo(&noise))?
+        .clone();
+    let sigma = mapper.height_sigma_m().unwrap_or(&[]).to_vec();
+    let g = map.geometry();
+    for row in 0..g.rows {
+        for col in 0..g.cols {
+            let (_, y) = g.cell_centre(col, row);
+            if f64::from(y) > range
+                || truth.class(col, row) != CellClass::Safe
+                || map.class(col, row) != CellClass::Unsafe
+            {
+                continue;
+            }
+            let (mut hi, mut lo) = ((0i32, 0i32, f32::NEG_INFINITY), (0i32, 0i32, f32::INFINITY));
+            for rr in row.saturating_sub(2)..=(row + 2).min(g.rows - 1) {
+                for cc in col.saturating_sub(2)..=(col + 2).min(g.cols - 1) {
+                    if map.value(Layer::Count, cc, rr) < 3.0 {
+                        continue;
+                    }
+                    let m = map.value(Layer::MeanHeight, cc, rr);
+                    let o = (cc as i32 - col as i32, rr as i32 - row as i32);
+                    if m > hi.2 {
+                        hi = (o.0, o.1, m);
+                    }
+                    if m < lo.2 {
+                        lo = (o.0, o.1, m);
+                    }
+                }
+            }
+            let at = |o: (i32, i32, f32)| {
+                let (cc, rr) = ((col as i32 + o.0) as usize, (row as i32 + o.1) as usize);
+                format!(
+                    "({:+},{:+}) m {:.3} t {:.3} s {:.3} n {}",
+                    o.0,
+                    o.1,
+                    o.2,
+                    truth.value(Layer::MeanHeight, cc, rr),
+                    sigma[rr * g.cols + cc],
+                    map.value(Layer::Count, cc, rr)
+                )
+            };
+            println!(
+                "    FA y {y:.2} x {:.2} step {:.3} slope {:.1} rough {:.3} tstep {:.3} | hi {} | lo {}",
+                g.cell_centre(col, row).0,
+                map.value(Layer::Step, col, row),
+                map.value(Layer::Slope, col, row),
+                map.value(Layer::Roughness, col, row),
+                truth.value(Layer::Step, col, row),
+                at(hi),
+                at(lo)
+            );
+        }
+    }
+    Ok(())
+}
+
 /// How well the cells' σ describes their real error: on cells the truth calls safe, the
 /// RMS of (measured − true mean height) against the RMS of the mapper's σ, and the
 /// fraction beyond 2σ.
@@ -242,6 +414,7 @@ fn calibrate(
     pose: &parallax_geometry::GroundFromCamera,
     points: &[[f32; 3]],
     truth: &parallax_terrain::TerrainMap,
+    params: &TerrainParams,
 ) -> anyhow::Result<()> {
     use parallax_terrain::{CellClass, HeightVariance, TerrainMapper};
     let noise = height_noise(
@@ -250,7 +423,10 @@ fn calibrate(
         parallax_terrain::DEFAULT_DISPARITY_SIGMA_PX,
     )?
     .ok_or_else(|| anyhow::anyhow!("no noise model"))?;
-    let mut mapper = TerrainMapper::new(TerrainParams::default())?;
+    let mut mapper = TerrainMapper::new(TerrainParams {
+        cell_m: CELL_M as f32,
+        ..params.clone()
+    })?;
     let map = mapper
         .map_with_variance(points, HeightVariance::Stereo(&noise))?
         .clone();
