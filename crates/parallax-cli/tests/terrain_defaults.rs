@@ -17,7 +17,8 @@
 //! range error, default the library's); `PARALLAX_SWEEP_CALIBRATE=1` also prints how the
 //! first candidate's cell σ compares with their real error; `PARALLAX_SWEEP_FA_DETAIL=1`
 //! where the false alarms lie (distance to the truth's hazards, range, which statistic);
-//! `PARALLAX_SWEEP_DUMP=s23_n6` every false alarm of the scenes whose path contains it.
+//! `PARALLAX_SWEEP_DUMP=s23_n6` every false alarm of the scenes whose path contains it;
+//! `PARALLAX_SWEEP_MIN_POINTS=N` sets every candidate's `min_points`.
 //! The scenes of the README: `parallax render --seed S --tilt-deg 15 --noise-sigma N --out
 //! scenes/sS_nN` (choosing seeds 11-18, validation seeds 21-25 and 41-45).
 
@@ -42,7 +43,13 @@ struct Candidate {
 
 fn candidates() -> Vec<Candidate> {
     let mut out = Vec::new();
-    let base = TerrainParams::default();
+    let base = TerrainParams {
+        min_points: std::env::var("PARALLAX_SWEEP_MIN_POINTS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(TerrainParams::default().min_points),
+        ..TerrainParams::default()
+    };
     let grid: Vec<(&str, StepFrom, f32, f64, f32, f32, bool)> =
         std::env::var("PARALLAX_SWEEP_GRID")
             .ok()
