@@ -1,0 +1,106 @@
+//! Sub-pixel corner refinement in the manner of OpenCV's `cornerSubPix`: at the true
+//! corner q every image gradient g_p in the window is orthogonal to p − q, so
+//! q = (Σ w GᵀG)⁻¹ Σ w GᵀG p over the window (Gaussian weights as OpenCV's mask),
+//! iterated on bilinearly resampled windows until the step is below `epsilon_px`.
+
+use crate::fimage::FloatImage;
+
+/// Refinement settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SubpixParams {
+    /// Half side of the search window: the window is `2 h + 1` px square
+    /// (5 gives OpenCV's `winSize = (5, 5)`, an 11x11 window).
+    pub half_window: usize,
+    pub max_iterations: usize,
+    /// Stop when a step moves the corner less than this, px.
+    pub epsilon_px: f64,
+}
+
+impl Default for SubpixParams {
+    fn default() -> Self {
+        Self {
+            half_window: 5,
+            max_iterations: 40,
+            epsilon_px: 1e-3,
+        }
+    }
+}
+
+/// Refines every point in place (a point that would leave its window keeps its start,
+/// as OpenCV).
+pub fn refine_corners(img: &FloatImage, points: &mut [[f64; 2]], params: &SubpixParams) {
+    let hw = params.half_window.max(1) as isize;
+    let win = (2 * hw + 1) as usize;
+    let mut mask = vec![0.0f64; win * win];
+    for i in 0..win {
+        let y = (i as f64 - hw as f64) / hw as f64;
+        for j in 0..win {
+            let x = (j as f64 - hw as f64) / hw as f64;
+            mask[i * win + j] = (-y * y).exp() * (-x * x).exp();
+        }
+    }
+    let side = win + 2;
+    let mut patch = vec![0.0f64; side * side];
+    let eps2 = params.epsilon_px * params.epsilon_px;
+    for p in points.iter_mut() {
+        let start = *p;
+        let mut c = start;
+        for _ in 0..params.max_iterations {
+            // patch pixel (x, y) samples c + (x − hw − 1, y − hw − 1)
+            for y in 0..side {
+                for x in 0..side {
+                    patch[y * side + x] = f64::from(img.sample(
+                        c[0] + x as f64 - hw as f64 - 1.0,
+                        c[1] + y as f64 - hw as f64 - 1.0,
+                    ));
+                }
+            }
+            let (mut a, mut b, mut cc, mut bb1, mut bb2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for i in 0..win {
+                for j in 0..win {
+                    let m = mask[i * win + j];
+                    let at = |dx: isize, dy: isize| {
+                        patch[((i as isize + 1 + dy) as usize) * side + (j as isize + 1 + dx) as usize]
+                    };
+                    let gx = at(1, 0) - at(-1, 0);
+                    let gy = at(0, 1) - at(0, -1);
+                    let (gxx, gxy, gyy) = (gx * gx * m, gx * gy * m, gy * gy * m);
+                    let px = j as f64 - hw as f64;
+                    let py = i as f64 - hw as f64;
+                    a += gxx;
+                    b += gxy;
+                    cc += gyy;
+                    bb1 += gxx * px + gxy * py;
+                    bb2 += gxy * px + gyy * py;
+                }
+            }
+            let det = a * cc - b * b;
+            if det.abs() <= f64::EPSILON * f64::EPSILON {
+                break;
+            }
+            let s = 1.0 / det;
+            let next = [
+                c[0] + cc * s * bb1 - b * s * bb2,
+                c[1] - b * s * bb1 + a * s * bb2,
+            ];
+            let moved = (next[0] - c[0]).powi(2) + (next[1] - c[1]).powi(2);
+            c = next;
+            if c[0] < 0.0
+                || c[1] < 0.0
+                || c[0] >= img.width as f64
+                || c[1] >= img.height as f64
+                || moved <= eps2
+            {
+                break;
+            }
+        }
+        if !c[0].is_finite()
+            || !c[1].is_finite()
+            || (c[0] - start[0]).abs() > hw as f64
+            || (c[1] - start[1]).abs() > hw as f64
+        {
+            c = start;
+        }
+        *p = c;
+    }
+}
