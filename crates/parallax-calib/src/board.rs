@@ -115,11 +115,16 @@ pub(crate) fn order_grid(
         g = flipped;
     }
     let rotate = if (cols + rows) % 2 == 1 {
+        // the corner square diagonally outside corner 0 against its neighbour across
+        // the first row's edge (the opposite colour)
         let p0 = at(&g, 0, 0);
-        let diag = add(sub(at(&g, 1, 0), p0), sub(at(&g, 0, 1), p0));
+        let du = sub(at(&g, 1, 0), p0);
+        let dv = sub(at(&g, 0, 1), p0);
+        let diag = add(du, dv);
+        let side = sub(du, dv);
         let outer = mean_around(img, [p0[0] - 0.5 * diag[0], p0[1] - 0.5 * diag[1]]);
-        let inner = mean_around(img, [p0[0] + 0.5 * diag[0], p0[1] + 0.5 * diag[1]]);
-        outer > inner
+        let beside = mean_around(img, [p0[0] + 0.5 * side[0], p0[1] + 0.5 * side[1]]);
+        outer > beside
     } else {
         let a = at(&g, 0, 0);
         let b = at(&g, cols - 1, rows - 1);

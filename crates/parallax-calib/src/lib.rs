@@ -10,9 +10,12 @@ pub mod board;
 pub mod corners;
 mod error;
 pub mod fimage;
+pub mod refine;
 pub mod subpix;
+pub mod zhang;
 
 pub use board::{object_points, BoardSize};
 pub use corners::{find_chessboard, BoardCorners, DetectParams, NotFound};
 pub use error::CalibrateError;
+pub use refine::{calibrate_mono, calibrate_stereo, Camera, StereoSolution, ViewResiduals};
 pub use subpix::{refine_corners, SubpixParams};

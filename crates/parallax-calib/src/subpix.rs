@@ -9,7 +9,7 @@ use crate::fimage::FloatImage;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SubpixParams {
     /// Half side of the search window: the window is `2 h + 1` px square
-    /// (5 gives OpenCV's `winSize = (5, 5)`, an 11x11 window).
+    /// (11, the default, is `winSize = Size(11, 11)` of OpenCV's calibration samples, a 23x23 window).
     pub half_window: usize,
     pub max_iterations: usize,
     /// Stop when a step moves the corner less than this, px.
@@ -19,7 +19,7 @@ pub struct SubpixParams {
 impl Default for SubpixParams {
     fn default() -> Self {
         Self {
-            half_window: 5,
+            half_window: 11,
             max_iterations: 40,
             epsilon_px: 1e-3,
         }
