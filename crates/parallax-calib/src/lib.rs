@@ -11,6 +11,7 @@ pub mod corners;
 mod error;
 pub mod fimage;
 pub mod refine;
+pub mod report;
 pub mod subpix;
 pub mod zhang;
 

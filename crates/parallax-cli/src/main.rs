@@ -41,6 +41,11 @@ enum Command {
     /// Inspect stereo calibration files.
     #[command(subcommand)]
     Calib(cmd::calib::CalibCommand),
+    /// Calibrate a stereo rig from chessboard pairs.
+    #[command(
+        after_help = "Example:\n  parallax calibrate --left 'calib/left*.jpg' --right 'calib/right*.jpg' --board 9x6 --square-m 0.025 --out rig.yaml --json report.json --plot report.png\n\nPairs are the two patterns' matches in name order; a pair whose board is not found in both images is dropped and reported. Each camera is calibrated alone (Zhang start, Levenberg-Marquardt), then both with R, T together; the report gives the stereo RMS reprojection error, each view's, the views dropped and why, and the share of the image the corners cover.\n\nWrites: OUT (--format auto: OpenCV YAML, or Parallax TOML for a .toml name; ros: OUT_left.yaml + OUT_right.yaml; all: OUT.yaml, OUT_left.yaml, OUT_right.yaml, OUT.toml), --json FILE (the report), --plot FILE.png (corner coverage and residuals); the report to stdout. Every rig file reads back with `parallax calib show` and rectifies with `parallax rectify --calib`."
+    )]
+    Calibrate(cmd::calibrate::Args),
     /// Rectify a stereo pair from its calibration.
     #[command(
         after_help = "Example:\n  parallax rectify --left L.png --right R.png --calib crates/parallax-stereo/calib/mynteye_s.yml --out rect/\n\nWrites: OUT/left.png, right.png, calib.txt (the rectified rig), and with --maps left_map_x.pfm, left_map_y.pfm, right_map_x.pfm, right_map_y.pfm."
@@ -95,6 +100,7 @@ fn main() -> std::process::ExitCode {
         Command::Design(a) => cmd::design::run_design(a),
         Command::Sweep(a) => cmd::design::run_sweep(a),
         Command::Calib(c) => cmd::calib::run(c),
+        Command::Calibrate(a) => cmd::calibrate::run(a),
         Command::Rectify(a) => cmd::rectify::run(a),
         Command::Run(a) => cmd::run::run_command(a),
         Command::Disparity(a) => cmd::disparity::run(a),

@@ -15,6 +15,7 @@ fn help_has_an_example_and_the_files_written() {
         "fidelity",
         "distributed",
         "run",
+        "calibrate",
     ] {
         let o = parallax(&[cmd, "--help"]);
         assert!(o.status.success(), "{cmd} --help");

@@ -4,6 +4,7 @@
 //! eq. 4 taken from `parallax-design`, and the demo's scoring and measured profile.
 //! Commands in `parallax-cli` parse flags and print; the work is here.
 
+pub mod calib_plot;
 pub mod demo;
 pub mod design_plots;
 pub mod disparity_score;

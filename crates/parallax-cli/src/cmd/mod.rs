@@ -3,6 +3,7 @@
 pub mod bench_net;
 pub mod bench_stereo;
 pub mod calib;
+pub mod calibrate;
 pub mod cloud;
 pub mod demo;
 pub mod design;

@@ -25,4 +25,6 @@ pub use model::{
     CalibFormat, CameraIntrinsics, Distortion, DistortionModel, Extrinsics, ImageSize,
     Rectification, RectifiedGeometry, StereoCalibration, MAX_IMAGE_SIDE_PX,
 };
+pub use opencv::calibration_to_opencv_yaml;
+pub use ros::calibration_to_ros_yaml;
 pub use toml_format::calibration_to_toml;

@@ -142,3 +142,82 @@ pub(crate) fn from_yaml(path: &Path, doc: &Yaml) -> Result<StereoCalibration, Ca
     calib.validate(path)?;
     Ok(calib)
 }
+
+/// One `!!opencv-matrix` entry, full precision.
+fn write_matrix(out: &mut String, key: &str, rows: usize, cols: usize, data: &[f64]) {
+    let values: Vec<String> = data.iter().map(|v| format!("{v:.17e}")).collect();
+    out.push_str(&format!(
+        "{key}: !!opencv-matrix\n   rows: {rows}\n   cols: {cols}\n   dt: d\n   data: [ {} ]\n",
+        values.join(", ")
+    ));
+}
+
+fn row_major<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<f64> {
+    (0..R)
+        .flat_map(|r| (0..C).map(move |c| m[(r, c)]))
+        .collect()
+}
+
+/// Writes a raw (unrectified) rig as OpenCV FileStorage YAML: `imageSize`, `M1`, `D1`,
+/// `M2`, `D2`, `R`, `T` (metres), and the Bouguet rectification `R1`, `R2`, `P1`, `P2`,
+/// `Q` of OpenCV's default scaling (alpha −1), as `stereoRectify` gives them. Read back by
+/// [`crate::load_calibration`] (which recomputes the rectification from R and T with the
+/// caller's alpha).
+pub fn calibration_to_opencv_yaml(calib: &StereoCalibration) -> Result<String, CalibError> {
+    let path = Path::new(&calib.source);
+    let size = calib
+        .image_size
+        .ok_or_else(|| CalibError::invalid(path, "image size unknown; cannot write OpenCV YAML"))?;
+    let ext = calib.extrinsics.as_ref().ok_or_else(|| {
+        CalibError::invalid(path, "no extrinsics (R, T); cannot write OpenCV YAML")
+    })?;
+    let rect = crate::rectify::stereo_rectify(calib, crate::rectify::ALPHA_DEFAULT)
+        .map_err(|e| CalibError::invalid(path, e.to_string()))?;
+    let r = &rect.rectification;
+    let mut out = String::from("%YAML:1.0\n---\n");
+    out.push_str(&format!("imageSize: [ {}, {} ]\n", size.width, size.height));
+    for n in &calib.notes {
+        out.push_str(&format!("# {n}\n"));
+    }
+    let dist = |d: &Distortion| -> Vec<f64> {
+        if d.coeffs.is_empty() {
+            vec![0.0; 5]
+        } else {
+            d.coeffs.clone()
+        }
+    };
+    for (key, cam) in [("1", &calib.left), ("2", &calib.right)] {
+        write_matrix(&mut out, &format!("M{key}"), 3, 3, &row_major(&cam.k));
+        let d = dist(&cam.distortion);
+        write_matrix(&mut out, &format!("D{key}"), 1, d.len(), &d);
+    }
+    write_matrix(&mut out, "R", 3, 3, &row_major(&ext.rotation));
+    write_matrix(&mut out, "T", 3, 1, ext.translation_m.as_slice());
+    write_matrix(&mut out, "R1", 3, 3, &row_major(&r.r_left));
+    write_matrix(&mut out, "R2", 3, 3, &row_major(&r.r_right));
+    write_matrix(&mut out, "P1", 3, 4, &row_major(&r.p_left));
+    write_matrix(&mut out, "P2", 3, 4, &row_major(&r.p_right));
+    let f = r.p_left[(0, 0)];
+    let (cx, cy) = (r.p_left[(0, 2)], r.p_left[(1, 2)]);
+    let tx = r.p_right[(0, 3)] / r.p_right[(0, 0)];
+    let q = [
+        1.0,
+        0.0,
+        0.0,
+        -cx,
+        0.0,
+        1.0,
+        0.0,
+        -cy,
+        0.0,
+        0.0,
+        0.0,
+        f,
+        0.0,
+        0.0,
+        -1.0 / tx,
+        (cx - r.p_right[(0, 2)]) / tx,
+    ];
+    write_matrix(&mut out, "Q", 4, 4, &q);
+    Ok(out)
+}

@@ -145,3 +145,62 @@ pub(crate) fn from_pair(
     calib.validate(paths[1])?;
     Ok(calib)
 }
+
+fn ros_matrix(out: &mut String, key: &str, rows: usize, cols: usize, data: &[f64]) {
+    let values: Vec<String> = data.iter().map(|v| format!("{v:.17e}")).collect();
+    out.push_str(&format!(
+        "{key}:\n  rows: {rows}\n  cols: {cols}\n  data: [{}]\n",
+        values.join(", ")
+    ));
+}
+
+/// Writes a raw rig as the two ROS `camera_info` YAML files (left, right) that
+/// `camera_calibration` writes: K, distortion, and the Bouguet rectification R and P of
+/// OpenCV's default scaling (alpha −1). Read back by [`crate::load_calibration`] given
+/// both files.
+pub fn calibration_to_ros_yaml(
+    calib: &StereoCalibration,
+    camera_names: [&str; 2],
+) -> Result<[String; 2], CalibError> {
+    let path = Path::new(&calib.source);
+    let size = calib.image_size.ok_or_else(|| {
+        CalibError::invalid(path, "image size unknown; cannot write camera_info")
+    })?;
+    let rect = crate::rectify::stereo_rectify(calib, crate::rectify::ALPHA_DEFAULT)
+        .map_err(|e| CalibError::invalid(path, e.to_string()))?;
+    let r = &rect.rectification;
+    let row_major = |m: &[f64], rows: usize, cols: usize| -> Vec<f64> {
+        // nalgebra stores column-major
+        (0..rows)
+            .flat_map(|i| (0..cols).map(move |j| m[j * rows + i]))
+            .collect()
+    };
+    let mut files = [String::new(), String::new()];
+    for (k, (cam, rr, p, name)) in [
+        (&calib.left, &r.r_left, &r.p_left, camera_names[0]),
+        (&calib.right, &r.r_right, &r.p_right, camera_names[1]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let out = &mut files[k];
+        out.push_str(&format!(
+            "image_width: {}\nimage_height: {}\ncamera_name: {name}\n",
+            size.width, size.height
+        ));
+        ros_matrix(out, "camera_matrix", 3, 3, &row_major(cam.k.as_slice(), 3, 3));
+        let model = match cam.distortion.model {
+            DistortionModel::None => DistortionModel::PlumbBob,
+            m => m,
+        };
+        out.push_str(&format!("distortion_model: {}\n", model.ros_name()));
+        let mut d = cam.distortion.coeffs.clone();
+        if d.is_empty() {
+            d = vec![0.0; 5];
+        }
+        ros_matrix(out, "distortion_coefficients", 1, d.len(), &d);
+        ros_matrix(out, "rectification_matrix", 3, 3, &row_major(rr.as_slice(), 3, 3));
+        ros_matrix(out, "projection_matrix", 3, 4, &row_major(p.as_slice(), 3, 4));
+    }
+    Ok(files)
+}

@@ -1,0 +1,428 @@
+//! `parallax calibrate`: chessboard pairs → a stereo rig file (OpenCV YAML, ROS
+//! camera_info pair, Parallax TOML) and a report (text, `--json`, `--plot`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use indicatif::{ProgressBar, ProgressStyle};
+use parallax_calib::report::{
+    to_calibration, BoardReport, CalibrationReport, DroppedView, UsedView,
+};
+use parallax_calib::{
+    calibrate_stereo, find_chessboard, object_points, BoardSize, DetectParams, NotFound,
+};
+use parallax_stereo::calib::{
+    calibration_to_opencv_yaml, calibration_to_ros_yaml, calibration_to_toml,
+};
+use parallax_stereo::{DistortionModel, ImageSize};
+
+/// Output formats of the rig.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// From --out's name: .toml is Parallax TOML, anything else OpenCV YAML.
+    Auto,
+    /// OpenCV FileStorage YAML (M1, D1, M2, D2, R, T, R1, R2, P1, P2, Q).
+    Opencv,
+    /// Two ROS camera_info YAML files, OUT_left.yaml and OUT_right.yaml.
+    Ros,
+    /// Parallax TOML.
+    Toml,
+    /// All three: OUT.yaml (OpenCV), OUT_left.yaml + OUT_right.yaml (ROS), OUT.toml.
+    All,
+}
+
+/// Lens models to calibrate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Model {
+    /// k1 k2 p1 p2 k3 (OpenCV's default).
+    PlumbBob,
+    /// k1 k2 p1 p2 k3 k4 k5 k6 (OpenCV CALIB_RATIONAL_MODEL).
+    RationalPolynomial,
+    /// Fisheye k1..k4 on the angle (OpenCV fisheye).
+    Equidistant,
+}
+
+impl Model {
+    fn distortion(self) -> DistortionModel {
+        match self {
+            Self::PlumbBob => DistortionModel::PlumbBob,
+            Self::RationalPolynomial => DistortionModel::RationalPolynomial,
+            Self::Equidistant => DistortionModel::Equidistant,
+        }
+    }
+}
+
+/// Arguments of `parallax calibrate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Left images: a file pattern (`*` and `?` in the file name, quoted), sorted by name
+    /// and paired with --right's in order.
+    #[arg(long)]
+    pub left: String,
+    /// Right images: a file pattern, as --left; the counts must be equal.
+    #[arg(long)]
+    pub right: String,
+    /// Inner corners of the chessboard, COLSxROWS (OpenCV's patternSize, e.g. 9x6 for a
+    /// 10x7-square board), or `auto` to take the size the images show.
+    #[arg(long)]
+    pub board: String,
+    /// Side of one square, metres (sets the unit of T).
+    #[arg(long)]
+    pub square_m: f64,
+    /// The rig file to write (see --format).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Format of the rig file.
+    #[arg(long, value_enum, default_value_t = Format::Auto)]
+    pub format: Format,
+    /// Distortion model calibrated for both cameras.
+    #[arg(long, value_enum, default_value_t = Model::PlumbBob)]
+    pub model: Model,
+    /// Half side of the sub-pixel refinement window, px (the window is 2N+1 square;
+    /// 11 is OpenCV's samples' cornerSubPix winSize).
+    #[arg(long, default_value_t = 11)]
+    pub subpix_half_window: usize,
+    /// Also write the report as JSON (keys rms_px, views_used, views_dropped, views with
+    /// per-view RMS, corners and residuals, dropped with the reasons, coverage, …).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Also write a PNG of the corners' coverage of both images and their residuals.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+/// Files matching `pattern` (wildcards `*`, `?` in the last component only), sorted.
+pub fn expand_pattern(flag: &str, pattern: &str) -> anyhow::Result<Vec<PathBuf>> {
+    let path = Path::new(pattern);
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .ok_or_else(|| anyhow::anyhow!("{flag} {pattern}: expected a file pattern"))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if dir.to_string_lossy().contains(['*', '?']) {
+        bail!("{flag} {pattern}: wildcards are allowed in the file name only");
+    }
+    if !name.contains(['*', '?']) {
+        if path.is_file() {
+            return Ok(vec![path.to_path_buf()]);
+        }
+        bail!("{flag} {pattern}: no such file");
+    }
+    let entries = std::fs::read_dir(&dir)
+        .with_context(|| format!("{flag} {pattern}: cannot read folder {}", dir.display()))?;
+    let mut out: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_file())
+        .filter(|e| e.file_name().to_str().is_some_and(|n| wildcard(name, n)))
+        .map(|e| {
+            if path.parent().is_some_and(|p| p.as_os_str().is_empty()) {
+                PathBuf::from(e.file_name())
+            } else {
+                e.path()
+            }
+        })
+        .collect();
+    out.sort();
+    if out.is_empty() {
+        bail!("{flag} {pattern}: matches no file");
+    }
+    Ok(out)
+}
+
+/// `*` (any run) and `?` (one character) matching of a whole name.
+fn wildcard(pattern: &str, name: &str) -> bool {
+    let p: Vec<char> = pattern.chars().collect();
+    let n: Vec<char> = name.chars().collect();
+    let (mut i, mut j) = (0, 0);
+    let (mut star, mut mark) = (None, 0);
+    while j < n.len() {
+        if i < p.len() && (p[i] == '?' || p[i] == n[j]) {
+            i += 1;
+            j += 1;
+        } else if i < p.len() && p[i] == '*' {
+            star = Some(i);
+            mark = j;
+            i += 1;
+        } else if let Some(s) = star {
+            i = s + 1;
+            mark += 1;
+            j = mark;
+        } else {
+            return false;
+        }
+    }
+    while i < p.len() && p[i] == '*' {
+        i += 1;
+    }
+    i == p.len()
+}
+
+/// The files a format writes for `--out`.
+fn output_paths(out: &Path, format: Format) -> Vec<(Format, PathBuf)> {
+    let stem = out.with_extension("");
+    let side = |s: &str| {
+        let name = format!(
+            "{}_{s}.yaml",
+            stem.file_name().and_then(|n| n.to_str()).unwrap_or("rig")
+        );
+        stem.with_file_name(name)
+    };
+    match format {
+        Format::Auto if out.extension().is_some_and(|e| e == "toml") => {
+            vec![(Format::Toml, out.to_path_buf())]
+        }
+        Format::Auto | Format::Opencv => vec![(Format::Opencv, out.to_path_buf())],
+        Format::Toml => vec![(Format::Toml, out.to_path_buf())],
+        Format::Ros => vec![(Format::Ros, side("left")), (Format::Ros, side("right"))],
+        Format::All => {
+            vec![
+                (Format::Opencv, stem.with_extension("yaml")),
+                (Format::Ros, side("left")),
+                (Format::Ros, side("right")),
+                (Format::Toml, stem.with_extension("toml")),
+            ]
+        }
+    }
+}
+
+fn progress(total: u64) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    if let Ok(style) =
+        ProgressStyle::with_template("detecting [{bar:40}] {pos}/{len} pairs, {elapsed}")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let board = BoardSize::parse(&args.board).map_err(|m| anyhow::anyhow!("--board: {m}"))?;
+    if !(args.square_m.is_finite() && args.square_m > 0.0) {
+        bail!(
+            "--square-m {}: expected the side of a square in metres (> 0, e.g. 0.025)",
+            args.square_m
+        );
+    }
+    if !(1..=50).contains(&args.subpix_half_window) {
+        bail!(
+            "--subpix-half-window {}: expected 1..=50 px",
+            args.subpix_half_window
+        );
+    }
+    let lefts = expand_pattern("--left", &args.left)?;
+    let rights = expand_pattern("--right", &args.right)?;
+    if lefts.len() != rights.len() {
+        bail!(
+            "--left matches {} images but --right matches {}: pairs are taken in name order and the counts must be equal",
+            lefts.len(),
+            rights.len()
+        );
+    }
+    let outputs = output_paths(&args.out, args.format);
+    for (_, p) in &outputs {
+        crate::out::prepare_output_file("--out", p)?;
+    }
+    crate::out::prepare_optional_output("--json", args.json.as_deref())?;
+    crate::out::prepare_optional_output("--plot", args.plot.as_deref())?;
+
+    let mut params = DetectParams::default();
+    params.subpix.half_window = args.subpix_half_window;
+    let bar = progress(lefts.len() as u64);
+    let mut size: Option<(ImageSize, PathBuf)> = None;
+    let mut board_found = match board {
+        BoardSize::Fixed { cols, rows } => Some((cols, rows)),
+        BoardSize::Auto => None,
+    };
+    let mut used = Vec::new();
+    let mut dropped = Vec::new();
+    let mut wrong_sizes = Vec::new();
+    for (l, r) in lefts.iter().zip(&rights) {
+        let mut found = Vec::with_capacity(2);
+        for p in [l, r] {
+            let img = parallax_image::load_gray(p).with_context(|| format!("{}", p.display()))?;
+            let this = ImageSize {
+                width: img.width(),
+                height: img.height(),
+            };
+            match &size {
+                None => size = Some((this, p.clone())),
+                Some((s, first)) if *s != this => bail!(
+                    "{} is {}x{}, but {} is {}x{}: every image of a calibration must have the same size",
+                    p.display(),
+                    this.width,
+                    this.height,
+                    first.display(),
+                    s.width,
+                    s.height
+                ),
+                _ => {}
+            }
+            let want = match board_found {
+                Some((cols, rows)) => BoardSize::Fixed { cols, rows },
+                None => BoardSize::Auto,
+            };
+            found.push(find_chessboard(&img, want, &params));
+        }
+        bar.inc(1);
+        let reason = match (&found[0], &found[1]) {
+            (Ok(a), Ok(b)) => {
+                board_found.get_or_insert((a.cols, a.rows));
+                used.push(UsedView {
+                    left: l.display().to_string(),
+                    right: r.display().to_string(),
+                    corners_left: a.points.clone(),
+                    corners_right: b.points.clone(),
+                });
+                continue;
+            }
+            (Err(e), Ok(_)) => format!("left image: {e}"),
+            (Ok(_), Err(e)) => format!("right image: {e}"),
+            (Err(a), Err(b)) if a == b => format!("both images: {a}"),
+            (Err(a), Err(b)) => format!("left image: {a}; right image: {b}"),
+        };
+        for e in found.iter().filter_map(|f| f.as_ref().err()) {
+            if let NotFound::WrongSize {
+                found_cols,
+                found_rows,
+            } = e
+            {
+                wrong_sizes.push(format!("{found_cols}x{found_rows}"));
+            }
+        }
+        dropped.push(DroppedView {
+            left: l.display().to_string(),
+            right: r.display().to_string(),
+            reason,
+        });
+    }
+    bar.finish_and_clear();
+    let Some((size, _)) = size else {
+        bail!("no images");
+    };
+    const MIN_VIEWS: usize = 3;
+    if used.len() < MIN_VIEWS {
+        let mut msg = format!(
+            "the board was found in both images of {} pair(s) of {}; calibration needs at least {MIN_VIEWS}",
+            used.len(),
+            lefts.len()
+        );
+        if !wrong_sizes.is_empty() {
+            wrong_sizes.sort();
+            wrong_sizes.dedup();
+            msg.push_str(&format!(
+                ". The images show boards of {} inner corners, not --board {}: is --board right?",
+                wrong_sizes.join(", "),
+                args.board
+            ));
+        }
+        for d in dropped.iter().take(5) {
+            msg.push_str(&format!("\n  {}: {}", d.left, d.reason));
+        }
+        bail!(msg);
+    }
+    let (cols, rows) = board_found.unwrap_or((0, 0));
+    let object = object_points(cols, rows, args.square_m);
+    let left: Vec<Vec<[f64; 2]>> = used.iter().map(|v| v.corners_left.clone()).collect();
+    let right: Vec<Vec<[f64; 2]>> = used.iter().map(|v| v.corners_right.clone()).collect();
+    let model = args.model.distortion();
+    let solution = calibrate_stereo(&object, &left, &right, size.width, size.height, model)
+        .context("calibrating")?;
+    let n_used = used.len();
+    let mut report = CalibrationReport::new(
+        &solution,
+        used,
+        dropped,
+        BoardReport {
+            cols,
+            rows,
+            square_m: args.square_m,
+        },
+        model,
+        size,
+    );
+    let note = format!(
+        "calibrated by parallax calibrate: {n_used} chessboard pairs ({cols}x{rows}, {} m squares), stereo RMS {:.4} px",
+        args.square_m, solution.rms_px
+    );
+    let calib = to_calibration(&solution, size, &args.out.display().to_string(), vec![note])?;
+    let mut ros_files: Option<[String; 2]> = None;
+    let mut ros_index = 0;
+    for (format, path) in &outputs {
+        let text = match format {
+            Format::Opencv => calibration_to_opencv_yaml(&calib)?,
+            Format::Toml => calibration_to_toml(&calib)?,
+            Format::Ros => {
+                if ros_files.is_none() {
+                    ros_files = Some(calibration_to_ros_yaml(&calib, ["left", "right"])?);
+                }
+                let files = ros_files.as_ref().map(|f| f[ros_index].clone());
+                ros_index += 1;
+                files.unwrap_or_default()
+            }
+            Format::Auto | Format::All => continue,
+        };
+        crate::out::write_file(path, text.as_bytes())?;
+        report.outputs.push(path.display().to_string());
+    }
+    if let Some(plot) = &args.plot {
+        let title = format!(
+            "parallax calibrate: {} pairs, board {}x{}, stereo RMS {:.3} px",
+            report.views_used, cols, rows, report.rms_px
+        );
+        let side = |left: bool| -> parallax_lab::calib_plot::CornerResiduals {
+            report
+                .views
+                .iter()
+                .flat_map(|v| {
+                    let (c, r) = if left {
+                        (&v.corners_left, &v.residuals_left)
+                    } else {
+                        (&v.corners_right, &v.residuals_right)
+                    };
+                    c.iter().copied().zip(r.iter().copied())
+                })
+                .collect()
+        };
+        let (l, r) = (side(true), side(false));
+        parallax_lab::calib_plot::write_calib_plot(plot, &title, size.width, size.height, [&l, &r])?;
+        report.outputs.push(plot.display().to_string());
+    }
+    if let Some(json) = &args.json {
+        report.outputs.push(json.display().to_string());
+        let text = serde_json::to_string_pretty(&report)?;
+        crate::out::write_file(json, text.as_bytes())?;
+    }
+    out!("{}", report.to_text());
+    outln!("wrote {}", report.outputs.join(", "));
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wildcards_match_whole_names() {
+        assert!(wildcard("left*.jpg", "left01.jpg"));
+        assert!(wildcard("left??.jpg", "left01.jpg"));
+        assert!(!wildcard("left?.jpg", "left01.jpg"));
+        assert!(!wildcard("left*.jpg", "right01.jpg"));
+        assert!(wildcard("*", "x"));
+        assert!(!wildcard("left*.jpg", "left01.jpgx"));
+    }
+
+    #[test]
+    fn formats_name_their_files() {
+        let o = output_paths(Path::new("d/rig.yaml"), Format::All);
+        let names: Vec<String> = o.iter().map(|(_, p)| p.display().to_string()).collect();
+        assert_eq!(
+            names,
+            ["d/rig.yaml", "d/rig_left.yaml", "d/rig_right.yaml", "d/rig.toml"]
+        );
+        let o = output_paths(Path::new("rig.toml"), Format::Auto);
+        assert_eq!(o[0].0, Format::Toml);
+    }
+}
