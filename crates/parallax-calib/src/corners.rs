@@ -554,33 +554,3 @@ pub fn find_chessboard(
     })
 }
 
-/// The corner candidates at detection scale as `(x, y, strong)` (a development aid).
-pub fn debug_candidates(image: &GrayImage, params: &DetectParams) -> Vec<(f64, f64, bool)> {
-    let full = FloatImage::from_gray(image);
-    candidates(&full, params)
-        .into_iter()
-        .map(|c| (c.x, c.y, c.strong))
-        .collect()
-}
-
-#[cfg(test)]
-mod debug_tests {
-    use super::*;
-    #[test]
-    #[ignore]
-    fn debug_grow() {
-        let img = parallax_image::load_gray("/work/shared/data/opencv_stereo_calib_chessboard/left03.jpg").unwrap();
-        let params = DetectParams::default();
-        let det = FloatImage::from_gray(&img);
-        let cands = candidates(&det, &params);
-        let buckets = Buckets::new(&cands, 16.0);
-        let mut order: Vec<usize> = (0..cands.len()).filter(|&i| cands[i].strong).collect();
-        order.sort_by(|&a, &b| cands[b].response.total_cmp(&cands[a].response));
-        for &s in order.iter().take(10) {
-            let c = &cands[s];
-            let g = grow(&cands, &buckets, s, 160.0);
-            eprintln!("seed {:.1},{:.1} dirs {:?} -> {:?}", c.x, c.y, c.dirs, g.as_ref().map(|g| g.len()));
-            if let Some(g) = g { let mut k: Vec<_> = g.iter().map(|(k, &v)| (*k, cands[v].x as i32, cands[v].y as i32)).collect(); k.sort(); eprintln!("{k:?}"); }
-        }
-    }
-}
