@@ -30,9 +30,9 @@ impl BoardSize {
         if t == "auto" {
             return Ok(Self::Auto);
         }
-        let (a, b) = t
-            .split_once('x')
-            .ok_or_else(|| format!("board `{s}`: expected COLSxROWS inner corners (e.g. 9x6) or auto"))?;
+        let (a, b) = t.split_once('x').ok_or_else(|| {
+            format!("board `{s}`: expected COLSxROWS inner corners (e.g. 9x6) or auto")
+        })?;
         let parse = |v: &str| {
             v.trim()
                 .parse::<usize>()
@@ -91,7 +91,10 @@ pub(crate) fn order_grid(
         } else {
             (c as i32, r as i32)
         };
-        cells.get(&key).copied().ok_or(NotFound::NoGrid { candidates: 0 })
+        cells
+            .get(&key)
+            .copied()
+            .ok_or(NotFound::NoGrid { candidates: 0 })
     };
     let mut g = Vec::with_capacity(cols * rows);
     for r in 0..rows {

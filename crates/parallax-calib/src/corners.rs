@@ -139,7 +139,11 @@ fn ring_test(img: &FloatImage, x: f64, y: f64, r: f64, min_contrast: f32) -> Opt
         if bright[i] != bright[j] {
             // sub-sample position of the crossing
             let (a, b) = (s[i] - mid, s[j] - mid);
-            let t = if (a - b).abs() > 1e-6 { a / (a - b) } else { 0.5 };
+            let t = if (a - b).abs() > 1e-6 {
+                a / (a - b)
+            } else {
+                0.5
+            };
             edges.push((i as f64 + f64::from(t)) * step);
         }
     }
@@ -290,7 +294,7 @@ fn neighbour_along(
         if (dx * d[0] + dy * d[1]) / dist < cos_tol {
             continue;
         }
-        if best.map_or(true, |(bd, _)| dist < bd) {
+        if best.is_none_or(|(bd, _)| dist < bd) {
             best = Some((dist, q));
         }
     }
@@ -298,6 +302,8 @@ fn neighbour_along(
 }
 
 type Grid = HashMap<(i32, i32), usize>;
+/// A grid's complete rectangle: `(i0, i1, j0, j1)`, inclusive.
+type Rect = (i32, i32, i32, i32);
 
 /// Grows a grid from seed `s`; returns the cells found.
 fn grow(cands: &[Candidate], buckets: &Buckets, s: usize, max_step: f64) -> Option<Grid> {
@@ -312,7 +318,11 @@ fn grow(cands: &[Candidate], buckets: &Buckets, s: usize, max_step: f64) -> Opti
         if dp / dm > 2.0 || dm / dp > 2.0 {
             return None;
         }
-        let (a, b) = if axis == 0 { ((1, 0), (-1, 0)) } else { ((0, 1), (0, -1)) };
+        let (a, b) = if axis == 0 {
+            ((1, 0), (-1, 0))
+        } else {
+            ((0, 1), (0, -1))
+        };
         grid.insert(a, plus);
         grid.insert(b, minus);
     }
@@ -375,7 +385,7 @@ fn grow(cands: &[Candidate], buckets: &Buckets, s: usize, max_step: f64) -> Opti
                     }
                     _ => continue,
                 };
-                if best_pred.map_or(true, |(_, s, _)| step > s) {
+                if best_pred.is_none_or(|(_, s, _)| step > s) {
                     let d = [pred[0] - a0[0], pred[1] - a0[1]];
                     best_pred = Some((pred, step, d));
                 }
@@ -392,14 +402,15 @@ fn grow(cands: &[Candidate], buckets: &Buckets, s: usize, max_step: f64) -> Opti
                     continue;
                 }
                 // one of its edges runs along the step that predicted it
-                let fits = cands[q].dirs.iter().any(|e| {
-                    ((e[0] * along[0] + e[1] * along[1]) / along_n).abs() >= cos_tol
-                });
+                let fits = cands[q]
+                    .dirs
+                    .iter()
+                    .any(|e| ((e[0] * along[0] + e[1] * along[1]) / along_n).abs() >= cos_tol);
                 if !fits {
                     continue;
                 }
                 let d = (cands[q].x - pred[0]).hypot(cands[q].y - pred[1]);
-                if d <= tol && best.map_or(true, |(bd, _)| d < bd) {
+                if d <= tol && best.is_none_or(|(bd, _)| d < bd) {
                     best = Some((d, q));
                 }
             }
@@ -425,7 +436,7 @@ fn dist(a: &Candidate, b: &Candidate) -> f64 {
 
 /// The grid trimmed to its full rectangle: edge rows/columns less than half filled are
 /// dropped; `None` unless what is left is complete.
-fn full_rectangle(grid: &Grid) -> Option<(i32, i32, i32, i32)> {
+fn full_rectangle(grid: &Grid) -> Option<Rect> {
     let (mut i0, mut i1, mut j0, mut j1) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
     for &(i, j) in grid.keys() {
         i0 = i0.min(i);
@@ -481,7 +492,7 @@ pub fn find_chessboard(
     let mut order: Vec<usize> = (0..cands.len()).filter(|&i| cands[i].strong).collect();
     order.sort_by(|&a, &b| cands[b].response.total_cmp(&cands[a].response));
     let mut tried = vec![false; cands.len()];
-    let mut best: Option<(usize, Grid, (i32, i32, i32, i32))> = None;
+    let mut best: Option<(usize, Grid, Rect)> = None;
     let mut wrong: Option<(usize, usize)> = None;
     for &s in &order {
         if tried[s] {
@@ -497,7 +508,10 @@ pub fn find_chessboard(
         let Some(rect) = full_rectangle(&grid) else {
             continue;
         };
-        let (nc, nr) = ((rect.1 - rect.0 + 1) as usize, (rect.3 - rect.2 + 1) as usize);
+        let (nc, nr) = (
+            (rect.1 - rect.0 + 1) as usize,
+            (rect.3 - rect.2 + 1) as usize,
+        );
         if nc < 3 || nr < 3 {
             continue;
         }
@@ -508,12 +522,12 @@ pub fn find_chessboard(
                     best = Some((n, grid, rect));
                     break;
                 }
-                if wrong.map_or(true, |(a, b)| a * b < n) {
+                if wrong.is_none_or(|(a, b)| a * b < n) {
                     wrong = Some((nc.max(nr), nc.min(nr)));
                 }
             }
             BoardSize::Auto => {
-                if best.as_ref().map_or(true, |(bn, _, _)| n > *bn) {
+                if best.as_ref().is_none_or(|(bn, _, _)| n > *bn) {
                     best = Some((n, grid, rect));
                 }
             }
@@ -553,4 +567,3 @@ pub fn find_chessboard(
         points,
     })
 }
-

@@ -216,7 +216,13 @@ fn levenberg_marquardt(
             let jt = j.transpose();
             let a = &jt * j;
             let b = &jt * r;
-            let map = |c: usize| if c < nfree_g { c } else { nfree_g + 6 * v + (c - nfree_g) };
+            let map = |c: usize| {
+                if c < nfree_g {
+                    c
+                } else {
+                    nfree_g + 6 * v + (c - nfree_g)
+                }
+            };
             for c1 in 0..nfree_g + 6 {
                 jtr[map(c1)] += b[c1];
                 for c2 in 0..nfree_g + 6 {
@@ -476,7 +482,9 @@ pub fn calibrate_stereo(
     model: DistortionModel,
 ) -> Result<StereoSolution, CalibrateError> {
     if left.len() != right.len() {
-        return Err(CalibrateError::Solve("left and right view counts differ".into()));
+        return Err(CalibrateError::Solve(
+            "left and right view counts differ".into(),
+        ));
     }
     let ml = calibrate_mono(object, left, width, height, model)?;
     let mr = calibrate_mono(object, right, width, height, model)?;

@@ -227,8 +227,14 @@ impl CalibrationReport {
         for (name, c) in [("left ", &self.left), ("right", &self.right)] {
             t.push_str(&format!(
                 "{name} camera  fx {:.3}  fy {:.3}  cx {:.3}  cy {:.3} px  distortion {:?}\n",
-                c.fx_px, c.fy_px, c.cx_px, c.cy_px,
-                c.distortion.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>()
+                c.fx_px,
+                c.fy_px,
+                c.cx_px,
+                c.cy_px,
+                c.distortion
+                    .iter()
+                    .map(|v| format!("{v:.6}"))
+                    .collect::<Vec<_>>()
             ));
         }
         t.push_str(&format!(

@@ -60,7 +60,8 @@ pub fn refine_corners(img: &FloatImage, points: &mut [[f64; 2]], params: &Subpix
                 for j in 0..win {
                     let m = mask[i * win + j];
                     let at = |dx: isize, dy: isize| {
-                        patch[((i as isize + 1 + dy) as usize) * side + (j as isize + 1 + dx) as usize]
+                        patch[((i as isize + 1 + dy) as usize) * side
+                            + (j as isize + 1 + dx) as usize]
                     };
                     let gx = at(1, 0) - at(-1, 0);
                     let gy = at(0, 1) - at(0, -1);

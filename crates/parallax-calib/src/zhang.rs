@@ -11,18 +11,26 @@ use crate::error::CalibrateError;
 pub fn homography(object: &[[f64; 3]], image: &[[f64; 2]]) -> Result<Matrix3<f64>, CalibrateError> {
     let n = object.len();
     if n < 4 || image.len() != n {
-        return Err(CalibrateError::Solve("a homography needs 4 or more points".into()));
+        return Err(CalibrateError::Solve(
+            "a homography needs 4 or more points".into(),
+        ));
     }
     let norm = |pts: &mut dyn Iterator<Item = [f64; 2]>| -> Matrix3<f64> {
         let v: Vec<[f64; 2]> = pts.collect();
         let m = v.len() as f64;
-        let (mx, my) = v.iter().fold((0.0, 0.0), |(a, b), p| (a + p[0] / m, b + p[1] / m));
+        let (mx, my) = v
+            .iter()
+            .fold((0.0, 0.0), |(a, b), p| (a + p[0] / m, b + p[1] / m));
         let d = v
             .iter()
             .map(|p| ((p[0] - mx).powi(2) + (p[1] - my).powi(2)).sqrt())
             .sum::<f64>()
             / m;
-        let s = if d > 0.0 { std::f64::consts::SQRT_2 / d } else { 1.0 };
+        let s = if d > 0.0 {
+            std::f64::consts::SQRT_2 / d
+        } else {
+            1.0
+        };
         Matrix3::new(s, 0.0, -s * mx, 0.0, s, -s * my, 0.0, 0.0, 1.0)
     };
     let to = norm(&mut object.iter().map(|p| [p[0], p[1]]));
@@ -114,10 +122,17 @@ pub fn focal_from_homographies(
 }
 
 /// The board pose `(rotation vector, translation)` of a view from its homography.
-pub fn pose_from_homography(k: &Matrix3<f64>, h: &Matrix3<f64>) -> Option<(Vector3<f64>, Vector3<f64>)> {
+pub fn pose_from_homography(
+    k: &Matrix3<f64>,
+    h: &Matrix3<f64>,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
     let ki = k.try_inverse()?;
     let m = ki * h;
-    let (c1, c2, c3) = (m.column(0).into_owned(), m.column(1).into_owned(), m.column(2).into_owned());
+    let (c1, c2, c3) = (
+        m.column(0).into_owned(),
+        m.column(1).into_owned(),
+        m.column(2).into_owned(),
+    );
     let mut lambda = 2.0 / (c1.norm() + c2.norm());
     if (c3 * lambda).z < 0.0 {
         lambda = -lambda;

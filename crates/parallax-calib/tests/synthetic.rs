@@ -58,12 +58,10 @@ fn render(cam: &Camera, r: &Matrix3<f64>, t: &Vector3<f64>) -> GrayImage {
                 // squares: (i, j) with corner (0, 0) at object (0, 0); the board spans
                 // squares -1..COLS by -1..ROWS (10x7), a white margin of one square around it
                 let (i, j) = ((p.x / SQUARE).floor() as i64, (p.y / SQUARE).floor() as i64);
-                let on_squares = s > 0.0
-                    && (-1..COLS as i64).contains(&i)
-                    && (-1..ROWS as i64).contains(&j);
-                let on_margin = s > 0.0
-                    && (-2..=COLS as i64).contains(&i)
-                    && (-2..=ROWS as i64).contains(&j);
+                let on_squares =
+                    s > 0.0 && (-1..COLS as i64).contains(&i) && (-1..ROWS as i64).contains(&j);
+                let on_margin =
+                    s > 0.0 && (-2..=COLS as i64).contains(&i) && (-2..=ROWS as i64).contains(&j);
                 acc += if on_squares {
                     if (i + j).rem_euclid(2) == 0 {
                         30.0
@@ -124,17 +122,21 @@ fn rendered_boards_are_found_refined_and_calibrate_the_rig() {
     for (r, t) in poses() {
         let rr = rel_r * r;
         let tr = rel_r * t + rel_t;
-        for (cam, r, t, out) in [
-            (&left, r, t, &mut ls),
-            (&right, rr, tr, &mut rs),
-        ] {
+        for (cam, r, t, out) in [(&left, r, t, &mut ls), (&right, rr, tr, &mut rs)] {
             let img = render(cam, &r, &t);
             if let Ok(dir) = std::env::var("SYNTH_DUMP") {
                 let _ = parallax_image::save_gray_png(format!("{dir}/syn{}.png", out.len()), &img);
             }
             let truth = project_all(cam, &r, &t);
-            let found = find_chessboard(&img, BoardSize::Fixed { cols: COLS, rows: ROWS }, &params)
-                .expect("board found");
+            let found = find_chessboard(
+                &img,
+                BoardSize::Fixed {
+                    cols: COLS,
+                    rows: ROWS,
+                },
+                &params,
+            )
+            .expect("board found");
             assert_eq!(found.points.len(), COLS * ROWS);
             let (mut mx, mut my) = (0.0, 0.0);
             for (p, q) in found.points.iter().zip(&truth) {
@@ -142,7 +144,10 @@ fn rendered_boards_are_found_refined_and_calibrate_the_rig() {
                 my += (p[1] - q[1]) / 54.0;
             }
             if std::env::var("SYNTH_DEBUG").is_ok() {
-                eprintln!("view mean offset {mx:.3} {my:.3}; first {:?} truth {:?}", found.points[0], truth[0]);
+                eprintln!(
+                    "view mean offset {mx:.3} {my:.3}; first {:?} truth {:?}",
+                    found.points[0], truth[0]
+                );
             }
             for (p, q) in found.points.iter().zip(&truth) {
                 let e = (p[0] - q[0]).hypot(p[1] - q[1]);
@@ -157,7 +162,10 @@ fn rendered_boards_are_found_refined_and_calibrate_the_rig() {
     // hundredths of a pixel typically, up to ~0.35 px on the steepest views
     errors.sort_by(f64::total_cmp);
     let p95 = errors[errors.len() * 95 / 100];
-    eprintln!("corner error vs truth: median {:.4} px, 95th {p95:.4} px, worst {worst:.4} px", errors[errors.len() / 2]);
+    eprintln!(
+        "corner error vs truth: median {:.4} px, 95th {p95:.4} px, worst {worst:.4} px",
+        errors[errors.len() / 2]
+    );
     let median = errors[errors.len() / 2];
     assert!(median < 0.1, "median corner error {median} px");
     assert!(p95 < 0.3, "95th percentile corner error {p95} px");
@@ -165,8 +173,16 @@ fn rendered_boards_are_found_refined_and_calibrate_the_rig() {
     let obj = object_points(COLS, ROWS, SQUARE);
     let s = calibrate_stereo(&obj, &ls, &rs, W, H, DistortionModel::PlumbBob).unwrap();
     assert!(s.rms_px < 0.15, "rms {}", s.rms_px);
-    assert!((s.left.fx / left.fx - 1.0).abs() < 0.005, "fx {}", s.left.fx);
-    assert!((s.right.fx / right.fx - 1.0).abs() < 0.005, "fx {}", s.right.fx);
+    assert!(
+        (s.left.fx / left.fx - 1.0).abs() < 0.005,
+        "fx {}",
+        s.left.fx
+    );
+    assert!(
+        (s.right.fx / right.fx - 1.0).abs() < 0.005,
+        "fx {}",
+        s.right.fx
+    );
     assert!((s.left.cx - left.cx).abs() < 2.0, "cx {}", s.left.cx);
     assert!(
         (s.left.distortion.coeffs[0] - left.distortion.coeffs[0]).abs() < 0.02,
@@ -185,8 +201,12 @@ fn a_wrong_size_or_an_empty_image_is_reported_not_a_panic() {
     let cam = camera(520.0, 322.0, -0.25);
     let (r, t) = poses()[0];
     let img = render(&cam, &r, &t);
-    let err = find_chessboard(&img, BoardSize::Fixed { cols: 7, rows: 5 }, &DetectParams::default())
-        .unwrap_err();
+    let err = find_chessboard(
+        &img,
+        BoardSize::Fixed { cols: 7, rows: 5 },
+        &DetectParams::default(),
+    )
+    .unwrap_err();
     assert_eq!(
         err,
         NotFound::WrongSize {

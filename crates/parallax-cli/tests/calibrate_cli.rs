@@ -55,7 +55,11 @@ fn calibrates_the_opencv_chessboards_and_every_format_reads_back() {
         plot.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains("RMS reprojection error"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("RMS reprojection error"),
+        "{}",
+        stdout(&o)
+    );
     let r = json(&report);
     assert_eq!(r["views_used"], 13, "{r}");
     assert_eq!(r["views_dropped"], 0);
@@ -85,7 +89,10 @@ fn calibrates_the_opencv_chessboards_and_every_format_reads_back() {
         let cfx = c["fx_px"].as_f64().unwrap();
         assert!((cfx - fx).abs() < 1e-6, "{file}: fx {cfx} against {fx}");
         let cb = c["baseline_m"].as_f64().unwrap() * 1e3;
-        assert!((cb - b).abs() < 1e-3, "{file}: baseline {cb} mm against {b}");
+        assert!(
+            (cb - b).abs() < 1e-3,
+            "{file}: baseline {cb} mm against {b}"
+        );
         assert_eq!(c["width"], 640);
     }
 }

@@ -33,9 +33,7 @@ pub fn write_calib_plot(
         let panel_h = (panel_w as f64 * height as f64 / width as f64).round() as u32 + 60;
         let root = BitMapBackend::new(file, (2 * panel_w, panel_h + 50)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
-        let root = root
-            .titled(title, (FONT_FAMILY, 20))
-            .map_err(err)?;
+        let root = root.titled(title, (FONT_FAMILY, 20)).map_err(err)?;
         let panels = root.split_evenly((1, 2));
         let max_err = cameras
             .iter()
@@ -64,7 +62,11 @@ pub fn write_calib_plot(
                 .map_err(err)?;
             let colour = |e: f64| {
                 let t = (e / max_err).clamp(0.0, 1.0);
-                RGBColor((40.0 + 215.0 * t) as u8, (160.0 * (1.0 - t)) as u8, (220.0 * (1.0 - t)) as u8)
+                RGBColor(
+                    (40.0 + 215.0 * t) as u8,
+                    (160.0 * (1.0 - t)) as u8,
+                    (220.0 * (1.0 - t)) as u8,
+                )
             };
             chart
                 .draw_series(corners.iter().map(|(p, r)| {
@@ -79,9 +81,9 @@ pub fn write_calib_plot(
                 .map_err(err)?;
             chart
                 .draw_series(
-                    corners
-                        .iter()
-                        .map(|(p, r)| Circle::new((p[0], p[1]), 2, colour(r[0].hypot(r[1])).filled())),
+                    corners.iter().map(|(p, r)| {
+                        Circle::new((p[0], p[1]), 2, colour(r[0].hypot(r[1])).filled())
+                    }),
                 )
                 .map_err(err)?;
         }

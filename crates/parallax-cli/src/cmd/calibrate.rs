@@ -387,7 +387,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .collect()
         };
         let (l, r) = (side(true), side(false));
-        parallax_lab::calib_plot::write_calib_plot(plot, &title, size.width, size.height, [&l, &r])?;
+        parallax_lab::calib_plot::write_calib_plot(
+            plot,
+            &title,
+            size.width,
+            size.height,
+            [&l, &r],
+        )?;
         report.outputs.push(plot.display().to_string());
     }
     if let Some(json) = &args.json {
@@ -420,7 +426,12 @@ mod tests {
         let names: Vec<String> = o.iter().map(|(_, p)| p.display().to_string()).collect();
         assert_eq!(
             names,
-            ["d/rig.yaml", "d/rig_left.yaml", "d/rig_right.yaml", "d/rig.toml"]
+            [
+                "d/rig.yaml",
+                "d/rig_left.yaml",
+                "d/rig_right.yaml",
+                "d/rig.toml"
+            ]
         );
         let o = output_paths(Path::new("rig.toml"), Format::Auto);
         assert_eq!(o[0].0, Format::Toml);

@@ -163,9 +163,9 @@ pub fn calibration_to_ros_yaml(
     camera_names: [&str; 2],
 ) -> Result<[String; 2], CalibError> {
     let path = Path::new(&calib.source);
-    let size = calib.image_size.ok_or_else(|| {
-        CalibError::invalid(path, "image size unknown; cannot write camera_info")
-    })?;
+    let size = calib
+        .image_size
+        .ok_or_else(|| CalibError::invalid(path, "image size unknown; cannot write camera_info"))?;
     let rect = crate::rectify::stereo_rectify(calib, crate::rectify::ALPHA_DEFAULT)
         .map_err(|e| CalibError::invalid(path, e.to_string()))?;
     let r = &rect.rectification;
@@ -188,7 +188,13 @@ pub fn calibration_to_ros_yaml(
             "image_width: {}\nimage_height: {}\ncamera_name: {name}\n",
             size.width, size.height
         ));
-        ros_matrix(out, "camera_matrix", 3, 3, &row_major(cam.k.as_slice(), 3, 3));
+        ros_matrix(
+            out,
+            "camera_matrix",
+            3,
+            3,
+            &row_major(cam.k.as_slice(), 3, 3),
+        );
         let model = match cam.distortion.model {
             DistortionModel::None => DistortionModel::PlumbBob,
             m => m,
@@ -199,8 +205,20 @@ pub fn calibration_to_ros_yaml(
             d = vec![0.0; 5];
         }
         ros_matrix(out, "distortion_coefficients", 1, d.len(), &d);
-        ros_matrix(out, "rectification_matrix", 3, 3, &row_major(rr.as_slice(), 3, 3));
-        ros_matrix(out, "projection_matrix", 3, 4, &row_major(p.as_slice(), 3, 4));
+        ros_matrix(
+            out,
+            "rectification_matrix",
+            3,
+            3,
+            &row_major(rr.as_slice(), 3, 3),
+        );
+        ros_matrix(
+            out,
+            "projection_matrix",
+            3,
+            4,
+            &row_major(p.as_slice(), 3, 4),
+        );
     }
     Ok(files)
 }
