@@ -14,7 +14,9 @@ through `parallax rectify --calib`, OpenCV's through stereoRectify + remap, both
 matches SIFT features (Lowe ratio 0.75) and reports the median |dy| of the matches, as the
 keypoints give it and after locating each match's 15x15 left patch in the right image to
 sub-pixel by normalised cross-correlation (score >= 0.9; SIFT positions of coarse scales are
-imprecise by tenths of a pixel, which hides the rectification's own error).
+imprecise by tenths of a pixel, which hides the rectification's own error). The webcam's
+boards cover a third of the image, so it does this also with k2 and k3 held at 0 in both
+tools (`--fix k2,k3`, CALIB_FIX_K2 | CALIB_FIX_K3).
 
 Measurement only: Parallax never depends on Python or OpenCV.
 """
@@ -54,18 +56,18 @@ def opencv_corners(path):
     return cv2.cornerSubPix(g, c, WIN, (-1, -1), SUBPIX_CRITERIA)
 
 
-def opencv_calibrate(left, right, size, refine_all):
+def opencv_calibrate(left, right, size, refine_all, mono_flags=0):
     obj = [object_points()] * len(left)
-    e1, k1, d1, _, _ = cv2.calibrateCamera(obj, left, size, None, None)
-    e2, k2, d2, _, _ = cv2.calibrateCamera(obj, right, size, None, None)
-    flags = cv2.CALIB_USE_INTRINSIC_GUESS if refine_all else cv2.CALIB_FIX_INTRINSIC
+    e1, k1, d1, _, _ = cv2.calibrateCamera(obj, left, size, None, None, flags=mono_flags)
+    e2, k2, d2, _, _ = cv2.calibrateCamera(obj, right, size, None, None, flags=mono_flags)
+    flags = (cv2.CALIB_USE_INTRINSIC_GUESS | mono_flags) if refine_all else cv2.CALIB_FIX_INTRINSIC
     rms, k1, d1, k2, d2, r, t, _, _ = cv2.stereoCalibrate(
         obj, left, right, k1, d1, k2, d2, size, flags=flags, criteria=STEREO_CRITERIA
     )
     return dict(rms=rms, mono=(e1, e2), k1=k1, d1=d1, k2=k2, d2=d2, r=r, t=t)
 
 
-def run_parallax(binary, data_dir, out_dir, name):
+def run_parallax(binary, data_dir, out_dir, name, extra=()):
     rig = os.path.join(out_dir, f"{name}.yaml")
     report = os.path.join(out_dir, f"{name}.json")
     cmd = [
@@ -75,6 +77,7 @@ def run_parallax(binary, data_dir, out_dir, name):
         "--board", "9x6", "--square-m", str(SQUARE_M),
         "--out", rig, "--json", report,
     ]
+    cmd += list(extra)
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     with open(report) as f:
         return rig, json.load(f)
@@ -169,32 +172,43 @@ def compare(binary, data, name, out_dir):
         },
     )
     if name == "evision_usb_webcam_stereo_calib":
-        result["rectified_scene_dy"] = rectification_check(binary, d, rig, rows[("opencv", False)], size, out_dir)
+        # the boards cover a third of the image: also with k2, k3 held at 0 in both tools
+        rig_k23, _ = run_parallax(binary, d, out_dir, name + "_k23", ("--fix", "k2,k3"))
+        cv_k23 = opencv_calibrate(cv_l, cv_r, size, False, cv2.CALIB_FIX_K2 | cv2.CALIB_FIX_K3)
+        result["coverage"] = rep["coverage"]
+        result["rectified_scene_dy"] = rectification_check(
+            binary, d, size, out_dir,
+            [("parallax calibrate", rig), ("parallax calibrate --fix k2,k3", rig_k23)],
+            [("OpenCV (default flags)", rows[("opencv", False)]), ("OpenCV (CALIB_FIX_K2 | CALIB_FIX_K3)", cv_k23)],
+        )
     return result
 
 
-def rectification_check(binary, d, rig, cv, size, out_dir):
+def rectification_check(binary, d, size, out_dir, parallax_rigs, opencv_calibs):
     lp, rp = os.path.join(d, "0223091744L.jpg"), os.path.join(d, "0223091744R.jpg")
     gl, gr = cv2.imread(lp, cv2.IMREAD_GRAYSCALE), cv2.imread(rp, cv2.IMREAD_GRAYSCALE)
-    out = {}
-    rect_dir = os.path.join(out_dir, "rectified")
-    subprocess.run([binary, "rectify", "--left", lp, "--right", rp, "--calib", rig, "--alpha", "-1",
-                    "--out", rect_dir], check=True, stdout=subprocess.DEVNULL)
-    pl = cv2.imread(os.path.join(rect_dir, "left.png"), cv2.IMREAD_GRAYSCALE)
-    pr = cv2.imread(os.path.join(rect_dir, "right.png"), cv2.IMREAD_GRAYSCALE)
-
-    r1, r2, p1, p2, _, _, _ = cv2.stereoRectify(cv["k1"], cv["d1"], cv["k2"], cv["d2"], size, cv["r"], cv["t"],
-                                                flags=cv2.CALIB_ZERO_DISPARITY, alpha=-1)
-    m1 = cv2.initUndistortRectifyMap(cv["k1"], cv["d1"], r1, p1, size, cv2.CV_32FC1)
-    m2 = cv2.initUndistortRectifyMap(cv["k2"], cv["d2"], r2, p2, size, cv2.CV_32FC1)
-    ol = cv2.remap(gl, m1[0], m1[1], cv2.INTER_LINEAR)
-    orr = cv2.remap(gr, m2[0], m2[1], cv2.INTER_LINEAR)
-    for refine in (False, True):
-        key = "patch_refined" if refine else "sift_keypoints"
-        out[key] = {}
-        for name, (a, b) in (("raw", (gl, gr)), ("parallax", (pl, pr)), ("opencv", (ol, orr))):
+    pairs = [("raw (not rectified)", (gl, gr))]
+    for k, (label, rig) in enumerate(parallax_rigs):
+        rect_dir = os.path.join(out_dir, f"rectified{k}")
+        subprocess.run([binary, "rectify", "--left", lp, "--right", rp, "--calib", rig, "--alpha", "-1",
+                        "--out", rect_dir], check=True, stdout=subprocess.DEVNULL)
+        pairs.append((label + " + parallax rectify", (
+            cv2.imread(os.path.join(rect_dir, "left.png"), cv2.IMREAD_GRAYSCALE),
+            cv2.imread(os.path.join(rect_dir, "right.png"), cv2.IMREAD_GRAYSCALE))))
+    for label, cv in opencv_calibs:
+        r1, r2, p1, p2, _, _, _ = cv2.stereoRectify(cv["k1"], cv["d1"], cv["k2"], cv["d2"], size, cv["r"],
+                                                    cv["t"], flags=cv2.CALIB_ZERO_DISPARITY, alpha=-1)
+        m1 = cv2.initUndistortRectifyMap(cv["k1"], cv["d1"], r1, p1, size, cv2.CV_32FC1)
+        m2 = cv2.initUndistortRectifyMap(cv["k2"], cv["d2"], r2, p2, size, cv2.CV_32FC1)
+        pairs.append((label + " + stereoRectify", (cv2.remap(gl, m1[0], m1[1], cv2.INTER_LINEAR),
+                                                   cv2.remap(gr, m2[0], m2[1], cv2.INTER_LINEAR))))
+    out = []
+    for label, (a, b) in pairs:
+        row = dict(rectified_by=label)
+        for refine in (False, True):
             dy, n = median_dy(a, b, refine)
-            out[key][name] = dict(median_dy=dy, matches=n)
+            row["patch_refined" if refine else "sift_keypoints"] = dict(median_dy=dy, matches=n)
+        out.append(row)
     return out
 
 
@@ -222,11 +236,13 @@ def main():
                   f"({', '.join(f'{x:.2f}' for x in v['t_mm'])}) | {v['baseline_mm']:.3f} |")
         if "rectified_scene_dy" in r:
             s = r["rectified_scene_dy"]
-            print("\nraw scene pair 0223091744L/R, SIFT matches (ratio 0.75), median |dy| px:")
+            print(f"\ncoverage of the image's 8x6 cells by the corners: left {r['coverage']['left']:.2f}, "
+                  f"right {r['coverage']['right']:.2f}")
+            print("raw scene pair 0223091744L/R, SIFT matches (ratio 0.75), median |dy| px:")
             print("| rectified by | SIFT keypoints | matches refined by patch correlation |\n|---|---|---|")
-            for k in ("raw", "parallax", "opencv"):
-                a, b = s["sift_keypoints"][k], s["patch_refined"][k]
-                print(f"| {k} | {a['median_dy']:.3f} px ({a['matches']} matches) | "
+            for row in s:
+                a, b = row["sift_keypoints"], row["patch_refined"]
+                print(f"| {row['rectified_by']} | {a['median_dy']:.3f} px ({a['matches']} matches) | "
                       f"{b['median_dy']:.3f} px ({b['matches']} matches) |")
     if opts.json:
         with open(opts.json, "w") as f:

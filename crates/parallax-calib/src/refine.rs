@@ -305,13 +305,15 @@ pub struct MonoCalibration {
 }
 
 /// Calibrates one camera: closed-form start, then LM over all intrinsics, the distortion
-/// of `model` and the poses.
+/// of `model` (except the coefficients at the indices `fixed`, held at 0, e.g. `[4]` for
+/// OpenCV's CALIB_FIX_K3) and the poses.
 pub fn calibrate_mono(
     object: &[[f64; 3]],
     views: &[Vec<[f64; 2]>],
     width: usize,
     height: usize,
     model: DistortionModel,
+    fixed: &[usize],
 ) -> Result<MonoCalibration, CalibrateError> {
     let (cx, cy) = ((width as f64 - 1.0) / 2.0, (height as f64 - 1.0) / 2.0);
     let hs = views
@@ -348,7 +350,12 @@ pub fn calibrate_mono(
         *f = false;
     }
     levenberg_marquardt(&problem, &mut x, &free, 30)?;
-    let free = vec![true; ng];
+    let mut free = vec![true; ng];
+    for &i in fixed {
+        if let Some(f) = free.get_mut(4 + i) {
+            *f = false;
+        }
+    }
     let sse = levenberg_marquardt(&problem, &mut x, &free, 200)?;
     let n_obs = views.iter().map(|v| v.len()).sum::<usize>();
     let camera = Camera::from_params(model, &x[..ng]);
@@ -472,7 +479,8 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// Calibrates a rig: each camera alone, then everything together.
+/// Calibrates a rig: each camera alone, then everything together (the distortion
+/// coefficients at the indices `fixed` held at 0 in both cameras).
 pub fn calibrate_stereo(
     object: &[[f64; 3]],
     left: &[Vec<[f64; 2]>],
@@ -480,14 +488,22 @@ pub fn calibrate_stereo(
     width: usize,
     height: usize,
     model: DistortionModel,
+    fixed: &[usize],
 ) -> Result<StereoSolution, CalibrateError> {
+    if let Some(&bad) = fixed.iter().find(|&&i| i >= coefficient_count(model)) {
+        return Err(CalibrateError::Solve(format!(
+            "coefficient {bad} to fix does not exist in {} ({} coefficients)",
+            model.ros_name(),
+            coefficient_count(model)
+        )));
+    }
     if left.len() != right.len() {
         return Err(CalibrateError::Solve(
             "left and right view counts differ".into(),
         ));
     }
-    let ml = calibrate_mono(object, left, width, height, model)?;
-    let mr = calibrate_mono(object, right, width, height, model)?;
+    let ml = calibrate_mono(object, left, width, height, model, fixed)?;
+    let mr = calibrate_mono(object, right, width, height, model, fixed)?;
     // the relative pose: the median over the views (as OpenCV's start)
     let mut comps: [Vec<f64>; 6] = Default::default();
     for (pl, pr) in ml.poses.iter().zip(&mr.poses) {
@@ -512,9 +528,13 @@ pub fn calibrate_stereo(
         left,
         right,
     };
-    let free = vec![true; ng];
-    levenberg_marquardt(&problem, &mut x, &free, 200)?;
     let nc = 4 + coefficient_count(model);
+    let mut free = vec![true; ng];
+    for &i in fixed {
+        free[4 + i] = false;
+        free[nc + 4 + i] = false;
+    }
+    levenberg_marquardt(&problem, &mut x, &free, 200)?;
     let cl = Camera::from_params(model, &x[..nc]);
     let cr = Camera::from_params(model, &x[nc..2 * nc]);
     check_camera(&cl)?;

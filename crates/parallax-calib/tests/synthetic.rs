@@ -171,7 +171,7 @@ fn rendered_boards_are_found_refined_and_calibrate_the_rig() {
     assert!(p95 < 0.3, "95th percentile corner error {p95} px");
     assert!(worst < 0.5, "worst corner error {worst} px");
     let obj = object_points(COLS, ROWS, SQUARE);
-    let s = calibrate_stereo(&obj, &ls, &rs, W, H, DistortionModel::PlumbBob).unwrap();
+    let s = calibrate_stereo(&obj, &ls, &rs, W, H, DistortionModel::PlumbBob, &[]).unwrap();
     assert!(s.rms_px < 0.15, "rms {}", s.rms_px);
     assert!(
         (s.left.fx / left.fx - 1.0).abs() < 0.005,

@@ -43,6 +43,15 @@ pub enum Model {
 }
 
 impl Model {
+    /// The coefficient names in OpenCV order.
+    fn coefficient_names(self) -> &'static [&'static str] {
+        match self {
+            Self::PlumbBob => &["k1", "k2", "p1", "p2", "k3"],
+            Self::RationalPolynomial => &["k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"],
+            Self::Equidistant => &["k1", "k2", "k3", "k4"],
+        }
+    }
+
     fn distortion(self) -> DistortionModel {
         match self {
             Self::PlumbBob => DistortionModel::PlumbBob,
@@ -78,6 +87,12 @@ pub struct Args {
     /// Distortion model calibrated for both cameras.
     #[arg(long, value_enum, default_value_t = Model::PlumbBob)]
     pub model: Model,
+    /// Distortion coefficients held at 0, by name, comma-separated (plumb_bob and rational:
+    /// k1 k2 p1 p2 k3 [k4 k5 k6]; equidistant: k1..k4), e.g. `k3` (OpenCV's
+    /// CALIB_FIX_K3) or `k2,k3` when the boards cover little of the image and the
+    /// higher terms would only extrapolate.
+    #[arg(long, value_delimiter = ',')]
+    pub fix: Vec<String>,
     /// Half side of the sub-pixel refinement window, px (the window is 2N+1 square;
     /// 11 is OpenCV's samples' cornerSubPix winSize).
     #[arg(long, default_value_t = 11)]
@@ -212,6 +227,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.subpix_half_window
         );
     }
+    let names = args.model.coefficient_names();
+    let mut fixed = Vec::new();
+    for f in &args.fix {
+        let f = f.trim().to_ascii_lowercase();
+        match names.iter().position(|n| *n == f) {
+            Some(i) => fixed.push(i),
+            None => bail!(
+                "--fix {f}: not a coefficient of {}; expected some of {}",
+                args.model.distortion().ros_name(),
+                names.join(", ")
+            ),
+        }
+    }
     let lefts = expand_pattern("--left", &args.left)?;
     let rights = expand_pattern("--right", &args.right)?;
     if lefts.len() != rights.len() {
@@ -328,8 +356,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let left: Vec<Vec<[f64; 2]>> = used.iter().map(|v| v.corners_left.clone()).collect();
     let right: Vec<Vec<[f64; 2]>> = used.iter().map(|v| v.corners_right.clone()).collect();
     let model = args.model.distortion();
-    let solution = calibrate_stereo(&object, &left, &right, size.width, size.height, model)
-        .context("calibrating")?;
+    let solution = calibrate_stereo(
+        &object,
+        &left,
+        &right,
+        size.width,
+        size.height,
+        model,
+        &fixed,
+    )
+    .context("calibrating")?;
     let n_used = used.len();
     let mut report = CalibrationReport::new(
         &solution,
