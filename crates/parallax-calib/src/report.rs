@@ -145,9 +145,14 @@ pub struct CalibrationReport {
     pub coverage: Coverage,
     pub views: Vec<ViewReport>,
     pub dropped: Vec<DroppedView>,
+    /// Warnings about the result (e.g. little coverage of the image).
+    pub notes: Vec<String>,
     /// Files written.
     pub outputs: Vec<String>,
 }
+
+/// Below this share of covered cells the report warns that the distortion is extrapolated.
+pub const LOW_COVERAGE: f64 = 0.5;
 
 /// Names and corners of a used view (the solution's views in the same order).
 pub struct UsedView {
@@ -205,6 +210,15 @@ impl CalibrationReport {
                 .collect(),
             translation_m: [s.translation.x, s.translation.y, s.translation.z],
             baseline_m: s.translation.norm(),
+            notes: if coverage.left.min(coverage.right) < LOW_COVERAGE {
+                vec![format!(
+                    "the corners cover only {:.0} % / {:.0} % of the left / right image's cells: outside them the distortion is extrapolated; add views with the board near the edges and corners, or hold the higher terms at 0 (--fix k3, or k2,k3)",
+                    coverage.left * 100.0,
+                    coverage.right * 100.0
+                )]
+            } else {
+                Vec::new()
+            },
             coverage,
             views,
             dropped,
@@ -260,6 +274,9 @@ impl CalibrationReport {
                 v.rms_left_px,
                 v.rms_right_px
             ));
+        }
+        for n in &self.notes {
+            t.push_str(&format!("note: {n}\n"));
         }
         for d in &self.dropped {
             t.push_str(&format!(
