@@ -106,8 +106,22 @@ fn project_all(cam: &Camera, r: &Matrix3<f64>, t: &Vector3<f64>) -> Vec<[f64; 2]
         .collect()
 }
 
-#[test]
-fn rendered_boards_are_found_refined_and_calibrate_the_rig() {
+struct Rendered {
+    left: Camera,
+    right: Camera,
+    rel_t: Vector3<f64>,
+    ls: Vec<Vec<[f64; 2]>>,
+    rs: Vec<Vec<[f64; 2]>>,
+    errors: Vec<f64>,
+}
+
+/// The rig's views rendered and detected once for every test of this file.
+fn rendered() -> &'static Rendered {
+    static R: std::sync::OnceLock<Rendered> = std::sync::OnceLock::new();
+    R.get_or_init(render_rig)
+}
+
+fn render_rig() -> Rendered {
     let left = camera(520.0, 322.0, -0.25);
     let right = camera(525.0, 318.0, -0.22);
     let rel_r = Rotation3::from_euler_angles(0.01, -0.02, 0.005).into_inner();
@@ -117,7 +131,6 @@ fn rendered_boards_are_found_refined_and_calibrate_the_rig() {
         params.subpix.half_window = h.parse().unwrap_or(11);
     }
     let (mut ls, mut rs) = (Vec::new(), Vec::new());
-    let mut worst: f64 = 0.0;
     let mut errors = Vec::new();
     for (r, t) in poses() {
         let rr = rel_r * r;
@@ -150,13 +163,33 @@ fn rendered_boards_are_found_refined_and_calibrate_the_rig() {
                 );
             }
             for (p, q) in found.points.iter().zip(&truth) {
-                let e = (p[0] - q[0]).hypot(p[1] - q[1]);
-                worst = worst.max(e);
-                errors.push(e);
+                errors.push((p[0] - q[0]).hypot(p[1] - q[1]));
             }
             out.push(found.points);
         }
     }
+    Rendered {
+        left,
+        right,
+        rel_t,
+        ls,
+        rs,
+        errors,
+    }
+}
+
+#[test]
+fn rendered_boards_are_found_refined_and_calibrate_the_rig() {
+    let Rendered {
+        left,
+        right,
+        rel_t,
+        ls,
+        rs,
+        errors,
+    } = rendered();
+    let mut errors = errors.clone();
+    let worst = errors.iter().copied().fold(0.0, f64::max);
     // in the same order as the object points (corner 0 is the same physical corner);
     // the detector's error against the rendered truth (3x3 supersampled, 8-bit) is a few
     // hundredths of a pixel typically, up to ~0.35 px on the steepest views
@@ -171,7 +204,7 @@ fn rendered_boards_are_found_refined_and_calibrate_the_rig() {
     assert!(p95 < 0.3, "95th percentile corner error {p95} px");
     assert!(worst < 0.5, "worst corner error {worst} px");
     let obj = object_points(COLS, ROWS, SQUARE);
-    let s = calibrate_stereo(&obj, &ls, &rs, W, H, DistortionModel::PlumbBob, &[]).unwrap();
+    let s = calibrate_stereo(&obj, ls, rs, W, H, DistortionModel::PlumbBob, &[]).unwrap();
     assert!(s.rms_px < 0.15, "rms {}", s.rms_px);
     assert!(
         (s.left.fx / left.fx - 1.0).abs() < 0.005,
@@ -223,4 +256,49 @@ fn a_wrong_size_or_an_empty_image_is_reported_not_a_panic() {
     ));
     let tiny = Image::new(3, 2, 0u8);
     assert!(find_chessboard(&tiny, BoardSize::Auto, &DetectParams::default()).is_err());
+}
+
+#[test]
+fn the_other_models_and_fixed_terms_calibrate_the_same_rig() {
+    let r = rendered();
+    let obj = object_points(COLS, ROWS, SQUARE);
+    // rational contains plumb_bob: the same fit, k4..k6 near 0
+    let s = calibrate_stereo(
+        &obj,
+        &r.ls,
+        &r.rs,
+        W,
+        H,
+        DistortionModel::RationalPolynomial,
+        &[],
+    )
+    .unwrap();
+    assert_eq!(s.left.distortion.coeffs.len(), 8);
+    assert!(s.rms_px < 0.15, "rational rms {}", s.rms_px);
+    assert!(
+        (s.left.fx / r.left.fx - 1.0).abs() < 0.01,
+        "fx {}",
+        s.left.fx
+    );
+    // k3 held at 0 (the truth's k3 is 0)
+    let s = calibrate_stereo(&obj, &r.ls, &r.rs, W, H, DistortionModel::PlumbBob, &[4]).unwrap();
+    assert_eq!(s.left.distortion.coeffs[4], 0.0);
+    assert!((s.translation.norm() / r.rel_t.norm() - 1.0).abs() < 0.005);
+    // equidistant is another lens model: it converges, to a worse fit
+    let s = calibrate_stereo(&obj, &r.ls, &r.rs, W, H, DistortionModel::Equidistant, &[]).unwrap();
+    assert_eq!(s.left.distortion.coeffs.len(), 4);
+    assert!(
+        s.rms_px.is_finite() && s.rms_px < 1.0,
+        "equidistant rms {}",
+        s.rms_px
+    );
+    assert!(
+        (s.right.fx / r.right.fx - 1.0).abs() < 0.05,
+        "fx {}",
+        s.right.fx
+    );
+    // a term that does not exist is an error
+    assert!(
+        calibrate_stereo(&obj, &r.ls, &r.rs, W, H, DistortionModel::Equidistant, &[4]).is_err()
+    );
 }
