@@ -126,10 +126,7 @@ fn render_rig() -> Rendered {
     let right = camera(525.0, 318.0, -0.22);
     let rel_r = Rotation3::from_euler_angles(0.01, -0.02, 0.005).into_inner();
     let rel_t = Vector3::new(-0.1, 0.002, 0.001);
-    let mut params = DetectParams::default();
-    if let Ok(h) = std::env::var("SYNTH_HW") {
-        params.subpix.half_window = h.parse().unwrap_or(11);
-    }
+    let params = DetectParams::default();
     let (mut ls, mut rs) = (Vec::new(), Vec::new());
     let mut errors = Vec::new();
     for (r, t) in poses() {
@@ -137,9 +134,6 @@ fn render_rig() -> Rendered {
         let tr = rel_r * t + rel_t;
         for (cam, r, t, out) in [(&left, r, t, &mut ls), (&right, rr, tr, &mut rs)] {
             let img = render(cam, &r, &t);
-            if let Ok(dir) = std::env::var("SYNTH_DUMP") {
-                let _ = parallax_image::save_gray_png(format!("{dir}/syn{}.png", out.len()), &img);
-            }
             let truth = project_all(cam, &r, &t);
             let found = find_chessboard(
                 &img,
@@ -151,17 +145,6 @@ fn render_rig() -> Rendered {
             )
             .expect("board found");
             assert_eq!(found.points.len(), COLS * ROWS);
-            let (mut mx, mut my) = (0.0, 0.0);
-            for (p, q) in found.points.iter().zip(&truth) {
-                mx += (p[0] - q[0]) / 54.0;
-                my += (p[1] - q[1]) / 54.0;
-            }
-            if std::env::var("SYNTH_DEBUG").is_ok() {
-                eprintln!(
-                    "view mean offset {mx:.3} {my:.3}; first {:?} truth {:?}",
-                    found.points[0], truth[0]
-                );
-            }
             for (p, q) in found.points.iter().zip(&truth) {
                 errors.push((p[0] - q[0]).hypot(p[1] - q[1]));
             }
