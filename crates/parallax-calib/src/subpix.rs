@@ -105,3 +105,81 @@ pub fn refine_corners(img: &FloatImage, points: &mut [[f64; 2]], params: &Subpix
         *p = c;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An X-junction at `(x0, y0)` rotated by `angle`, each pixel the exact area share
+    /// (16x16 sub-samples) of the dark quadrants, blurred by a lens of sigma 1 px. (On a
+    /// perfectly sharp corner the squared-gradient weighting of this method — OpenCV's
+    /// too — is biased by up to ~0.1 px: the central differences of an area-sampled step
+    /// are not symmetric about it.)
+    fn x_corner(x0: f64, y0: f64, angle: f64) -> FloatImage {
+        let (w, h) = (41, 41);
+        let (c, s) = (angle.cos(), angle.sin());
+        let mut data = vec![0.0f32; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let mut dark = 0;
+                for sy in 0..16 {
+                    for sx in 0..16 {
+                        let u = x as f64 - 0.5 + (sx as f64 + 0.5) / 16.0 - x0;
+                        let v = y as f64 - 0.5 + (sy as f64 + 0.5) / 16.0 - y0;
+                        let (a, b) = (c * u + s * v, -s * u + c * v);
+                        if (a > 0.0) == (b > 0.0) {
+                            dark += 1;
+                        }
+                    }
+                }
+                data[y * w + x] = 220.0 - 190.0 * dark as f32 / 256.0;
+            }
+        }
+        FloatImage {
+            width: w,
+            height: h,
+            data,
+        }
+        .blurred(1.0)
+    }
+
+    #[test]
+    fn a_blurred_corner_is_found_as_opencv_finds_it() {
+        // cv2.cornerSubPix(winSize (5, 5)) on the same render (cv2.GaussianBlur sigma 1),
+        // started at (21, 19): (20.343369, 19.779541), (20.340696, 19.782576) with (11, 11)
+        for (half_window, want) in [(5, [20.343369, 19.779541]), (11, [20.340696, 19.782576])] {
+            let img = x_corner(20.3, 19.8, 0.0);
+            let mut p = [[21.0, 19.0]];
+            let params = SubpixParams {
+                half_window,
+                ..SubpixParams::default()
+            };
+            refine_corners(&img, &mut p, &params);
+            let d = (p[0][0] - want[0]).hypot(p[0][1] - want[1]);
+            assert!(
+                d < 2e-3,
+                "window {half_window}: {p:?} against OpenCV's {want:?}"
+            );
+        }
+        // and within 0.06 px of the truth at other positions and angles
+        for &(x0, y0, angle) in &[(19.6, 20.45, 0.4), (20.9, 20.1, -0.7)] {
+            let img = x_corner(x0, y0, angle);
+            let mut p = [[x0.round() + 1.0, y0.round() - 1.0]];
+            refine_corners(&img, &mut p, &SubpixParams::default());
+            let e = (p[0][0] - x0).hypot(p[0][1] - y0);
+            assert!(e < 0.06, "({x0}, {y0}) at {angle} rad: {p:?}, error {e}");
+        }
+    }
+
+    #[test]
+    fn a_flat_window_leaves_the_point_where_it_was() {
+        let img = FloatImage {
+            width: 30,
+            height: 30,
+            data: vec![100.0; 900],
+        };
+        let mut p = [[15.2, 14.7]];
+        refine_corners(&img, &mut p, &SubpixParams::default());
+        assert_eq!(p, [[15.2, 14.7]]);
+    }
+}

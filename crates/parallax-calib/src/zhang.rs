@@ -150,3 +150,39 @@ pub fn pose_from_homography(
     let rot = Rotation3::from_matrix_unchecked(r);
     Some((rot.scaled_axis(), c3 * lambda))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_views_give_the_exact_focal_length_and_pose() {
+        let k = Matrix3::new(600.0, 0.0, 319.5, 0.0, 590.0, 239.5, 0.0, 0.0, 1.0);
+        let object = crate::board::object_points(9, 6, 0.03);
+        let mut hs = Vec::new();
+        let mut poses = Vec::new();
+        for (i, (ax, ay)) in [(0.3, 0.1), (-0.2, 0.35), (0.1, -0.4)].iter().enumerate() {
+            let r = Rotation3::from_euler_angles(*ax, *ay, 0.1 * i as f64);
+            let t = Vector3::new(-0.1, -0.05, 0.6 + 0.1 * i as f64);
+            let image: Vec<[f64; 2]> = object
+                .iter()
+                .map(|o| {
+                    let p = k * (r * Vector3::new(o[0], o[1], o[2]) + t);
+                    [p.x / p.z, p.y / p.z]
+                })
+                .collect();
+            hs.push(homography(&object, &image).unwrap());
+            poses.push((r.scaled_axis(), t));
+        }
+        let (fx, fy) = focal_from_homographies(&hs, 319.5, 239.5).unwrap();
+        assert!(
+            (fx - 600.0).abs() < 1e-6 && (fy - 590.0).abs() < 1e-6,
+            "{fx} {fy}"
+        );
+        for (h, (rvec, t)) in hs.iter().zip(&poses) {
+            let (r2, t2) = pose_from_homography(&k, h).unwrap();
+            assert!((r2 - rvec).norm() < 1e-8 && (t2 - t).norm() < 1e-8);
+        }
+        assert!(homography(&object[..3], &[[0.0, 0.0]; 3]).is_err());
+    }
+}
