@@ -9,12 +9,14 @@ use parallax_calib::report::{
     to_calibration, BoardReport, CalibrationReport, DroppedView, UsedView,
 };
 use parallax_calib::{
-    calibrate_stereo, find_chessboard, object_points, BoardSize, DetectParams, NotFound,
+    calibrate_stereo, find_chessboard, object_points, BoardCorners, BoardSize, DetectParams,
+    NotFound,
 };
 use parallax_stereo::calib::{
     calibration_to_opencv_yaml, calibration_to_ros_yaml, calibration_to_toml,
 };
 use parallax_stereo::{DistortionModel, ImageSize};
+use rayon::prelude::*;
 
 /// Output formats of the rig.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -258,7 +260,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     let mut params = DetectParams::default();
     params.subpix.half_window = args.subpix_half_window;
+    // detection of every image, in parallel; then the checks in name order
     let bar = progress(lefts.len() as u64);
+    type Detected = (ImageSize, Result<BoardCorners, NotFound>);
+    let detect = |p: &PathBuf| -> anyhow::Result<Detected> {
+        let img = parallax_image::load_gray(p).with_context(|| format!("{}", p.display()))?;
+        let size = ImageSize {
+            width: img.width(),
+            height: img.height(),
+        };
+        Ok((size, find_chessboard(&img, board, &params)))
+    };
+    let detected: Vec<anyhow::Result<[Detected; 2]>> = lefts
+        .par_iter()
+        .zip(rights.par_iter())
+        .map(|(l, r)| {
+            let pair = [detect(l)?, detect(r)?];
+            bar.inc(1);
+            Ok(pair)
+        })
+        .collect();
     let mut size: Option<(ImageSize, PathBuf)> = None;
     let mut board_found = match board {
         BoardSize::Fixed { cols, rows } => Some((cols, rows)),
@@ -267,14 +288,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut used = Vec::new();
     let mut dropped = Vec::new();
     let mut wrong_sizes = Vec::new();
-    for (l, r) in lefts.iter().zip(&rights) {
-        let mut found = Vec::with_capacity(2);
-        for p in [l, r] {
-            let img = parallax_image::load_gray(p).with_context(|| format!("{}", p.display()))?;
-            let this = ImageSize {
-                width: img.width(),
-                height: img.height(),
-            };
+    for ((l, r), pair) in lefts.iter().zip(&rights).zip(detected) {
+        let [(ls, lf), (rs, rf)] = pair?;
+        for (p, this) in [(l, ls), (r, rs)] {
             match &size {
                 None => size = Some((this, p.clone())),
                 Some((s, first)) if *s != this => bail!(
@@ -288,15 +304,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 ),
                 _ => {}
             }
-            let want = match board_found {
-                Some((cols, rows)) => BoardSize::Fixed { cols, rows },
-                None => BoardSize::Auto,
-            };
-            found.push(find_chessboard(&img, want, &params));
         }
-        bar.inc(1);
+        let mut found = [lf, rf];
+        // --board auto: the first pair found sets the size the others must show
+        if let Some((cols, rows)) = board_found {
+            for f in found.iter_mut() {
+                if let Ok(c) = f {
+                    if (c.cols, c.rows) != (cols, rows) {
+                        *f = Err(NotFound::WrongSize {
+                            found_cols: c.cols,
+                            found_rows: c.rows,
+                        });
+                    }
+                }
+            }
+        }
         let reason = match (&found[0], &found[1]) {
-            (Ok(a), Ok(b)) => {
+            (Ok(a), Ok(b)) if (a.cols, a.rows) == (b.cols, b.rows) => {
                 board_found.get_or_insert((a.cols, a.rows));
                 used.push(UsedView {
                     left: l.display().to_string(),
@@ -306,6 +330,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 });
                 continue;
             }
+            (Ok(a), Ok(b)) => format!(
+                "the left image shows a {}x{} board, the right a {}x{}",
+                a.cols, a.rows, b.cols, b.rows
+            ),
             (Err(e), Ok(_)) => format!("left image: {e}"),
             (Ok(_), Err(e)) => format!("right image: {e}"),
             (Err(a), Err(b)) if a == b => format!("both images: {a}"),
