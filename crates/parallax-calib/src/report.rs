@@ -41,9 +41,12 @@ pub fn to_calibration(
         format: CalibFormat::Derived,
         notes,
     };
-    let rect = stereo_rectify(&calib, ALPHA_DEFAULT)
-        .map_err(|e| CalibrateError::Solve(format!("rectifying the result: {e}")))?;
-    calib.rectification = Some(rect.rectification);
+    // a rig Bouguet cannot rectify (a vertical one) is still a calibration: kept without
+    // R1/R2/P1/P2, with a note (the OpenCV and ROS writers then say why they cannot write it)
+    match stereo_rectify(&calib, ALPHA_DEFAULT) {
+        Ok(rect) => calib.rectification = Some(rect.rectification),
+        Err(e) => calib.notes.push(format!("no rectification: {e}")),
+    }
     Ok(calib)
 }
 
@@ -240,7 +243,7 @@ impl CalibrationReport {
         ));
         for (name, c) in [("left ", &self.left), ("right", &self.right)] {
             t.push_str(&format!(
-                "{name} camera  fx {:.3}  fy {:.3}  cx {:.3}  cy {:.3} px  distortion {:?}\n",
+                "{name} camera  fx {:.3}  fy {:.3}  cx {:.3}  cy {:.3} px  distortion [{}]\n",
                 c.fx_px,
                 c.fy_px,
                 c.cx_px,
@@ -249,6 +252,7 @@ impl CalibrationReport {
                     .iter()
                     .map(|v| format!("{v:.6}"))
                     .collect::<Vec<_>>()
+                    .join(", ")
             ));
         }
         t.push_str(&format!(
