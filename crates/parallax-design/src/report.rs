@@ -317,13 +317,16 @@ pub fn format_report(robot: &Robot, r: &DesignReport) -> String {
         "  eq. 5   T_stereo (1 CPU)         {:>10.1} ms",
         r.t_stereo_ms
     ));
+    // labels padded to one width, so a long CPU count or terrain factor keeps the column
     line(format!(
-        "  eq. 4   T_response (stereo, N={}) {:>9.1} ms",
-        r.cpus, r.t_response_stereo_ms
+        "  eq. 4   {:<25}{:>10.1} ms",
+        format!("T_response (stereo, N={})", r.cpus),
+        r.t_response_stereo_ms
     ));
     line(format!(
-        "  eq. 18  T_response (x{})          {:>9.1} ms",
-        r.terrain_factor, r.t_response_ms
+        "  eq. 18  {:<25}{:>10.1} ms",
+        format!("T_response (x{})", r.terrain_factor),
+        r.t_response_ms
     ));
     line(format!(
         "  eq. 6   D_response               {:>10.1} cm",

@@ -212,3 +212,22 @@ fn preset_file_is_the_builtin_preset() {
         .unwrap();
     assert_eq!(from_file, presets::hyperion());
 }
+
+/// #19 item 11: the response block's values stand in one column whatever the CPU count
+/// and terrain factor.
+#[test]
+fn response_values_stay_in_their_column() {
+    let mut robot = parallax_design::presets::hyperion();
+    robot.compute.cpus = 12;
+    robot.compute.terrain_factor = 1.133;
+    let text = parallax_design::report::format_report(&robot, &parallax_design::evaluate(&robot));
+    let ends: Vec<usize> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("Response distance"))
+        .take_while(|l| !l.is_empty())
+        .filter(|l| l.contains("T_stereo") || l.contains("T_response") || l.contains("D_response"))
+        .filter_map(|l| l.find(" ms").or_else(|| l.find(" cm")))
+        .collect();
+    assert_eq!(ends.len(), 4, "{text}");
+    assert!(ends.windows(2).all(|w| w[0] == w[1]), "{ends:?}\n{text}");
+}
