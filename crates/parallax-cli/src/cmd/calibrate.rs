@@ -108,73 +108,30 @@ pub struct Args {
     pub plot: Option<PathBuf>,
 }
 
-/// Files matching `pattern` (wildcards `*`, `?` in the last component only), sorted.
+/// Files matching the glob `pattern` (`*`, `?`, `[..]`, through the `glob` crate), sorted
+/// by name; a pattern without wildcards names one file.
 pub fn expand_pattern(flag: &str, pattern: &str) -> anyhow::Result<Vec<PathBuf>> {
     let path = Path::new(pattern);
-    let name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .ok_or_else(|| anyhow::anyhow!("{flag} {pattern}: expected a file pattern"))?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if dir.to_string_lossy().contains(['*', '?']) {
-        bail!("{flag} {pattern}: wildcards are allowed in the file name only");
-    }
-    if !name.contains(['*', '?']) {
+    if !pattern.contains(['*', '?', '[']) {
         if path.is_file() {
             return Ok(vec![path.to_path_buf()]);
         }
         bail!("{flag} {pattern}: no such file");
     }
-    let entries = std::fs::read_dir(&dir)
-        .with_context(|| format!("{flag} {pattern}: cannot read folder {}", dir.display()))?;
-    let mut out: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok())
-        .filter(|e| e.path().is_file())
-        .filter(|e| e.file_name().to_str().is_some_and(|n| wildcard(name, n)))
-        .map(|e| {
-            if path.parent().is_some_and(|p| p.as_os_str().is_empty()) {
-                PathBuf::from(e.file_name())
-            } else {
-                e.path()
-            }
-        })
-        .collect();
+    let paths = glob::glob(pattern)
+        .with_context(|| format!("{flag} {pattern}: not a valid file pattern"))?;
+    let mut out = Vec::new();
+    for entry in paths {
+        let p = entry.with_context(|| format!("{flag} {pattern}: cannot read a matching path"))?;
+        if p.is_file() {
+            out.push(p);
+        }
+    }
     out.sort();
     if out.is_empty() {
         bail!("{flag} {pattern}: matches no file");
     }
     Ok(out)
-}
-
-/// `*` (any run) and `?` (one character) matching of a whole name.
-fn wildcard(pattern: &str, name: &str) -> bool {
-    let p: Vec<char> = pattern.chars().collect();
-    let n: Vec<char> = name.chars().collect();
-    let (mut i, mut j) = (0, 0);
-    let (mut star, mut mark) = (None, 0);
-    while j < n.len() {
-        if i < p.len() && (p[i] == '?' || p[i] == n[j]) {
-            i += 1;
-            j += 1;
-        } else if i < p.len() && p[i] == '*' {
-            star = Some(i);
-            mark = j;
-            i += 1;
-        } else if let Some(s) = star {
-            i = s + 1;
-            mark += 1;
-            j = mark;
-        } else {
-            return false;
-        }
-    }
-    while i < p.len() && p[i] == '*' {
-        i += 1;
-    }
-    i == p.len()
 }
 
 /// The files a format writes for `--out`.
@@ -475,13 +432,28 @@ mod tests {
     use super::*;
 
     #[test]
-    fn wildcards_match_whole_names() {
-        assert!(wildcard("left*.jpg", "left01.jpg"));
-        assert!(wildcard("left??.jpg", "left01.jpg"));
-        assert!(!wildcard("left?.jpg", "left01.jpg"));
-        assert!(!wildcard("left*.jpg", "right01.jpg"));
-        assert!(wildcard("*", "x"));
-        assert!(!wildcard("left*.jpg", "left01.jpgx"));
+    fn patterns_expand_to_sorted_files_and_name_their_flag_when_empty() {
+        let dir = std::env::temp_dir().join(format!("parallax-glob-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for n in ["left02.jpg", "left01.jpg", "right01.jpg", "left01.jpgx"] {
+            std::fs::write(dir.join(n), b"x").unwrap();
+        }
+        let pattern = format!("{}/left??.jpg", dir.display());
+        let got = expand_pattern("--left", &pattern).unwrap();
+        let names: Vec<_> = got
+            .iter()
+            .map(|p| p.file_name().unwrap().to_owned())
+            .collect();
+        assert_eq!(names, ["left01.jpg", "left02.jpg"]);
+        let none = format!("{}/none*.jpg", dir.display());
+        let err = expand_pattern("--right", &none).unwrap_err().to_string();
+        assert!(
+            err.contains("--right") && err.contains("matches no file"),
+            "{err}"
+        );
+        let bad = format!("{}/left[.jpg", dir.display());
+        assert!(expand_pattern("--left", &bad).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
