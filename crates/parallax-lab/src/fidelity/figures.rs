@@ -28,12 +28,24 @@ const FOOTER_PX: u32 = 14;
 const FOOTER_LINE_PX: usize = 18;
 
 /// What the map figure's marks mean, and what made its maps.
-fn legend_lines(source: &str) -> Vec<String> {
-    vec![
-        format!("Columns: 'truth' = the map of the scene's height ground truth (heightGT); the others = maps from {source} at that image size."),
-        "Rows: cell size. Classes: green safe, yellow somewhat safe, red unsafe, grey unknown.".to_string(),
-        format!("Black circles: rocks >= {:.0} cm (h_obs, the ones recall counts); blue circles: smaller rocks. Arcs: range rings every 1 m from the camera; bar: 1 m.", OBSTACLE_HEIGHT_M * 100.0),
-    ]
+fn legend_lines(source: &str, reference: &str, rocks: bool) -> Vec<String> {
+    let truth = if reference == "heightGT" {
+        "the map of the scene's height ground truth (heightGT)"
+    } else {
+        "the map of the full-resolution ground-truth disparity"
+    };
+    let mut lines = vec![
+        format!("Columns: 'truth' = {truth};"),
+        format!("the others = maps from {source} at that image size. Rows: cell size."),
+        "Classes: green safe, yellow somewhat safe, red unsafe, grey unknown. Arcs: range rings every 1 m; bar: 1 m.".to_string(),
+    ];
+    if rocks {
+        lines.push(format!(
+            "Black circles: rocks >= {:.0} cm (h_obs, the ones recall counts); blue circles: smaller rocks.",
+            OBSTACLE_HEIGHT_M * 100.0
+        ));
+    }
+    lines
 }
 
 fn plot_err(path: &Path, e: impl std::error::Error + Send + Sync + 'static) -> LabError {
@@ -126,7 +138,7 @@ pub fn write_scene_maps(maps: &SceneMaps, path: &Path) -> Result<(), LabError> {
         .unwrap_or(1);
     let ncols = rows.iter().map(Vec::len).max().unwrap_or(1);
     let w = ROW_LABEL_PX + ncols * (pw + MARGIN_PX);
-    let legend = legend_lines(&maps.source);
+    let legend = legend_lines(&maps.source, &maps.reference, maps.rocks.is_some());
     let h = HEADER_PX * 2 + rows.len() * (ph + MARGIN_PX) + legend.len() * FOOTER_LINE_PX;
     let mut canvas = RgbImage::new(w, h, [255, 255, 255]);
     for (ri, row) in rows.iter().enumerate() {

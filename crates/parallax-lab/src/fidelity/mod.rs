@@ -126,6 +126,8 @@ pub struct SceneMaps {
     pub scene: String,
     /// What made the measured maps (e.g. "Parallax SGM disparity"), for the figure.
     pub source: String,
+    /// What the truth maps are made of ("heightGT" or "gt-disparity"), for the figure.
+    pub reference: String,
     pub truth: Vec<(f64, TerrainMap)>,
     pub measured: Vec<(String, f64, TerrainMap)>,
     pub rocks: Option<Vec<Rock>>,
@@ -304,6 +306,7 @@ pub fn study_scene(scene: &Scene, cfg: &FidelityConfig) -> Result<SceneStudy, La
         maps: SceneMaps {
             scene: scene.name.clone(),
             source: cfg.source_label(),
+            reference: reference.to_string(),
             truth: truth_maps,
             measured: measured_maps,
             rocks: scene.rocks.clone(),
