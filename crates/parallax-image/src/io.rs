@@ -113,6 +113,32 @@ const MIN_LEVELS_FROM_16_BIT: u16 = 16;
 pub fn load_gray(path: impl AsRef<Path>) -> Result<GrayImage, ImageError> {
     let path = path.as_ref();
     let (image, format) = open_with_format(path)?;
+    gray_of(path, image, format)
+}
+
+/// [`load_gray`] on encoded bytes in memory (a PNG or JPEG from a message, say); `name`
+/// stands for the file in the errors.
+pub fn decode_gray(name: &Path, bytes: &[u8]) -> Result<GrayImage, ImageError> {
+    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| ImageError::Io {
+            path: name.to_path_buf(),
+            source: e,
+        })?;
+    let format = reader.format();
+    let image = reader.decode().map_err(|e| ImageError::Decode {
+        path: name.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    gray_of(name, image, format)
+}
+
+/// The grey image of a decoded one, converted as [`load_gray`] says.
+fn gray_of(
+    path: &Path,
+    image: DynamicImage,
+    format: Option<ImageFormat>,
+) -> Result<GrayImage, ImageError> {
     let (w, h) = (image.width() as usize, image.height() as usize);
     if let image::DynamicImage::ImageLuma16(luma) = &image {
         let max = luma.as_raw().iter().copied().max().unwrap_or(0);

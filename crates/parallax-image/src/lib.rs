@@ -22,8 +22,8 @@ pub use decimate::{decimate_gray, decimate_mean_f32, decimation_steps};
 pub use error::ImageError;
 pub use image::{FloatImage, GrayImage, Image};
 pub use io::{
-    load_gray, load_gray_u16, load_rgb, luma_601, luma_png, read_disparity_png16, save_gray_png,
-    save_rgb_png, write_disparity_png16, RgbImage,
+    decode_gray, load_gray, load_gray_u16, load_rgb, luma_601, luma_png, read_disparity_png16,
+    save_gray_png, save_rgb_png, write_disparity_png16, RgbImage,
 };
 pub use pfm::{read_pfm, write_pfm};
 pub use size::{parse_pair_x, split_pair_x, ImageSize};

@@ -32,6 +32,11 @@ pub enum PipelineError {
     },
     #[error(transparent)]
     Geometry(#[from] parallax_geometry::GeometryError),
+    #[error(transparent)]
+    Ros {
+        #[from]
+        source: parallax_ros::RosError,
+    },
     #[error("the {stage} stage stopped unexpectedly")]
     StageLost { stage: &'static str },
 }

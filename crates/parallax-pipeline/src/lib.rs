@@ -1,4 +1,5 @@
-//! `parallax-pipeline` owns the running loop: [`Sequence`] (frame folders + poses) →
+//! `parallax-pipeline` owns the running loop: a [`FrameSource`] ([`Sequence`] frame
+//! folders + poses, or a [`BagSource`] rosbag2 / MCAP bag) →
 //! decode → stereo (one [`parallax_stereo::StereoEngine`], reused) → terrain (a map per
 //! frame, and the fused map when poses are given) → sink, each stage on its own thread
 //! with a bounded [`queue::FrameQueue`] between them; [`run`] returns the
@@ -40,13 +41,19 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod bag_source;
 mod error;
 pub mod queue;
 mod report;
 mod run;
 mod sequence;
+mod sink;
+mod source;
 
+pub use bag_source::{BagSource, BagSourceOptions, BagTopics};
 pub use error::PipelineError;
 pub use report::{LatencySummary, LoopReport, StageSummary};
-pub use run::{run, RunOptions};
+pub use run::{run, run_source, BagOutput, RunOptions};
 pub use sequence::{Sequence, SequenceFrame, FRAME_CALIB, FRAME_LEFT, FRAME_RIGHT, SEQUENCE_POSES};
+pub use sink::{BagSink, FilesSink, FrameResult, FrameSink, DEFAULT_OPTICAL_FRAME, GRID_TOPIC};
+pub use source::{FrameSource, SequenceSource, SourceFrame};

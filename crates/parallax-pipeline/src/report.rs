@@ -2,6 +2,8 @@
 //! median and worst time, end-to-end latency (a frame's arrival to its map written) and
 //! throughput.
 
+use std::collections::BTreeMap;
+
 use parallax_bench::stats::median;
 use serde::Serialize;
 
@@ -32,6 +34,15 @@ pub struct LoopReport {
     pub wall_s: f64,
     /// The slowest stage's rate (1000 / its median ms): what overlapping stages can reach.
     pub slowest_stage_fps: f64,
+    /// Input the source left out (counted skips), in all and by reason.
+    pub skipped: usize,
+    pub skip_reasons: BTreeMap<String, usize>,
+    /// The error that ended the source early (a corrupt or truncated bag, a frame that
+    /// could not be read); the frames before it went through.
+    pub source_error: Option<String>,
+    /// Messages written per topic of `--out-bag` (absent without one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub out_bag: Option<BTreeMap<String, u64>>,
 }
 
 /// Summary of one stage's samples.

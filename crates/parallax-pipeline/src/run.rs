@@ -8,17 +8,20 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use parallax_geometry::GroundFromCamera;
-use parallax_image::{write_pfm, Image};
-use parallax_stereo::{EngineConfig, StereoEngine};
+use parallax_image::Image;
+use parallax_ros::convert::DisparityRange;
+use parallax_stereo::{EngineConfig, RectifiedGeometry, StereoEngine};
 use parallax_terrain::{
-    write_map_files, HeightVariance, RenderOptions, StereoErrorModel, StereoHeightNoise,
-    TerrainMapper, TerrainParams,
+    HeightVariance, RenderOptions, StereoErrorModel, StereoHeightNoise, TerrainMapper,
+    TerrainParams,
 };
 
 use crate::error::PipelineError;
 use crate::queue::FrameQueue;
 use crate::report::{latency_summary, stage_summary, LoopReport};
 use crate::sequence::Sequence;
+use crate::sink::{BagSink, FilesSink, FrameResult, FrameSink};
+use crate::source::{FrameSource, SequenceSource};
 
 /// How the loop runs.
 #[derive(Clone)]
@@ -38,14 +41,32 @@ pub struct RunOptions {
     pub queue_capacity: usize,
     /// Per-frame files (OUT/<frame>/disparity.pfm and the map files), if given.
     pub out: Option<PathBuf>,
+    /// A bag of the frames' disparity, cloud and map messages, if given.
+    pub out_bag: Option<BagOutput>,
+}
+
+/// Where `--out-bag` writes, and the namespace of its disparity and cloud topics.
+#[derive(Clone, Debug)]
+pub struct BagOutput {
+    pub path: PathBuf,
+    pub namespace: String,
 }
 
 /// A frame between stages, with the instant it arrived.
 struct InFlight<T> {
     name: String,
     arrived: Instant,
+    stamp_ns: u64,
+    frame_id: String,
     data: T,
 }
+
+/// The reader's decode times, the error that ended its source early, its skips.
+type ReaderOut = (
+    Vec<f64>,
+    Option<String>,
+    std::collections::BTreeMap<String, usize>,
+);
 
 /// The terrain stage's samples: its own times, the stereo times and the latencies, ms.
 type TerrainSamples = (Vec<f64>, Vec<f64>, Vec<f64>);
@@ -54,23 +75,39 @@ type TerrainSamples = (Vec<f64>, Vec<f64>, Vec<f64>);
 struct StereoOut {
     disparity: Image<f32>,
     points: Vec<[f32; 3]>,
-    focal_px: f64,
-    baseline_m: f64,
+    geometry: RectifiedGeometry,
     stereo_ms: f64,
 }
 
-/// Runs `sequence` through the loop; `on_frame(frames_out, frames_total, dropped,
-/// latency_ms)` is called as each frame's map is done (progress lines).
+/// Runs `sequence` through the loop (see [`run_source`]).
 pub fn run(
     sequence: &Sequence,
     options: &RunOptions,
     on_frame: &(dyn Fn(usize, usize, usize, f64) + Sync),
 ) -> Result<LoopReport, PipelineError> {
+    run_source(
+        &mut SequenceSource::new(sequence, options.fps),
+        options,
+        on_frame,
+    )
+}
+
+/// Runs a source's frames through the loop; `on_frame(frames_out, frames_total, dropped,
+/// latency_ms)` is called as each frame's map is done (progress lines). An error that ends
+/// the source early (a corrupt bag, a frame that cannot be read) does not fail the run: the
+/// frames before it go through, the outputs are completed, and the report's
+/// `source_error` says what stopped it.
+pub fn run_source(
+    source: &mut dyn FrameSource,
+    options: &RunOptions,
+    on_frame: &(dyn Fn(usize, usize, usize, f64) + Sync),
+) -> Result<LoopReport, PipelineError> {
+    let source_name = source.describe();
     let pose = options
         .engine
         .ground
         .ok_or_else(|| PipelineError::Sequence {
-            path: sequence.dir.clone(),
+            path: PathBuf::from(&source_name),
             problem: "the maps need the camera mount (--camera-height-m and --tilt-deg)".into(),
         })?;
     let ground_from_camera = GroundFromCamera::from_pose(&pose)?;
@@ -85,17 +122,42 @@ pub fn run(
             frame: "(settings)".into(),
             source,
         })?;
+    let mut sinks: Vec<Box<dyn FrameSink>> = Vec::new();
+    if let Some(out) = &options.out {
+        sinks.push(Box::new(FilesSink {
+            out: out.clone(),
+            terrain: options.terrain.clone(),
+            // the map files' patch side, as `parallax terrain` passes it
+            patch: 2 * mapper.patch_radius_cells() + 1,
+            render: options.render.clone(),
+        }));
+    }
+    if let Some(bag) = &options.out_bag {
+        let m = &options.engine.matcher;
+        let range = DisparityRange::of_search(m.min_disparity, m.disparity_range);
+        sinks.push(Box::new(BagSink::create(&bag.path, &bag.namespace, range)?));
+    }
     let cap = options.queue_capacity.max(1);
     let to_stereo = Arc::new(FrameQueue::new(cap));
     let to_terrain = Arc::new(FrameQueue::new(cap));
     let start = Instant::now();
-    let n = sequence.len();
+    let n = source.len_hint();
     std::thread::scope(|scope| {
-        let reader = scope.spawn(|| -> Result<Vec<f64>, PipelineError> {
+        let reader = scope.spawn(|| -> Result<ReaderOut, PipelineError> {
+            let source = source; // the reader thread owns the source
             let mut decode_ms = Vec::with_capacity(n);
-            for i in 0..n {
+            let mut source_error = None;
+            loop {
                 let t = Instant::now();
-                let frame = sequence.load(i, options.fps)?;
+                let frame = match source.next_frame() {
+                    None => break,
+                    Some(Ok(frame)) => frame,
+                    Some(Err(e)) => {
+                        // the frames before it go on; the report says what stopped the source
+                        source_error = Some(e.to_string());
+                        break;
+                    }
+                };
                 decode_ms.push(ms(t.elapsed()));
                 if options.realtime {
                     // stamps count from the first frame (0 s): no second load of frame 0 for its stamp
@@ -107,6 +169,8 @@ pub fn run(
                 let item = InFlight {
                     name: frame.name,
                     arrived: Instant::now(),
+                    stamp_ns: frame.stamp_ns,
+                    frame_id: frame.frame_id,
                     data: frame.pair,
                 };
                 let open = if options.realtime {
@@ -119,7 +183,7 @@ pub fn run(
                 }
             }
             to_stereo.close();
-            Ok(decode_ms)
+            Ok((decode_ms, source_error, source.skipped()))
         });
         let stereo = scope.spawn(|| -> Result<(), PipelineError> {
             let result = (|| {
@@ -133,7 +197,7 @@ pub fn run(
                                 source,
                             })?;
                     let geometry = frame.geometry.ok_or_else(|| PipelineError::Sequence {
-                        path: sequence.dir.join(&f.name),
+                        path: PathBuf::from(&source_name).join(&f.name),
                         problem: "the calibration gives no rectified geometry (no metric cloud)"
                             .into(),
                     })?;
@@ -141,13 +205,14 @@ pub fn run(
                     let out = StereoOut {
                         disparity: frame.disparity,
                         points,
-                        focal_px: geometry.f_px,
-                        baseline_m: geometry.baseline_m,
+                        geometry,
                         stereo_ms: ms(t.elapsed()),
                     };
                     let item = InFlight {
                         name: f.name,
                         arrived: f.arrived,
+                        stamp_ns: f.stamp_ns,
+                        frame_id: f.frame_id,
                         data: out,
                     };
                     let open = if options.realtime {
@@ -169,8 +234,6 @@ pub fn run(
         let terrain = (|| -> Result<TerrainSamples, PipelineError> {
             let (mut terrain_ms, mut stereo_ms, mut latency_ms) =
                 (Vec::new(), Vec::new(), Vec::new());
-            // the map files' patch side, as `parallax terrain` passes it
-            let patch = 2 * mapper.patch_radius_cells() + 1;
             while let Some(f) = to_terrain.pop() {
                 let t = Instant::now();
                 let terrain_err = |source| PipelineError::Terrain {
@@ -178,8 +241,8 @@ pub fn run(
                     source,
                 };
                 let model = StereoErrorModel {
-                    focal_px: f.data.focal_px,
-                    baseline_m: f.data.baseline_m,
+                    focal_px: f.data.geometry.f_px,
+                    baseline_m: f.data.geometry.baseline_m,
                     disparity_sigma_px: options.disparity_sigma_px,
                 };
                 let noise =
@@ -187,18 +250,16 @@ pub fn run(
                 let map = mapper
                     .map_with_variance(&f.data.points, HeightVariance::Stereo(&noise))
                     .map_err(terrain_err)?;
-                if let Some(out) = &options.out {
-                    let dir = out.join(&f.name);
-                    let write_err = |path: PathBuf, message: String| PipelineError::Write {
-                        frame: f.name.clone(),
-                        path,
-                        message,
-                    };
-                    write_map_files(&dir, map, &options.terrain, patch, &options.render)
-                        .map_err(|e| write_err(dir.clone(), e.to_string()))?;
-                    let d = dir.join("disparity.pfm");
-                    write_pfm(&d, &f.data.disparity)
-                        .map_err(|e| write_err(d.clone(), e.to_string()))?;
+                let result = FrameResult {
+                    name: &f.name,
+                    stamp_ns: f.stamp_ns,
+                    frame_id: &f.frame_id,
+                    disparity: &f.data.disparity,
+                    geometry: &f.data.geometry,
+                    map,
+                };
+                for sink in sinks.iter_mut() {
+                    sink.write(&result)?;
                 }
                 terrain_ms.push(ms(t.elapsed()));
                 stereo_ms.push(f.data.stereo_ms);
@@ -219,11 +280,19 @@ pub fn run(
         let stereo_result = stereo
             .join()
             .map_err(|_| PipelineError::StageLost { stage: "stereo" })?;
-        let decode_ms = reader
+        let (decode_ms, source_error, skip_reasons) = reader
             .join()
             .map_err(|_| PipelineError::StageLost { stage: "decode" })??;
         let (terrain_ms, stereo_ms, latency_ms) = terrain?;
         stereo_result?;
+        let mut out_bag = None;
+        for sink in sinks {
+            let counts = sink.finish()?;
+            if !counts.is_empty() {
+                out_bag = Some(counts);
+            }
+        }
+
         let wall_s = start.elapsed().as_secs_f64();
         let stages = vec![
             stage_summary("decode", &decode_ms),
@@ -241,6 +310,10 @@ pub fn run(
             wall_s,
             slowest_stage_fps: if slowest > 0.0 { 1e3 / slowest } else { 0.0 },
             stages,
+            skipped: skip_reasons.values().sum(),
+            skip_reasons,
+            source_error,
+            out_bag,
         })
     })
 }

@@ -16,8 +16,9 @@ mod remap_simd;
 pub mod source;
 
 pub use calib::{
-    load_calibration, CalibFormat, CameraIntrinsics, Distortion, DistortionModel, Extrinsics,
-    ImageSize, Rectification, RectifiedGeometry, StereoCalibration,
+    calibration_from_camera_info, load_calibration, CalibFormat, CameraInfoNumbers,
+    CameraIntrinsics, Distortion, DistortionModel, Extrinsics, ImageSize, Rectification,
+    RectifiedGeometry, StereoCalibration,
 };
 pub use cloud::{
     disparity_to_points, disparity_to_points_camera, disparity_to_points_ground,

@@ -8,7 +8,10 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use parallax_matcher::Algorithm;
-use parallax_pipeline::{run, LoopReport, RunOptions, Sequence};
+use parallax_pipeline::{
+    run_source, BagOutput, BagSource, BagSourceOptions, BagTopics, FrameSource, LoopReport,
+    RunOptions, Sequence, SequenceSource,
+};
 use parallax_stereo::EngineConfig;
 
 use crate::args::matcher::MatcherArgs;
@@ -24,15 +27,59 @@ use crate::args::terrain_map::TerrainMapArgs;
 /// with `--out DIR` its files are written to DIR/<frame>/ (disparity.pfm and the map
 /// files of `parallax terrain`). As fast as possible by default (nothing dropped);
 /// `--realtime` replays at the recorded pace and drops the oldest waiting frame when a
-/// stage falls behind (counted). Bags (rosbag2 / MCAP) are not read yet.
+/// stage falls behind (counted).
+///
+/// `--bag PATH`: a rosbag2 bag (a folder with metadata.yaml and MCAP files, or one .mcap
+/// file) with the left and right images (sensor_msgs/msg/Image mono8, mono16, rgb8, bgr8,
+/// rgba8, bgra8, or CompressedImage png / jpeg) and their CameraInfo (plumb_bob,
+/// rational_polynomial, equidistant; `--rectified` for rectified topics, only P used),
+/// paired by header stamp. Input that cannot make a frame (an unknown encoding, an
+/// unpaired image, left and right of different sizes, a CameraInfo for another size) is
+/// skipped and counted (`skipped`, `skip_reasons` in the report); a corrupt or truncated
+/// bag stops the run with an error after the frames before it, which are kept.
+/// `--out-bag DIR` writes a rosbag2 bag (MCAP) of NS/disparity (stereo_msgs/DisparityImage),
+/// NS/points2 (sensor_msgs/PointCloud2, the left optical frame) and /terrain/grid
+/// (nav_msgs/OccupancyGrid), stamped like the input left image.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Examples:\n  parallax render --frames 20 --step-m 0.25 --out drive/\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --json loop.json\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --realtime --fps 30 --out frames/\n\nWrites: --json FILE (frames_in, frames_out, dropped, stages [median_ms, max_ms], latency [median_ms, p99_ms, max_ms], fps, slowest_stage_fps) and, with --out DIR, DIR/<frame>/{disparity.pfm, map.png, goodness.pfm, elevation.pfm, count.pfm, map.json}."
+    group(clap::ArgGroup::new("input").required(true).args(["sequence", "bag"])),
+    after_help = "Examples:\n  parallax render --frames 20 --step-m 0.25 --out drive/\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --json loop.json\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --realtime --fps 30 --out frames/\n  parallax run --bag drive_bag/ --namespace /stereo --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n\nWrites: --json FILE (frames_in, frames_out, dropped, stages [median_ms, max_ms], latency [median_ms, p99_ms, max_ms], fps, slowest_stage_fps, skipped, skip_reasons, source_error, out_bag), with --out DIR, DIR/<frame>/{disparity.pfm, map.png, goodness.pfm, elevation.pfm, count.pfm, map.json}, and with --out-bag DIR a rosbag2 folder (metadata.yaml, DIR_0.mcap)."
 )]
 pub struct Args {
     /// A folder of frame folders (the layout of `parallax render --frames`).
     #[arg(long)]
-    pub sequence: PathBuf,
+    pub sequence: Option<PathBuf>,
+    /// A rosbag2 bag: a folder with metadata.yaml (MCAP storage) or one .mcap file.
+    #[arg(long, conflicts_with_all = ["sequence", "poses"])]
+    pub bag: Option<PathBuf>,
+    /// The namespace of the bag's topics (NS/left/image_raw, NS/right/image_raw,
+    /// NS/left/camera_info, NS/right/camera_info) and of --out-bag's NS/disparity and
+    /// NS/points2.
+    #[arg(long, default_value = "/stereo")]
+    pub namespace: String,
+    /// The left image topic (default NS/left/image_raw).
+    #[arg(long, requires = "bag")]
+    pub left_topic: Option<String>,
+    /// The right image topic (default NS/right/image_raw).
+    #[arg(long, requires = "bag")]
+    pub right_topic: Option<String>,
+    /// The left CameraInfo topic (default NS/left/camera_info).
+    #[arg(long, requires = "bag")]
+    pub left_info_topic: Option<String>,
+    /// The right CameraInfo topic (default NS/right/camera_info).
+    #[arg(long, requires = "bag")]
+    pub right_info_topic: Option<String>,
+    /// The bag's images are rectified: use only the CameraInfos' P (no remap).
+    #[arg(long, requires = "bag")]
+    pub rectified: bool,
+    /// Pair left and right images whose stamps differ by at most this, ms (default 0: equal
+    /// stamps only).
+    #[arg(long, default_value_t = 0.0, requires = "bag")]
+    pub sync_tolerance_ms: f64,
+    /// Write the frames' disparity, cloud and map as ROS 2 messages into this rosbag2
+    /// folder (MCAP; written under a temporary name and renamed when complete).
+    #[arg(long)]
+    pub out_bag: Option<PathBuf>,
     /// The frames' poses, TUM format, one per frame (default DIR/poses.txt when present);
     /// their stamps pace `--realtime`.
     #[arg(long)]
@@ -78,9 +125,44 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
     let Some(ground) = args.pose.pose_if_both()? else {
         anyhow::bail!("run needs --camera-height-m and --tilt-deg (the cameras' mount over the ground) for its maps");
     };
-    let sequence = Sequence::open(&args.sequence, args.poses.as_deref())
-        .with_context(|| format!("--sequence {}", args.sequence.display()))?;
+    anyhow::ensure!(
+        args.sync_tolerance_ms.is_finite() && args.sync_tolerance_ms >= 0.0,
+        "--sync-tolerance-ms must be a number of milliseconds >= 0, got {}",
+        args.sync_tolerance_ms
+    );
+    anyhow::ensure!(
+        args.namespace.starts_with('/') || args.namespace.is_empty(),
+        "--namespace must start with / (a ROS namespace such as /stereo), got `{}`",
+        args.namespace
+    );
     args.map.mapper()?; // the map options, checked with their flags' names
+    let sequence;
+    let mut source: Box<dyn FrameSource> = match (&args.sequence, &args.bag) {
+        (Some(dir), _) => {
+            sequence = Sequence::open(dir, args.poses.as_deref())
+                .with_context(|| format!("--sequence {}", dir.display()))?;
+            Box::new(SequenceSource::new(&sequence, args.fps))
+        }
+        (None, Some(bag)) => {
+            let defaults = BagTopics::in_namespace(&args.namespace);
+            let topics = BagTopics {
+                left: args.left_topic.clone().unwrap_or(defaults.left),
+                right: args.right_topic.clone().unwrap_or(defaults.right),
+                left_info: args.left_info_topic.clone().unwrap_or(defaults.left_info),
+                right_info: args.right_info_topic.clone().unwrap_or(defaults.right_info),
+            };
+            let options = BagSourceOptions {
+                topics,
+                sync_tolerance_ns: (args.sync_tolerance_ms * 1e6).round() as u64,
+                rectified: args.rectified,
+            };
+            Box::new(
+                BagSource::open(bag, options)
+                    .with_context(|| format!("--bag {}", bag.display()))?,
+            )
+        }
+        (None, None) => anyhow::bail!("run needs --sequence DIR or --bag PATH"),
+    };
     let options = RunOptions {
         engine: EngineConfig {
             matcher: args.matcher.params(Algorithm::Sgm),
@@ -97,6 +179,10 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
         fps: args.fps,
         queue_capacity: args.queue.unwrap_or(if args.realtime { 1 } else { 2 }),
         out: args.out.clone(),
+        out_bag: args.out_bag.as_ref().map(|path| BagOutput {
+            path: path.clone(),
+            namespace: args.namespace.clone(),
+        }),
     };
     let terminal = std::io::stderr().is_terminal();
     let progress = |done: usize, total: usize, dropped: usize, latency_ms: f64| {
@@ -104,7 +190,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
             eprint!("\rframe {done}/{total}, {dropped} dropped, latency {latency_ms:.1} ms   ");
         }
     };
-    let report = run(&sequence, &options, &progress)?;
+    let report = run_source(source.as_mut(), &options, &progress)?;
     if terminal {
         eprintln!();
     }
@@ -115,6 +201,16 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
     }
     if let Some(out) = &args.out {
         outln!("frames -> {}/<frame>/", out.display());
+    }
+    if let (Some(path), Some(counts)) = (&args.out_bag, &report.out_bag) {
+        let listed: Vec<String> = counts.iter().map(|(t, n)| format!("{t} {n}")).collect();
+        outln!("bag -> {} ({})", path.display(), listed.join(", "));
+    }
+    if let Some(e) = &report.source_error {
+        anyhow::bail!(
+            "{e} (the {} frames before it were processed and written)",
+            report.frames_out
+        );
     }
     Ok(())
 }
@@ -144,5 +240,11 @@ fn print_report(r: &LoopReport) -> anyhow::Result<()> {
         r.latency.p99_ms,
         r.latency.max_ms
     );
+    if r.skipped > 0 {
+        outln!("  skipped {} input:", r.skipped);
+        for (reason, n) in &r.skip_reasons {
+            outln!("    {n} x {reason}");
+        }
+    }
     Ok(())
 }

@@ -25,4 +25,5 @@ pub use model::{
     CalibFormat, CameraIntrinsics, Distortion, DistortionModel, Extrinsics, ImageSize,
     Rectification, RectifiedGeometry, StereoCalibration, MAX_IMAGE_SIDE_PX,
 };
+pub use ros::{calibration_from_camera_info, CameraInfoNumbers};
 pub use toml_format::calibration_to_toml;

@@ -20,6 +20,20 @@ pub(crate) fn looks_like(doc: &Yaml) -> bool {
     !doc["camera_matrix"].is_badvalue() && !doc["projection_matrix"].is_badvalue()
 }
 
+/// One camera's `camera_info` as numbers, whether it came from a YAML file or a
+/// `sensor_msgs/CameraInfo` message: the image size, K, the distortion model and its
+/// coefficients, R and P (row-major, as ROS stores them).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraInfoNumbers {
+    pub width: f64,
+    pub height: f64,
+    pub k: Vec<f64>,
+    pub distortion_model: String,
+    pub d: Vec<f64>,
+    pub r: Vec<f64>,
+    pub p: Vec<f64>,
+}
+
 struct RosCamera {
     size: ImageSize,
     intrinsics: CameraIntrinsics,
@@ -27,22 +41,28 @@ struct RosCamera {
     p: Matrix3x4<f64>,
 }
 
-fn camera(path: &Path, doc: &Yaml) -> Result<RosCamera, CalibError> {
-    let size = image_size_from_numbers(
-        path,
-        "image_width/image_height",
-        number(path, doc, "image_width")?,
-        number(path, doc, "image_height")?,
-    )?;
-    let k: Matrix3<f64> = fixed(
-        path,
-        "camera_matrix",
-        &matrix(path, doc, "camera_matrix")?.2,
-    )?;
+fn numbers_from_yaml(path: &Path, doc: &Yaml) -> Result<CameraInfoNumbers, CalibError> {
+    Ok(CameraInfoNumbers {
+        width: number(path, doc, "image_width")?,
+        height: number(path, doc, "image_height")?,
+        k: matrix(path, doc, "camera_matrix")?.2,
+        distortion_model: doc["distortion_model"]
+            .as_str()
+            .ok_or_else(|| CalibError::missing(path, "distortion_model"))?
+            .to_string(),
+        d: matrix(path, doc, "distortion_coefficients")?.2,
+        r: matrix(path, doc, "rectification_matrix")?.2,
+        p: matrix(path, doc, "projection_matrix")?.2,
+    })
+}
+
+/// Checks one camera's numbers; `path` names where they came from in the errors (a file, or
+/// a bag and topic), and the keys are the YAML file's.
+fn camera(path: &Path, info: &CameraInfoNumbers) -> Result<RosCamera, CalibError> {
+    let size = image_size_from_numbers(path, "image_width/image_height", info.width, info.height)?;
+    let k: Matrix3<f64> = fixed(path, "camera_matrix", &info.k)?;
     check_camera_matrix(path, "camera_matrix", &k)?;
-    let model_name = doc["distortion_model"]
-        .as_str()
-        .ok_or_else(|| CalibError::missing(path, "distortion_model"))?;
+    let model_name = info.distortion_model.as_str();
     let model = DistortionModel::from_name(model_name).ok_or_else(|| {
         CalibError::bad(
             path,
@@ -50,7 +70,7 @@ fn camera(path: &Path, doc: &Yaml) -> Result<RosCamera, CalibError> {
             format!("`{model_name}` is not plumb_bob, rational_polynomial or equidistant"),
         )
     })?;
-    let coeffs = matrix(path, doc, "distortion_coefficients")?.2;
+    let coeffs = info.d.clone();
     let expected = match model {
         DistortionModel::None => 0..=usize::MAX,
         DistortionModel::PlumbBob => 4..=5,
@@ -67,16 +87,8 @@ fn camera(path: &Path, doc: &Yaml) -> Result<RosCamera, CalibError> {
             ),
         ));
     }
-    let r: Matrix3<f64> = fixed(
-        path,
-        "rectification_matrix",
-        &matrix(path, doc, "rectification_matrix")?.2,
-    )?;
-    let p: Matrix3x4<f64> = fixed(
-        path,
-        "projection_matrix",
-        &matrix(path, doc, "projection_matrix")?.2,
-    )?;
+    let r: Matrix3<f64> = fixed(path, "rectification_matrix", &info.r)?;
+    let p: Matrix3x4<f64> = fixed(path, "projection_matrix", &info.p)?;
     if !(p[(0, 0)] > 0.0 && p[(1, 1)] > 0.0) {
         return Err(CalibError::Singular {
             path: path.to_path_buf(),
@@ -100,8 +112,22 @@ pub(crate) fn from_pair(
     paths: [&Path; 2],
     docs: [&Yaml; 2],
 ) -> Result<StereoCalibration, CalibError> {
-    let left = camera(paths[0], docs[0])?;
-    let right = camera(paths[1], docs[1])?;
+    let left = numbers_from_yaml(paths[0], docs[0])?;
+    let right = numbers_from_yaml(paths[1], docs[1])?;
+    calibration_from_camera_info(paths, [&left, &right], false)
+}
+
+/// The pair's calibration from the left and right `camera_info` (files or messages; `paths`
+/// name them in errors): rectification by their R and P, baseline `-P_right[0,3] / fx`.
+/// With `rectified_only` the images are taken as already rectified and only P is used
+/// (K = P's left 3x3, no distortion), as for `image_rect` topics.
+pub fn calibration_from_camera_info(
+    paths: [&Path; 2],
+    infos: [&CameraInfoNumbers; 2],
+    rectified_only: bool,
+) -> Result<StereoCalibration, CalibError> {
+    let left = camera(paths[0], infos[0])?;
+    let right = camera(paths[1], infos[1])?;
     if left.size != right.size {
         return Err(CalibError::invalid(
             paths[1],
@@ -117,13 +143,30 @@ pub(crate) fn from_pair(
     }
     let f = right.p[(0, 0)];
     let baseline_m = (left.p[(0, 3)] - right.p[(0, 3)]) / f;
+    let source = format!("{},{}", paths[0].display(), paths[1].display());
+    if rectified_only {
+        let k_left: Matrix3<f64> = left.p.fixed_view::<3, 3>(0, 0).into_owned();
+        let k_right: Matrix3<f64> = right.p.fixed_view::<3, 3>(0, 0).into_owned();
+        check_camera_matrix(paths[0], "projection_matrix", &k_left)?;
+        check_camera_matrix(paths[1], "projection_matrix", &k_right)?;
+        let calib = StereoCalibration::rectified_pinhole_pair(
+            k_left,
+            k_right,
+            baseline_m,
+            Some(left.size),
+            source,
+            CalibFormat::RosCameraInfo,
+            vec!["rectified images: only P is used".into()],
+        );
+        calib.validate(paths[1])?;
+        return Ok(calib);
+    }
     let identity_r = left.r == Matrix3::identity() && right.r == Matrix3::identity();
     let rectified = identity_r
         && left.intrinsics.distortion.is_none()
         && right.intrinsics.distortion.is_none()
         && left.p.fixed_view::<3, 3>(0, 0) == left.intrinsics.k
         && right.p.fixed_view::<3, 3>(0, 0) == right.intrinsics.k;
-    let source = format!("{},{}", paths[0].display(), paths[1].display());
     let calib = StereoCalibration {
         image_size: Some(left.size),
         left: left.intrinsics,

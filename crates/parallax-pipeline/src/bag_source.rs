@@ -1,0 +1,403 @@
+//! Frames from a rosbag2 / MCAP bag: the left and right image topics (`sensor_msgs/Image`
+//! or `CompressedImage`) paired by header stamp (exactly, or within a tolerance), each pair
+//! calibrated from the latest left and right `CameraInfo`. Input that cannot make a frame
+//! (an undecodable message or encoding, an unpaired image, sizes that differ, a CameraInfo
+//! that does not fit) is skipped and counted by reason; a corrupt or truncated bag ends the
+//! stream with an error after the frames before it.
+
+use std::collections::{BTreeMap, VecDeque};
+use std::path::Path;
+
+use parallax_image::GrayImage;
+use parallax_ros::bag::{BagMessage, BagMessages, BagReader};
+use parallax_ros::cdr::decode;
+use parallax_ros::convert::{compressed_to_gray, image_to_gray, stereo_calibration};
+use parallax_ros::msg::{CameraInfo, CompressedImage, Header, Image, RosMessage};
+use parallax_stereo::{StereoCalibration, StereoPair};
+use serde::Deserialize;
+
+use crate::error::PipelineError;
+use crate::source::{FrameSource, SourceFrame};
+
+/// The four topics a stereo bag is read from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BagTopics {
+    pub left: String,
+    pub right: String,
+    pub left_info: String,
+    pub right_info: String,
+}
+
+impl BagTopics {
+    /// `stereo_image_proc`'s names under `namespace`: `NS/left/image_raw`,
+    /// `NS/right/image_raw`, `NS/left/camera_info`, `NS/right/camera_info`.
+    pub fn in_namespace(namespace: &str) -> Self {
+        let ns = namespace.trim_end_matches('/');
+        Self {
+            left: format!("{ns}/left/image_raw"),
+            right: format!("{ns}/right/image_raw"),
+            left_info: format!("{ns}/left/camera_info"),
+            right_info: format!("{ns}/right/camera_info"),
+        }
+    }
+}
+
+/// How a bag is read.
+#[derive(Clone, Debug)]
+pub struct BagSourceOptions {
+    pub topics: BagTopics,
+    /// Left and right stamps this close make a pair (0: equal stamps only), ns.
+    pub sync_tolerance_ns: u64,
+    /// The images are rectified: only the CameraInfos' P is used.
+    pub rectified: bool,
+}
+
+const UNPAIRED: &str = "unpaired image (no image of the other side within the tolerance)";
+/// Images waiting for their other half, per side.
+const MAX_PENDING: usize = 8;
+/// Pairs waiting for their CameraInfos.
+const MAX_WAITING: usize = 4;
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum ImageKind {
+    Raw,
+    Compressed,
+}
+
+struct Pending {
+    stamp_ns: u64,
+    message: BagMessage,
+}
+
+/// The header that starts both image messages (decoded alone to pair by stamp before the
+/// pixels are decoded).
+#[derive(Deserialize)]
+struct StampOnly {
+    header: Header,
+}
+
+pub struct BagSource {
+    reader: BagReader,
+    messages: BagMessages,
+    options: BagSourceOptions,
+    kinds: [ImageKind; 2],
+    pending: [VecDeque<Pending>; 2],
+    waiting: VecDeque<(Pending, Pending)>,
+    info: [Option<CameraInfo>; 2],
+    calibration: Option<(CameraInfo, CameraInfo, StereoCalibration)>,
+    skipped: BTreeMap<String, usize>,
+    first_stamp_ns: Option<u64>,
+    frames: usize,
+    ended: bool,
+}
+
+impl BagSource {
+    /// Opens `path` and checks that it has the four topics with image and CameraInfo
+    /// types (an error lists the topics it has).
+    pub fn open(path: &Path, options: BagSourceOptions) -> Result<Self, PipelineError> {
+        let reader = BagReader::open(path).map_err(|source| PipelineError::Ros { source })?;
+        let bad = |problem: String| PipelineError::Sequence {
+            path: path.to_path_buf(),
+            problem,
+        };
+        let t = &options.topics;
+        let mut kinds = [ImageKind::Raw; 2];
+        for (i, topic) in [&t.left, &t.right].into_iter().enumerate() {
+            let info = reader.topic(topic).ok_or_else(|| {
+                bad(format!(
+                    "no topic {topic}; the bag has: {}",
+                    reader.topic_list()
+                ))
+            })?;
+            kinds[i] = match info.type_name.as_str() {
+                Image::TYPE_NAME => ImageKind::Raw,
+                CompressedImage::TYPE_NAME => ImageKind::Compressed,
+                other => {
+                    return Err(bad(format!(
+                        "topic {topic} carries {other}, not {} or {}",
+                        Image::TYPE_NAME,
+                        CompressedImage::TYPE_NAME
+                    )))
+                }
+            };
+        }
+        for topic in [&t.left_info, &t.right_info] {
+            let info = reader.topic(topic).ok_or_else(|| {
+                bad(format!(
+                    "no topic {topic} (the calibration); the bag has: {}",
+                    reader.topic_list()
+                ))
+            })?;
+            if info.type_name != CameraInfo::TYPE_NAME {
+                return Err(bad(format!(
+                    "topic {topic} carries {}, not {}",
+                    info.type_name,
+                    CameraInfo::TYPE_NAME
+                )));
+            }
+        }
+        let messages = reader.messages();
+        Ok(Self {
+            reader,
+            messages,
+            options,
+            kinds,
+            pending: [VecDeque::new(), VecDeque::new()],
+            waiting: VecDeque::new(),
+            info: [None, None],
+            calibration: None,
+            skipped: BTreeMap::new(),
+            first_stamp_ns: None,
+            frames: 0,
+            ended: false,
+        })
+    }
+
+    fn skip(&mut self, reason: String) {
+        *self.skipped.entry(reason).or_insert(0) += 1;
+    }
+
+    /// Which side (0 left, 1 right) an image topic is, or `None`.
+    fn side_of(&self, topic: &str) -> Option<usize> {
+        let t = &self.options.topics;
+        if topic == t.left {
+            Some(0)
+        } else if topic == t.right {
+            Some(1)
+        } else {
+            None
+        }
+    }
+
+    /// Takes in one message; returns a pair ready for its frame, if it made one.
+    fn take(&mut self, message: BagMessage) -> Option<(Pending, Pending)> {
+        let topics = &self.options.topics;
+        let info_side = if *message.topic == *topics.left_info {
+            Some(0)
+        } else if *message.topic == *topics.right_info {
+            Some(1)
+        } else {
+            None
+        };
+        if let Some(side) = info_side {
+            match decode::<CameraInfo>(&message.data, &message.topic) {
+                Ok(info) => self.info[side] = Some(info),
+                Err(e) => self.skip(format!("undecodable CameraInfo: {e}")),
+            }
+            return self.waiting_ready();
+        }
+        let side = self.side_of(&message.topic)?;
+        let stamp_ns = match decode::<StampOnly>(&message.data, &message.topic) {
+            Ok(s) => s.header.stamp.as_nanos(),
+            Err(e) => {
+                self.skip(format!("undecodable image message: {e}"));
+                return None;
+            }
+        };
+        let other = 1 - side;
+        let tolerance = self.options.sync_tolerance_ns;
+        let best = self.pending[other]
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (i, p.stamp_ns.abs_diff(stamp_ns)))
+            .filter(|&(_, d)| d <= tolerance)
+            .min_by_key(|&(_, d)| d)
+            .map(|(i, _)| i);
+        let Some(i) = best else {
+            if self.pending[side].len() == MAX_PENDING {
+                self.pending[side].pop_front();
+                self.skip(UNPAIRED.into());
+            }
+            self.pending[side].push_back(Pending { stamp_ns, message });
+            return None;
+        };
+        // the match and everything older on the other side leave; the older ones never pair
+        let mut older: Vec<Pending> = self.pending[other].drain(..=i).collect();
+        let matched = older.pop()?;
+        for _ in older {
+            self.skip(UNPAIRED.into());
+        }
+        let this = Pending { stamp_ns, message };
+        let pair = if side == 0 {
+            (this, matched)
+        } else {
+            (matched, this)
+        };
+        self.waiting.push_back(pair);
+        if self.waiting.len() > MAX_WAITING {
+            self.waiting.pop_front();
+            self.skip("pair without CameraInfo on both sides".into());
+        }
+        self.waiting_ready()
+    }
+
+    /// The oldest waiting pair once both CameraInfos are known.
+    fn waiting_ready(&mut self) -> Option<(Pending, Pending)> {
+        if self.info[0].is_some() && self.info[1].is_some() {
+            self.waiting.pop_front()
+        } else {
+            None
+        }
+    }
+
+    fn image(&self, side: usize, m: &BagMessage) -> Result<GrayImage, String> {
+        let what = m.topic.to_string();
+        let result = match self.kinds[side] {
+            ImageKind::Raw => {
+                decode::<Image>(&m.data, &what).and_then(|i| image_to_gray(&i, &what))
+            }
+            ImageKind::Compressed => decode::<CompressedImage>(&m.data, &what)
+                .and_then(|i| compressed_to_gray(&i, &what)),
+        };
+        result.map_err(|e| e.to_string())
+    }
+
+    /// The calibration of the current CameraInfos (rebuilt only when they change).
+    fn current_calibration(&mut self) -> Result<StereoCalibration, String> {
+        let (Some(l), Some(r)) = (&self.info[0], &self.info[1]) else {
+            return Err("pair without CameraInfo on both sides".into());
+        };
+        if let Some((cl, cr, calib)) = &self.calibration {
+            if same_camera(cl, l) && same_camera(cr, r) {
+                return Ok(calib.clone());
+            }
+        }
+        let t = &self.options.topics;
+        let calib = stereo_calibration(
+            l,
+            r,
+            [t.left_info.as_str(), t.right_info.as_str()],
+            self.options.rectified,
+        )
+        .map_err(|e| format!("CameraInfo: {e}"))?;
+        self.calibration = Some((l.clone(), r.clone(), calib.clone()));
+        Ok(calib)
+    }
+
+    /// The frame of a ready pair, or the reason it is skipped.
+    fn frame(&mut self, left: Pending, right: Pending) -> Result<SourceFrame, String> {
+        let left_image = self.image(0, &left.message)?;
+        let right_image = self.image(1, &right.message)?;
+        if !left_image.same_size(&right_image) {
+            return Err(format!(
+                "left and right of different sizes ({}x{} and {}x{})",
+                left_image.width(),
+                left_image.height(),
+                right_image.width(),
+                right_image.height()
+            ));
+        }
+        let calibration = self.current_calibration()?;
+        if let Some(s) = calibration.image_size {
+            if s.width != left_image.width() || s.height != left_image.height() {
+                return Err(format!(
+                    "CameraInfo for {}x{} images, the images are {}x{}",
+                    s.width,
+                    s.height,
+                    left_image.width(),
+                    left_image.height()
+                ));
+            }
+        }
+        let first = *self.first_stamp_ns.get_or_insert(left.stamp_ns);
+        let name = format!("frame_{:06}", self.frames);
+        self.frames += 1;
+        let frame_id = self.info[0]
+            .as_ref()
+            .map(|i| i.header.frame_id.clone())
+            .unwrap_or_default();
+        Ok(SourceFrame {
+            pair: StereoPair {
+                name: name.clone(),
+                left: left_image,
+                right: right_image,
+                calibration: Some(calibration),
+                left_path: None,
+                right_path: None,
+            },
+            name,
+            stamp_s: left.stamp_ns.saturating_sub(first) as f64 * 1e-9,
+            stamp_ns: left.stamp_ns,
+            frame_id,
+        })
+    }
+}
+
+/// Two CameraInfos describe the same camera (everything but the header).
+fn same_camera(a: &CameraInfo, b: &CameraInfo) -> bool {
+    a.width == b.width
+        && a.height == b.height
+        && a.distortion_model == b.distortion_model
+        && a.d == b.d
+        && a.k == b.k
+        && a.r == b.r
+        && a.p == b.p
+        && a.binning_x == b.binning_x
+        && a.binning_y == b.binning_y
+        && a.roi == b.roi
+}
+
+impl FrameSource for BagSource {
+    fn next_frame(&mut self) -> Option<Result<SourceFrame, PipelineError>> {
+        loop {
+            if let Some((left, right)) = self.waiting_ready() {
+                match self.frame(left, right) {
+                    Ok(frame) => return Some(Ok(frame)),
+                    Err(reason) => {
+                        self.skip(reason);
+                        continue;
+                    }
+                }
+            }
+            if self.ended {
+                return None;
+            }
+            let ready = match self.messages.next() {
+                None => {
+                    self.ended = true;
+                    let unpaired = self.pending[0].len() + self.pending[1].len();
+                    for _ in 0..unpaired {
+                        self.skip(UNPAIRED.into());
+                    }
+                    if self.info[0].is_some() && self.info[1].is_some() {
+                        continue; // the waiting pairs make their frames first
+                    }
+                    for _ in 0..self.waiting.len() {
+                        self.skip("pair without CameraInfo on both sides".into());
+                    }
+                    return None;
+                }
+                Some(Err(source)) => {
+                    self.ended = true;
+                    return Some(Err(PipelineError::Ros { source }));
+                }
+                Some(Ok(m)) => self.take(m),
+            };
+            if let Some((left, right)) = ready {
+                match self.frame(left, right) {
+                    Ok(frame) => return Some(Ok(frame)),
+                    Err(reason) => self.skip(reason),
+                }
+            }
+        }
+    }
+
+    fn len_hint(&self) -> usize {
+        let count = |topic: &str| {
+            self.reader
+                .topic(topic)
+                .and_then(|t| t.message_count)
+                .unwrap_or(0)
+        };
+        let t = &self.options.topics;
+        count(&t.left).min(count(&t.right)) as usize
+    }
+
+    fn skipped(&self) -> BTreeMap<String, usize> {
+        self.skipped.clone()
+    }
+
+    fn describe(&self) -> String {
+        self.reader.path.display().to_string()
+    }
+}

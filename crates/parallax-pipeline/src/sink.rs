@@ -1,0 +1,158 @@
+//! Where each frame's results go, on the terrain thread: [`FilesSink`] (OUT/<frame>/
+//! disparity.pfm and the map files) and [`BagSink`] (a rosbag2 / MCAP bag: the disparity,
+//! the organised cloud and the map as ROS messages, stamped like the input left image).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use parallax_image::{write_pfm, Image};
+use parallax_ros::bag::{BagWriter, TopicId};
+use parallax_ros::convert::{
+    disparity_message_into, occupancy_grid_into, points2_into, DisparityRange,
+};
+use parallax_ros::msg::{DisparityImage, Header, OccupancyGrid, PointCloud2, Time};
+use parallax_stereo::RectifiedGeometry;
+use parallax_terrain::{write_map_files, RenderOptions, TerrainMap, TerrainParams};
+
+use crate::error::PipelineError;
+
+/// One frame's results, as a sink sees them.
+pub struct FrameResult<'a> {
+    pub name: &'a str,
+    pub stamp_ns: u64,
+    /// The left optical frame (empty: not known).
+    pub frame_id: &'a str,
+    pub disparity: &'a Image<f32>,
+    pub geometry: &'a RectifiedGeometry,
+    pub map: &'a TerrainMap,
+}
+
+/// Takes every frame's results; `finish` once at the end.
+pub trait FrameSink: Send {
+    fn write(&mut self, frame: &FrameResult<'_>) -> Result<(), PipelineError>;
+    /// Completes the output; returns messages per topic for a bag (empty otherwise).
+    fn finish(self: Box<Self>) -> Result<BTreeMap<String, u64>, PipelineError>;
+}
+
+/// Per-frame files: OUT/<frame>/disparity.pfm and `parallax terrain`'s map files.
+pub struct FilesSink {
+    pub out: PathBuf,
+    pub terrain: TerrainParams,
+    /// The map files' patch side (`2 · patch_radius_cells + 1`).
+    pub patch: usize,
+    pub render: RenderOptions,
+}
+
+impl FrameSink for FilesSink {
+    fn write(&mut self, f: &FrameResult<'_>) -> Result<(), PipelineError> {
+        let dir = self.out.join(f.name);
+        let write_err = |path: PathBuf, message: String| PipelineError::Write {
+            frame: f.name.to_string(),
+            path,
+            message,
+        };
+        write_map_files(&dir, f.map, &self.terrain, self.patch, &self.render)
+            .map_err(|e| write_err(dir.clone(), e.to_string()))?;
+        let d = dir.join("disparity.pfm");
+        write_pfm(&d, f.disparity).map_err(|e| write_err(d.clone(), e.to_string()))
+    }
+
+    fn finish(self: Box<Self>) -> Result<BTreeMap<String, u64>, PipelineError> {
+        Ok(BTreeMap::new())
+    }
+}
+
+/// The frame named in the disparity and cloud headers when the source does not say.
+pub const DEFAULT_OPTICAL_FRAME: &str = "left_camera_optical_frame";
+/// The map's topic.
+pub const GRID_TOPIC: &str = "/terrain/grid";
+
+/// A bag of `NS/disparity` (DisparityImage), `NS/points2` (PointCloud2) and
+/// `/terrain/grid` (OccupancyGrid), one of each per frame; the messages' buffers are
+/// reused from frame to frame.
+pub struct BagSink {
+    writer: BagWriter,
+    topics: [(String, TopicId); 3],
+    range: DisparityRange,
+    disparity: DisparityImage,
+    points: PointCloud2,
+    grid: OccupancyGrid,
+}
+
+impl BagSink {
+    /// Starts the bag at `path`; `namespace` prefixes the disparity and cloud topics, and
+    /// `range` is the matcher's search (the messages' min / max disparity).
+    pub fn create(
+        path: &std::path::Path,
+        namespace: &str,
+        range: DisparityRange,
+    ) -> Result<Self, PipelineError> {
+        let ros = |source| PipelineError::Ros { source };
+        let mut writer = BagWriter::create(path).map_err(ros)?;
+        let ns = namespace.trim_end_matches('/');
+        let (d, p) = (format!("{ns}/disparity"), format!("{ns}/points2"));
+        let topics = [
+            (
+                d.clone(),
+                writer.add_topic::<DisparityImage>(&d).map_err(ros)?,
+            ),
+            (p.clone(), writer.add_topic::<PointCloud2>(&p).map_err(ros)?),
+            (
+                GRID_TOPIC.to_string(),
+                writer.add_topic::<OccupancyGrid>(GRID_TOPIC).map_err(ros)?,
+            ),
+        ];
+        Ok(Self {
+            writer,
+            topics,
+            range,
+            disparity: DisparityImage::default(),
+            points: PointCloud2::default(),
+            grid: OccupancyGrid::default(),
+        })
+    }
+}
+
+impl FrameSink for BagSink {
+    fn write(&mut self, f: &FrameResult<'_>) -> Result<(), PipelineError> {
+        let ros = |source| PipelineError::Ros { source };
+        let stamp = Time::from_nanos(f.stamp_ns);
+        let header = Header {
+            stamp,
+            frame_id: if f.frame_id.is_empty() {
+                DEFAULT_OPTICAL_FRAME.to_string()
+            } else {
+                f.frame_id.to_string()
+            },
+        };
+        disparity_message_into(
+            f.disparity,
+            f.geometry,
+            self.range,
+            &header,
+            &mut self.disparity,
+        );
+        points2_into(f.disparity, f.geometry, &header, &mut self.points);
+        occupancy_grid_into(f.map, stamp, &mut self.grid);
+        let [(_, d), (_, p), (_, g)] = &self.topics;
+        self.writer
+            .write(*d, f.stamp_ns, &self.disparity)
+            .map_err(ros)?;
+        self.writer
+            .write(*p, f.stamp_ns, &self.points)
+            .map_err(ros)?;
+        self.writer.write(*g, f.stamp_ns, &self.grid).map_err(ros)
+    }
+
+    fn finish(self: Box<Self>) -> Result<BTreeMap<String, u64>, PipelineError> {
+        let counts = self
+            .topics
+            .iter()
+            .map(|(name, id)| (name.clone(), self.writer.count(*id)))
+            .collect();
+        self.writer
+            .finish()
+            .map_err(|source| PipelineError::Ros { source })?;
+        Ok(counts)
+    }
+}

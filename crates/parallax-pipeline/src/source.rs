@@ -1,0 +1,79 @@
+//! Where the loop's frames come from: [`FrameSource`] yields stereo pairs with their stamp
+//! and optical frame, one at a time, on the reader thread; [`SequenceSource`] (frame
+//! folders) and [`crate::BagSource`] (a rosbag2 / MCAP bag, paired by stamp) are the two.
+
+use std::collections::BTreeMap;
+
+use parallax_stereo::StereoPair;
+
+use crate::error::PipelineError;
+use crate::sequence::Sequence;
+
+/// One frame from a source.
+pub struct SourceFrame {
+    pub name: String,
+    pub pair: StereoPair,
+    /// Seconds from the first frame (paces `--realtime`).
+    pub stamp_s: f64,
+    /// The left image's stamp, nanoseconds since the epoch (bags; a sequence counts from 0).
+    pub stamp_ns: u64,
+    /// The left camera's optical frame (the CameraInfo's frame_id; empty when not known).
+    pub frame_id: String,
+}
+
+/// A stream of frames, read on the loop's reader thread.
+pub trait FrameSource: Send {
+    /// The next frame, an error that ends the stream, or `None` at the end.
+    fn next_frame(&mut self) -> Option<Result<SourceFrame, PipelineError>>;
+    /// How many frames to expect (for progress; a bag's estimate).
+    fn len_hint(&self) -> usize;
+    /// Input left out so far, by reason (counted skips: undecodable, unpaired, mismatched).
+    fn skipped(&self) -> BTreeMap<String, usize> {
+        BTreeMap::new()
+    }
+    /// Where the frames come from, for messages.
+    fn describe(&self) -> String;
+}
+
+/// A [`Sequence`]'s frames in order.
+pub struct SequenceSource<'a> {
+    sequence: &'a Sequence,
+    fps: Option<f64>,
+    next: usize,
+}
+
+impl<'a> SequenceSource<'a> {
+    /// `fps`, when given, stamps the frames instead of the poses.
+    pub fn new(sequence: &'a Sequence, fps: Option<f64>) -> Self {
+        Self {
+            sequence,
+            fps,
+            next: 0,
+        }
+    }
+}
+
+impl FrameSource for SequenceSource<'_> {
+    fn next_frame(&mut self) -> Option<Result<SourceFrame, PipelineError>> {
+        if self.next >= self.sequence.len() {
+            return None;
+        }
+        let i = self.next;
+        self.next += 1;
+        Some(self.sequence.load(i, self.fps).map(|f| SourceFrame {
+            name: f.name,
+            pair: f.pair,
+            stamp_s: f.stamp_s,
+            stamp_ns: (f.stamp_s.max(0.0) * 1e9).round() as u64,
+            frame_id: String::new(),
+        }))
+    }
+
+    fn len_hint(&self) -> usize {
+        self.sequence.len()
+    }
+
+    fn describe(&self) -> String {
+        self.sequence.dir.display().to_string()
+    }
+}

@@ -1,0 +1,281 @@
+//! Reading a bag: its topics (from `metadata.yaml`, or a lone `.mcap`'s summary section),
+//! then its messages streamed file by file (memory bounded by the largest chunk, not the
+//! bag), each a CDR payload with its topic, type and log time.
+
+use std::fs::File;
+use std::io::{BufReader, Read, Seek};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
+
+use super::metadata::{self, METADATA_FILE};
+use crate::error::RosError;
+
+/// One topic of a bag.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TopicInfo {
+    pub name: String,
+    /// `pkg/msg/Type`.
+    pub type_name: String,
+    pub message_count: Option<u64>,
+}
+
+/// An opened bag: its MCAP files and topics.
+pub struct BagReader {
+    /// The path the user gave (a folder or a `.mcap` file), for messages.
+    pub path: PathBuf,
+    files: Vec<PathBuf>,
+    topics: Vec<TopicInfo>,
+}
+
+/// One message: the raw CDR bytes and where they came from.
+pub struct BagMessage {
+    pub topic: Arc<str>,
+    pub type_name: Arc<str>,
+    pub log_time_ns: u64,
+    /// The message's index in the bag (file order, from 0), for error messages.
+    pub index: u64,
+    /// The CDR payload (encapsulation header included).
+    pub data: Vec<u8>,
+}
+
+impl BagReader {
+    /// Opens a rosbag2 folder (`metadata.yaml` with MCAP files) or one `.mcap` file.
+    pub fn open(path: &Path) -> Result<Self, RosError> {
+        let bad = |problem: String| RosError::Bag {
+            path: path.to_path_buf(),
+            problem,
+        };
+        if path.is_dir() {
+            let meta_path = path.join(METADATA_FILE);
+            if !meta_path.is_file() {
+                return Err(bad(format!(
+                    "a folder without {METADATA_FILE} (not a rosbag2 bag)"
+                )));
+            }
+            let meta = metadata::read(&meta_path)?;
+            let files: Vec<PathBuf> = meta.files.iter().map(|f| path.join(f)).collect();
+            if let Some(missing) = files.iter().find(|f| !f.is_file()) {
+                return Err(bad(format!(
+                    "{METADATA_FILE} lists {}, which is not there",
+                    missing.display()
+                )));
+            }
+            let topics = if meta.topics.is_empty() {
+                summary_topics(&files)?
+            } else {
+                meta.topics
+            };
+            return Ok(Self {
+                path: path.to_path_buf(),
+                files,
+                topics,
+            });
+        }
+        if !path.is_file() {
+            return Err(RosError::Io {
+                path: path.to_path_buf(),
+                source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such bag"),
+            });
+        }
+        let files = vec![path.to_path_buf()];
+        let topics = summary_topics(&files)?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            files,
+            topics,
+        })
+    }
+
+    /// The bag's topics, as its metadata (or summary) lists them.
+    pub fn topics(&self) -> &[TopicInfo] {
+        &self.topics
+    }
+
+    /// The topic named `name`, if the bag has it.
+    pub fn topic(&self, name: &str) -> Option<&TopicInfo> {
+        self.topics.iter().find(|t| t.name == name)
+    }
+
+    /// `name (type, N messages)` for every topic, for error messages.
+    pub fn topic_list(&self) -> String {
+        if self.topics.is_empty() {
+            return "no topics".into();
+        }
+        self.topics
+            .iter()
+            .map(|t| match t.message_count {
+                Some(n) => format!("{} ({}, {n} messages)", t.name, t.type_name),
+                None => format!("{} ({})", t.name, t.type_name),
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Every message, file by file in file order. A truncated or corrupt file ends the
+    /// stream with an error naming the file and the messages read before it.
+    pub fn messages(&self) -> BagMessages {
+        BagMessages {
+            files: self.files.clone(),
+            next_file: 0,
+            current: None,
+            index: 0,
+            failed: false,
+        }
+    }
+}
+
+/// The topics of the files' summary sections; a file without one is scanned for its
+/// channels.
+fn summary_topics(files: &[PathBuf]) -> Result<Vec<TopicInfo>, RosError> {
+    let mut topics: Vec<TopicInfo> = Vec::new();
+    for file in files {
+        let summary = read_summary(file)?;
+        let mut found: Vec<TopicInfo> = match summary {
+            Some(s) => {
+                let mut channels: Vec<_> = s.channels.values().cloned().collect();
+                channels.sort_by_key(|c| c.id);
+                channels
+                    .iter()
+                    .map(|c| TopicInfo {
+                        name: c.topic.clone(),
+                        type_name: c
+                            .schema
+                            .as_ref()
+                            .map_or_else(String::new, |s| s.name.clone()),
+                        message_count: s
+                            .stats
+                            .as_ref()
+                            .and_then(|st| st.channel_message_counts.get(&c.id).copied()),
+                    })
+                    .collect()
+            }
+            None => scan_topics(file)?,
+        };
+        for t in found.drain(..) {
+            match topics.iter_mut().find(|k| k.name == t.name) {
+                Some(k) => {
+                    k.message_count = k.message_count.zip(t.message_count).map(|(a, b)| a + b)
+                }
+                None => topics.push(t),
+            }
+        }
+    }
+    Ok(topics)
+}
+
+fn read_summary(path: &Path) -> Result<Option<mcap::Summary>, RosError> {
+    let io = |source| RosError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mcap_err = |source| RosError::Mcap {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut file = File::open(path).map_err(io)?;
+    let mut reader = SummaryReader::new();
+    while let Some(event) = reader.next_event() {
+        match event.map_err(mcap_err)? {
+            SummaryReadEvent::ReadRequest(need) => {
+                let n = file.read(reader.insert(need)).map_err(io)?;
+                reader.notify_read(n);
+            }
+            SummaryReadEvent::SeekRequest(to) => {
+                let pos = file.seek(to).map_err(io)?;
+                reader.notify_seeked(pos);
+            }
+        }
+    }
+    Ok(reader.finish())
+}
+
+/// The channels of a file without a summary (read to the end).
+fn scan_topics(path: &Path) -> Result<Vec<TopicInfo>, RosError> {
+    let mut topics: Vec<TopicInfo> = Vec::new();
+    let mut messages = BagMessages {
+        files: vec![path.to_path_buf()],
+        next_file: 0,
+        current: None,
+        index: 0,
+        failed: false,
+    };
+    for m in &mut messages {
+        let m = m?;
+        match topics.iter_mut().find(|t| *t.name == *m.topic) {
+            Some(t) => t.message_count = t.message_count.map(|n| n + 1),
+            None => topics.push(TopicInfo {
+                name: m.topic.to_string(),
+                type_name: m.type_name.to_string(),
+                message_count: Some(1),
+            }),
+        }
+    }
+    Ok(topics)
+}
+
+/// The messages of a bag, in file order.
+pub struct BagMessages {
+    files: Vec<PathBuf>,
+    next_file: usize,
+    current: Option<(PathBuf, mcap::io::MessageReader<BufReader<File>>)>,
+    index: u64,
+    failed: bool,
+}
+
+impl Iterator for BagMessages {
+    type Item = Result<BagMessage, RosError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.failed {
+            return None;
+        }
+        loop {
+            if self.current.is_none() {
+                let path = self.files.get(self.next_file)?.clone();
+                self.next_file += 1;
+                match File::open(&path) {
+                    Ok(f) => {
+                        let reader = mcap::io::MessageReader::new(BufReader::new(f));
+                        self.current = Some((path, reader));
+                    }
+                    Err(source) => {
+                        self.failed = true;
+                        return Some(Err(RosError::Io { path, source }));
+                    }
+                }
+            }
+            let (path, reader) = self.current.as_mut()?;
+            match reader.next() {
+                None => self.current = None,
+                Some(Err(source)) => {
+                    self.failed = true;
+                    return Some(Err(RosError::Bag {
+                        path: path.clone(),
+                        problem: format!(
+                            "corrupt or truncated after {} messages: {source}",
+                            self.index
+                        ),
+                    }));
+                }
+                Some(Ok(m)) => {
+                    let index = self.index;
+                    self.index += 1;
+                    let type_name: Arc<str> = m
+                        .channel
+                        .schema
+                        .as_ref()
+                        .map_or_else(|| Arc::from(""), |s| Arc::from(s.name.as_str()));
+                    return Some(Ok(BagMessage {
+                        topic: Arc::from(m.channel.topic.as_str()),
+                        type_name,
+                        log_time_ns: m.log_time,
+                        index,
+                        data: m.data.into_owned(),
+                    }));
+                }
+            }
+        }
+    }
+}
