@@ -28,6 +28,13 @@ fn help_has_an_example_and_the_files_written() {
             "{cmd} --help does not list its files:\n{text}"
         );
     }
+    let text = stdout(&parallax(&["run", "--help"]));
+    for example in ["parallax run --sequence", "parallax run --bag", "--out-bag"] {
+        assert!(
+            text.contains(example),
+            "run --help has no `{example}` example"
+        );
+    }
     let text = stdout(&parallax(&["fidelity", "--help"]));
     for column in ["FA =", "det_m =", "dens ="] {
         assert!(

@@ -65,17 +65,23 @@ pub fn read_json(path: &Path) -> serde_json::Value {
 
 /// Whether python3 has numpy and cv2; skips (prints SKIP) without them, fails under CI=true.
 pub fn python_has_opencv() -> bool {
+    python_has(&["cv2", "numpy"], "numpy and opencv-python-headless")
+}
+
+/// Whether python3 imports every one of `modules`; without them a test prints SKIP naming
+/// `packages` (what to pip install) and passes, except under CI=true, where it fails.
+pub fn python_has(modules: &[&str], packages: &str) -> bool {
     let ok = Command::new("python3")
-        .args(["-c", "import cv2, numpy"])
+        .args(["-c", &format!("import {}", modules.join(", "))])
         .output()
         .map(|o| o.status.success())
         .unwrap_or(false);
     if !ok {
         assert!(
             std::env::var("CI").map(|v| v != "true").unwrap_or(true),
-            "CI=true: python3 with numpy and opencv-python-headless is required"
+            "CI=true: python3 with {packages} is required"
         );
-        eprintln!("SKIP: python3 with numpy and cv2 not available");
+        eprintln!("SKIP: python3 with {packages} not available");
     }
     ok
 }

@@ -131,7 +131,8 @@ impl BagReader {
 fn summary_topics(files: &[PathBuf]) -> Result<Vec<TopicInfo>, RosError> {
     let mut topics: Vec<TopicInfo> = Vec::new();
     for file in files {
-        let summary = read_summary(file)?;
+        // a file cut short has no summary (nor footer): its channels are scanned instead
+        let summary = read_summary(file).ok().flatten();
         let mut found: Vec<TopicInfo> = match summary {
             Some(s) => {
                 let mut channels: Vec<_> = s.channels.values().cloned().collect();
@@ -191,7 +192,8 @@ fn read_summary(path: &Path) -> Result<Option<mcap::Summary>, RosError> {
     Ok(reader.finish())
 }
 
-/// The channels of a file without a summary (read to the end).
+/// The channels of a file without a summary (read to the end, or to the first error: the
+/// messages then report it), their counts unknown.
 fn scan_topics(path: &Path) -> Result<Vec<TopicInfo>, RosError> {
     let mut topics: Vec<TopicInfo> = Vec::new();
     let mut messages = BagMessages {
@@ -202,15 +204,22 @@ fn scan_topics(path: &Path) -> Result<Vec<TopicInfo>, RosError> {
         failed: false,
     };
     for m in &mut messages {
-        let m = m?;
-        match topics.iter_mut().find(|t| *t.name == *m.topic) {
-            Some(t) => t.message_count = t.message_count.map(|n| n + 1),
-            None => topics.push(TopicInfo {
+        let Ok(m) = m else {
+            break;
+        };
+        if !topics.iter().any(|t| *t.name == *m.topic) {
+            topics.push(TopicInfo {
                 name: m.topic.to_string(),
                 type_name: m.type_name.to_string(),
-                message_count: Some(1),
-            }),
+                message_count: None,
+            });
         }
+    }
+    if let Err(e) = File::open(path) {
+        return Err(RosError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        });
     }
     Ok(topics)
 }
