@@ -129,7 +129,7 @@ pub fn run_source(
             terrain: options.terrain.clone(),
             // the map files' patch side, as `parallax terrain` passes it
             patch: 2 * mapper.patch_radius_cells() + 1,
-            render: options.render.clone(),
+            render: options.render,
         }));
     }
     if let Some(bag) = &options.out_bag {

@@ -74,6 +74,7 @@ pub struct BagSink {
     writer: BagWriter,
     topics: [(String, TopicId); 3],
     range: DisparityRange,
+    header: Header,
     disparity: DisparityImage,
     points: PointCloud2,
     grid: OccupancyGrid,
@@ -106,6 +107,7 @@ impl BagSink {
             writer,
             topics,
             range,
+            header: Header::default(),
             disparity: DisparityImage::default(),
             points: PointCloud2::default(),
             grid: OccupancyGrid::default(),
@@ -117,22 +119,22 @@ impl FrameSink for BagSink {
     fn write(&mut self, f: &FrameResult<'_>) -> Result<(), PipelineError> {
         let ros = |source| PipelineError::Ros { source };
         let stamp = Time::from_nanos(f.stamp_ns);
-        let header = Header {
-            stamp,
-            frame_id: if f.frame_id.is_empty() {
-                DEFAULT_OPTICAL_FRAME.to_string()
-            } else {
-                f.frame_id.to_string()
-            },
-        };
+        let header = &mut self.header;
+        header.stamp = stamp;
+        header.frame_id.clear();
+        header.frame_id.push_str(if f.frame_id.is_empty() {
+            DEFAULT_OPTICAL_FRAME
+        } else {
+            f.frame_id
+        });
         disparity_message_into(
             f.disparity,
             f.geometry,
             self.range,
-            &header,
+            header,
             &mut self.disparity,
         );
-        points2_into(f.disparity, f.geometry, &header, &mut self.points);
+        points2_into(f.disparity, f.geometry, header, &mut self.points);
         occupancy_grid_into(f.map, stamp, &mut self.grid);
         let [(_, d), (_, p), (_, g)] = &self.topics;
         self.writer

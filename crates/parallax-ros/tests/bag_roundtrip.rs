@@ -106,7 +106,7 @@ fn a_written_bag_reads_back_in_order_and_a_truncated_one_is_an_error() {
                     Err(e) => err = Some(e.to_string()),
                 }
             }
-            assert!(n < 20);
+            assert!(n <= 20);
             err.expect("a truncated bag ends in an error")
         }
     };

@@ -122,6 +122,7 @@ impl BagReader {
             current: None,
             index: 0,
             failed: false,
+            channels: Vec::new(),
         }
     }
 }
@@ -202,6 +203,7 @@ fn scan_topics(path: &Path) -> Result<Vec<TopicInfo>, RosError> {
         current: None,
         index: 0,
         failed: false,
+        channels: Vec::new(),
     };
     for m in &mut messages {
         let Ok(m) = m else {
@@ -231,6 +233,29 @@ pub struct BagMessages {
     current: Option<(PathBuf, mcap::io::MessageReader<BufReader<File>>)>,
     index: u64,
     failed: bool,
+    /// Channel id, topic and type of the channels seen.
+    channels: Vec<(u16, Arc<str>, Arc<str>)>,
+}
+
+impl BagMessages {
+    /// The channel's topic and type names, shared by its messages (made once per channel).
+    fn names(&mut self, channel: &mcap::Channel<'_>) -> (Arc<str>, Arc<str>) {
+        if let Some((_, t, n)) = self
+            .channels
+            .iter()
+            .find(|(id, t, _)| *id == channel.id && **t == *channel.topic)
+        {
+            return (t.clone(), n.clone());
+        }
+        let type_name: Arc<str> = channel
+            .schema
+            .as_ref()
+            .map_or_else(|| Arc::from(""), |s| Arc::from(s.name.as_str()));
+        let topic: Arc<str> = Arc::from(channel.topic.as_str());
+        self.channels
+            .push((channel.id, topic.clone(), type_name.clone()));
+        (topic, type_name)
+    }
 }
 
 impl Iterator for BagMessages {
@@ -271,13 +296,9 @@ impl Iterator for BagMessages {
                 Some(Ok(m)) => {
                     let index = self.index;
                     self.index += 1;
-                    let type_name: Arc<str> = m
-                        .channel
-                        .schema
-                        .as_ref()
-                        .map_or_else(|| Arc::from(""), |s| Arc::from(s.name.as_str()));
+                    let (topic, type_name) = self.names(&m.channel);
                     return Some(Ok(BagMessage {
-                        topic: Arc::from(m.channel.topic.as_str()),
+                        topic,
                         type_name,
                         log_time_ns: m.log_time,
                         index,

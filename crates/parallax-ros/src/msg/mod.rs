@@ -49,10 +49,25 @@ impl Time {
 }
 
 /// `std_msgs/msg/Header`.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Header {
     pub stamp: Time,
     pub frame_id: String,
+}
+
+impl Clone for Header {
+    fn clone(&self) -> Self {
+        Self {
+            stamp: self.stamp,
+            frame_id: self.frame_id.clone(),
+        }
+    }
+
+    /// Keeps `frame_id`'s buffer (messages refilled every frame allocate nothing).
+    fn clone_from(&mut self, source: &Self) {
+        self.stamp = source.stamp;
+        self.frame_id.clone_from(&source.frame_id);
+    }
 }
 
 /// The `.msg` texts of every type here (comments and constants' docs left out; what a
