@@ -322,3 +322,104 @@ pub fn occupancy_grid_into(map: &TerrainMap, stamp: Time, out: &mut OccupancyGri
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn msg(encoding: &str, width: u32, step: u32, data: Vec<u8>) -> Image {
+        Image {
+            height: 1,
+            width,
+            encoding: encoding.into(),
+            step,
+            data,
+            ..Image::default()
+        }
+    }
+
+    #[test]
+    fn every_raw_encoding_becomes_the_same_grey() {
+        // two pixels: grey 10 and 200
+        let cases = [
+            msg("mono8", 2, 4, vec![10, 200, 99, 99]), // padded rows
+            msg("mono16", 2, 4, vec![0, 10, 0, 200]),  // little-endian, top byte kept
+            msg("rgb8", 2, 6, vec![10, 10, 10, 200, 200, 200]),
+            msg("bgr8", 2, 6, vec![10, 10, 10, 200, 200, 200]),
+            msg("rgba8", 2, 8, vec![10, 10, 10, 0, 200, 200, 200, 0]),
+            msg("bgra8", 2, 8, vec![10, 10, 10, 0, 200, 200, 200, 0]),
+        ];
+        for m in cases {
+            let g = image_to_gray(&m, "t").unwrap();
+            assert_eq!(g.data(), [10, 200], "{}", m.encoding);
+        }
+        // red and blue are not swapped: pure blue in bgr8 is luma_601(0, 0, 255)
+        let blue = msg("bgr8", 1, 3, vec![255, 0, 0]);
+        assert_eq!(
+            image_to_gray(&blue, "t").unwrap().data(),
+            [luma_601(0, 0, 255)]
+        );
+        let mut be = msg("mono16", 1, 2, vec![200, 0]);
+        be.is_bigendian = 1;
+        assert_eq!(image_to_gray(&be, "t").unwrap().data(), [200]);
+    }
+
+    #[test]
+    fn short_data_a_short_step_and_unknown_encodings_are_errors_naming_the_topic() {
+        for (m, needle) in [
+            (msg("mono8", 4, 4, vec![1, 2]), "bytes of data"),
+            (msg("rgb8", 2, 3, vec![0; 6]), "step 3"),
+            (msg("yuv422", 2, 4, vec![0; 4]), "yuv422"),
+            (msg("mono16", 1, 2, vec![5, 0]), "levels"),
+        ] {
+            let e = image_to_gray(&m, "/cam/left").unwrap_err().to_string();
+            assert!(e.contains("/cam/left") && e.contains(needle), "{e}");
+        }
+        let c = CompressedImage {
+            format: "h264".into(),
+            ..CompressedImage::default()
+        };
+        assert!(compressed_to_gray(&c, "x").is_err());
+    }
+
+    #[test]
+    fn occupancy_is_100_minus_goodness_and_unknown_is_minus_1() {
+        assert_eq!(occupancy(CellClass::Safe, 1.0), 0);
+        assert_eq!(occupancy(CellClass::Unsafe, 0.0), 100);
+        assert_eq!(occupancy(CellClass::SomewhatSafe, 0.634), 37);
+        assert_eq!(occupancy(CellClass::Unknown, 0.5), -1);
+        assert_eq!(occupancy(CellClass::Safe, f32::NAN), -1);
+    }
+
+    #[test]
+    fn the_grid_is_in_rep_103_axes_forward_x_and_left_y() {
+        use parallax_terrain::{TerrainMapper, TerrainParams};
+        // flat ground seen only to the right (map x in 0.5..1.5 m) and 2..4 m ahead
+        let mut points = Vec::new();
+        for i in 0..50 {
+            for k in 0..100 {
+                points.push([0.5 + i as f32 * 0.02, 2.0 + k as f32 * 0.02, 0.0]);
+            }
+        }
+        let mut mapper = TerrainMapper::new(TerrainParams::default()).unwrap();
+        let map = mapper.map(&points);
+        let mut grid = OccupancyGrid::default();
+        occupancy_grid_into(map, Time::default(), &mut grid);
+        let info = grid.info;
+        assert_eq!(grid.data.len(), (info.width * info.height) as usize);
+        let res = f64::from(info.resolution);
+        let mut known = 0;
+        for (n, &v) in grid.data.iter().enumerate() {
+            if v < 0 {
+                continue;
+            }
+            known += 1;
+            let (i, j) = (n % info.width as usize, n / info.width as usize);
+            let x = info.origin.position.x + (i as f64 + 0.5) * res; // forward
+            let y = info.origin.position.y + (j as f64 + 0.5) * res; // left
+            assert!((2.0 - res..=4.0 + res).contains(&x), "forward {x}");
+            assert!((-1.5 - res..=-0.5 + res).contains(&y), "left {y}");
+        }
+        assert!(known > 20, "{known} known cells");
+    }
+}
