@@ -3,14 +3,15 @@
 library (pip install rosbags numpy pillow).
 
   ros_bag_tool.py write DRIVE BAG [--encoding mono8|bgr8|png|yuv422] [--namespace /stereo]
-                  [--repeat K] [--bad sizes|info-size]
+                  [--repeat K] [--bad sizes|info-size] [--odom TOPIC]
       DRIVE is a folder of frame folders as `parallax render --frames` writes them
       (im0.png, im1.png, calib.txt); BAG a new rosbag2 folder (MCAP storage) with
       NS/{left,right}/image_raw (sensor_msgs/Image, or CompressedImage png) and
       NS/{left,right}/camera_info per frame, stamped 10 frames a second. --repeat plays the
       drive K times (longer bags); --bad writes a right image one column narrower (sizes)
       or CameraInfo for another image size (info-size); yuv422 is an encoding Parallax
-      does not decode.
+      does not decode. --odom writes DRIVE/poses.txt (TUM) as nav_msgs/Odometry on TOPIC,
+      stamped like the frames.
 
   ros_bag_tool.py read BAG OUT
       Reads every message with rosbags, each type decoded by the definition the bag itself
@@ -94,6 +95,24 @@ def png_msg(ts, header, path):
     return Comp(header=header, format="png", data=np.frombuffer(path.read_bytes(), dtype=np.uint8))
 
 
+def write_odometry(ts, bag, conn, stamp_ns, tum):
+    """One TUM pose (t x y z qx qy qz qw, base in odom) as nav_msgs/Odometry."""
+    Odometry = ts.types["nav_msgs/msg/Odometry"]
+    g = {n: ts.types[f"geometry_msgs/msg/{n}"] for n in ("Point", "Quaternion", "Pose", "PoseWithCovariance", "Twist", "TwistWithCovariance", "Vector3")}
+    Header = ts.types["std_msgs/msg/Header"]
+    Time = ts.types["builtin_interfaces/msg/Time"]
+    _, x, y, z, qx, qy, qz, qw = tum
+    pose = g["Pose"](position=g["Point"](x=x, y=y, z=z), orientation=g["Quaternion"](x=qx, y=qy, z=qz, w=qw))
+    zero = g["Vector3"](x=0.0, y=0.0, z=0.0)
+    msg = Odometry(
+        header=Header(stamp=Time(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9), frame_id="odom"),
+        child_frame_id="base_link",
+        pose=g["PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),
+        twist=g["TwistWithCovariance"](twist=g["Twist"](linear=zero, angular=zero), covariance=np.zeros(36)),
+    )
+    bag.write(conn, stamp_ns, ts.serialize_cdr(msg, "nav_msgs/msg/Odometry"))
+
+
 def write(args):
     ts = get_typestore(Stores.ROS2_HUMBLE)
     Header = ts.types["std_msgs/msg/Header"]
@@ -111,11 +130,22 @@ def write(args):
             )
             for side in ("left", "right")
         }
+        odom = None
+        poses = []
+        if args.odom:
+            odom = bag.add_connection(args.odom, "nav_msgs/msg/Odometry", typestore=ts)
+            poses = [
+                [float(v) for v in line.split()]
+                for line in (Path(args.drive) / "poses.txt").read_text().splitlines()
+                if line.strip() and not line.startswith("#")
+            ]
         i = 0
         for _ in range(args.repeat):
             for frame in frames:
                 cam0, cam1, baseline_m, width, height = middlebury_calib(frame / "calib.txt")
                 stamp_ns = (STAMP0_S * 10 + i) * 100_000_000
+                if odom is not None:
+                    write_odometry(ts, bag, odom, stamp_ns, poses[i % len(poses)])
                 for side, cam, png in (("left", cam0, "im0.png"), ("right", cam1, "im1.png")):
                     header = Header(
                         stamp=Time(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9),
@@ -179,12 +209,13 @@ def read(args):
                 )
             elif c.msgtype == "nav_msgs/msg/OccupancyGrid":
                 g = np.asarray(msg.data, dtype=np.int8)
-                f.update(
-                    grid_width=int(msg.info.width), grid_height=int(msg.info.height),
-                    grid_resolution=float(msg.info.resolution), grid_frame_id=msg.header.frame_id,
-                    grid_cells=int(g.size), grid_min=int(g.min()), grid_max=int(g.max()),
-                    grid_known=int((g >= 0).sum()),
-                )
+                key = "map" if c.topic == "/terrain/map" else "grid"
+                f.update({
+                    f"{key}_width": int(msg.info.width), f"{key}_height": int(msg.info.height),
+                    f"{key}_resolution": float(msg.info.resolution), f"{key}_frame_id": msg.header.frame_id,
+                    f"{key}_cells": int(g.size), f"{key}_min": int(g.min()), f"{key}_max": int(g.max()),
+                    f"{key}_known": int((g >= 0).sum()),
+                })
     listed = []
     for n, stamp in enumerate(sorted(frames)):
         f = frames[stamp]
@@ -205,6 +236,7 @@ def main():
     w.add_argument("--namespace", default="/stereo")
     w.add_argument("--repeat", type=int, default=1)
     w.add_argument("--bad", choices=["sizes", "info-size"])
+    w.add_argument("--odom", help="also write DRIVE/poses.txt as nav_msgs/Odometry on this topic")
     r = sub.add_parser("read")
     r.add_argument("bag")
     r.add_argument("out")

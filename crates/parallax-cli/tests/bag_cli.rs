@@ -281,3 +281,68 @@ fn bad_input_is_a_clear_error_or_a_counted_skip_and_earlier_frames_are_kept() {
         assert!(stdout(&o).contains(reason), "{}", stdout(&o));
     }
 }
+
+#[test]
+fn with_odometry_the_fused_map_comes_out_as_parallax_terrain_sequence_makes_it() {
+    if !have_rosbags() {
+        return;
+    }
+    let sc = Scratch::new("bag-odom");
+    let drive = render_drive(&sc);
+    let bag = sc.join("odom");
+    python(&["write", s(&drive), s(&bag), "--odom", "/odom"]);
+    // the render's own mount (its calib.txt: 1.44 m, 25 degrees)
+    let mount = ["--camera-height-m", "1.44", "--tilt-deg", "25"];
+    let (out, json) = (sc.join("out"), sc.join("odom.json"));
+    let mut args = vec![
+        "run",
+        "--bag",
+        s(&bag),
+        "--odom-topic",
+        "/odom",
+        "--out-bag",
+        s(&out),
+        "--json",
+        s(&json),
+    ];
+    args.extend_from_slice(&mount);
+    let o = parallax(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let dump = sc.join("dump");
+    python(&["read", s(&out), s(&dump)]);
+    let counts = read_json(&dump.join("counts.json"));
+    assert_eq!(
+        counts["topics"]["/terrain/map"].as_u64(),
+        Some(FRAMES as u64)
+    );
+    let frames = counts["frames"].as_array().unwrap();
+    let known: Vec<u64> = frames
+        .iter()
+        .map(|f| f["map_known"].as_u64().unwrap())
+        .collect();
+    assert_eq!(frames[0]["map_frame_id"], "parallax_map");
+    assert!(
+        known.windows(2).all(|w| w[1] > w[0]),
+        "the map grows: {known:?}"
+    );
+    // the same drive fused by `parallax terrain --sequence` (the poses.txt the odometry came
+    // from): the same known cells
+    let fused = sc.join("fused");
+    let mut args = vec!["terrain", "--sequence", s(&drive), "--out", s(&fused)];
+    args.extend_from_slice(&mount);
+    let o = parallax(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = read_json(&fused.join("map.json"));
+    let c = &m["counts"];
+    let reference = ["safe", "somewhat_safe", "unsafe"]
+        .iter()
+        .map(|k| c[k].as_u64().unwrap())
+        .sum::<u64>();
+    assert_eq!(known[FRAMES - 1], reference, "{c}");
+    let last = &frames[FRAMES - 1];
+    assert_eq!(
+        (last["map_width"].as_u64(), last["map_height"].as_u64()),
+        (m["rows"].as_u64(), m["cols"].as_u64()),
+        "forward cells are the grid's x"
+    );
+}

@@ -42,6 +42,7 @@
 //! ```
 
 mod bag_source;
+mod drive;
 mod error;
 pub mod queue;
 mod report;
@@ -50,10 +51,13 @@ mod sequence;
 mod sink;
 mod source;
 
-pub use bag_source::{BagSource, BagSourceOptions, BagTopics};
+pub use bag_source::{BagSource, BagSourceOptions, BagTopics, MAX_POSE_GAP_NS};
+pub use drive::drive_grid;
 pub use error::PipelineError;
 pub use report::{LatencySummary, LoopReport, StageSummary};
 pub use run::{run, run_source, BagOutput, RunOptions};
 pub use sequence::{Sequence, SequenceFrame, FRAME_CALIB, FRAME_LEFT, FRAME_RIGHT, SEQUENCE_POSES};
-pub use sink::{BagSink, FilesSink, FrameResult, FrameSink, DEFAULT_OPTICAL_FRAME, GRID_TOPIC};
+pub use sink::{
+    BagSink, FilesSink, FrameResult, FrameSink, DEFAULT_OPTICAL_FRAME, GRID_TOPIC, MAP_TOPIC,
+};
 pub use source::{FrameSource, SequenceSource, SourceFrame};

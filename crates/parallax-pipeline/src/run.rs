@@ -7,15 +7,16 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use parallax_geometry::GroundFromCamera;
+use parallax_geometry::{ground_from_ground, GroundFromCamera};
 use parallax_image::Image;
 use parallax_ros::convert::DisparityRange;
 use parallax_stereo::{EngineConfig, RectifiedGeometry, StereoEngine};
 use parallax_terrain::{
-    HeightVariance, RenderOptions, StereoErrorModel, StereoHeightNoise, TerrainMapper,
-    TerrainParams,
+    FusedTerrainMap, FusionParams, HeightVariance, RenderOptions, StereoErrorModel,
+    StereoHeightNoise, TerrainMapper, TerrainParams,
 };
 
+use crate::drive::drive_grid;
 use crate::error::PipelineError;
 use crate::queue::FrameQueue;
 use crate::report::{latency_summary, stage_summary, LoopReport};
@@ -58,6 +59,7 @@ struct InFlight<T> {
     arrived: Instant,
     stamp_ns: u64,
     frame_id: String,
+    pose: Option<parallax_geometry::RobotPose>,
     data: T,
 }
 
@@ -132,10 +134,34 @@ pub fn run_source(
             render: options.render,
         }));
     }
+    // the fused map, in the first pose's ground frame over the drive's grid, when the
+    // source has poses and a bag takes it
+    let settings_err = |source| PipelineError::Terrain {
+        frame: "(settings)".into(),
+        source,
+    };
+    let mut fused = match (&options.out_bag, source.drive_poses()) {
+        (Some(_), Some(poses)) if !poses.is_empty() => {
+            let grid = drive_grid(&options.terrain, poses).map_err(settings_err)?;
+            let map = FusedTerrainMap::with_geometry(
+                options.terrain.clone(),
+                grid,
+                FusionParams::default(),
+            )
+            .map_err(settings_err)?;
+            Some((poses[0], map))
+        }
+        _ => None,
+    };
     if let Some(bag) = &options.out_bag {
         let m = &options.engine.matcher;
         let range = DisparityRange::of_search(m.min_disparity, m.disparity_range);
-        sinks.push(Box::new(BagSink::create(&bag.path, &bag.namespace, range)?));
+        sinks.push(Box::new(BagSink::create(
+            &bag.path,
+            &bag.namespace,
+            range,
+            fused.is_some(),
+        )?));
     }
     let cap = options.queue_capacity.max(1);
     let to_stereo = Arc::new(FrameQueue::new(cap));
@@ -171,6 +197,7 @@ pub fn run_source(
                     arrived: Instant::now(),
                     stamp_ns: frame.stamp_ns,
                     frame_id: frame.frame_id,
+                    pose: frame.pose,
                     data: frame.pair,
                 };
                 let open = if options.realtime {
@@ -213,6 +240,7 @@ pub fn run_source(
                         arrived: f.arrived,
                         stamp_ns: f.stamp_ns,
                         frame_id: f.frame_id,
+                        pose: f.pose,
                         data: out,
                     };
                     let open = if options.realtime {
@@ -250,6 +278,20 @@ pub fn run_source(
                 let map = mapper
                     .map_with_variance(&f.data.points, HeightVariance::Stereo(&noise))
                     .map_err(terrain_err)?;
+                let fused_map = match (&mut fused, &f.pose) {
+                    (Some((first, fused)), Some(pose)) => {
+                        let map_from_frame = ground_from_ground(first, pose);
+                        fused
+                            .integrate(
+                                &f.data.points,
+                                HeightVariance::Stereo(&noise),
+                                &map_from_frame,
+                            )
+                            .map_err(terrain_err)?;
+                        Some(fused.evaluate())
+                    }
+                    _ => None,
+                };
                 let result = FrameResult {
                     name: &f.name,
                     stamp_ns: f.stamp_ns,
@@ -257,6 +299,7 @@ pub fn run_source(
                     disparity: &f.data.disparity,
                     geometry: &f.data.geometry,
                     map,
+                    fused: fused_map,
                 };
                 for sink in sinks.iter_mut() {
                     sink.write(&result)?;

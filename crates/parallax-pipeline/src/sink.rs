@@ -8,7 +8,8 @@ use std::path::PathBuf;
 use parallax_image::{write_pfm, Image};
 use parallax_ros::bag::{BagWriter, TopicId};
 use parallax_ros::convert::{
-    disparity_message_into, occupancy_grid_into, points2_into, DisparityRange,
+    disparity_message_into, occupancy_grid_into, points2_into, DisparityRange, GROUND_FRAME_ID,
+    MAP_FRAME_ID,
 };
 use parallax_ros::msg::{DisparityImage, Header, OccupancyGrid, PointCloud2, Time};
 use parallax_stereo::RectifiedGeometry;
@@ -25,6 +26,8 @@ pub struct FrameResult<'a> {
     pub disparity: &'a Image<f32>,
     pub geometry: &'a RectifiedGeometry,
     pub map: &'a TerrainMap,
+    /// The fused map after this frame (when poses are given and a sink wants it).
+    pub fused: Option<&'a TerrainMap>,
 }
 
 /// Takes every frame's results; `finish` once at the end.
@@ -64,15 +67,20 @@ impl FrameSink for FilesSink {
 
 /// The frame named in the disparity and cloud headers when the source does not say.
 pub const DEFAULT_OPTICAL_FRAME: &str = "left_camera_optical_frame";
-/// The map's topic.
+/// The frame's map's topic.
 pub const GRID_TOPIC: &str = "/terrain/grid";
+/// The fused map's topic.
+pub const MAP_TOPIC: &str = "/terrain/map";
 
 /// A bag of `NS/disparity` (DisparityImage), `NS/points2` (PointCloud2) and
-/// `/terrain/grid` (OccupancyGrid), one of each per frame; the messages' buffers are
-/// reused from frame to frame.
+/// `/terrain/grid` (OccupancyGrid), one of each per frame, and `/terrain/map` (the fused
+/// map, OccupancyGrid in [`MAP_FRAME_ID`]) for each frame with a pose when `fused`; the
+/// messages' buffers are reused from frame to frame.
 pub struct BagSink {
     writer: BagWriter,
     topics: [(String, TopicId); 3],
+    map_topic: Option<TopicId>,
+    fused_grid: OccupancyGrid,
     range: DisparityRange,
     header: Header,
     disparity: DisparityImage,
@@ -82,11 +90,13 @@ pub struct BagSink {
 
 impl BagSink {
     /// Starts the bag at `path`; `namespace` prefixes the disparity and cloud topics, and
-    /// `range` is the matcher's search (the messages' min / max disparity).
+    /// `range` is the matcher's search (the messages' min / max disparity); `fused` adds
+    /// the fused map's topic.
     pub fn create(
         path: &std::path::Path,
         namespace: &str,
         range: DisparityRange,
+        fused: bool,
     ) -> Result<Self, PipelineError> {
         let ros = |source| PipelineError::Ros { source };
         let mut writer = BagWriter::create(path).map_err(ros)?;
@@ -103,9 +113,16 @@ impl BagSink {
                 writer.add_topic::<OccupancyGrid>(GRID_TOPIC).map_err(ros)?,
             ),
         ];
+        let map_topic = if fused {
+            Some(writer.add_topic::<OccupancyGrid>(MAP_TOPIC).map_err(ros)?)
+        } else {
+            None
+        };
         Ok(Self {
             writer,
             topics,
+            map_topic,
+            fused_grid: OccupancyGrid::default(),
             range,
             header: Header::default(),
             disparity: DisparityImage::default(),
@@ -135,7 +152,7 @@ impl FrameSink for BagSink {
             &mut self.disparity,
         );
         points2_into(f.disparity, f.geometry, header, &mut self.points);
-        occupancy_grid_into(f.map, stamp, &mut self.grid);
+        occupancy_grid_into(f.map, stamp, GROUND_FRAME_ID, &mut self.grid);
         let [(_, d), (_, p), (_, g)] = &self.topics;
         self.writer
             .write(*d, f.stamp_ns, &self.disparity)
@@ -143,15 +160,25 @@ impl FrameSink for BagSink {
         self.writer
             .write(*p, f.stamp_ns, &self.points)
             .map_err(ros)?;
-        self.writer.write(*g, f.stamp_ns, &self.grid).map_err(ros)
+        self.writer.write(*g, f.stamp_ns, &self.grid).map_err(ros)?;
+        if let (Some(topic), Some(fused)) = (self.map_topic, f.fused) {
+            occupancy_grid_into(fused, stamp, MAP_FRAME_ID, &mut self.fused_grid);
+            self.writer
+                .write(topic, f.stamp_ns, &self.fused_grid)
+                .map_err(ros)?;
+        }
+        Ok(())
     }
 
     fn finish(self: Box<Self>) -> Result<BTreeMap<String, u64>, PipelineError> {
-        let counts = self
+        let mut counts: BTreeMap<String, u64> = self
             .topics
             .iter()
             .map(|(name, id)| (name.clone(), self.writer.count(*id)))
             .collect();
+        if let Some(id) = self.map_topic {
+            counts.insert(MAP_TOPIC.to_string(), self.writer.count(id));
+        }
         self.writer
             .finish()
             .map_err(|source| PipelineError::Ros { source })?;

@@ -4,6 +4,7 @@
 
 use std::collections::BTreeMap;
 
+use parallax_geometry::RobotPose;
 use parallax_stereo::StereoPair;
 
 use crate::error::PipelineError;
@@ -19,6 +20,8 @@ pub struct SourceFrame {
     pub stamp_ns: u64,
     /// The left camera's optical frame (the CameraInfo's frame_id; empty when not known).
     pub frame_id: String,
+    /// The robot's pose at the frame (poses file, or the odometry nearest its stamp).
+    pub pose: Option<RobotPose>,
 }
 
 /// A stream of frames, read on the loop's reader thread.
@@ -33,6 +36,11 @@ pub trait FrameSource: Send {
     }
     /// Where the frames come from, for messages.
     fn describe(&self) -> String;
+    /// Every pose of the drive, known before the frames (they size the fused map's grid);
+    /// `None` without poses.
+    fn drive_poses(&self) -> Option<&[RobotPose]> {
+        None
+    }
 }
 
 /// A [`Sequence`]'s frames in order.
@@ -66,6 +74,7 @@ impl FrameSource for SequenceSource<'_> {
             stamp_s: f.stamp_s,
             stamp_ns: (f.stamp_s.max(0.0) * 1e9).round() as u64,
             frame_id: String::new(),
+            pose: f.pose,
         }))
     }
 
@@ -75,5 +84,9 @@ impl FrameSource for SequenceSource<'_> {
 
     fn describe(&self) -> String {
         self.sequence.dir.display().to_string()
+    }
+
+    fn drive_poses(&self) -> Option<&[RobotPose]> {
+        self.sequence.poses.as_deref()
     }
 }

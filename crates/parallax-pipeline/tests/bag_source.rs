@@ -78,6 +78,7 @@ fn read_all(path: &Path, tolerance_ms: f64, rectified: bool) -> (Vec<(u64, bool)
             topics: BagTopics::in_namespace("/stereo"),
             sync_tolerance_ns: (tolerance_ms * 1e6) as u64,
             rectified,
+            odom_topic: None,
         },
     )
     .unwrap();
@@ -155,6 +156,7 @@ fn a_missing_topic_lists_the_bags_topics() {
             topics,
             sync_tolerance_ns: 0,
             rectified: false,
+            odom_topic: None,
         },
     )
     .err()

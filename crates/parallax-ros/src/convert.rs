@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use parallax_geometry::RobotPose;
 use parallax_image::{decode_gray, luma_601, GrayImage, Image as PxImage};
 use parallax_stereo::{
     calibration_from_camera_info, CameraInfoNumbers, RectifiedGeometry, StereoCalibration,
@@ -12,8 +13,8 @@ use parallax_terrain::{CellClass, Layer, TerrainMap};
 
 use crate::error::RosError;
 use crate::msg::{
-    CameraInfo, CompressedImage, DisparityImage, Header, Image, MapMetaData, OccupancyGrid, Point,
-    PointCloud2, PointField, Pose, Quaternion, RegionOfInterest, Time,
+    CameraInfo, CompressedImage, DisparityImage, Header, Image, MapMetaData, OccupancyGrid,
+    Odometry, Point, PointCloud2, PointField, Pose, Quaternion, RegionOfInterest, Time,
 };
 
 /// The smallest disparity step Parallax's matchers give (1/8 px, as SVS).
@@ -22,6 +23,8 @@ pub const DELTA_D_PX: f32 = 0.125;
 /// (x forward, y left, z up), while the files keep the paper's map frame (x right, y
 /// forward).
 pub const GROUND_FRAME_ID: &str = "parallax_ground";
+/// The frame of the fused map: the first frame's [`GROUND_FRAME_ID`], fixed in the world.
+pub const MAP_FRAME_ID: &str = "parallax_map";
 
 /// Fewest grey levels 16-bit data must keep in its top byte (as `parallax_image::load_gray`).
 const MIN_LEVELS_FROM_16_BIT: u16 = 16;
@@ -166,6 +169,22 @@ pub fn stereo_calibration(
     )?)
 }
 
+/// The robot's pose of an odometry message (its base in the odometry frame, REP-103, as
+/// the TUM pose files hold it), stamped by its header; `what` names it in errors.
+pub fn odometry_pose(msg: &Odometry, what: &str) -> Result<RobotPose, RosError> {
+    let p = msg.pose.pose;
+    let q = p.orientation;
+    RobotPose::new(
+        msg.header.stamp.as_nanos() as f64 * 1e-9,
+        [p.position.x, p.position.y, p.position.z],
+        [q.x, q.y, q.z, q.w],
+    )
+    .map_err(|e| RosError::Image {
+        what: what.to_string(),
+        problem: format!("odometry pose: {e}"),
+    })
+}
+
 /// The search range of a disparity message: the lowest and highest disparity the matcher
 /// can give (its range, widened by the sub-pixel step's half pixel either side).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -287,15 +306,16 @@ pub fn occupancy(class: CellClass, goodness: f32) -> i8 {
     (100.0 * (1.0 - goodness.clamp(0.0, 1.0))).round() as i8
 }
 
-/// A terrain map as a `nav_msgs/OccupancyGrid` in [`GROUND_FRAME_ID`] (REP-103: x forward,
-/// y left): its columns run forward (the map's rows, near to far), its rows to the left
+/// A terrain map as a `nav_msgs/OccupancyGrid` in a ground frame with REP-103 axes (x
+/// forward, y left): its columns run forward (the map's rows, near to far), its rows to the left
 /// (the map's columns, right to left), and `info.origin` is the near-right corner.
-/// `header.frame_id` is set to [`GROUND_FRAME_ID`]. `out` is reused.
-pub fn occupancy_grid_into(map: &TerrainMap, stamp: Time, out: &mut OccupancyGrid) {
+/// `header.frame_id` is `frame_id` ([`GROUND_FRAME_ID`] for a frame's map, [`MAP_FRAME_ID`]
+/// for the fused one). `out` is reused.
+pub fn occupancy_grid_into(map: &TerrainMap, stamp: Time, frame_id: &str, out: &mut OccupancyGrid) {
     let g = map.geometry();
     out.header.stamp = stamp;
     out.header.frame_id.clear();
-    out.header.frame_id.push_str(GROUND_FRAME_ID);
+    out.header.frame_id.push_str(frame_id);
     out.info = MapMetaData {
         map_load_time: stamp,
         resolution: g.cell_m,
@@ -404,7 +424,7 @@ mod tests {
         let mut mapper = TerrainMapper::new(TerrainParams::default()).unwrap();
         let map = mapper.map(&points);
         let mut grid = OccupancyGrid::default();
-        occupancy_grid_into(map, Time::default(), &mut grid);
+        occupancy_grid_into(map, Time::default(), GROUND_FRAME_ID, &mut grid);
         let info = grid.info;
         assert_eq!(grid.data.len(), (info.width * info.height) as usize);
         let res = f64::from(info.resolution);

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use parallax_image::Image;
 use parallax_ros::cdr::encode_into;
 use parallax_ros::convert::{
-    disparity_message_into, occupancy_grid_into, points2_into, DisparityRange,
+    disparity_message_into, occupancy_grid_into, points2_into, DisparityRange, GROUND_FRAME_ID,
 };
 use parallax_ros::msg::{DisparityImage, Header, OccupancyGrid, PointCloud2, Time};
 use parallax_stereo::RectifiedGeometry;
@@ -85,7 +85,7 @@ fn frames_after_the_first_allocate_nothing_on_the_output_side() {
         let before = ALLOCATIONS.load(Ordering::Relaxed);
         disparity_message_into(&disparity, &geometry, range, &header, &mut d);
         points2_into(&disparity, &geometry, &header, &mut p);
-        occupancy_grid_into(map, Time::from_nanos(frame), &mut g);
+        occupancy_grid_into(map, Time::from_nanos(frame), GROUND_FRAME_ID, &mut g);
         encode_into(&d, &mut buffer).unwrap();
         encode_into(&p, &mut buffer).unwrap();
         encode_into(&g, &mut buffer).unwrap();

@@ -39,11 +39,14 @@ use crate::args::terrain_map::TerrainMapArgs;
 /// bag stops the run with an error after the frames before it, which are kept.
 /// `--out-bag DIR` writes a rosbag2 bag (MCAP) of NS/disparity (stereo_msgs/DisparityImage),
 /// NS/points2 (sensor_msgs/PointCloud2, the left optical frame) and /terrain/grid
-/// (nav_msgs/OccupancyGrid), stamped like the input left image.
+/// (nav_msgs/OccupancyGrid), stamped like the input left image, and, with poses
+/// (`--odom-topic`, or a sequence's poses), /terrain/map: the fused map
+/// (frame parallax_map, the first frame's ground frame; frames' maps are in parallax_ground,
+/// both with REP-103 axes, x forward, y left).
 #[derive(clap::Args)]
 #[command(
     group(clap::ArgGroup::new("input").required(true).args(["sequence", "bag"])),
-    after_help = "Examples:\n  parallax render --frames 20 --step-m 0.25 --out drive/\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --json loop.json\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --realtime --fps 30 --out frames/\n  parallax run --bag drive_bag/ --namespace /stereo --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n\nWrites: --json FILE (frames_in, frames_out, dropped, stages [median_ms, max_ms], latency [median_ms, p99_ms, max_ms], fps, slowest_stage_fps, skipped, skip_reasons, source_error, out_bag), with --out DIR, DIR/<frame>/{disparity.pfm, map.png, goodness.pfm, elevation.pfm, count.pfm, map.json}, and with --out-bag DIR a rosbag2 folder (metadata.yaml, DIR_0.mcap)."
+    after_help = "Examples:\n  parallax render --frames 20 --step-m 0.25 --out drive/\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --json loop.json\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --realtime --fps 30 --out frames/\n  parallax run --bag drive_bag/ --namespace /stereo --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n  parallax run --bag drive_bag/ --odom-topic /odom --sync-tolerance-ms 5 --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n\nWrites: --json FILE (frames_in, frames_out, dropped, stages [median_ms, max_ms], latency [median_ms, p99_ms, max_ms], fps, slowest_stage_fps, skipped, skip_reasons, source_error, out_bag), with --out DIR, DIR/<frame>/{disparity.pfm, map.png, goodness.pfm, elevation.pfm, count.pfm, map.json}, and with --out-bag DIR a rosbag2 folder (metadata.yaml, DIR_0.mcap)."
 )]
 pub struct Args {
     /// A folder of frame folders (the layout of `parallax render --frames`).
@@ -72,6 +75,11 @@ pub struct Args {
     /// The bag's images are rectified: use only the CameraInfos' P (no remap).
     #[arg(long, requires = "bag")]
     pub rectified: bool,
+    /// The robot's odometry (nav_msgs/msg/Odometry) in the bag: each frame takes the pose
+    /// nearest its stamp (within 100 ms; a frame without one is skipped and counted), and
+    /// --out-bag gains /terrain/map, the fused map in the first frame's ground frame.
+    #[arg(long, requires = "bag")]
+    pub odom_topic: Option<String>,
     /// Pair left and right images whose stamps differ by at most this, ms (default 0: equal
     /// stamps only).
     #[arg(long, default_value_t = 0.0, requires = "bag")]
@@ -155,6 +163,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
                 topics,
                 sync_tolerance_ns: (args.sync_tolerance_ms * 1e6).round() as u64,
                 rectified: args.rectified,
+                odom_topic: args.odom_topic.clone(),
             };
             Box::new(
                 BagSource::open(bag, options)

@@ -39,23 +39,8 @@ fn frame_dirs(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 /// largest sideways offset of a frame's ground origin from the first frame's (a drive
 /// that turns away needs a larger `--extent-m`).
 fn drive_grid(args: &Args, poses: &[RobotPose]) -> anyhow::Result<GridGeometry> {
-    let (width_m, depth_m) = args.map.extent_m;
-    let cell = args.map.cell_m;
-    let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (0f64, 0f64, 0f64, 0f64);
-    let first = poses.first().context("no poses")?;
-    for p in poses {
-        let t = ground_from_ground(first, p).translation_m();
-        x_lo = x_lo.min(t[0]);
-        x_hi = x_hi.max(t[0]);
-        y_lo = y_lo.min(t[1]);
-        y_hi = y_hi.max(t[1]);
-    }
-    let side = x_hi.max(-x_lo);
-    let x_min = -f64::from(width_m) / 2.0 - side;
-    let y_min = y_lo.min(0.0);
-    let cols = ((f64::from(width_m) + 2.0 * side) / f64::from(cell)).ceil() as usize;
-    let rows = ((y_hi + f64::from(depth_m) - y_min) / f64::from(cell)).ceil() as usize;
-    GridGeometry::new(cell, cols, rows, x_min as f32, y_min as f32)
+    anyhow::ensure!(!poses.is_empty(), "no poses");
+    parallax_pipeline::drive_grid(&args.map.params(), poses)
         .context("the drive's grid (--cell-m/--extent-m and the poses' extent)")
 }
 
