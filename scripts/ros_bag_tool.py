@@ -2,11 +2,11 @@
 """An independent writer and reader of ROS 2 bags for Parallax's bag tests, on the `rosbags`
 library (pip install rosbags numpy pillow).
 
-  ros_bag_tool.py write DRIVE BAG [--encoding mono8|bgr8|png|yuv422] [--namespace /stereo]
+  ros_bag_tool.py write DRIVE BAG [--encoding mono8|bgr8|png|jpeg|yuv422] [--namespace /stereo]
                   [--repeat K] [--bad sizes|info-size] [--odom TOPIC]
       DRIVE is a folder of frame folders as `parallax render --frames` writes them
       (im0.png, im1.png, calib.txt); BAG a new rosbag2 folder (MCAP storage) with
-      NS/{left,right}/image_raw (sensor_msgs/Image, or CompressedImage png) and
+      NS/{left,right}/image_raw (sensor_msgs/Image, or CompressedImage png / jpeg) and
       NS/{left,right}/camera_info per frame, stamped 10 frames a second. --repeat plays the
       drive K times (longer bags); --bad writes a right image one column narrower (sizes)
       or CameraInfo for another image size (info-size); yuv422 is an encoding Parallax
@@ -22,6 +22,7 @@ library (pip install rosbags numpy pillow).
 """
 
 import argparse
+import io
 import json
 import re
 import sys
@@ -90,9 +91,15 @@ def image_msg(ts, header, grey, encoding):
     )
 
 
-def png_msg(ts, header, path):
+def compressed_msg(ts, header, path, fmt):
     Comp = ts.types["sensor_msgs/msg/CompressedImage"]
-    return Comp(header=header, format="png", data=np.frombuffer(path.read_bytes(), dtype=np.uint8))
+    if fmt == "png":
+        data = path.read_bytes()
+    else:
+        out = io.BytesIO()
+        Image.open(path).convert("L").save(out, format="JPEG", quality=95)
+        data = out.getvalue()
+    return Comp(header=header, format=fmt, data=np.frombuffer(data, dtype=np.uint8))
 
 
 def write_odometry(ts, bag, conn, stamp_ns, tum):
@@ -121,7 +128,8 @@ def write(args):
     if not frames:
         raise SystemExit(f"{args.drive}: no frame folders")
     ns = args.namespace.rstrip("/")
-    image_type = "sensor_msgs/msg/CompressedImage" if args.encoding == "png" else "sensor_msgs/msg/Image"
+    compressed = args.encoding in ("png", "jpeg")
+    image_type = "sensor_msgs/msg/CompressedImage" if compressed else "sensor_msgs/msg/Image"
     with Writer(args.bag, version=8, storage_plugin=StoragePlugin.MCAP) as bag:
         conns = {
             side: (
@@ -160,8 +168,8 @@ def write(args):
                         w, h = width * 2, height * 2
                     info = camera_info(ts, header, cam, p, w, h)
                     bag.write(conns[side][1], stamp_ns, ts.serialize_cdr(info, "sensor_msgs/msg/CameraInfo"))
-                    if args.encoding == "png":
-                        msg = png_msg(ts, header, frame / png)
+                    if compressed:
+                        msg = compressed_msg(ts, header, frame / png, args.encoding)
                     else:
                         grey = np.asarray(Image.open(frame / png).convert("L"))
                         if args.bad == "sizes" and side == "right":
@@ -232,7 +240,7 @@ def main():
     w = sub.add_parser("write")
     w.add_argument("drive")
     w.add_argument("bag")
-    w.add_argument("--encoding", default="mono8", choices=["mono8", "bgr8", "png", "yuv422"])
+    w.add_argument("--encoding", default="mono8", choices=["mono8", "bgr8", "png", "jpeg", "yuv422"])
     w.add_argument("--namespace", default="/stereo")
     w.add_argument("--repeat", type=int, default=1)
     w.add_argument("--bad", choices=["sizes", "info-size"])
