@@ -105,7 +105,7 @@ impl BagSource {
     /// types (an error lists the topics it has).
     pub fn open(path: &Path, options: BagSourceOptions) -> Result<Self, PipelineError> {
         let reader = BagReader::open(path).map_err(|source| PipelineError::Ros { source })?;
-        let bad = |problem: String| PipelineError::Sequence {
+        let bad = |problem: String| PipelineError::Bag {
             path: path.to_path_buf(),
             problem,
         };

@@ -6,6 +6,9 @@ use std::path::PathBuf;
 pub enum PipelineError {
     #[error("{path}: {problem}")]
     Sequence { path: PathBuf, problem: String },
+    /// A bag that cannot be read as asked (a missing topic, a wrong type).
+    #[error("{path}: {problem}")]
+    Bag { path: PathBuf, problem: String },
     #[error("{path}: cannot read the folder")]
     Io {
         path: PathBuf,

@@ -4,7 +4,8 @@
 //! frame, and the fused map when poses are given) → sink, each stage on its own thread
 //! with a bounded [`queue::FrameQueue`] between them; [`run`] returns the
 //! [`LoopReport`] (JSON keys `frames_in`, `frames_out`, `dropped`, `stages`, `latency`,
-//! `fps`).
+//! `fps`, and `skipped`, `skip_reasons`, `source_error`, `out_bag`). [`run_source`] takes
+//! any [`FrameSource`]; with [`RunOptions::out_bag`] a [`BagSink`] writes ROS 2 messages.
 //!
 //! The whole pipeline as a library, on the built-in rendered rock field (the same calls take
 //! your own pair: `parallax_stereo::source::load_pair` and `load_calibration`):

@@ -155,7 +155,7 @@ pub fn stereo_calibration(
         let roi = msg.roi.width != 0 && msg.roi.height != 0;
         let full_roi = msg.roi.width == msg.width && msg.roi.height == msg.height;
         if binned || (roi && !full_roi) {
-            return Err(RosError::Image {
+            return Err(RosError::Invalid {
                 what: name.to_string(),
                 problem: "CameraInfo with binning or a region of interest is not supported".into(),
             });
@@ -179,7 +179,7 @@ pub fn odometry_pose(msg: &Odometry, what: &str) -> Result<RobotPose, RosError> 
         [p.position.x, p.position.y, p.position.z],
         [q.x, q.y, q.z, q.w],
     )
-    .map_err(|e| RosError::Image {
+    .map_err(|e| RosError::Invalid {
         what: what.to_string(),
         problem: format!("odometry pose: {e}"),
     })

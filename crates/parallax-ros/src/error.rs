@@ -12,6 +12,10 @@ pub enum RosError {
     Encoding { what: String, encoding: String },
     #[error("{what}: {problem}")]
     Image { what: String, problem: String },
+    /// A message whose values Parallax cannot use (a pose that is not a rotation, a
+    /// CameraInfo with binning).
+    #[error("{what}: {problem}")]
+    Invalid { what: String, problem: String },
     #[error("{what}: {source}")]
     Decompress {
         what: String,
