@@ -12,11 +12,12 @@ use parallax_geometry::RobotPose;
 use parallax_image::GrayImage;
 use parallax_ros::bag::{BagMessage, BagMessages, BagReader};
 use parallax_ros::cdr::decode;
-use parallax_ros::convert::{compressed_to_gray, image_to_gray, odometry_pose, stereo_calibration};
-use parallax_ros::msg::{CameraInfo, CompressedImage, Header, Image, Odometry, RosMessage};
+use parallax_ros::convert::{compressed_to_gray, image_to_gray, stereo_calibration};
+use parallax_ros::msg::{CameraInfo, CompressedImage, Header, Image, RosMessage};
 use parallax_stereo::{StereoCalibration, StereoPair};
 use serde::Deserialize;
 
+use crate::bag_poses::{read_poses, OdometryPoses, MAX_POSE_GAP_NS};
 use crate::error::PipelineError;
 use crate::source::{FrameSource, SourceFrame};
 
@@ -56,9 +57,6 @@ pub struct BagSourceOptions {
     pub odom_topic: Option<String>,
 }
 
-/// The farthest an odometry stamp may be from a frame's for its pose, ns.
-pub const MAX_POSE_GAP_NS: u64 = 100_000_000;
-
 const UNPAIRED: &str = "unpaired image (no image of the other side within the tolerance)";
 /// Images waiting for their other half, per side.
 const MAX_PENDING: usize = 8;
@@ -96,8 +94,8 @@ pub struct BagSource {
     first_stamp_ns: Option<u64>,
     frames: usize,
     ended: bool,
-    /// The odometry's poses by stamp (read before the frames), and the stamps in ns.
-    poses: Option<(Vec<RobotPose>, Vec<u64>)>,
+    /// The odometry's poses (read before the frames).
+    poses: Option<OdometryPoses>,
 }
 
 impl BagSource {
@@ -165,19 +163,6 @@ impl BagSource {
             ended: false,
             poses,
         })
-    }
-
-    /// The pose nearest `stamp_ns`, if one is within [`MAX_POSE_GAP_NS`].
-    fn pose_at(&self, stamp_ns: u64) -> Option<RobotPose> {
-        let (poses, stamps) = self.poses.as_ref()?;
-        let i = stamps.partition_point(|&s| s < stamp_ns);
-        [i.checked_sub(1), Some(i)]
-            .into_iter()
-            .flatten()
-            .filter(|&k| k < stamps.len())
-            .min_by_key(|&k| stamps[k].abs_diff(stamp_ns))
-            .filter(|&k| stamps[k].abs_diff(stamp_ns) <= MAX_POSE_GAP_NS)
-            .map(|k| poses[k])
     }
 
     fn skip(&mut self, reason: String) {
@@ -326,7 +311,7 @@ impl BagSource {
                 ));
             }
         }
-        let pose = self.pose_at(left.stamp_ns);
+        let pose = self.poses.as_ref().and_then(|p| p.nearest(left.stamp_ns));
         if self.poses.is_some() && pose.is_none() {
             return Err(format!(
                 "no odometry within {} ms of the pair's stamp",
@@ -356,53 +341,6 @@ impl BagSource {
             pose,
         })
     }
-}
-
-/// Every pose on the odometry topic, sorted by stamp (a first pass over the bag; a
-/// message that does not decode is left out, a corrupt bag ends the pass and the frames'
-/// pass reports it).
-fn read_poses(
-    reader: &BagReader,
-    topic: &str,
-    bad: &dyn Fn(String) -> PipelineError,
-) -> Result<(Vec<RobotPose>, Vec<u64>), PipelineError> {
-    let info = reader.topic(topic).ok_or_else(|| {
-        bad(format!(
-            "no topic {topic} (the odometry); the bag has: {}",
-            reader.topic_list()
-        ))
-    })?;
-    if info.type_name != Odometry::TYPE_NAME {
-        return Err(bad(format!(
-            "topic {topic} carries {}, not {}",
-            info.type_name,
-            Odometry::TYPE_NAME
-        )));
-    }
-    let mut poses: Vec<(u64, RobotPose)> = Vec::new();
-    for m in reader.messages() {
-        let Ok(m) = m else {
-            break;
-        };
-        if *m.topic != *topic {
-            continue;
-        }
-        if let Ok(odom) = decode::<Odometry>(&m.data, topic) {
-            if let Ok(pose) = odometry_pose(&odom, topic) {
-                poses.push((odom.header.stamp.as_nanos(), pose));
-            }
-        }
-    }
-    if poses.is_empty() {
-        return Err(bad(format!(
-            "topic {topic} has no odometry pose that decodes"
-        )));
-    }
-    poses.sort_by_key(|p| p.0);
-    Ok((
-        poses.iter().map(|p| p.1).collect(),
-        poses.iter().map(|p| p.0).collect(),
-    ))
 }
 
 /// Two CameraInfos describe the same camera (everything but the header).
@@ -484,6 +422,6 @@ impl FrameSource for BagSource {
     }
 
     fn drive_poses(&self) -> Option<&[RobotPose]> {
-        self.poses.as_ref().map(|(p, _)| p.as_slice())
+        self.poses.as_ref().map(OdometryPoses::poses)
     }
 }

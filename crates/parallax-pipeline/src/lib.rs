@@ -42,6 +42,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod bag_poses;
 mod bag_source;
 mod drive;
 mod error;
@@ -52,7 +53,8 @@ mod sequence;
 mod sink;
 mod source;
 
-pub use bag_source::{BagSource, BagSourceOptions, BagTopics, MAX_POSE_GAP_NS};
+pub use bag_poses::MAX_POSE_GAP_NS;
+pub use bag_source::{BagSource, BagSourceOptions, BagTopics};
 pub use drive::drive_grid;
 pub use error::PipelineError;
 pub use report::{LatencySummary, LoopReport, StageSummary};
