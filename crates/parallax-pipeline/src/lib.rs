@@ -1,9 +1,11 @@
-//! `parallax-pipeline` owns the running loop: [`Sequence`] (frame folders + poses) →
+//! `parallax-pipeline` owns the running loop: a [`FrameSource`] ([`Sequence`] frame
+//! folders + poses, or a [`BagSource`] rosbag2 / MCAP bag) →
 //! decode → stereo (one [`parallax_stereo::StereoEngine`], reused) → terrain (a map per
 //! frame, and the fused map when poses are given) → sink, each stage on its own thread
 //! with a bounded [`queue::FrameQueue`] between them; [`run`] returns the
 //! [`LoopReport`] (JSON keys `frames_in`, `frames_out`, `dropped`, `stages`, `latency`,
-//! `fps`).
+//! `fps`, and `skipped`, `skip_reasons`, `source_error`, `out_bag`). [`run_source`] takes
+//! any [`FrameSource`]; with [`RunOptions::out_bag`] a [`BagSink`] writes ROS 2 messages.
 //!
 //! The whole pipeline as a library, on the built-in rendered rock field (the same calls take
 //! your own pair: `parallax_stereo::source::load_pair` and `load_calibration`):
@@ -40,13 +42,25 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod bag_poses;
+mod bag_source;
+mod drive;
 mod error;
 pub mod queue;
 mod report;
 mod run;
 mod sequence;
+mod sink;
+mod source;
 
+pub use bag_poses::MAX_POSE_GAP_NS;
+pub use bag_source::{BagSource, BagSourceOptions, BagTopics};
+pub use drive::drive_grid;
 pub use error::PipelineError;
 pub use report::{LatencySummary, LoopReport, StageSummary};
-pub use run::{run, RunOptions};
+pub use run::{run, run_source, BagOutput, RunOptions};
 pub use sequence::{Sequence, SequenceFrame, FRAME_CALIB, FRAME_LEFT, FRAME_RIGHT, SEQUENCE_POSES};
+pub use sink::{
+    BagSink, FilesSink, FrameResult, FrameSink, DEFAULT_OPTICAL_FRAME, GRID_TOPIC, MAP_TOPIC,
+};
+pub use source::{FrameSource, SequenceSource, SourceFrame};

@@ -27,4 +27,5 @@ pub use model::{
 };
 pub use opencv::calibration_to_opencv_yaml;
 pub use ros::calibration_to_ros_yaml;
+pub use ros::{calibration_from_camera_info, CameraInfoNumbers};
 pub use toml_format::calibration_to_toml;
