@@ -3,7 +3,7 @@
 //! (counted) rather than falling behind.
 
 mod common;
-use common::{parallax, read_json, stderr, Scratch};
+use common::{parallax, read_json, stderr, stdout, Scratch};
 
 fn render_drive(dir: &std::path::Path, frames: &str) {
     let o = parallax(&[
@@ -38,9 +38,28 @@ fn every_frame_comes_out_as_the_single_frame_commands_make_it() {
         out.to_str().unwrap(),
         "--json",
         json.to_str().unwrap(),
+        "--preset",
+        "hyperion",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let r = read_json(&json);
+    // the measured response beside the paper's prediction for the robot (eq. 4 / 18 / 6)
+    let resp = &r["response"];
+    assert_eq!(resp["robot"], "hyperion");
+    assert_eq!(resp["measured_t_response_ms"], r["latency"]["median_ms"]);
+    let v = resp["velocity_m_s"].as_f64().unwrap();
+    let t = resp["measured_t_response_ms"].as_f64().unwrap();
+    let d = resp["measured_d_response_m"].as_f64().unwrap();
+    assert!(
+        (d - v * t / 1e3).abs() < 1e-9,
+        "D = v T: {d} vs {v} x {t} ms"
+    );
+    let predicted = resp["predicted_t_response_ms"].as_f64().unwrap();
+    assert!(
+        (predicted - 106.2).abs() < 0.1,
+        "Hyperion's eq. 18: {predicted}"
+    );
+    assert!(stdout(&o).contains("measured/predicted"), "{}", stdout(&o));
     assert_eq!(
         (
             r["frames_in"].as_u64(),

@@ -47,7 +47,7 @@ use crate::args::terrain_map::TerrainMapArgs;
 #[derive(clap::Args)]
 #[command(
     group(clap::ArgGroup::new("input").required(true).args(["sequence", "bag"])),
-    after_help = "Examples:\n  parallax render --frames 20 --step-m 0.25 --out drive/\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --json loop.json\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --realtime --fps 30 --out frames/\n  parallax run --bag drive_bag/ --namespace /stereo --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n  parallax run --bag drive_bag/ --odom-topic /odom --sync-tolerance-ms 5 --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n\nWrites: --json FILE (frames_in, frames_out, dropped, stages [median_ms, max_ms], latency [median_ms, p99_ms, max_ms], fps, slowest_stage_fps, skipped, skip_reasons, source_error, out_bag), with --out DIR, DIR/<frame>/{disparity.pfm, map.png, goodness.pfm, elevation.pfm, count.pfm, map.json}, and with --out-bag DIR a rosbag2 folder (metadata.yaml, DIR_0.mcap)."
+    after_help = "Examples:\n  parallax render --frames 20 --step-m 0.25 --out drive/\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --json loop.json\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --realtime --fps 30 --out frames/\n  parallax run --bag drive_bag/ --namespace /stereo --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n  parallax run --bag drive_bag/ --odom-topic /odom --sync-tolerance-ms 5 --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n\nWrites: --json FILE (frames_in, frames_out, dropped, stages [median_ms, max_ms], latency [median_ms, p99_ms, max_ms], fps, slowest_stage_fps, skipped, skip_reasons, source_error, out_bag, and with --robot/--preset response [measured_t_response_ms, predicted_t_response_ms, measured_d_response_m, predicted_d_response_m, measured_over_predicted]), with --out DIR, DIR/<frame>/{disparity.pfm, map.png, goodness.pfm, elevation.pfm, count.pfm, map.json}, and with --out-bag DIR a rosbag2 folder (metadata.yaml, DIR_0.mcap)."
 )]
 pub struct Args {
     /// A folder of frame folders (the layout of `parallax render --frames`).
@@ -118,6 +118,14 @@ pub struct Args {
     /// Write the loop's measurements as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Compare the loop's measured response (median latency from a frame's arrival to its
+    /// map) with eq. 4 / eq. 18 of this robot (TOML as `parallax design --robot`): the
+    /// report gains `response` (measured and predicted T_response and D_response).
+    #[arg(long, value_name = "FILE.toml", conflicts_with = "preset")]
+    pub robot: Option<PathBuf>,
+    /// A built-in robot for the same comparison (as `parallax design --preset`).
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(parallax_design::presets::NAMES))]
+    pub preset: Option<String>,
 }
 
 pub fn run_command(args: Args) -> anyhow::Result<()> {
@@ -216,8 +224,16 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
         eprintln!();
     }
     print_report(&report)?;
+    let response = response_comparison(&args, &report)?;
+    if let Some(r) = &response {
+        print_response(r)?;
+    }
     if let Some(path) = &args.json {
-        crate::out::write_file(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+        let mut json = serde_json::to_value(&report)?;
+        if let (Some(r), Some(map)) = (&response, json.as_object_mut()) {
+            map.insert("response".into(), serde_json::to_value(r)?);
+        }
+        crate::out::write_file(path, serde_json::to_string_pretty(&json)?.as_bytes())?;
         outln!("report -> {}", path.display());
     }
     if let Some(out) = &args.out {
@@ -233,6 +249,92 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
             report.frames_out
         );
     }
+    Ok(())
+}
+
+/// The loop's response against the paper's prediction for one robot (`response` in the
+/// JSON report).
+#[derive(serde::Serialize)]
+struct ResponseComparison {
+    robot: String,
+    velocity_m_s: f64,
+    /// The measured response: median and p99 latency from arrival to map, ms, and the
+    /// distance travelled in the median (eq. 6 with the measured time), m.
+    measured_t_response_ms: f64,
+    measured_t_response_p99_ms: f64,
+    measured_d_response_m: f64,
+    /// eq. 4 (stereo on the robot's CPUs, with its network time) and eq. 18 (× terrain
+    /// factor), ms; eq. 6's D_response from eq. 18, m.
+    predicted_t_response_stereo_ms: f64,
+    predicted_t_response_ms: f64,
+    predicted_d_response_m: f64,
+    /// measured / predicted (eq. 18).
+    measured_over_predicted: f64,
+    /// The robot's camera (the prediction's resolution) and the frames' resolution differ
+    /// when the robot file describes another camera.
+    robot_columns: u32,
+    robot_rows: u32,
+}
+
+fn response_comparison(
+    args: &Args,
+    report: &LoopReport,
+) -> anyhow::Result<Option<ResponseComparison>> {
+    let (name, robot) = match (&args.robot, &args.preset) {
+        (None, None) => return Ok(None),
+        (file, preset) => {
+            let preset = preset.as_deref().unwrap_or("hyperion");
+            let (robot, warnings) = parallax_design::load_robot(file.as_deref(), preset, &[], &[])
+                .context("--robot / --preset")?;
+            for w in warnings {
+                eprintln!("note: {w}");
+            }
+            let name = file
+                .as_ref()
+                .map(|f| f.display().to_string())
+                .unwrap_or_else(|| preset.to_string());
+            (name, robot)
+        }
+    };
+    let predicted = parallax_design::evaluate(&robot);
+    let v = robot.robot.velocity_m_s;
+    let measured = report.latency.median_ms;
+    Ok(Some(ResponseComparison {
+        robot: name,
+        velocity_m_s: v,
+        measured_t_response_ms: measured,
+        measured_t_response_p99_ms: report.latency.p99_ms,
+        measured_d_response_m: parallax_design::equations::response_distance_m(v, measured),
+        predicted_t_response_stereo_ms: predicted.t_response_stereo_ms,
+        predicted_t_response_ms: predicted.t_response_ms,
+        predicted_d_response_m: predicted.d_response_m,
+        measured_over_predicted: measured / predicted.t_response_ms.max(f64::MIN_POSITIVE),
+        robot_columns: predicted.columns,
+        robot_rows: predicted.rows,
+    }))
+}
+
+fn print_response(r: &ResponseComparison) -> anyhow::Result<()> {
+    outln!(
+        "  response (robot {}, {} m/s, predicted for {}x{}):",
+        r.robot,
+        r.velocity_m_s,
+        r.robot_columns,
+        r.robot_rows
+    );
+    outln!(
+        "    measured  T_response {:>8.1} ms (median; p99 {:.1})   D_response {:.3} m",
+        r.measured_t_response_ms,
+        r.measured_t_response_p99_ms,
+        r.measured_d_response_m
+    );
+    outln!(
+        "    predicted T_response {:>8.1} ms (eq. 18; eq. 4 {:.1})   D_response {:.3} m (eq. 6); measured/predicted {:.2}",
+        r.predicted_t_response_ms,
+        r.predicted_t_response_stereo_ms,
+        r.predicted_d_response_m,
+        r.measured_over_predicted
+    );
     Ok(())
 }
 
