@@ -4,29 +4,11 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use common::{assert_fails_mentioning, parallax, read_json, stderr, Scratch};
+use common::{assert_fails_mentioning, parallax, read_json, render_scene, stderr, Scratch};
 use parallax_image::{load_gray_u16, read_pfm};
 use parallax_stereo::{load_calibration, read_ply};
-
-/// A rendered 320x240 scene: (left, right, calib).
-fn scene(dir: &Scratch) -> (PathBuf, PathBuf, PathBuf) {
-    let s = dir.join("scene");
-    let o = parallax(&[
-        "render",
-        "--seed",
-        "5",
-        "--width",
-        "320",
-        "--height",
-        "240",
-        "--out",
-        s.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    (s.join("im0.png"), s.join("im1.png"), s.join("calib.txt"))
-}
 
 fn run_ok(args: &[&str]) {
     let o = parallax(args);
@@ -40,7 +22,7 @@ fn p(path: &Path) -> &str {
 #[test]
 fn depth_images_follow_ros_conventions_and_the_colour_picture_has_its_bar() {
     let dir = Scratch::new("formats-depth");
-    let (l, r, c) = scene(&dir);
+    let (l, r, c) = render_scene(&dir.join("scene"), 5, 320, 240);
     let (d, zm, zmm, col) = (
         dir.join("d.pfm"),
         dir.join("z.pfm"),
@@ -160,7 +142,7 @@ fn depth_images_follow_ros_conventions_and_the_colour_picture_has_its_bar() {
 #[test]
 fn organised_rep103_clouds_and_frameless_ply_files() {
     let dir = Scratch::new("formats-cloud");
-    let (l, r, c) = scene(&dir);
+    let (l, r, c) = render_scene(&dir.join("scene"), 5, 320, 240);
     let pose = ["--camera-height-m", "1.44", "--tilt-deg", "25"];
     let (ground, rep, org) = (dir.join("g.ply"), dir.join("rep.ply"), dir.join("org.ply"));
     let pair = ["--left", p(&l), "--right", p(&r), "--calib", p(&c)];

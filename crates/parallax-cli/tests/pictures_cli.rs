@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{parallax, stderr, Scratch};
+use common::{parallax, render_scene, stderr, Scratch};
 
 fn png_size(path: &std::path::Path) -> (usize, usize) {
     let img = parallax_image::load_rgb(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -14,29 +14,16 @@ fn png_size(path: &std::path::Path) -> (usize, usize) {
 #[test]
 fn map_and_overlay_carry_a_legend_under_the_picture() {
     let dir = Scratch::new("pictures");
-    let scene = dir.join("scene");
-    let (w, h) = ("320", "240");
-    let o = parallax(&[
-        "render",
-        "--seed",
-        "3",
-        "--width",
-        w,
-        "--height",
-        h,
-        "--out",
-        scene.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let (l, r, c) = render_scene(&dir.join("scene"), 3, 320, 240);
     let out = dir.join("map");
     let o = parallax(&[
         "terrain",
         "--left",
-        scene.join("im0.png").to_str().unwrap(),
+        l.to_str().unwrap(),
         "--right",
-        scene.join("im1.png").to_str().unwrap(),
+        r.to_str().unwrap(),
         "--calib",
-        scene.join("calib.txt").to_str().unwrap(),
+        c.to_str().unwrap(),
         "--camera-height-m",
         "1.44",
         "--tilt-deg",

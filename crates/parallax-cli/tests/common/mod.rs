@@ -58,6 +58,28 @@ pub fn assert_fails_mentioning(args: &[&str], needle: &str) -> String {
     err
 }
 
+/// Renders a rock field of `width x height` into `dir` (`parallax render --seed SEED`);
+/// returns its left image, right image and calibration.
+pub fn render_scene(dir: &Path, seed: u32, width: u32, height: u32) -> (PathBuf, PathBuf, PathBuf) {
+    let o = parallax(&[
+        "render",
+        "--seed",
+        &seed.to_string(),
+        "--width",
+        &width.to_string(),
+        "--height",
+        &height.to_string(),
+        "--out",
+        dir.to_str().expect("a UTF-8 scratch path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    (
+        dir.join("im0.png"),
+        dir.join("im1.png"),
+        dir.join("calib.txt"),
+    )
+}
+
 /// The JSON document in the file at `path`.
 pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
