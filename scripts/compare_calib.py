@@ -16,7 +16,8 @@ keypoints give it and after locating each match's 15x15 left patch in the right 
 sub-pixel by normalised cross-correlation (score >= 0.9; SIFT positions of coarse scales are
 imprecise by tenths of a pixel, which hides the rectification's own error). The webcam's
 boards cover a third of the image, so it does this also with k2 and k3 held at 0 in both
-tools (`--fix k2,k3`, CALIB_FIX_K2 | CALIB_FIX_K3).
+tools (Parallax's default there, as the coverage is under half; `--fix none` fits them;
+OpenCV with CALIB_FIX_K2 | CALIB_FIX_K3).
 
 Measurement only: Parallax never depends on Python or OpenCV.
 """
@@ -173,12 +174,13 @@ def compare(binary, data, name, out_dir):
     )
     if name == "evision_usb_webcam_stereo_calib":
         # the boards cover a third of the image: also with k2, k3 held at 0 in both tools
-        rig_k23, _ = run_parallax(binary, d, out_dir, name + "_k23", ("--fix", "k2,k3"))
+        rig_all, _ = run_parallax(binary, d, out_dir, name + "_all", ("--fix", "none"))
         cv_k23 = opencv_calibrate(cv_l, cv_r, size, False, cv2.CALIB_FIX_K2 | cv2.CALIB_FIX_K3)
         result["coverage"] = rep["coverage"]
         result["rectified_scene_dy"] = rectification_check(
             binary, d, size, out_dir,
-            [("parallax calibrate", rig), ("parallax calibrate --fix k2,k3", rig_k23)],
+            [("parallax calibrate (default: k2, k3 held at 0 for the low coverage)", rig),
+             ("parallax calibrate --fix none (every term fitted)", rig_all)],
             [("OpenCV (default flags)", rows[("opencv", False)]), ("OpenCV (CALIB_FIX_K2 | CALIB_FIX_K3)", cv_k23)],
         )
     return result

@@ -104,7 +104,8 @@ pub struct Coverage {
     pub right: f64,
 }
 
-fn coverage<'a>(points: impl Iterator<Item = &'a [f64; 2]>, size: ImageSize) -> f64 {
+/// Share of the image's [`COVERAGE_CELLS`] that hold at least one of `points`.
+pub fn coverage<'a>(points: impl Iterator<Item = &'a [f64; 2]>, size: ImageSize) -> f64 {
     let (nx, ny) = COVERAGE_CELLS;
     let mut hit = vec![false; nx * ny];
     for p in points {
@@ -148,14 +149,34 @@ pub struct CalibrationReport {
     pub coverage: Coverage,
     pub views: Vec<ViewReport>,
     pub dropped: Vec<DroppedView>,
+    /// Distortion coefficients held at 0 (by `--fix`, or for little coverage), by name.
+    pub held_at_zero: Vec<String>,
     /// Warnings about the result (e.g. little coverage of the image).
     pub notes: Vec<String>,
     /// Files written.
     pub outputs: Vec<String>,
 }
 
-/// Below this share of covered cells the report warns that the distortion is extrapolated.
+/// Below this share of covered cells the report warns that the distortion is extrapolated,
+/// and `parallax calibrate` holds the higher radial terms at 0 unless told otherwise.
 pub const LOW_COVERAGE: f64 = 0.5;
+
+/// The distortion coefficients (indices in the model's OpenCV order) to hold at 0 when the
+/// corners cover less than [`LOW_COVERAGE`] of the image: the radial terms above k1, which
+/// the boards cannot constrain beyond their reach (the fitted polynomial then extrapolates
+/// wildly where the scene is; on the Evision webcam, 31 % coverage, k2 = -2.9 and k3 = 9.1).
+/// ROS camera_calibration likewise fits two radial terms by default.
+pub fn higher_radial_terms(model: DistortionModel) -> &'static [usize] {
+    match model {
+        // k1 k2 p1 p2 k3: hold k2, k3
+        DistortionModel::PlumbBob => &[1, 4],
+        // k1 k2 p1 p2 k3 k4 k5 k6: hold k2, k3 and the denominator's k4-k6
+        DistortionModel::RationalPolynomial => &[1, 4, 5, 6, 7],
+        // k1 k2 k3 k4 (of θ): hold k3, k4
+        DistortionModel::Equidistant => &[2, 3],
+        DistortionModel::None => &[],
+    }
+}
 
 /// Names and corners of a used view (the solution's views in the same order).
 pub struct UsedView {
@@ -215,7 +236,7 @@ impl CalibrationReport {
             baseline_m: s.translation.norm(),
             notes: if coverage.left.min(coverage.right) < LOW_COVERAGE {
                 vec![format!(
-                    "the corners cover only {:.0} % / {:.0} % of the left / right image's cells: outside them the distortion is extrapolated; add views with the board near the edges and corners, or hold the higher terms at 0 (--fix k3, or k2,k3)",
+                    "the corners cover only {:.0} % / {:.0} % of the left / right image's cells: outside them the distortion is extrapolated; add views with the board near the edges and corners (unless --fix says otherwise, the higher radial terms are held at 0)",
                     coverage.left * 100.0,
                     coverage.right * 100.0
                 )]
@@ -225,6 +246,7 @@ impl CalibrationReport {
             coverage,
             views,
             dropped,
+            held_at_zero: Vec::new(),
             outputs: Vec::new(),
         }
     }

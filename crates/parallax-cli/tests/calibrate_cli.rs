@@ -71,6 +71,13 @@ fn calibrates_the_opencv_chessboards_and_every_format_reads_back() {
     assert!((b / 83.6 - 1.0).abs() <= 0.005, "|T| {b} mm");
     assert_eq!(r["views"][0]["corners_left"].as_array().unwrap().len(), 54);
     assert!(r["coverage"]["left"].as_f64().unwrap() > 0.5);
+    // the boards cover most of the image: every coefficient is fitted
+    assert_eq!(
+        r["held_at_zero"],
+        serde_json::json!([]),
+        "{}",
+        r["held_at_zero"]
+    );
     assert!(std::fs::metadata(&plot).unwrap().len() > 10_000);
     let ros = format!(
         "{},{}",
@@ -170,4 +177,54 @@ fn bad_inputs_are_skips_or_clear_errors() {
     let o = run("nothing*", "right*", "9x6");
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("matches no file"), "{}", stderr(&o));
+}
+
+/// The Evision webcam's boards cover a third of the image: k2 and k3 are held at 0 by
+/// default (they would only extrapolate where the scene is), `--fix none` fits them.
+#[test]
+fn low_coverage_holds_the_higher_radial_terms_unless_told_otherwise() {
+    let Some(d) = parallax_image::testdata::shared_data_or_skip("evision_usb_webcam_stereo_calib")
+    else {
+        return;
+    };
+    let s = Scratch::new("calibrate-coverage");
+    let run = |extra: &[&str], name: &str| {
+        let report = s.join(name);
+        let mut args = vec![
+            "calibrate".to_string(),
+            "--left".into(),
+            pattern(&d, "left*.jpg"),
+            "--right".into(),
+            pattern(&d, "right*.jpg"),
+            "--board".into(),
+            "9x6".into(),
+            "--square-m".into(),
+            "0.025".into(),
+            "--out".into(),
+            s.join(&format!("{name}.yaml")).display().to_string(),
+            "--json".into(),
+            report.display().to_string(),
+        ];
+        args.extend(extra.iter().map(|a| a.to_string()));
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = parallax(&refs);
+        assert!(o.status.success(), "{}", stderr(&o));
+        (json(&report), stderr(&o))
+    };
+    let (held, err) = run(&[], "held.json");
+    assert_eq!(held["views_used"], 20);
+    assert_eq!(held["held_at_zero"], serde_json::json!(["k2", "k3"]));
+    assert!(err.contains("k2, k3 held at 0"), "{err}");
+    let d_held = held["left"]["distortion"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default();
+    assert_eq!(d_held[1].as_f64(), Some(0.0), "k2 held: {d_held:?}");
+    assert_eq!(d_held[4].as_f64(), Some(0.0), "k3 held: {d_held:?}");
+    let (all, _) = run(&["--fix", "none"], "all.json");
+    assert_eq!(all["held_at_zero"], serde_json::json!([]));
+    assert!(
+        all["rms_px"].as_f64() < held["rms_px"].as_f64(),
+        "more terms fit the boards closer"
+    );
 }

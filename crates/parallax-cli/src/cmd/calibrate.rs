@@ -91,8 +91,9 @@ pub struct Args {
     pub model: Model,
     /// Distortion coefficients held at 0, by name, comma-separated (plumb_bob and rational:
     /// k1 k2 p1 p2 k3 [k4 k5 k6]; equidistant: k1..k4), e.g. `k3` (OpenCV's
-    /// CALIB_FIX_K3) or `k2,k3` when the boards cover little of the image and the
-    /// higher terms would only extrapolate.
+    /// CALIB_FIX_K3), or `none` to fit all. Default: all are fitted, except that when the
+    /// corners cover less than half of the image the radial terms above k1 are held at 0
+    /// (k2, k3 for plumb_bob), which the boards cannot constrain where the scene is.
     #[arg(long, value_delimiter = ',')]
     pub fix: Vec<String>,
     /// Half side of the sub-pixel refinement window, px (the window is 2N+1 square;
@@ -188,7 +189,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let names = args.model.coefficient_names();
     let mut fixed = Vec::new();
-    for f in &args.fix {
+    let fix_none = args.fix.len() == 1 && args.fix[0].trim().eq_ignore_ascii_case("none");
+    for f in args.fix.iter().filter(|_| !fix_none) {
         let f = f.trim().to_ascii_lowercase();
         match names.iter().position(|n| *n == f) {
             Some(i) => fixed.push(i),
@@ -341,6 +343,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let left: Vec<Vec<[f64; 2]>> = used.iter().map(|v| v.corners_left.clone()).collect();
     let right: Vec<Vec<[f64; 2]>> = used.iter().map(|v| v.corners_right.clone()).collect();
     let model = args.model.distortion();
+    let low_coverage = {
+        let c = |pick: fn(&UsedView) -> &Vec<[f64; 2]>| {
+            parallax_calib::report::coverage(used.iter().flat_map(|v| pick(v).iter()), size)
+        };
+        c(|v| &v.corners_left).min(c(|v| &v.corners_right))
+    };
+    if args.fix.is_empty() && low_coverage < parallax_calib::report::LOW_COVERAGE {
+        fixed = parallax_calib::report::higher_radial_terms(model).to_vec();
+        let held: Vec<&str> = fixed.iter().map(|&i| names[i]).collect();
+        eprintln!(
+            "note: the corners cover {:.0} % of the image: {} held at 0 (the boards cannot constrain them beyond their reach; --fix none fits them anyway)",
+            low_coverage * 100.0,
+            held.join(", ")
+        );
+    }
     let solution = calibrate_stereo(
         &object,
         &left,
@@ -364,6 +381,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         model,
         size,
     );
+    report.held_at_zero = fixed.iter().map(|&i| names[i].to_string()).collect();
     let note = format!(
         "calibrated by parallax calibrate: {n_used} chessboard pairs ({cols}x{rows}, {} m squares), stereo RMS {:.4} px",
         args.square_m, solution.rms_px
