@@ -14,12 +14,19 @@ pub enum CalibrateError {
     /// The optimisation failed (a singular system, a non-finite parameter).
     #[error("calibration did not converge: {0}")]
     Solve(String),
+    /// An image that cannot be read.
+    #[error("{}: {message}", path.display())]
+    Image {
+        path: std::path::PathBuf,
+        message: String,
+    },
     /// The image sizes of the views differ.
-    #[error("image {name} is {width}x{height}, but the first image is {first_width}x{first_height}: every image of a calibration must have the same size")]
+    #[error("{name} is {width}x{height}, but {first} is {first_width}x{first_height}: every image of a calibration must have the same size")]
     ImageSize {
         name: String,
         width: usize,
         height: usize,
+        first: String,
         first_width: usize,
         first_height: usize,
     },

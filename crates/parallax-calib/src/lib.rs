@@ -4,7 +4,7 @@
 //! the closed-form start from homographies ([`zhang`]), Levenberg-Marquardt refinement of
 //! each camera and then of the rig ([`refine`], projecting through parallax-stereo's
 //! distortion model so the rig it writes rectifies exactly in `parallax rectify`), and the
-//! report of the result ([`report`]).
+//! report of the result ([`report`]); [`views`] turns image pairs into the views used.
 
 pub mod board;
 pub mod corners;
@@ -13,6 +13,7 @@ pub mod fimage;
 pub mod refine;
 pub mod report;
 pub mod subpix;
+pub mod views;
 pub mod zhang;
 
 pub use board::{object_points, BoardSize};

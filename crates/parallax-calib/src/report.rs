@@ -179,6 +179,7 @@ pub fn higher_radial_terms(model: DistortionModel) -> &'static [usize] {
 }
 
 /// Names and corners of a used view (the solution's views in the same order).
+#[derive(Clone, Debug)]
 pub struct UsedView {
     pub left: String,
     pub right: String,

@@ -5,18 +5,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
-use parallax_calib::report::{
-    to_calibration, BoardReport, CalibrationReport, DroppedView, UsedView,
-};
-use parallax_calib::{
-    calibrate_stereo, find_chessboard, object_points, BoardCorners, BoardSize, DetectParams,
-    NotFound,
-};
+use parallax_calib::report::{to_calibration, BoardReport, CalibrationReport, UsedView};
+use parallax_calib::views::{detect_pairs, select_views, ViewSelection, MIN_VIEWS};
+use parallax_calib::{calibrate_stereo, object_points, BoardSize, DetectParams};
 use parallax_stereo::calib::{
     calibration_to_opencv_yaml, calibration_to_ros_yaml, calibration_to_toml,
 };
-use parallax_stereo::{DistortionModel, ImageSize};
-use rayon::prelude::*;
+use parallax_stereo::DistortionModel;
 
 /// Output formats of the rig.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -219,105 +214,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     let mut params = DetectParams::default();
     params.subpix.half_window = args.subpix_half_window;
-    // detection of every image, in parallel; then the checks in name order
-    let bar = progress(lefts.len() as u64);
-    type Detected = (ImageSize, Result<BoardCorners, NotFound>);
-    let detect = |p: &PathBuf| -> anyhow::Result<Detected> {
-        let img = parallax_image::load_gray(p).with_context(|| format!("{}", p.display()))?;
-        let size = ImageSize {
-            width: img.width(),
-            height: img.height(),
-        };
-        Ok((size, find_chessboard(&img, board, &params)))
-    };
-    let detected: Vec<anyhow::Result<[Detected; 2]>> = lefts
-        .par_iter()
-        .zip(rights.par_iter())
-        .map(|(l, r)| {
-            let pair = [detect(l)?, detect(r)?];
-            bar.inc(1);
-            Ok(pair)
-        })
-        .collect();
-    let mut size: Option<(ImageSize, PathBuf)> = None;
-    let mut board_found = match board {
-        BoardSize::Fixed { cols, rows } => Some((cols, rows)),
-        BoardSize::Auto => None,
-    };
-    let mut used = Vec::new();
-    let mut dropped = Vec::new();
-    let mut wrong_sizes = Vec::new();
-    for ((l, r), pair) in lefts.iter().zip(&rights).zip(detected) {
-        let [(ls, lf), (rs, rf)] = pair?;
-        for (p, this) in [(l, ls), (r, rs)] {
-            match &size {
-                None => size = Some((this, p.clone())),
-                Some((s, first)) if *s != this => bail!(
-                    "{} is {}x{}, but {} is {}x{}: every image of a calibration must have the same size",
-                    p.display(),
-                    this.width,
-                    this.height,
-                    first.display(),
-                    s.width,
-                    s.height
-                ),
-                _ => {}
-            }
-        }
-        let mut found = [lf, rf];
-        // --board auto: the first pair found sets the size the others must show
-        if let Some((cols, rows)) = board_found {
-            for f in found.iter_mut() {
-                if let Ok(c) = f {
-                    if (c.cols, c.rows) != (cols, rows) {
-                        *f = Err(NotFound::WrongSize {
-                            found_cols: c.cols,
-                            found_rows: c.rows,
-                        });
-                    }
-                }
-            }
-        }
-        let reason = match (&found[0], &found[1]) {
-            (Ok(a), Ok(b)) if (a.cols, a.rows) == (b.cols, b.rows) => {
-                board_found.get_or_insert((a.cols, a.rows));
-                used.push(UsedView {
-                    left: l.display().to_string(),
-                    right: r.display().to_string(),
-                    corners_left: a.points.clone(),
-                    corners_right: b.points.clone(),
-                });
-                continue;
-            }
-            (Ok(a), Ok(b)) => format!(
-                "the left image shows a {}x{} board, the right a {}x{}",
-                a.cols, a.rows, b.cols, b.rows
-            ),
-            (Err(e), Ok(_)) => format!("left image: {e}"),
-            (Ok(_), Err(e)) => format!("right image: {e}"),
-            (Err(a), Err(b)) if a == b => format!("both images: {a}"),
-            (Err(a), Err(b)) => format!("left image: {a}; right image: {b}"),
-        };
-        for e in found.iter().filter_map(|f| f.as_ref().err()) {
-            if let NotFound::WrongSize {
-                found_cols,
-                found_rows,
-            } = e
-            {
-                wrong_sizes.push(format!("{found_cols}x{found_rows}"));
-            }
-        }
-        dropped.push(DroppedView {
-            left: l.display().to_string(),
-            right: r.display().to_string(),
-            reason,
-        });
-    }
+    let pairs: Vec<(PathBuf, PathBuf)> =
+        lefts.iter().cloned().zip(rights.iter().cloned()).collect();
+    let bar = progress(pairs.len() as u64);
+    let detected = detect_pairs(&pairs, board, &params, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let Some((size, _)) = size else {
-        bail!("no images");
-    };
-    const MIN_VIEWS: usize = 3;
+    let ViewSelection {
+        size,
+        used,
+        dropped,
+        board: board_found,
+        wrong_sizes,
+    } = select_views(&pairs, detected, board)?;
     if used.len() < MIN_VIEWS {
         let mut msg = format!(
             "the board was found in both images of {} pair(s) of {}; calibration needs at least {MIN_VIEWS}",
@@ -325,8 +233,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             lefts.len()
         );
         if !wrong_sizes.is_empty() {
-            wrong_sizes.sort();
-            wrong_sizes.dedup();
             msg.push_str(&format!(
                 ". The images show boards of {} inner corners, not --board {}: is --board right?",
                 wrong_sizes.join(", "),
