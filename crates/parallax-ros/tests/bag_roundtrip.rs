@@ -126,3 +126,32 @@ fn an_unfinished_bag_leaves_nothing_under_its_name() {
     assert!(!path.exists());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
+
+/// A record whose length field claims more than any bag holds is an error, not an
+/// allocation abort (found by `parallax-cli/tests/fuzz_parsers.rs`: the mcap crate
+/// allocates a record's stated length before reading it unless told a limit).
+#[test]
+fn a_record_length_past_the_file_is_an_error_not_an_abort() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bag");
+    let mut w = BagWriter::create(&path).unwrap();
+    let t = w.add_topic::<Image>("/cam/image").unwrap();
+    for i in 0..3 {
+        w.write(t, u64::from(i), &image(i)).unwrap();
+    }
+    w.finish().unwrap();
+    let mut bytes = std::fs::read(path.join("bag_0.mcap")).unwrap();
+    // after the 8-byte magic: the Header record's opcode, then its u64 length
+    bytes[9..17].copy_from_slice(&0x0a00_0000_0000_0000u64.to_le_bytes());
+    let bad = dir.path().join("huge_record.mcap");
+    std::fs::write(&bad, &bytes).unwrap();
+    let err = match BagReader::open(&bad) {
+        Err(e) => e.to_string(),
+        Ok(r) => r
+            .messages()
+            .find_map(|m| m.err())
+            .expect("a record longer than the file ends in an error")
+            .to_string(),
+    };
+    assert!(err.contains("huge_record.mcap"), "{err}");
+}

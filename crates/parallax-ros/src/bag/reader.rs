@@ -7,7 +7,8 @@ use std::io::{BufReader, Read, Seek};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
+use mcap::sans_io::linear_reader::LinearReaderOptions;
+use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
 
 use super::metadata::{self, METADATA_FILE};
 use crate::error::RosError;
@@ -167,6 +168,17 @@ fn summary_topics(files: &[PathBuf]) -> Result<Vec<TopicInfo>, RosError> {
     Ok(topics)
 }
 
+/// A record (or a chunk's decompressed content) may be at most this long, or the file's
+/// length when that is larger: a corrupt length field must not make the reader allocate
+/// what no bag holds (the mcap crate allocates the stated length before reading).
+pub const MIN_RECORD_LENGTH_LIMIT: usize = 256 << 20;
+
+fn record_length_limit(file_size: u64) -> usize {
+    usize::try_from(file_size)
+        .unwrap_or(usize::MAX)
+        .max(MIN_RECORD_LENGTH_LIMIT)
+}
+
 fn read_summary(path: &Path) -> Result<Option<mcap::Summary>, RosError> {
     let io = |source| RosError::Io {
         path: path.to_path_buf(),
@@ -177,7 +189,14 @@ fn read_summary(path: &Path) -> Result<Option<mcap::Summary>, RosError> {
         source,
     };
     let mut file = File::open(path).map_err(io)?;
-    let mut reader = SummaryReader::new();
+    // records' lengths are untrusted: bound them by the file (the mcap crate allocates a
+    // record's stated length before reading it)
+    let file_size = file.metadata().map_err(io)?.len();
+    let mut reader = SummaryReader::new_with_options(
+        SummaryReaderOptions::default()
+            .with_file_size(file_size)
+            .with_record_length_limit(record_length_limit(file_size)),
+    );
     while let Some(event) = reader.next_event() {
         match event.map_err(mcap_err)? {
             SummaryReadEvent::ReadRequest(need) => {
@@ -271,7 +290,11 @@ impl Iterator for BagMessages {
                 self.next_file += 1;
                 match File::open(&path) {
                     Ok(f) => {
-                        let reader = mcap::io::MessageReader::new(BufReader::new(f));
+                        let file_size = f.metadata().map(|m| m.len()).unwrap_or(0);
+                        let options = LinearReaderOptions::default()
+                            .with_record_length_limit(record_length_limit(file_size));
+                        let reader =
+                            mcap::io::MessageReader::new_with_options(BufReader::new(f), options);
                         self.current = Some((path, reader));
                     }
                     Err(source) => {
