@@ -86,6 +86,9 @@ enum Command {
     /// Run the engine on a stream of frames (decode → stereo → terrain on their own
     /// threads) and measure the loop: stage times, latency, fps, drops.
     Run(cmd::run::Args),
+    /// Run the engine as a live ROS 2 node (DDS/RTPS, talks to rclpy / rclcpp nodes):
+    /// stereo topics in; disparity, cloud and terrain maps out.
+    Ros2(cmd::ros2::Args),
     /// Run stereo distributed over N hosts (paper Figure 1) and check eq. 4.
     #[command(
         after_help = "Examples:\n  parallax distributed --workers 3 --spawn --frames 20 --json d.json\n  parallax distributed --workers 3 --spawn --algorithm sgm --json d.json   # reports differ_over_1px_fraction\n\nWrites: --json FILE (the report: frames, predictions, network terms, identical_to_single_host)."
@@ -103,6 +106,7 @@ fn main() -> std::process::ExitCode {
         Command::Calibrate(a) => cmd::calibrate::run(a),
         Command::Rectify(a) => cmd::rectify::run(a),
         Command::Run(a) => cmd::run::run_command(a),
+        Command::Ros2(a) => cmd::ros2::run_command(a),
         Command::Disparity(a) => cmd::disparity::run(a),
         Command::Cloud(a) => cmd::cloud::run(a),
         Command::Terrain(a) => cmd::terrain::run(a),

@@ -29,3 +29,27 @@ pub fn drive_grid(
     let rows = ((y_hi + f64::from(depth_m) - y_min) / f64::from(cell)).ceil() as usize;
     GridGeometry::new(cell, cols, rows, x_min as f32, y_min as f32)
 }
+
+/// The grid of a live fused map, whose poses are not known ahead: the single-frame extent
+/// grown by `radius_m` every way (the robot may drive that far from its first pose).
+pub fn live_grid(params: &TerrainParams, radius_m: f64) -> Result<GridGeometry, TerrainError> {
+    let (width_m, depth_m, cell) = (
+        f64::from(params.width_m),
+        f64::from(params.depth_m),
+        f64::from(params.cell_m),
+    );
+    let r = if radius_m.is_finite() {
+        radius_m.max(0.0)
+    } else {
+        0.0
+    };
+    let cols = ((width_m + 2.0 * r) / cell).ceil() as usize;
+    let rows = ((depth_m + 2.0 * r) / cell).ceil() as usize;
+    GridGeometry::new(
+        params.cell_m,
+        cols,
+        rows,
+        (-width_m / 2.0 - r) as f32,
+        (-r) as f32,
+    )
+}

@@ -40,6 +40,12 @@ pub enum PipelineError {
         #[from]
         source: parallax_ros::RosError,
     },
+    /// A live source that cannot go on (its transport failed).
+    #[error("{source_name}: {problem}")]
+    Live {
+        source_name: String,
+        problem: String,
+    },
     #[error("the {stage} stage stopped unexpectedly")]
     StageLost { stage: &'static str },
 }

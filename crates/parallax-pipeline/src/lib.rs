@@ -55,10 +55,10 @@ mod source;
 
 pub use bag_poses::MAX_POSE_GAP_NS;
 pub use bag_source::{BagSource, BagSourceOptions, BagTopics};
-pub use drive::drive_grid;
+pub use drive::{drive_grid, live_grid};
 pub use error::PipelineError;
 pub use report::{LatencySummary, LoopReport, StageSummary};
-pub use run::{run, run_source, BagOutput, RunOptions};
+pub use run::{run, run_source, run_source_with, BagOutput, RunOptions};
 pub use sequence::{Sequence, SequenceFrame, FRAME_CALIB, FRAME_LEFT, FRAME_RIGHT, SEQUENCE_POSES};
 pub use sink::{
     BagSink, FilesSink, FrameResult, FrameSink, DEFAULT_OPTICAL_FRAME, GRID_TOPIC, MAP_TOPIC,

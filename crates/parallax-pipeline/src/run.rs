@@ -16,7 +16,6 @@ use parallax_terrain::{
     StereoHeightNoise, TerrainMapper, TerrainParams,
 };
 
-use crate::drive::drive_grid;
 use crate::error::PipelineError;
 use crate::queue::FrameQueue;
 use crate::report::{latency_summary, stage_summary, LoopReport};
@@ -68,6 +67,7 @@ type ReaderOut = (
     Vec<f64>,
     Option<String>,
     std::collections::BTreeMap<String, usize>,
+    usize,
 );
 
 /// The terrain stage's samples: its own times, the stereo times and the latencies, ms.
@@ -102,6 +102,17 @@ pub fn run(
 pub fn run_source(
     source: &mut dyn FrameSource,
     options: &RunOptions,
+    on_frame: &(dyn Fn(usize, usize, usize, f64) + Sync),
+) -> Result<LoopReport, PipelineError> {
+    run_source_with(source, options, Vec::new(), on_frame)
+}
+
+/// [`run_source`] with more sinks after the options' own (a live node's publishers); the
+/// fused map is made when the source has poses and `--out-bag` or an extra sink is given.
+pub fn run_source_with(
+    source: &mut dyn FrameSource,
+    options: &RunOptions,
+    extra_sinks: Vec<Box<dyn FrameSink>>,
     on_frame: &(dyn Fn(usize, usize, usize, f64) + Sync),
 ) -> Result<LoopReport, PipelineError> {
     let source_name = source.describe();
@@ -140,18 +151,25 @@ pub fn run_source(
         frame: "(settings)".into(),
         source,
     };
-    let mut fused = match (&options.out_bag, source.drive_poses()) {
-        (Some(_), Some(poses)) if !poses.is_empty() => {
-            let grid = drive_grid(&options.terrain, poses).map_err(settings_err)?;
+    let wants_fused = options.out_bag.is_some() || !extra_sinks.is_empty();
+    let grid = match wants_fused {
+        true => source.fused_grid(&options.terrain),
+        false => None,
+    };
+    let mut fused = match grid {
+        Some(grid) => {
+            let grid = grid.map_err(settings_err)?;
             let map = FusedTerrainMap::with_geometry(
                 options.terrain.clone(),
                 grid,
                 FusionParams::default(),
             )
             .map_err(settings_err)?;
-            Some((poses[0], map))
+            // the drive's first pose when known ahead, else the first frame's
+            let first = source.drive_poses().and_then(|p| p.first().copied());
+            Some((first, map))
         }
-        _ => None,
+        None => None,
     };
     if let Some(bag) = &options.out_bag {
         let m = &options.engine.matcher;
@@ -163,6 +181,7 @@ pub fn run_source(
             fused.is_some(),
         )?));
     }
+    sinks.extend(extra_sinks);
     let cap = options.queue_capacity.max(1);
     let to_stereo = Arc::new(FrameQueue::new(cap));
     let to_terrain = Arc::new(FrameQueue::new(cap));
@@ -184,7 +203,7 @@ pub fn run_source(
                         break;
                     }
                 };
-                decode_ms.push(ms(t.elapsed()));
+                decode_ms.push(source.last_decode_ms().unwrap_or_else(|| ms(t.elapsed())));
                 if options.realtime {
                     // stamps count from the first frame (0 s): no second load of frame 0 for its stamp
                     let due = Duration::from_secs_f64(frame.stamp_s.max(0.0));
@@ -210,7 +229,7 @@ pub fn run_source(
                 }
             }
             to_stereo.close();
-            Ok((decode_ms, source_error, source.skipped()))
+            Ok((decode_ms, source_error, source.skipped(), source.dropped()))
         });
         let stereo = scope.spawn(|| -> Result<(), PipelineError> {
             let result = (|| {
@@ -280,7 +299,9 @@ pub fn run_source(
                     .map_err(terrain_err)?;
                 let fused_map = match (&mut fused, &f.pose) {
                     (Some((first, fused)), Some(pose)) => {
-                        let map_from_frame = ground_from_ground(first, pose);
+                        // the map's frame is the first pose's ground frame
+                        let first = *first.get_or_insert(*pose);
+                        let map_from_frame = ground_from_ground(&first, pose);
                         fused
                             .integrate(
                                 &f.data.points,
@@ -323,7 +344,7 @@ pub fn run_source(
         let stereo_result = stereo
             .join()
             .map_err(|_| PipelineError::StageLost { stage: "stereo" })?;
-        let (decode_ms, source_error, skip_reasons) = reader
+        let (decode_ms, source_error, skip_reasons, source_dropped) = reader
             .join()
             .map_err(|_| PipelineError::StageLost { stage: "decode" })??;
         let (terrain_ms, stereo_ms, latency_ms) = terrain?;
@@ -346,7 +367,7 @@ pub fn run_source(
         Ok(LoopReport {
             frames_in: decode_ms.len(),
             frames_out: latency_ms.len(),
-            dropped: to_stereo.dropped() + to_terrain.dropped(),
+            dropped: to_stereo.dropped() + to_terrain.dropped() + source_dropped,
             realtime: options.realtime,
             latency: latency_summary(&latency_ms),
             fps: latency_ms.len() as f64 / wall_s.max(1e-9),

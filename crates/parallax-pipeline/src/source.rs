@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 
 use parallax_geometry::RobotPose;
 use parallax_stereo::StereoPair;
+use parallax_terrain::{GridGeometry, TerrainError, TerrainParams};
 
 use crate::error::PipelineError;
 use crate::sequence::Sequence;
@@ -34,12 +35,32 @@ pub trait FrameSource: Send {
     fn skipped(&self) -> BTreeMap<String, usize> {
         BTreeMap::new()
     }
+    /// Frames the source itself left out for a newer one (a live source whose engine fell
+    /// behind: the latest pair wins); added to the report's `dropped`.
+    fn dropped(&self) -> usize {
+        0
+    }
+    /// The time the last frame took to decode, ms, when the source measures it itself (a
+    /// live source, whose `next_frame` also waits for the messages to come); `None`: the
+    /// whole `next_frame` call is the decode time.
+    fn last_decode_ms(&self) -> Option<f64> {
+        None
+    }
     /// Where the frames come from, for messages.
     fn describe(&self) -> String;
     /// Every pose of the drive, known before the frames (they size the fused map's grid);
     /// `None` without poses.
     fn drive_poses(&self) -> Option<&[RobotPose]> {
         None
+    }
+    /// The fused map's grid in the first pose's ground frame, or `None` when the source
+    /// has no poses. By default the drive's grid over [`drive_poses`](Self::drive_poses);
+    /// a live source, whose poses come with its frames, gives a fixed extent instead.
+    fn fused_grid(&self, params: &TerrainParams) -> Option<Result<GridGeometry, TerrainError>> {
+        match self.drive_poses() {
+            Some(poses) if !poses.is_empty() => Some(crate::drive::drive_grid(params, poses)),
+            _ => None,
+        }
     }
 }
 

@@ -13,6 +13,7 @@ pub mod fidelity;
 pub mod fit;
 pub mod rectify;
 pub mod render;
+pub mod ros2;
 pub mod run;
 pub mod terrain;
 pub mod terrain_sequence;

@@ -236,7 +236,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn print_report(r: &LoopReport) -> anyhow::Result<()> {
+pub(crate) fn print_report(r: &LoopReport) -> anyhow::Result<()> {
     outln!(
         "{} frames in, {} out, {} dropped{}; {:.1} fps ({:.1} s), slowest stage allows {:.1} fps",
         r.frames_in,
