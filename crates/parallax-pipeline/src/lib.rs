@@ -61,6 +61,7 @@ pub use report::{LatencySummary, LoopReport, StageSummary};
 pub use run::{run, run_source, run_source_with, BagOutput, RunOptions};
 pub use sequence::{Sequence, SequenceFrame, FRAME_CALIB, FRAME_LEFT, FRAME_RIGHT, SEQUENCE_POSES};
 pub use sink::{
-    BagSink, FilesSink, FrameResult, FrameSink, DEFAULT_OPTICAL_FRAME, GRID_TOPIC, MAP_TOPIC,
+    BagSink, FilesSink, FrameResult, FrameSink, StereoResult, StereoSink, DEFAULT_OPTICAL_FRAME,
+    GRID_TOPIC, MAP_TOPIC,
 };
 pub use source::{FrameSource, SequenceSource, SourceFrame};

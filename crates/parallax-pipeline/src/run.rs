@@ -20,7 +20,7 @@ use crate::error::PipelineError;
 use crate::queue::FrameQueue;
 use crate::report::{latency_summary, stage_summary, LoopReport};
 use crate::sequence::Sequence;
-use crate::sink::{BagSink, FilesSink, FrameResult, FrameSink};
+use crate::sink::{BagSink, FilesSink, FrameResult, FrameSink, StereoResult, StereoSink};
 use crate::source::{FrameSource, SequenceSource};
 
 /// How the loop runs.
@@ -104,14 +104,18 @@ pub fn run_source(
     options: &RunOptions,
     on_frame: &(dyn Fn(usize, usize, usize, f64) + Sync),
 ) -> Result<LoopReport, PipelineError> {
-    run_source_with(source, options, Vec::new(), on_frame)
+    run_source_with(source, options, Vec::new(), Vec::new(), on_frame)
 }
 
-/// [`run_source`] with more sinks after the options' own (a live node's publishers); the
-/// fused map is made when the source has poses and `--out-bag` or an extra sink is given.
+/// [`run_source`] with more sinks (a live node's publishers): `stereo_sinks` take each
+/// frame's disparity on the stereo thread as soon as it is matched (before its maps, so
+/// a disparity consumer does not wait for the terrain stage), `extra_sinks` each frame's
+/// whole result after the options' own sinks. The fused map is made when the source has
+/// poses and `--out-bag` or an extra sink is given.
 pub fn run_source_with(
     source: &mut dyn FrameSource,
     options: &RunOptions,
+    mut stereo_sinks: Vec<Box<dyn StereoSink>>,
     extra_sinks: Vec<Box<dyn FrameSink>>,
     on_frame: &(dyn Fn(usize, usize, usize, f64) + Sync),
 ) -> Result<LoopReport, PipelineError> {
@@ -248,11 +252,21 @@ pub fn run_source_with(
                             .into(),
                     })?;
                     let points = frame.cloud.map(|c| c.points).unwrap_or_default();
+                    let stereo_ms = ms(t.elapsed());
+                    for sink in stereo_sinks.iter_mut() {
+                        sink.write(&StereoResult {
+                            name: &f.name,
+                            stamp_ns: f.stamp_ns,
+                            frame_id: &f.frame_id,
+                            disparity: &frame.disparity,
+                            geometry: &geometry,
+                        })?;
+                    }
                     let out = StereoOut {
                         disparity: frame.disparity,
                         points,
                         geometry,
-                        stereo_ms: ms(t.elapsed()),
+                        stereo_ms,
                     };
                     let item = InFlight {
                         name: f.name,

@@ -37,6 +37,23 @@ pub trait FrameSink: Send {
     fn finish(self: Box<Self>) -> Result<BTreeMap<String, u64>, PipelineError>;
 }
 
+/// One frame's stereo result, as a [`StereoSink`] sees it: on the stereo thread, as soon
+/// as the pair is matched (before the maps).
+pub struct StereoResult<'a> {
+    pub name: &'a str,
+    pub stamp_ns: u64,
+    /// The left optical frame (empty: not known).
+    pub frame_id: &'a str,
+    pub disparity: &'a Image<f32>,
+    pub geometry: &'a RectifiedGeometry,
+}
+
+/// Takes every frame's disparity as soon as it is matched (a live node's disparity and
+/// cloud publishers).
+pub trait StereoSink: Send {
+    fn write(&mut self, frame: &StereoResult<'_>) -> Result<(), PipelineError>;
+}
+
 /// Per-frame files: OUT/<frame>/disparity.pfm and `parallax terrain`'s map files.
 pub struct FilesSink {
     pub out: PathBuf,

@@ -4,8 +4,9 @@
 //! [`Ros2Node::open`] joins the domain and gives a [`Ros2Source`] (a
 //! `parallax_pipeline::FrameSource`: the stereo topics paired by stamp, the latest pair
 //! winning when the engine falls behind, bad input counted and warned about once per
-//! cause) and a [`Ros2Sink`] (a `FrameSink` that publishes `NS/disparity`, `NS/points2`,
-//! `/terrain/grid` and, with odometry, `/terrain/map`), which
+//! cause), a [`Ros2StereoSink`] (a `StereoSink` that publishes `NS/disparity` and
+//! `NS/points2` as soon as a pair is matched) and a [`Ros2Sink`] (a `FrameSink` that
+//! publishes `/terrain/grid` and, with odometry, `/terrain/map`), which
 //! `parallax_pipeline::run_source_with` runs on the same loop as `parallax run`. The
 //! messages are `parallax_ros::msg`'s serde types, CDR-encoded by RustDDS.
 
@@ -20,5 +21,5 @@ pub use error::Ros2Error;
 pub use names::topic_name;
 pub use node::{Ros2Node, Ros2NodeOptions};
 pub use qos::QosChoice;
-pub use sink::Ros2Sink;
+pub use sink::{Ros2Sink, Ros2StereoSink};
 pub use source::{Ros2Source, Ros2SourceOptions, Warn};

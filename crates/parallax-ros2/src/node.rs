@@ -17,7 +17,7 @@ use serde::Serialize;
 use crate::error::Ros2Error;
 use crate::names::topic_name;
 use crate::qos::QosChoice;
-use crate::sink::{Publishers, Ros2Sink};
+use crate::sink::{Ros2Sink, Ros2StereoSink};
 use crate::source::{ImageSubscription, Ros2Source, Ros2SourceOptions, Subscriptions, Warn};
 
 /// How the node joins the ROS 2 graph.
@@ -87,13 +87,15 @@ fn publisher<M: RosMessage + Serialize>(
 }
 
 impl Ros2Node {
-    /// Joins the domain and makes the subscriptions and publishers; `stop` ends the
-    /// source's stream (Ctrl-C), `warn` takes the warnings (once per cause).
+    /// Joins the domain and makes the subscriptions and publishers: the source, the
+    /// stereo sink (disparity and cloud, published from the stereo thread) and the map
+    /// sink. `stop` ends the source's stream (Ctrl-C), `warn` takes the warnings (once per
+    /// cause).
     pub fn open(
         options: &Ros2NodeOptions,
         stop: Arc<AtomicBool>,
         warn: Warn,
-    ) -> Result<(Self, Ros2Source, Ros2Sink), Ros2Error> {
+    ) -> Result<(Self, Ros2Source, Ros2StereoSink, Ros2Sink), Ros2Error> {
         let context = Context::with_options(ContextOptions::new().domain_id(options.domain_id))
             .map_err(create(&format!(
                 "joining DDS domain {} (ROS_DOMAIN_ID)",
@@ -137,21 +139,15 @@ impl Ros2Node {
             None => None,
         };
         let ns = options.output_namespace.trim_end_matches('/');
-        let publishers = Publishers {
-            disparity: publisher::<DisparityImage>(&mut node, &format!("{ns}/disparity"), q)?,
-            points: publisher::<PointCloud2>(&mut node, &format!("{ns}/points2"), q)?,
-            grid: publisher::<OccupancyGrid>(&mut node, GRID_TOPIC, q)?,
-            map: match &options.source.odom_topic {
-                Some(_) => Some(publisher::<OccupancyGrid>(&mut node, MAP_TOPIC, q)?),
-                None => None,
-            },
+        let disparity = publisher::<DisparityImage>(&mut node, &format!("{ns}/disparity"), q)?;
+        let points = publisher::<PointCloud2>(&mut node, &format!("{ns}/points2"), q)?;
+        let grid = publisher::<OccupancyGrid>(&mut node, GRID_TOPIC, q)?;
+        let map = match &options.source.odom_topic {
+            Some(_) => Some(publisher::<OccupancyGrid>(&mut node, MAP_TOPIC, q)?),
+            None => None,
         };
-        let mut published = vec![
-            publishers.disparity.0.clone(),
-            publishers.points.0.clone(),
-            publishers.grid.0.clone(),
-        ];
-        if let Some((m, _)) = &publishers.map {
+        let mut published = vec![disparity.0.clone(), points.0.clone(), grid.0.clone()];
+        if let Some((m, _)) = &map {
             published.push(m.clone());
         }
         let description = format!(
@@ -169,7 +165,8 @@ impl Ros2Node {
             warn.clone(),
             description,
         )?;
-        let sink = Ros2Sink::new(publishers, options.range, warn);
+        let stereo_sink = Ros2StereoSink::new(disparity, points, options.range, warn.clone());
+        let sink = Ros2Sink::new(grid, map, warn);
         Ok((
             Self {
                 _context: context,
@@ -177,6 +174,7 @@ impl Ros2Node {
                 published,
             },
             source,
+            stereo_sink,
             sink,
         ))
     }

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use parallax_matcher::Algorithm;
-use parallax_pipeline::{run_source_with, BagTopics, FrameSink, RunOptions};
+use parallax_pipeline::{run_source_with, BagTopics, FrameSink, RunOptions, StereoSink};
 use parallax_ros::convert::DisparityRange;
 use parallax_ros2::{QosChoice, Ros2Node, Ros2NodeOptions, Ros2SourceOptions};
 use parallax_stereo::EngineConfig;
@@ -37,8 +37,9 @@ pub enum QosArg {
 /// NS/left/image_raw/compressed), NS/left/camera_info and NS/right/camera_info
 /// (`--rectified`: NS/left/image_rect and NS/right/image_rect, only the CameraInfos' P
 /// used), paired by header stamp, and with `--odom-topic` nav_msgs/msg/Odometry. Publishes,
-/// stamped like the input left image, NS/disparity (stereo_msgs/DisparityImage),
-/// NS/points2 (sensor_msgs/PointCloud2, the left optical frame), /terrain/grid
+/// stamped like the input left image, NS/disparity (stereo_msgs/DisparityImage) and
+/// NS/points2 (sensor_msgs/PointCloud2, the left optical frame) as soon as the pair is
+/// matched, then /terrain/grid
 /// (nav_msgs/OccupancyGrid, frame parallax_ground) and, with odometry, /terrain/map (the
 /// fused map, frame parallax_map: the first frame's ground frame, reaching
 /// --map-radius-m from it). When the engine falls behind, the latest pair wins (older
@@ -211,7 +212,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
         .context("installing the Ctrl-C handler")?;
     }
     let warn: parallax_ros2::Warn = Arc::new(|w: &str| eprintln!("warning: {w}"));
-    let (node, mut source, sink) =
+    let (node, mut source, stereo_sink, sink) =
         Ros2Node::open(&node_options, stop, warn).context("starting the ROS 2 node")?;
     eprintln!(
         "ROS 2 node /{} on domain {domain_id}: subscribed {}, {}, {}, {}{}; publishing {} (Ctrl-C stops)",
@@ -255,8 +256,9 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
             eprint!("\rframe {done}, {dropped} dropped, latency {latency_ms:.1} ms   ");
         }
     };
+    let stereo_sinks: Vec<Box<dyn StereoSink>> = vec![Box::new(stereo_sink)];
     let sinks: Vec<Box<dyn FrameSink>> = vec![Box::new(sink)];
-    let report = run_source_with(&mut source, &options, sinks, &progress)?;
+    let report = run_source_with(&mut source, &options, stereo_sinks, sinks, &progress)?;
     drop(node);
     if terminal {
         eprintln!();
