@@ -18,7 +18,7 @@ ros-stereo-msgs ros-nav-msgs pillow, into a venv).
   does not decode (yuv422), CameraInfo for another image size, or a left image that never
   pairs. Then it stops the node with SIGINT and writes OUT/result.json (messages per
   topic; per frame and topic, the time from the left image's publication to the message's
-  arrival, ms; the node's exit status and stderr) and OUT/disparity_NNN.npy (float32,
+  arrival, ms, and its median per topic; the node's exit status and stderr) and OUT/disparity_NNN.npy (float32,
   rows top to bottom, in arrival order).
 """
 
@@ -300,7 +300,9 @@ def main():
     latency = {}
     for topic, arr in arrivals.items():
         latency[topic] = [[s, (t - published[s]) * 1e3] for s, t in arr if s in published]
+    medians = {t: float(np.median([v for _, v in l])) for t, l in latency.items() if l}
     result = {
+        "latency_median_ms": medians,
         "node_cmd": node_cmd,
         "node_rc": rc,
         "node_stdout": stdout,
@@ -313,7 +315,7 @@ def main():
         "messages": summaries,
     }
     (out / "result.json").write_text(json.dumps(result, indent=1))
-    print(json.dumps(result["counts"]))
+    print(json.dumps({"counts": result["counts"], "latency_median_ms": medians}))
 
 
 if __name__ == "__main__":

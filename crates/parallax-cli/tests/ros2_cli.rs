@@ -332,3 +332,65 @@ fn ros2_flags_are_checked_before_joining_the_domain() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("ROS_DOMAIN_ID"), "{}", stderr(&o));
 }
+
+#[test]
+fn when_the_engine_falls_behind_the_latest_pair_wins_and_drops_are_counted() {
+    let Some(python) = ros_python() else {
+        return;
+    };
+    if !have_netns() {
+        return;
+    }
+    let sc = Scratch::new("ros2-behind");
+    let drive = render_drive(&sc);
+    let out = sc.join("out");
+    let bin = PathBuf::from(env!("CARGO_BIN_EXE_parallax"));
+    // 4 x 3 pairs back to back, faster than the engine matches them
+    let mut args = vec![
+        s(&drive),
+        s(&out),
+        "--parallax",
+        s(&bin),
+        "--repeat",
+        "4",
+        "--period-s",
+        "0.0",
+        "--",
+    ];
+    args.extend_from_slice(&MOUNT);
+    let o = in_netns(&python, &args);
+    assert!(o.status.success(), "ros2_node_tool.py: {}", stderr(&o));
+    let r = read_json(&out.join("result.json"));
+    let node_stderr = r["node_stderr"].as_str().unwrap_or_default().to_string();
+    assert_eq!(r["node_rc"].as_i64(), Some(0), "{node_stderr}");
+    let good: Vec<u64> = r["published_good"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(good.len(), 4 * FRAMES);
+    let report = read_json(&out.join("node.json"));
+    let (frames_out, dropped) = (
+        report["frames_out"].as_u64().unwrap(),
+        report["dropped"].as_u64().unwrap(),
+    );
+    // each pair is matched or dropped (counted), or lost in the best-effort subscription
+    assert!(
+        frames_out >= 1 && frames_out + dropped <= good.len() as u64,
+        "{report}"
+    );
+    let disparities: Vec<u64> = r["messages"]["/stereo/disparity"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["stamp_ns"].as_u64().unwrap())
+        .collect();
+    assert_eq!(disparities.len() as u64, frames_out, "{report}");
+    // nothing newer supersedes the last pair: it always comes out
+    assert_eq!(disparities.last(), good.last(), "{report}");
+    assert!(
+        disparities.windows(2).all(|w| w[0] < w[1]),
+        "in order: {disparities:?}"
+    );
+}
