@@ -1,6 +1,7 @@
 //! `parallax-ros2` is Parallax as a live ROS 2 node, in pure Rust: DDS/RTPS with CDR
-//! through `ros2-client` on RustDDS, so it talks to `rclpy` / `rclcpp` nodes on
-//! `rmw_fastrtps_cpp` or `rmw_cyclonedds_cpp` on the same domain, with no ROS install.
+//! through `ros2-client` on RustDDS, the protocol of the DDS-based rmw layers, with no ROS
+//! install; tested against `rclpy` 9 (Kilted) on `rmw_fastrtps_cpp` on the same domain
+//! (`rmw_cyclonedds_cpp` not yet tried).
 //! [`Ros2Node::open`] joins the domain and gives a [`Ros2Source`] (a
 //! `parallax_pipeline::FrameSource`: the stereo topics paired by stamp, the latest pair
 //! winning when the engine falls behind, bad input counted and warned about once per
