@@ -16,12 +16,11 @@ use parallax_terrain::{
     StereoHeightNoise, TerrainMapper, TerrainParams,
 };
 
-use crate::drive::drive_grid;
 use crate::error::PipelineError;
 use crate::queue::FrameQueue;
 use crate::report::{latency_summary, stage_summary, LoopReport};
 use crate::sequence::Sequence;
-use crate::sink::{BagSink, FilesSink, FrameResult, FrameSink};
+use crate::sink::{BagSink, FilesSink, FrameResult, FrameSink, StereoResult, StereoSink};
 use crate::source::{FrameSource, SequenceSource};
 
 /// How the loop runs.
@@ -68,6 +67,7 @@ type ReaderOut = (
     Vec<f64>,
     Option<String>,
     std::collections::BTreeMap<String, usize>,
+    usize,
 );
 
 /// The terrain stage's samples: its own times, the stereo times and the latencies, ms.
@@ -102,6 +102,21 @@ pub fn run(
 pub fn run_source(
     source: &mut dyn FrameSource,
     options: &RunOptions,
+    on_frame: &(dyn Fn(usize, usize, usize, f64) + Sync),
+) -> Result<LoopReport, PipelineError> {
+    run_source_with(source, options, Vec::new(), Vec::new(), on_frame)
+}
+
+/// [`run_source`] with more sinks (a live node's publishers): `stereo_sinks` take each
+/// frame's disparity on the stereo thread as soon as it is matched (before its maps, so
+/// a disparity consumer does not wait for the terrain stage), `extra_sinks` each frame's
+/// whole result after the options' own sinks. The fused map is made when the source has
+/// poses and `--out-bag` or an extra sink is given.
+pub fn run_source_with(
+    source: &mut dyn FrameSource,
+    options: &RunOptions,
+    mut stereo_sinks: Vec<Box<dyn StereoSink>>,
+    extra_sinks: Vec<Box<dyn FrameSink>>,
     on_frame: &(dyn Fn(usize, usize, usize, f64) + Sync),
 ) -> Result<LoopReport, PipelineError> {
     let source_name = source.describe();
@@ -140,18 +155,25 @@ pub fn run_source(
         frame: "(settings)".into(),
         source,
     };
-    let mut fused = match (&options.out_bag, source.drive_poses()) {
-        (Some(_), Some(poses)) if !poses.is_empty() => {
-            let grid = drive_grid(&options.terrain, poses).map_err(settings_err)?;
+    let wants_fused = options.out_bag.is_some() || !extra_sinks.is_empty();
+    let grid = match wants_fused {
+        true => source.fused_grid(&options.terrain),
+        false => None,
+    };
+    let mut fused = match grid {
+        Some(grid) => {
+            let grid = grid.map_err(settings_err)?;
             let map = FusedTerrainMap::with_geometry(
                 options.terrain.clone(),
                 grid,
                 FusionParams::default(),
             )
             .map_err(settings_err)?;
-            Some((poses[0], map))
+            // the drive's first pose when known ahead, else the first frame's
+            let first = source.drive_poses().and_then(|p| p.first().copied());
+            Some((first, map))
         }
-        _ => None,
+        None => None,
     };
     if let Some(bag) = &options.out_bag {
         let m = &options.engine.matcher;
@@ -163,6 +185,7 @@ pub fn run_source(
             fused.is_some(),
         )?));
     }
+    sinks.extend(extra_sinks);
     let cap = options.queue_capacity.max(1);
     let to_stereo = Arc::new(FrameQueue::new(cap));
     let to_terrain = Arc::new(FrameQueue::new(cap));
@@ -184,7 +207,7 @@ pub fn run_source(
                         break;
                     }
                 };
-                decode_ms.push(ms(t.elapsed()));
+                decode_ms.push(source.last_decode_ms().unwrap_or_else(|| ms(t.elapsed())));
                 if options.realtime {
                     // stamps count from the first frame (0 s): no second load of frame 0 for its stamp
                     let due = Duration::from_secs_f64(frame.stamp_s.max(0.0));
@@ -210,7 +233,7 @@ pub fn run_source(
                 }
             }
             to_stereo.close();
-            Ok((decode_ms, source_error, source.skipped()))
+            Ok((decode_ms, source_error, source.skipped(), source.dropped()))
         });
         let stereo = scope.spawn(|| -> Result<(), PipelineError> {
             let result = (|| {
@@ -229,11 +252,21 @@ pub fn run_source(
                             .into(),
                     })?;
                     let points = frame.cloud.map(|c| c.points).unwrap_or_default();
+                    let stereo_ms = ms(t.elapsed());
+                    for sink in stereo_sinks.iter_mut() {
+                        sink.write(&StereoResult {
+                            name: &f.name,
+                            stamp_ns: f.stamp_ns,
+                            frame_id: &f.frame_id,
+                            disparity: &frame.disparity,
+                            geometry: &geometry,
+                        })?;
+                    }
                     let out = StereoOut {
                         disparity: frame.disparity,
                         points,
                         geometry,
-                        stereo_ms: ms(t.elapsed()),
+                        stereo_ms,
                     };
                     let item = InFlight {
                         name: f.name,
@@ -280,7 +313,9 @@ pub fn run_source(
                     .map_err(terrain_err)?;
                 let fused_map = match (&mut fused, &f.pose) {
                     (Some((first, fused)), Some(pose)) => {
-                        let map_from_frame = ground_from_ground(first, pose);
+                        // the map's frame is the first pose's ground frame
+                        let first = *first.get_or_insert(*pose);
+                        let map_from_frame = ground_from_ground(&first, pose);
                         fused
                             .integrate(
                                 &f.data.points,
@@ -323,7 +358,7 @@ pub fn run_source(
         let stereo_result = stereo
             .join()
             .map_err(|_| PipelineError::StageLost { stage: "stereo" })?;
-        let (decode_ms, source_error, skip_reasons) = reader
+        let (decode_ms, source_error, skip_reasons, source_dropped) = reader
             .join()
             .map_err(|_| PipelineError::StageLost { stage: "decode" })??;
         let (terrain_ms, stereo_ms, latency_ms) = terrain?;
@@ -346,7 +381,7 @@ pub fn run_source(
         Ok(LoopReport {
             frames_in: decode_ms.len(),
             frames_out: latency_ms.len(),
-            dropped: to_stereo.dropped() + to_terrain.dropped(),
+            dropped: to_stereo.dropped() + to_terrain.dropped() + source_dropped,
             realtime: options.realtime,
             latency: latency_summary(&latency_ms),
             fps: latency_ms.len() as f64 / wall_s.max(1e-9),

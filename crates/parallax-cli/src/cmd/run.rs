@@ -338,7 +338,7 @@ fn print_response(r: &ResponseComparison) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn print_report(r: &LoopReport) -> anyhow::Result<()> {
+pub(crate) fn print_report(r: &LoopReport) -> anyhow::Result<()> {
     outln!(
         "{} frames in, {} out, {} dropped{}; {:.1} fps ({:.1} s), slowest stage allows {:.1} fps",
         r.frames_in,
