@@ -13,6 +13,19 @@ use crate::error::PipelineError;
 /// The farthest an odometry stamp may be from a frame's for its pose, ns.
 pub const MAX_POSE_GAP_NS: u64 = 100_000_000;
 
+/// Of `poses` (stamp ns, pose), the one nearest `stamp_ns`, if within [`MAX_POSE_GAP_NS`]:
+/// the rule a frame takes its pose by, for bags and live streams alike.
+pub fn nearest_pose(
+    poses: impl IntoIterator<Item = (u64, RobotPose)>,
+    stamp_ns: u64,
+) -> Option<RobotPose> {
+    poses
+        .into_iter()
+        .min_by_key(|(s, _)| s.abs_diff(stamp_ns))
+        .filter(|(s, _)| s.abs_diff(stamp_ns) <= MAX_POSE_GAP_NS)
+        .map(|(_, p)| p)
+}
+
 /// The poses of an odometry topic, sorted by stamp.
 pub(crate) struct OdometryPoses {
     poses: Vec<RobotPose>,
@@ -28,14 +41,16 @@ impl OdometryPoses {
     /// The pose nearest `stamp_ns`, if one is within [`MAX_POSE_GAP_NS`].
     pub(crate) fn nearest(&self, stamp_ns: u64) -> Option<RobotPose> {
         let stamps = &self.stamps_ns;
+        // sorted: the nearest is one of the two around the stamp
         let i = stamps.partition_point(|&s| s < stamp_ns);
-        [i.checked_sub(1), Some(i)]
-            .into_iter()
-            .flatten()
-            .filter(|&k| k < stamps.len())
-            .min_by_key(|&k| stamps[k].abs_diff(stamp_ns))
-            .filter(|&k| stamps[k].abs_diff(stamp_ns) <= MAX_POSE_GAP_NS)
-            .map(|k| self.poses[k])
+        nearest_pose(
+            [i.checked_sub(1), Some(i)]
+                .into_iter()
+                .flatten()
+                .filter(|&k| k < stamps.len())
+                .map(|k| (stamps[k], self.poses[k])),
+            stamp_ns,
+        )
     }
 }
 

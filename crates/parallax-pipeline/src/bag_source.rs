@@ -19,7 +19,7 @@ use serde::Deserialize;
 
 use crate::bag_poses::{read_poses, OdometryPoses, MAX_POSE_GAP_NS};
 use crate::error::PipelineError;
-use crate::source::{FrameSource, SourceFrame};
+use crate::source::{pair_mismatch, FrameSource, SourceFrame};
 
 /// The four topics a stereo bag is read from.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -290,26 +290,13 @@ impl BagSource {
     fn frame(&mut self, left: Pending, right: Pending) -> Result<SourceFrame, String> {
         let left_image = self.image(0, &left.message)?;
         let right_image = self.image(1, &right.message)?;
-        if !left_image.same_size(&right_image) {
-            return Err(format!(
-                "left and right of different sizes ({}x{} and {}x{})",
-                left_image.width(),
-                left_image.height(),
-                right_image.width(),
-                right_image.height()
-            ));
+        // the sizes first: a mismatch is the reason, whatever the CameraInfo says
+        if let Some(reason) = pair_mismatch(&left_image, &right_image, None) {
+            return Err(reason);
         }
         let calibration = self.current_calibration()?;
-        if let Some(s) = calibration.image_size {
-            if s.width != left_image.width() || s.height != left_image.height() {
-                return Err(format!(
-                    "CameraInfo for {}x{} images, the images are {}x{}",
-                    s.width,
-                    s.height,
-                    left_image.width(),
-                    left_image.height()
-                ));
-            }
+        if let Some(reason) = pair_mismatch(&left_image, &right_image, Some(&calibration)) {
+            return Err(reason);
         }
         let pose = self.poses.as_ref().and_then(|p| p.nearest(left.stamp_ns));
         if self.poses.is_some() && pose.is_none() {

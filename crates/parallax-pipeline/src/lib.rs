@@ -53,7 +53,7 @@ mod sequence;
 mod sink;
 mod source;
 
-pub use bag_poses::MAX_POSE_GAP_NS;
+pub use bag_poses::{nearest_pose, MAX_POSE_GAP_NS};
 pub use bag_source::{BagSource, BagSourceOptions, BagTopics};
 pub use drive::{drive_grid, live_grid};
 pub use error::PipelineError;
@@ -64,4 +64,4 @@ pub use sink::{
     BagSink, FilesSink, FrameResult, FrameSink, StereoResult, StereoSink, DEFAULT_OPTICAL_FRAME,
     GRID_TOPIC, MAP_TOPIC,
 };
-pub use source::{FrameSource, SequenceSource, SourceFrame};
+pub use source::{pair_mismatch, FrameSource, SequenceSource, SourceFrame};

@@ -25,6 +25,35 @@ pub struct SourceFrame {
     pub pose: Option<RobotPose>,
 }
 
+/// Why a stream's left/right images and calibration cannot make a frame: left and right of
+/// different sizes, or (when given) a calibration from CameraInfo for another image size.
+/// The reason is the text of a counted skip.
+pub fn pair_mismatch(
+    left: &parallax_image::GrayImage,
+    right: &parallax_image::GrayImage,
+    calibration: Option<&parallax_stereo::StereoCalibration>,
+) -> Option<String> {
+    if !left.same_size(right) {
+        return Some(format!(
+            "left and right of different sizes ({}x{} and {}x{})",
+            left.width(),
+            left.height(),
+            right.width(),
+            right.height()
+        ));
+    }
+    match calibration.and_then(|c| c.image_size) {
+        Some(s) if s.width != left.width() || s.height != left.height() => Some(format!(
+            "CameraInfo for {}x{} images, the images are {}x{}",
+            s.width,
+            s.height,
+            left.width(),
+            left.height()
+        )),
+        _ => None,
+    }
+}
+
 /// A stream of frames, read on the loop's reader thread.
 pub trait FrameSource: Send {
     /// The next frame, an error that ends the stream, or `None` at the end.

@@ -13,7 +13,8 @@ use std::time::{Duration, Instant};
 use parallax_geometry::RobotPose;
 use parallax_image::GrayImage;
 use parallax_pipeline::{
-    live_grid, BagTopics, FrameSource, PipelineError, SourceFrame, MAX_POSE_GAP_NS,
+    live_grid, nearest_pose, pair_mismatch, BagTopics, FrameSource, PipelineError, SourceFrame,
+    MAX_POSE_GAP_NS,
 };
 use parallax_ros::convert::{compressed_to_gray, image_to_gray, odometry_pose, stereo_calibration};
 use parallax_ros::msg::{CameraInfo, CompressedImage, Header, Image, Odometry};
@@ -320,40 +321,19 @@ impl Ros2Source {
         Ok(calib)
     }
 
-    fn nearest_pose(&self, stamp_ns: u64) -> Option<RobotPose> {
-        self.poses
-            .iter()
-            .min_by_key(|(s, _)| s.abs_diff(stamp_ns))
-            .filter(|(s, _)| s.abs_diff(stamp_ns) <= MAX_POSE_GAP_NS)
-            .map(|(_, p)| *p)
-    }
-
     /// The frame of a pair, or the reason it is skipped.
     fn frame(&mut self, left: Pending, right: Pending) -> Result<SourceFrame, String> {
         let left_image = left.message.gray(self.topic(0))?;
         let right_image = right.message.gray(self.topic(1))?;
-        if !left_image.same_size(&right_image) {
-            return Err(format!(
-                "left and right of different sizes ({}x{} and {}x{})",
-                left_image.width(),
-                left_image.height(),
-                right_image.width(),
-                right_image.height()
-            ));
+        // the sizes first: a mismatch is the reason, whatever the CameraInfo says
+        if let Some(reason) = pair_mismatch(&left_image, &right_image, None) {
+            return Err(reason);
         }
         let calibration = self.current_calibration()?;
-        if let Some(s) = calibration.image_size {
-            if s.width != left_image.width() || s.height != left_image.height() {
-                return Err(format!(
-                    "CameraInfo for {}x{} images, the images are {}x{}",
-                    s.width,
-                    s.height,
-                    left_image.width(),
-                    left_image.height()
-                ));
-            }
+        if let Some(reason) = pair_mismatch(&left_image, &right_image, Some(&calibration)) {
+            return Err(reason);
         }
-        let pose = self.nearest_pose(left.stamp_ns);
+        let pose = nearest_pose(self.poses.iter().copied(), left.stamp_ns);
         if self.options.odom_topic.is_some() && pose.is_none() {
             return Err(format!(
                 "no odometry within {} ms of the pair's stamp",
