@@ -16,7 +16,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{parallax, read_json, stderr, Scratch};
+use common::{parallax, read_json, read_npy_f32, render_drive_320, stderr, Scratch};
 
 const FRAMES: usize = 3;
 const MOUNT: [&str; 4] = ["--camera-height-m", "1.44", "--tilt-deg", "15"];
@@ -96,42 +96,7 @@ fn in_netns(python: &Path, args: &[&str]) -> std::process::Output {
 }
 
 fn render_drive(sc: &Scratch) -> PathBuf {
-    let drive = sc.join("drive");
-    let o = parallax(&[
-        "render",
-        "--frames",
-        "3",
-        "--step-m",
-        "0.5",
-        "--width",
-        "320",
-        "--height",
-        "240",
-        "--out",
-        s(&drive),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    drive
-}
-
-/// A float32 `.npy` (version 1, C order) as its shape and values.
-fn read_npy_f32(path: &Path) -> (Vec<usize>, Vec<f32>) {
-    let bytes = std::fs::read(path).unwrap();
-    assert_eq!(&bytes[..6], b"\x93NUMPY", "{}", path.display());
-    let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap();
-    assert!(header.contains("'<f4'") && header.contains("'fortran_order': False"));
-    let shape_text = header.split("'shape': (").nth(1).unwrap();
-    let shape: Vec<usize> = shape_text[..shape_text.find(')').unwrap()]
-        .split(',')
-        .filter(|v| !v.trim().is_empty())
-        .map(|v| v.trim().parse().unwrap())
-        .collect();
-    let data = bytes[10 + len..]
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
-    (shape, data)
+    render_drive_320(&sc.join("drive"), 3)
 }
 
 #[test]

@@ -80,6 +80,46 @@ pub fn render_scene(dir: &Path, seed: u32, width: u32, height: u32) -> (PathBuf,
     )
 }
 
+/// Renders a drive of `frames` 320x240 frames 0.5 m apart into `dir` (`parallax render
+/// --frames`); returns `dir`.
+pub fn render_drive_320(dir: &Path, frames: usize) -> PathBuf {
+    let o = parallax(&[
+        "render",
+        "--frames",
+        &frames.to_string(),
+        "--step-m",
+        "0.5",
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "--out",
+        dir.to_str().expect("a UTF-8 scratch path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    dir.to_path_buf()
+}
+
+/// A float32 `.npy` (version 1, C order), as Python's tools write them: shape and values.
+pub fn read_npy_f32(path: &Path) -> (Vec<usize>, Vec<f32>) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..6], b"\x93NUMPY", "{}", path.display());
+    let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header = std::str::from_utf8(&bytes[10..10 + len]).unwrap();
+    assert!(header.contains("'<f4'") && header.contains("'fortran_order': False"));
+    let shape_text = header.split("'shape': (").nth(1).unwrap();
+    let shape: Vec<usize> = shape_text[..shape_text.find(')').unwrap()]
+        .split(',')
+        .filter(|v| !v.trim().is_empty())
+        .map(|v| v.trim().parse().unwrap())
+        .collect();
+    let data = bytes[10 + len..]
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    (shape, data)
+}
+
 /// The JSON document in the file at `path`.
 pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
