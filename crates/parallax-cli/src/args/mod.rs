@@ -9,3 +9,4 @@ pub mod preprocess;
 pub mod session;
 pub mod sgm;
 pub mod terrain_map;
+pub mod topics;

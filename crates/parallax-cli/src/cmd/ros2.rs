@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use parallax_matcher::Algorithm;
-use parallax_pipeline::{run_source_with, BagTopics, FrameSink, RunOptions, StereoSink};
+use parallax_pipeline::{run_source_with, FrameSink, RunOptions, StereoSink};
 use parallax_ros::convert::DisparityRange;
 use parallax_ros2::{QosChoice, Ros2Node, Ros2NodeOptions, Ros2SourceOptions};
 use parallax_stereo::EngineConfig;
@@ -19,6 +19,7 @@ use crate::args::matcher::MatcherArgs;
 use crate::args::pose::PoseArgs;
 use crate::args::preprocess::AlphaArgs;
 use crate::args::terrain_map::TerrainMapArgs;
+use crate::args::topics::TopicArgs;
 
 /// The `--qos` choices.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -58,21 +59,8 @@ pub enum QosArg {
     after_help = "Examples:\n  parallax ros2 --namespace /stereo --camera-height-m 1.44 --tilt-deg 15\n  ROS_DOMAIN_ID=7 parallax ros2 --odom-topic /odom --qos reliable --camera-height-m 1.44 --tilt-deg 15 --json node.json\n\nWrites: --json FILE on exit (frames_in, frames_out, dropped, stages [median_ms, max_ms], latency [median_ms, p99_ms, max_ms], fps, slowest_stage_fps, skipped, skip_reasons)."
 )]
 pub struct Args {
-    /// The namespace of the stereo topics and of NS/disparity and NS/points2.
-    #[arg(long, default_value = "/stereo")]
-    pub namespace: String,
-    /// The left image topic (default NS/left/image_raw).
-    #[arg(long)]
-    pub left_topic: Option<String>,
-    /// The right image topic (default NS/right/image_raw).
-    #[arg(long)]
-    pub right_topic: Option<String>,
-    /// The left CameraInfo topic (default NS/left/camera_info).
-    #[arg(long)]
-    pub left_info_topic: Option<String>,
-    /// The right CameraInfo topic (default NS/right/camera_info).
-    #[arg(long)]
-    pub right_info_topic: Option<String>,
+    #[command(flatten)]
+    pub topics: TopicArgs,
     /// The images are rectified (default topics NS/{left,right}/image_rect): use only the
     /// CameraInfos' P (no remap).
     #[arg(long)]
@@ -150,19 +138,13 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
         "--map-radius-m must be a number of metres >= 0, got {}",
         args.map_radius_m
     );
-    anyhow::ensure!(
-        args.namespace.starts_with('/') || args.namespace.is_empty(),
-        "--namespace must start with / (a ROS namespace such as /stereo), got `{}`",
-        args.namespace
-    );
     if args.max_frames == Some(0) {
         anyhow::bail!("--max-frames must be at least 1");
     }
     args.map.mapper()?; // the map options, checked with their flags' names
     let domain_id = domain_id(args.domain_id)?;
 
-    let defaults = BagTopics::in_namespace(&args.namespace);
-    let image = |raw: String| {
+    let topics = args.topics.topics(|raw| {
         let t = if args.rectified {
             raw.replace("/image_raw", "/image_rect")
         } else {
@@ -173,13 +155,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
         } else {
             t
         }
-    };
-    let topics = BagTopics {
-        left: args.left_topic.clone().unwrap_or(image(defaults.left)),
-        right: args.right_topic.clone().unwrap_or(image(defaults.right)),
-        left_info: args.left_info_topic.clone().unwrap_or(defaults.left_info),
-        right_info: args.right_info_topic.clone().unwrap_or(defaults.right_info),
-    };
+    })?;
     let matcher = args.matcher.params(Algorithm::Sgm);
     let node_options = Ros2NodeOptions {
         domain_id,
@@ -198,7 +174,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
             map_radius_m: args.map_radius_m,
             max_frames: args.max_frames,
         },
-        output_namespace: args.namespace.clone(),
+        output_namespace: args.topics.namespace.clone(),
         range: DisparityRange::of_search(matcher.min_disparity, matcher.disparity_range),
     };
 

@@ -9,8 +9,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use parallax_matcher::Algorithm;
 use parallax_pipeline::{
-    run_source, BagOutput, BagSource, BagSourceOptions, BagTopics, FrameSource, LoopReport,
-    RunOptions, Sequence, SequenceSource,
+    run_source, BagOutput, BagSource, BagSourceOptions, FrameSource, LoopReport, RunOptions,
+    Sequence, SequenceSource,
 };
 use parallax_stereo::EngineConfig;
 use parallax_terrain::RenderOptions;
@@ -19,6 +19,7 @@ use crate::args::matcher::MatcherArgs;
 use crate::args::pose::PoseArgs;
 use crate::args::preprocess::AlphaArgs;
 use crate::args::terrain_map::TerrainMapArgs;
+use crate::args::topics::TopicArgs;
 
 /// Arguments of `parallax run`.
 ///
@@ -47,6 +48,10 @@ use crate::args::terrain_map::TerrainMapArgs;
 #[derive(clap::Args)]
 #[command(
     group(clap::ArgGroup::new("input").required(true).args(["sequence", "bag"])),
+    mut_arg("left_topic", |a| a.requires("bag")),
+    mut_arg("right_topic", |a| a.requires("bag")),
+    mut_arg("left_info_topic", |a| a.requires("bag")),
+    mut_arg("right_info_topic", |a| a.requires("bag")),
     after_help = "Examples:\n  parallax render --frames 20 --step-m 0.25 --out drive/\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --json loop.json\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --realtime --fps 30 --out frames/\n  parallax run --bag drive_bag/ --namespace /stereo --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n  parallax run --bag drive_bag/ --odom-topic /odom --sync-tolerance-ms 5 --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n\nWrites: --json FILE (frames_in, frames_out, dropped, stages [median_ms, max_ms], latency [median_ms, p99_ms, max_ms], fps, slowest_stage_fps, skipped, skip_reasons, source_error, out_bag, and with --robot/--preset response [measured_t_response_ms, predicted_t_response_ms, measured_d_response_m, predicted_d_response_m, measured_over_predicted]), with --out DIR, DIR/<frame>/{disparity.pfm, map.png, goodness.pfm, elevation.pfm, count.pfm, map.json}, and with --out-bag DIR a rosbag2 folder (metadata.yaml, DIR_0.mcap)."
 )]
 pub struct Args {
@@ -56,23 +61,8 @@ pub struct Args {
     /// A rosbag2 bag: a folder with metadata.yaml (MCAP storage) or one .mcap file.
     #[arg(long, conflicts_with_all = ["sequence", "poses"])]
     pub bag: Option<PathBuf>,
-    /// The namespace of the bag's topics (NS/left/image_raw, NS/right/image_raw,
-    /// NS/left/camera_info, NS/right/camera_info) and of --out-bag's NS/disparity and
-    /// NS/points2.
-    #[arg(long, default_value = "/stereo")]
-    pub namespace: String,
-    /// The left image topic (default NS/left/image_raw).
-    #[arg(long, requires = "bag")]
-    pub left_topic: Option<String>,
-    /// The right image topic (default NS/right/image_raw).
-    #[arg(long, requires = "bag")]
-    pub right_topic: Option<String>,
-    /// The left CameraInfo topic (default NS/left/camera_info).
-    #[arg(long, requires = "bag")]
-    pub left_info_topic: Option<String>,
-    /// The right CameraInfo topic (default NS/right/camera_info).
-    #[arg(long, requires = "bag")]
-    pub right_info_topic: Option<String>,
+    #[command(flatten)]
+    pub topics: TopicArgs,
     /// The bag's images are rectified: use only the CameraInfos' P (no remap).
     #[arg(long, requires = "bag")]
     pub rectified: bool,
@@ -147,11 +137,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
         "--sync-tolerance-ms must be a number of milliseconds >= 0, got {}",
         args.sync_tolerance_ms
     );
-    anyhow::ensure!(
-        args.namespace.starts_with('/') || args.namespace.is_empty(),
-        "--namespace must start with / (a ROS namespace such as /stereo), got `{}`",
-        args.namespace
-    );
+    let topics = args.topics.topics(|raw| raw)?;
     args.map.mapper()?; // the map options, checked with their flags' names
     let sequence;
     let mut source: Box<dyn FrameSource> = match (&args.sequence, &args.bag) {
@@ -161,13 +147,6 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
             Box::new(SequenceSource::new(&sequence, args.fps))
         }
         (None, Some(bag)) => {
-            let defaults = BagTopics::in_namespace(&args.namespace);
-            let topics = BagTopics {
-                left: args.left_topic.clone().unwrap_or(defaults.left),
-                right: args.right_topic.clone().unwrap_or(defaults.right),
-                left_info: args.left_info_topic.clone().unwrap_or(defaults.left_info),
-                right_info: args.right_info_topic.clone().unwrap_or(defaults.right_info),
-            };
             let options = BagSourceOptions {
                 topics,
                 sync_tolerance_ns: (args.sync_tolerance_ms * 1e6).round() as u64,
@@ -210,7 +189,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
         out: args.out.clone(),
         out_bag: args.out_bag.as_ref().map(|path| BagOutput {
             path: path.clone(),
-            namespace: args.namespace.clone(),
+            namespace: args.topics.namespace.clone(),
         }),
     };
     let terminal = std::io::stderr().is_terminal();
