@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use parallax_bench::stats::{median, min_of};
 use parallax_design::equations::response_time_ms;
 use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
-use parallax_matcher::{Matcher, MatcherParams, SpeckleScratch};
+use parallax_matcher::{DisparityMatcher, Matcher, MatcherParams, SpeckleScratch};
 use parallax_transport::wire::{self, DropCounts, PairRows};
 use parallax_transport::{split_rows, BandReport, FrameOutcome, Host};
 use serde::Serialize;

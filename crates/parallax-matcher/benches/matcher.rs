@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use parallax_image::{GrayImage, Image};
-use parallax_matcher::{BlockMatcher, MatcherParams, Simd};
+use parallax_matcher::{BlockMatcher, DisparityMatcher, MatcherParams, Simd};
 
 #[path = "../tests/common/mod.rs"]
 mod common;

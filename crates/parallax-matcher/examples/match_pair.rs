@@ -12,7 +12,8 @@ use std::time::Instant;
 
 use parallax_image::{load_gray, write_pfm};
 use parallax_matcher::{
-    Algorithm, LrCheck, Matcher, MatcherParams, Prefilter, SgmPaths, Simd, Subpixel,
+    Algorithm, DisparityMatcher, LrCheck, Matcher, MatcherParams, Prefilter, SgmPaths, Simd,
+    Subpixel,
 };
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;

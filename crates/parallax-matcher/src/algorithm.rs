@@ -1,9 +1,12 @@
 //! [`Matcher`]: the matcher `MatcherParams::algorithm` names, behind one API, so the
-//! engine, the distributed hosts and the benches take either without caring which.
+//! engine, the distributed hosts and the benches take either without caring which. Its API
+//! is [`DisparityMatcher`]'s.
 
 use std::ops::Range;
 
-use parallax_image::{GrayImage, Image};
+use parallax_image::GrayImage;
+
+use crate::api::DisparityMatcher;
 
 use crate::error::MatchError;
 use crate::matcher::BlockMatcher;
@@ -40,69 +43,40 @@ impl Matcher {
             Algorithm::Sgm => Matcher::Sgm(SemiGlobalMatcher::with_simd(params, simd)?),
         })
     }
+}
 
-    pub fn params(&self) -> &MatcherParams {
+impl DisparityMatcher for Matcher {
+    fn params(&self) -> &MatcherParams {
         forward!(self, m => m.params())
     }
 
-    pub fn simd(&self) -> Simd {
+    fn simd(&self) -> Simd {
         forward!(self, m => m.simd())
     }
 
-    pub fn threads(&self) -> usize {
+    fn threads(&self) -> usize {
         forward!(self, m => m.threads())
     }
 
-    /// Heap bytes of the matcher's buffers.
-    pub fn memory_bytes(&self) -> usize {
+    fn memory_bytes(&self) -> usize {
         forward!(self, m => m.memory_bytes())
     }
 
-    /// Full-frame disparity in pixels; invalid = +inf.
-    pub fn compute(
+    fn match_rows(
         &mut self,
         left: &GrayImage,
         right: &GrayImage,
-    ) -> Result<Image<f32>, MatchError> {
-        forward!(self, m => m.compute(left, right))
-    }
-
-    /// [`Matcher::compute`] into `out`.
-    pub fn compute_into(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        out: &mut Image<f32>,
+        rows: Range<usize>,
+        speckle: bool,
     ) -> Result<(), MatchError> {
-        forward!(self, m => m.compute_into(left, right, out))
+        forward!(self, m => m.match_rows(left, right, rows, speckle))
     }
 
-    /// Full-frame disparity in 1/8-px codes.
-    pub fn compute_fixed(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-    ) -> Result<Image<i16>, MatchError> {
-        forward!(self, m => m.compute_fixed(left, right))
+    fn codes(&self) -> &[i16] {
+        forward!(self, m => m.codes())
     }
 
-    /// Rows `rows`, speckle regions inside them filtered (see each matcher).
-    pub fn compute_rows_speckled(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        rows: Range<usize>,
-    ) -> Result<Image<f32>, MatchError> {
-        forward!(self, m => m.compute_rows_speckled(left, right, rows))
-    }
-
-    /// [`Matcher::compute_rows_speckled`] in 1/8-px codes.
-    pub fn compute_rows_speckled_fixed(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        rows: Range<usize>,
-    ) -> Result<Image<i16>, MatchError> {
-        forward!(self, m => m.compute_rows_speckled_fixed(left, right, rows))
+    fn codes_to_px(&self, out: &mut [f32]) {
+        forward!(self, m => m.codes_to_px(out))
     }
 }

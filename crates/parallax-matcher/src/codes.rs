@@ -1,5 +1,5 @@
 //! The matcher's fixed-point disparity codes (SVS): i16 in 1/8 px, [`INVALID_CODE`] for an
-//! invalid pixel. The matcher computes in these codes; [`crate::BlockMatcher::compute`]
+//! invalid pixel. The matcher computes in these codes; [`crate::DisparityMatcher::compute`]
 //! converts them with [`code_to_px`], and the distributed engine's wire format carries them
 //! as they are.
 

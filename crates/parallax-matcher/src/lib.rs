@@ -2,23 +2,25 @@
 //! (prefilter → SAD with running box sums → winner-take-all → 1/8-pixel
 //! sub-pixel → texture, uniqueness, left-right and speckle filters) and the semi-global
 //! matcher ([`SemiGlobalMatcher`], `sgm/`: census + gradient cost → 8 or 5 paths →
-//! winner-take-all → the same codes and filters), both behind [`Matcher`].
+//! winner-take-all → the same codes and filters), both behind [`Matcher`] and one API,
+//! [`DisparityMatcher`].
 //!
-//! API: [`MatcherParams`], [`BlockMatcher::new`], [`BlockMatcher::compute`],
-//! [`BlockMatcher::compute_rows`] (bit-identical to the same rows of a full frame,
-//! before the region-global [`filter_speckles`]), [`BlockMatcher::compute_rows_speckled`]
-//! (with the speckle regions inside the rows filtered; [`filter_speckles_seams`] finishes a
-//! map pasted from such bands), [`MatcherParams::input_rows`], [`BlockMatcher::compute_fixed`]
-//! (i16, 1/8 px: the [`codes`]), [`split_rows`] (the row bands of the threads and of the
-//! distributed engine), [`MatchError`]. Output: disparity of the left image in pixels,
-//! invalid = `+inf`.
+//! API: [`MatcherParams`], [`Matcher::new`] (or [`BlockMatcher::new`],
+//! [`SemiGlobalMatcher::new`]), then [`DisparityMatcher`]: `compute` / `compute_into`,
+//! `compute_rows` (for the block matcher bit-identical to the same rows of a full frame,
+//! before the region-global [`filter_speckles`]), `compute_rows_speckled` (with the speckle
+//! regions inside the rows filtered; [`filter_speckles_seams`] finishes a map pasted from such
+//! bands), `compute_fixed` (i16, 1/8 px: the [`codes`]); [`MatcherParams::input_rows`],
+//! [`split_rows`] (the row bands of the threads and of the distributed engine),
+//! [`MatchError`]. Output: disparity of the left image in pixels, invalid = `+inf`.
 //!
-//! Files import downwards only: `matcher` → `band` → {`kernel` → `kernel::{x86, portable}`
+//! Files import downwards only: `algorithm` → `api`; `matcher` → `band` → {`kernel` → `kernel::{x86, portable}`
 //! → `kernel::scalar` → `kernel::scratch`; `post`; `edges` → `texture`; `prefilter`}, and
 //! `matcher` → {`speckle`, `split`}; at the bottom `geometry`, `simd`, `codes`,
 //! `params` → `error`.
 
 mod algorithm;
+mod api;
 mod band;
 pub mod codes;
 mod edges;
@@ -36,6 +38,7 @@ mod split;
 mod texture;
 
 pub use algorithm::Matcher;
+pub use api::DisparityMatcher;
 pub use edges::{EDGE_JUMP_PX, RUN_GAP};
 pub use error::MatchError;
 pub use matcher::BlockMatcher;

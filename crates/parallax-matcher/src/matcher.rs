@@ -4,11 +4,12 @@
 
 use std::ops::Range;
 
-use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
+use parallax_image::GrayImage;
 use rayon::prelude::*;
 
+use crate::api::DisparityMatcher;
 use crate::band::{run_band, BandScratch, Frame};
-use crate::codes::{code_to_px, px_to_code, INVALID_CODE};
+use crate::codes::{code_to_px, INVALID_CODE};
 use crate::error::MatchError;
 use crate::geometry::Geometry;
 use crate::params::{LrCheck, MatcherParams};
@@ -20,7 +21,7 @@ use crate::split::{band_chunks_mut, par_band_chunks_mut, row_band};
 
 /// A reusable matcher: the pool and all buffers are kept between frames, so after
 /// the first frame of a given size no memory is allocated (except the returned
-/// image of [`BlockMatcher::compute`]; use [`BlockMatcher::compute_into`] to avoid it).
+/// image of [`DisparityMatcher::compute`]; use [`DisparityMatcher::compute_into`] to avoid it).
 pub struct BlockMatcher {
     params: MatcherParams,
     simd: Simd,
@@ -60,143 +61,6 @@ impl BlockMatcher {
             band_speckle: Vec::new(),
             speckle: SpeckleScratch::default(),
         })
-    }
-
-    pub fn params(&self) -> &MatcherParams {
-        &self.params
-    }
-
-    /// The instruction set in use.
-    pub fn simd(&self) -> Simd {
-        self.simd
-    }
-
-    /// Worker threads in use.
-    pub fn threads(&self) -> usize {
-        self.workers
-    }
-
-    /// Heap bytes held by the matcher's buffers (excluding the thread pool).
-    pub fn memory_bytes(&self) -> usize {
-        self.left_pf.capacity()
-            + self.right_pf.capacity()
-            + 2 * self.fixed.capacity()
-            + self.bands.iter().map(BandScratch::bytes).sum::<usize>()
-            + self.speckle.bytes()
-            + self
-                .band_speckle
-                .iter()
-                .map(SpeckleScratch::bytes)
-                .sum::<usize>()
-    }
-
-    /// Full-frame disparity of the left image, in pixels; invalid = +inf.
-    /// Equal to `compute_rows(0..height)` followed by [`crate::filter_speckles`].
-    pub fn compute(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-    ) -> Result<Image<f32>, MatchError> {
-        let mut out = Image::new(0, 0, INVALID_DISPARITY);
-        self.compute_into(left, right, &mut out)?;
-        Ok(out)
-    }
-
-    /// [`BlockMatcher::compute`] into `out` (resized only when the size changes).
-    pub fn compute_into(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        out: &mut Image<f32>,
-    ) -> Result<(), MatchError> {
-        let h = left.height();
-        self.run_rows(left, right, 0..h, true)?;
-        if out.width() != left.width() || out.height() != h {
-            *out = Image::new(left.width(), h, INVALID_DISPARITY);
-        }
-        self.rows_to_float(left.width() * h, out.data_mut());
-        Ok(())
-    }
-
-    /// Full-frame disparity in SVS fixed point: i16, 1/8 px, invalid = [`INVALID_CODE`].
-    pub fn compute_fixed(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-    ) -> Result<Image<i16>, MatchError> {
-        let d = self.compute(left, right)?;
-        Ok(d.map(px_to_code))
-    }
-
-    /// Disparity of rows `rows` only (the full images are given so the window's
-    /// margin is available); bit-identical to the same rows of a full-frame run
-    /// before the speckle filter. Returns an image of `rows.len()` rows.
-    pub fn compute_rows(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        rows: Range<usize>,
-    ) -> Result<Image<f32>, MatchError> {
-        self.rows_image(left, right, rows, false)
-    }
-
-    /// [`BlockMatcher::compute_rows`] with the speckle filter applied to every region
-    /// that lies inside `rows`; regions reaching the first row (when `rows.start > 0`)
-    /// or the last row (when `rows.end < height`) are left as they are. Pasting the
-    /// bands of any split of the frame together and running
-    /// [`crate::filter_speckles_seams`] at the bands' first rows gives
-    /// [`BlockMatcher::compute`]'s map bit for bit (the distributed engine's split).
-    pub fn compute_rows_speckled(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        rows: Range<usize>,
-    ) -> Result<Image<f32>, MatchError> {
-        self.rows_image(left, right, rows, true)
-    }
-
-    /// [`BlockMatcher::compute_rows_speckled`] in SVS fixed point (i16, 1/8 px, invalid =
-    /// [`INVALID_CODE`]): the matcher's own codes, no conversion (what a worker sends).
-    pub fn compute_rows_speckled_fixed(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        rows: Range<usize>,
-    ) -> Result<Image<i16>, MatchError> {
-        self.run_rows(left, right, rows.clone(), true)?;
-        let w = left.width();
-        let mut out = Image::new(w, rows.len(), INVALID_CODE);
-        out.data_mut()
-            .copy_from_slice(&self.fixed[..w * rows.len()]);
-        Ok(out)
-    }
-
-    fn rows_image(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        rows: Range<usize>,
-        speckle: bool,
-    ) -> Result<Image<f32>, MatchError> {
-        self.run_rows(left, right, rows.clone(), speckle)?;
-        let w = left.width();
-        let mut out = Image::new(w, rows.len(), INVALID_DISPARITY);
-        self.rows_to_float(w * rows.len(), out.data_mut());
-        Ok(out)
-    }
-
-    /// The first `n` codes of `self.fixed` as pixels into `out`, on the pool.
-    fn rows_to_float(&self, n: usize, out: &mut [f32]) {
-        let fixed = &self.fixed[..n];
-        let chunk = n.div_ceil(self.workers).max(1);
-        match &self.pool {
-            Some(pool) => pool.install(|| {
-                out.par_chunks_mut(chunk)
-                    .zip(fixed.par_chunks(chunk))
-                    .for_each(|(o, f)| fixed_to_float(f, o))
-            }),
-            None => fixed_to_float(fixed, out),
-        }
     }
 
     fn check(
@@ -366,6 +230,61 @@ impl BlockMatcher {
             );
         }
         Ok(())
+    }
+}
+
+impl DisparityMatcher for BlockMatcher {
+    fn params(&self) -> &MatcherParams {
+        &self.params
+    }
+
+    fn simd(&self) -> Simd {
+        self.simd
+    }
+
+    fn threads(&self) -> usize {
+        self.workers
+    }
+
+    fn memory_bytes(&self) -> usize {
+        self.left_pf.capacity()
+            + self.right_pf.capacity()
+            + 2 * self.fixed.capacity()
+            + self.bands.iter().map(BandScratch::bytes).sum::<usize>()
+            + self.speckle.bytes()
+            + self
+                .band_speckle
+                .iter()
+                .map(SpeckleScratch::bytes)
+                .sum::<usize>()
+    }
+
+    fn match_rows(
+        &mut self,
+        left: &GrayImage,
+        right: &GrayImage,
+        rows: Range<usize>,
+        speckle: bool,
+    ) -> Result<(), MatchError> {
+        self.run_rows(left, right, rows, speckle)
+    }
+
+    fn codes(&self) -> &[i16] {
+        &self.fixed
+    }
+
+    /// Converts on the pool.
+    fn codes_to_px(&self, out: &mut [f32]) {
+        let fixed = &self.fixed[..out.len()];
+        let chunk = out.len().div_ceil(self.workers).max(1);
+        match &self.pool {
+            Some(pool) => pool.install(|| {
+                out.par_chunks_mut(chunk)
+                    .zip(fixed.par_chunks(chunk))
+                    .for_each(|(o, f)| fixed_to_float(f, o))
+            }),
+            None => fixed_to_float(fixed, out),
+        }
     }
 }
 

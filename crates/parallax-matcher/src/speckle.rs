@@ -115,7 +115,7 @@ pub fn filter_speckles_with(
 }
 
 /// Finishes the speckle filter of a map merged from bands that were each filtered on
-/// their own ([`crate::BlockMatcher::compute_rows_speckled`]): `seams` are the first
+/// their own ([`crate::DisparityMatcher::compute_rows_speckled`]): `seams` are the first
 /// rows of the bands (seam `y` lies between rows `y - 1` and `y`; 0 and rows past the
 /// end are ignored). Every region reaching a row beside a seam becomes invalid when the
 /// whole region has at most `max_size` pixels. The result equals [`filter_speckles`]

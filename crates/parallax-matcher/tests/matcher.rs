@@ -3,8 +3,8 @@
 use parallax_image::{load_gray, testdata::shared_data_or_skip, GrayImage, Image};
 use parallax_matcher::codes::INVALID_CODE;
 use parallax_matcher::{
-    filter_speckles, filter_speckles_seams, BlockMatcher, LrCheck, MatchError, MatcherParams,
-    Prefilter, Simd, SpeckleScratch,
+    filter_speckles, filter_speckles_seams, BlockMatcher, DisparityMatcher, LrCheck, MatchError,
+    MatcherParams, Prefilter, Simd, SpeckleScratch,
 };
 use proptest::prelude::*;
 

@@ -4,7 +4,9 @@
 
 use parallax_image::{GrayImage, Image};
 use parallax_matcher::codes::INVALID_CODE;
-use parallax_matcher::{Matcher, MatcherParams, SemiGlobalMatcher, SgmPaths, Simd};
+use parallax_matcher::{
+    DisparityMatcher, Matcher, MatcherParams, SemiGlobalMatcher, SgmPaths, Simd,
+};
 
 /// A textured pair whose disparity steps from `near` (left half) to `far` (right half).
 fn pair(w: usize, h: usize, near: usize, far: usize, seed: u64) -> (GrayImage, GrayImage) {

@@ -5,7 +5,7 @@
 //! three on a pair and returns a [`Frame`] with each stage's timing.
 
 use parallax_image::{Image, INVALID_DISPARITY};
-use parallax_matcher::{Matcher, MatcherParams};
+use parallax_matcher::{DisparityMatcher, Matcher, MatcherParams};
 
 use crate::calib::{RectifiedGeometry, StereoCalibration};
 use parallax_geometry::{GroundFromCamera, GroundPose};

@@ -9,7 +9,7 @@ use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
-use parallax_matcher::{Matcher, MatcherParams, SpeckleScratch};
+use parallax_matcher::{DisparityMatcher, Matcher, MatcherParams, SpeckleScratch};
 use zenoh::bytes::ZBytes;
 use zenoh::sample::SampleKind;
 use zenoh::Wait;

@@ -5,7 +5,7 @@ use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use parallax_image::GrayImage;
-use parallax_matcher::Matcher;
+use parallax_matcher::{DisparityMatcher, Matcher};
 use zenoh::bytes::ZBytes;
 use zenoh::Wait;
 

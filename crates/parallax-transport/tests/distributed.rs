@@ -7,7 +7,7 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use parallax_image::{GrayImage, Image};
-use parallax_matcher::{BlockMatcher, MatcherParams};
+use parallax_matcher::{BlockMatcher, DisparityMatcher, MatcherParams};
 use parallax_transport::{
     Host, HostOptions, Keys, ServeOutcome, SessionOptions, Worker, WorkerFault, WorkerOptions,
 };

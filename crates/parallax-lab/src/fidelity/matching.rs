@@ -4,7 +4,7 @@
 
 use parallax_geometry::GroundFromCamera;
 use parallax_image::{decimate_gray, decimate_mean_f32, decimation_steps, GrayImage, Image};
-use parallax_matcher::{Matcher, MatcherParams};
+use parallax_matcher::{DisparityMatcher, Matcher, MatcherParams};
 use parallax_scene::{Scene, SceneCalib};
 use parallax_terrain::{StereoErrorModel, StereoHeightNoise};
 

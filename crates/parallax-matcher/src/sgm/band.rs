@@ -28,6 +28,17 @@ pub(crate) struct BandSpec {
     pub wta: WtaParams,
 }
 
+/// Where a row pass reads the sums of the paths before it and writes its own.
+#[derive(Clone, Copy)]
+enum Sums {
+    /// Five paths in one pass: none before; out to the row's sums, for its decision.
+    Fresh,
+    /// Eight paths, top-down pass (five paths): out to row `k` of the volume.
+    IntoVolume(usize),
+    /// Eight paths, bottom-up pass (three more): row `k` of the volume in, the row's sums out.
+    FromVolume(usize),
+}
+
 /// A band's buffers.
 #[derive(Default)]
 pub(crate) struct SgmBand {
@@ -138,114 +149,82 @@ impl SgmBand {
         }
         // eight paths keep every row's costs for the bottom-up pass; five need one row
         self.cost.ensure(if eight { n * row_len } else { row_len });
-        for k in 0..n {
-            let at = if eight { k * row_len } else { 0 };
-            self.fill_cost(spec, k, w, dp, at);
-            let Self {
-                prev,
-                cur,
-                lr,
-                zero,
-                cost,
-                sums,
-                volume,
-                ..
-            } = self;
-            let s_out: &mut [u16] = if eight {
-                &mut volume[k * row_len..(k + 1) * row_len]
-            } else {
-                sums
-            };
-            let cost = &cost.as_slice()[at..at + row_len];
-            let ctx = RowCtx {
-                width: w,
-                dp,
-                p1: spec.p1,
-                p2: spec.p2,
-                cost,
-                zero: zero.as_slice(),
-            };
-            let [a, b, c] = &*prev;
-            let p = (k > 0).then_some([a, b, c]);
-            let [x, y, z] = cur;
-            let h = if eight {
-                Horizontal::LeftToRight
-            } else {
-                Horizontal::BothDirections
-            };
-            kernels::row_pass(
-                spec.simd,
-                &ctx,
-                p,
-                [x, y, z],
-                lr.as_mut_slice(),
-                None,
-                s_out,
-                h,
-            );
-            std::mem::swap(prev, cur);
-            let y_img = context.start + k;
-            if !eight && out_rows.contains(&y_img) {
-                let o = (y_img - out_rows.start) * w;
-                kernels::decide_row(
-                    spec.simd,
-                    &spec.wta,
-                    sums,
-                    &mut out[o..o + w],
-                    &mut self.right_best,
-                );
-            }
-        }
-        if !eight {
-            return;
-        }
-        for k in (0..n).rev() {
-            let Self {
-                prev,
-                cur,
-                lr,
-                zero,
-                cost,
-                sums,
-                volume,
-                ..
-            } = self;
-            let cost = &cost.as_slice()[k * row_len..(k + 1) * row_len];
-            let ctx = RowCtx {
-                width: w,
-                dp,
-                p1: spec.p1,
-                p2: spec.p2,
-                cost,
-                zero: zero.as_slice(),
-            };
-            let [a, b, c] = &*prev;
-            let p = (k + 1 < n).then_some([a, b, c]);
-            let [x, y, z] = cur;
-            let s_in = &volume[k * w * dp..(k + 1) * w * dp];
-            kernels::row_pass(
-                spec.simd,
-                &ctx,
-                p,
-                [x, y, z],
-                lr.as_mut_slice(),
-                Some(s_in),
-                sums,
-                Horizontal::RightToLeft,
-            );
-            std::mem::swap(prev, cur);
+        let decide = |band: &mut Self, k: usize, out: &mut [i16]| {
             let y_img = context.start + k;
             if out_rows.contains(&y_img) {
                 let o = (y_img - out_rows.start) * w;
-                kernels::decide_row(
-                    spec.simd,
-                    &spec.wta,
-                    sums,
-                    &mut out[o..o + w],
-                    &mut self.right_best,
-                );
+                let o = &mut out[o..o + w];
+                kernels::decide_row(spec.simd, &spec.wta, &band.sums, o, &mut band.right_best);
+            }
+        };
+        for k in 0..n {
+            let at = if eight { k * row_len } else { 0 };
+            self.fill_cost(spec, k, w, dp, at);
+            if eight {
+                self.pass_row(spec, w, at, k > 0, Sums::IntoVolume(k));
+            } else {
+                self.pass_row(spec, w, at, k > 0, Sums::Fresh);
+                decide(self, k, out);
             }
         }
+        if eight {
+            for k in (0..n).rev() {
+                self.pass_row(spec, w, k * row_len, k + 1 < n, Sums::FromVolume(k));
+                decide(self, k, out);
+            }
+        }
+    }
+
+    /// One row of the path passes over the costs at `cost_at`, continuing the paths of the
+    /// previous row when `has_prev` (else they start here), the sums as `sums` says.
+    fn pass_row(&mut self, spec: &BandSpec, w: usize, cost_at: usize, has_prev: bool, sums: Sums) {
+        let dp = spec.wta.dp;
+        let row_len = w * dp;
+        let Self {
+            prev,
+            cur,
+            lr,
+            zero,
+            cost,
+            sums: row_sums,
+            volume,
+            ..
+        } = self;
+        let ctx = RowCtx {
+            width: w,
+            dp,
+            p1: spec.p1,
+            p2: spec.p2,
+            cost: &cost.as_slice()[cost_at..cost_at + row_len],
+            zero: zero.as_slice(),
+        };
+        let (s_in, s_out, horizontal): (Option<&[u16]>, &mut [u16], _) = match sums {
+            Sums::Fresh => (None, row_sums, Horizontal::BothDirections),
+            Sums::IntoVolume(k) => (
+                None,
+                &mut volume[k * row_len..(k + 1) * row_len],
+                Horizontal::LeftToRight,
+            ),
+            Sums::FromVolume(k) => (
+                Some(&volume[k * row_len..(k + 1) * row_len]),
+                row_sums,
+                Horizontal::RightToLeft,
+            ),
+        };
+        let [a, b, c] = &*prev;
+        let [x, y, z] = cur;
+        let p = has_prev.then_some([a, b, c]);
+        kernels::row_pass(
+            spec.simd,
+            &ctx,
+            p,
+            [x, y, z],
+            lr.as_mut_slice(),
+            s_in,
+            s_out,
+            horizontal,
+        );
+        std::mem::swap(prev, cur);
     }
 
     /// x-Sobel responses (capped, as StereoSGBM's prefilter) of the context rows.

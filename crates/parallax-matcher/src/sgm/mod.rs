@@ -23,10 +23,10 @@ mod x86;
 
 use std::ops::Range;
 
-use parallax_image::{GrayImage, Image, INVALID_DISPARITY};
+use parallax_image::GrayImage;
 
 use self::band::SgmBand;
-use crate::codes::{code_to_px, INVALID_CODE};
+use crate::api::DisparityMatcher;
 use crate::error::MatchError;
 use crate::params::MatcherParams;
 use crate::simd::Simd;
@@ -91,23 +91,22 @@ impl SemiGlobalMatcher {
             fixed: Vec::new(),
         })
     }
+}
 
-    pub fn params(&self) -> &MatcherParams {
+impl DisparityMatcher for SemiGlobalMatcher {
+    fn params(&self) -> &MatcherParams {
         &self.params
     }
 
-    /// The instruction set in use.
-    pub fn simd(&self) -> Simd {
+    fn simd(&self) -> Simd {
         self.simd
     }
 
-    /// Worker threads in use.
-    pub fn threads(&self) -> usize {
+    fn threads(&self) -> usize {
         self.workers
     }
 
-    /// Heap bytes held by the matcher's buffers (excluding the thread pool).
-    pub fn memory_bytes(&self) -> usize {
+    fn memory_bytes(&self) -> usize {
         self.bands.iter().map(SgmBand::bytes).sum::<usize>()
             + 2 * self.fixed.capacity()
             + self.speckle.bytes()
@@ -118,85 +117,17 @@ impl SemiGlobalMatcher {
                 .sum::<usize>()
     }
 
-    /// Full-frame disparity of the left image, in pixels; invalid = +inf.
-    pub fn compute(
+    fn match_rows(
         &mut self,
         left: &GrayImage,
         right: &GrayImage,
-    ) -> Result<Image<f32>, MatchError> {
-        let mut out = Image::new(0, 0, INVALID_DISPARITY);
-        self.compute_into(left, right, &mut out)?;
-        Ok(out)
-    }
-
-    /// [`SemiGlobalMatcher::compute`] into `out` (resized only when the size changes).
-    pub fn compute_into(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        out: &mut Image<f32>,
+        rows: Range<usize>,
+        speckle: bool,
     ) -> Result<(), MatchError> {
-        let h = left.height();
-        self.run_rows(left, right, 0..h, true)?;
-        if out.width() != left.width() || out.height() != h {
-            *out = Image::new(left.width(), h, INVALID_DISPARITY);
-        }
-        for (o, &c) in out.data_mut().iter_mut().zip(&self.fixed) {
-            *o = code_to_px(c);
-        }
-        Ok(())
+        self.run_rows(left, right, rows, speckle)
     }
 
-    /// Full-frame disparity in fixed point (i16, 1/8 px, invalid = [`INVALID_CODE`]).
-    pub fn compute_fixed(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-    ) -> Result<Image<i16>, MatchError> {
-        let h = left.height();
-        self.run_rows(left, right, 0..h, true)?;
-        Ok(self.fixed_image(left.width(), h))
-    }
-
-    /// Rows `rows` only, matched with the band overlap as context, before the speckle
-    /// filter. Returns `rows.len()` rows.
-    pub fn compute_rows(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        rows: Range<usize>,
-    ) -> Result<Image<f32>, MatchError> {
-        self.run_rows(left, right, rows.clone(), false)?;
-        Ok(self.fixed_image(left.width(), rows.len()).map(code_to_px))
-    }
-
-    /// [`SemiGlobalMatcher::compute_rows`] with the speckle regions inside `rows`
-    /// filtered (regions reaching an open edge are left for
-    /// [`crate::filter_speckles_seams`], as the block matcher does).
-    pub fn compute_rows_speckled(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        rows: Range<usize>,
-    ) -> Result<Image<f32>, MatchError> {
-        self.run_rows(left, right, rows.clone(), true)?;
-        Ok(self.fixed_image(left.width(), rows.len()).map(code_to_px))
-    }
-
-    /// [`SemiGlobalMatcher::compute_rows_speckled`] in fixed point.
-    pub fn compute_rows_speckled_fixed(
-        &mut self,
-        left: &GrayImage,
-        right: &GrayImage,
-        rows: Range<usize>,
-    ) -> Result<Image<i16>, MatchError> {
-        self.run_rows(left, right, rows.clone(), true)?;
-        Ok(self.fixed_image(left.width(), rows.len()))
-    }
-
-    fn fixed_image(&self, w: usize, rows: usize) -> Image<i16> {
-        let mut out = Image::new(w, rows, INVALID_CODE);
-        out.data_mut().copy_from_slice(&self.fixed[..w * rows]);
-        out
+    fn codes(&self) -> &[i16] {
+        &self.fixed
     }
 }

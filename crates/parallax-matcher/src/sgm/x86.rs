@@ -79,58 +79,59 @@ pub(super) unsafe fn cost_row_avx512(
     }
 }
 
-#[target_feature(enable = "avx2")]
-pub(super) unsafe fn census_avx2(
-    img: &GrayImage,
-    rows: std::ops::Range<usize>,
-    rad: (usize, usize),
-    out: &mut [u64],
-    pad: &mut Vec<u8>,
-    plane: &mut Vec<u8>,
-) {
-    census_rows(img, rows, rad, out, pad, plane)
+/// Declares one `#[target_feature]` entry point per instruction set (AVX2, AVX-512 BW) around
+/// the same body, so the generic kernels it calls are compiled and inlined with that set's
+/// features; inside the body `$lanes` names the set's [`super::lanes::Lanes`] type.
+macro_rules! per_isa {
+    ($(
+        $(#[$attr:meta])*
+        fn $avx2:ident / $avx512:ident <$lanes:ident> ($($arg:ident: $ty:ty),* $(,)?) $body:block
+    )*) => {$(
+        $(#[$attr])*
+        #[target_feature(enable = "avx2")]
+        pub(super) unsafe fn $avx2($($arg: $ty),*) {
+            #[allow(dead_code)]
+            type $lanes = Avx2;
+            $body
+        }
+
+        $(#[$attr])*
+        #[target_feature(enable = "avx512f,avx512bw,avx2")]
+        pub(super) unsafe fn $avx512($($arg: $ty),*) {
+            #[allow(dead_code)]
+            type $lanes = Avx512;
+            $body
+        }
+    )*};
 }
 
-#[target_feature(enable = "avx512f,avx512bw,avx2")]
-pub(super) unsafe fn census_avx512(
-    img: &GrayImage,
-    rows: std::ops::Range<usize>,
-    rad: (usize, usize),
-    out: &mut [u64],
-    pad: &mut Vec<u8>,
-    plane: &mut Vec<u8>,
-) {
-    census_rows(img, rows, rad, out, pad, plane)
-}
+per_isa! {
+    /// The census rows, auto-vectorised for the set.
+    fn census_avx2 / census_avx512<L>(
+        img: &GrayImage,
+        rows: std::ops::Range<usize>,
+        rad: (usize, usize),
+        out: &mut [u64],
+        pad: &mut Vec<u8>,
+        plane: &mut Vec<u8>,
+    ) {
+        census_rows(img, rows, rad, out, pad, plane)
+    }
 
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-pub(super) unsafe fn row_pass_avx2(
-    ctx: &RowCtx<'_>,
-    prev: Option<[&PathRow; 3]>,
-    cur: [&mut PathRow; 3],
-    lr: &mut [u8],
-    s_in: Option<&[u16]>,
-    s_out: &mut [u16],
-    horizontal: Horizontal,
-) {
-    // SAFETY: forwarded contract of `row_pass`.
-    unsafe { row_pass::<Avx2>(ctx, prev, cur, lr, s_in, s_out, horizontal) }
-}
-
-#[target_feature(enable = "avx512f,avx512bw,avx2")]
-#[allow(clippy::too_many_arguments)]
-pub(super) unsafe fn row_pass_avx512(
-    ctx: &RowCtx<'_>,
-    prev: Option<[&PathRow; 3]>,
-    cur: [&mut PathRow; 3],
-    lr: &mut [u8],
-    s_in: Option<&[u16]>,
-    s_out: &mut [u16],
-    horizontal: Horizontal,
-) {
-    // SAFETY: forwarded contract of `row_pass`.
-    unsafe { row_pass::<Avx512>(ctx, prev, cur, lr, s_in, s_out, horizontal) }
+    /// One row of the path passes on the set's lanes.
+    #[allow(clippy::too_many_arguments)]
+    fn row_pass_avx2 / row_pass_avx512<L>(
+        ctx: &RowCtx<'_>,
+        prev: Option<[&PathRow; 3]>,
+        cur: [&mut PathRow; 3],
+        lr: &mut [u8],
+        s_in: Option<&[u16]>,
+        s_out: &mut [u16],
+        horizontal: Horizontal,
+    ) {
+        // SAFETY: forwarded contract of `row_pass`.
+        unsafe { row_pass::<L>(ctx, prev, cur, lr, s_in, s_out, horizontal) }
+    }
 }
 
 #[target_feature(enable = "avx2")]
