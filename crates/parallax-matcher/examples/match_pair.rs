@@ -4,7 +4,7 @@
 //! Keys are MatcherParams field names (window, min_disparity, disparity_range,
 //! threads, prefilter, prefilter_size, prefilter_cap, texture_threshold,
 //! uniqueness_ratio, speckle_size, speckle_range, lr_max_diff, lr_check, subpixel, refine_edges, simd;
-//! `--algorithm sgm` with p1, p2, mode (paths8|paths5), census (WxH), band_overlap,
+//! `--algorithm sgm` with p1, p2, p2_gamma, mode (paths8|paths5), census (WxH), band_overlap,
 //! and OpenCV's names disp12_max_diff, speckle_window_size).
 //! With --runs N it prints the median time of N `compute` calls as JSON.
 
@@ -88,6 +88,7 @@ fn main() -> Res<()> {
             }
             "p1" => p.sgm.p1 = parse(&key, v)?,
             "p2" => p.sgm.p2 = parse(&key, v)?,
+            "p2_gamma" => p.sgm.p2_gamma = parse(&key, v)?,
             "mode" => {
                 p.sgm.paths = match v.as_str() {
                     "paths8" | "hh" => SgmPaths::Paths8,

@@ -234,6 +234,28 @@ fn textbook(l: &GrayImage, r: &GrayImage, p: &MatcherParams) -> Vec<i16> {
         }
     }
     let (p1, p2) = (p.sgm.p1 as u8, p.sgm.p2 as u8);
+    // the intensity-adapted P2: P1 + (P2 - P1) g / (g + |S(p) - S(q)|) on the 3x3 box mean S
+    let smooth = |x: i64, y: i64| -> i64 {
+        let mut sum = 0;
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                sum += i64::from(l.get(
+                    (x + dx).clamp(0, w - 1) as usize,
+                    (y + dy).clamp(0, h - 1) as usize,
+                ));
+            }
+        }
+        (sum + 4) / 9
+    };
+    let p2_between = |x: i64, y: i64, px: i64, py: i64| -> u8 {
+        let g = f64::from(p.sgm.p2_gamma);
+        if p.sgm.p2_gamma == 0 {
+            return p2;
+        }
+        let step = (smooth(x, y) - smooth(px, py)).abs() as f64;
+        let (a, b) = (f64::from(p1), f64::from(p2));
+        (a + (b - a) * g / (g + step)).round().max(a + 1.0).min(b) as u8
+    };
     let mut sums = vec![0u16; cost.len()];
     for (dx, dy) in [
         (1, 0),
@@ -267,6 +289,11 @@ fn textbook(l: &GrayImage, r: &GrayImage, p: &MatcherParams) -> Vec<i16> {
                     vec![0; nd]
                 };
                 let pmin = *prev.iter().min().unwrap();
+                let p2 = if has_prev {
+                    p2_between(x, y, px, py)
+                } else {
+                    p2
+                };
                 for d in 0..nd {
                     let below = if d > 0 {
                         prev[d - 1].saturating_add(p1)
@@ -354,6 +381,8 @@ fn the_passes_equal_the_textbook_definition() {
     {
         let (l, r) = pair(w, h, 5, 2, 40 + k as u64);
         let mut p = params(range, min_d, SgmPaths::Paths8);
+        // the second shape with the intensity-adapted P2
+        p.sgm.p2_gamma = if k == 1 { 16 } else { 0 };
         p.sgm.median_filter = false;
         // census only: the gradient term is checked kernel against kernel above
         p.sgm.gradient_weight = 0;

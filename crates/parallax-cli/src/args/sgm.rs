@@ -34,6 +34,12 @@ pub struct SgmArgs {
     /// SGM penalty of a larger disparity jump, in census bits (p1 < p2 <= 1000).
     #[arg(long, default_value_t = DEFAULTS.p2)]
     pub p2: u16,
+    /// SGM P2 adapted to the image: along each path P2 falls with the grey-level step from
+    /// the pixel's predecessor (3x3 box mean), P2(ΔI) = P1 + (P2 − P1)·γ/(γ + ΔI); this is γ,
+    /// 0 = constant P2. 16 is better on the ground-truth pairs (44 of 53 no worse than
+    /// StereoSGBM, against 42) but 2.5 points less dense at sensor noise σ 12 (docs/sgm.md).
+    #[arg(long, value_name = "GREY", default_value_t = DEFAULTS.p2_gamma)]
+    pub p2_gamma: u16,
     /// SGM path set (`--sgm-mode` too; on `distributed`, whose `--mode` is Zenoh's, only
     /// `--sgm-mode`).
     #[arg(id = "sgm_mode", long = "mode", visible_alias = "sgm-mode", value_name = "MODE", value_enum, default_value_t = ModeArg::Paths8)]
@@ -63,6 +69,7 @@ impl SgmArgs {
         SgmParams {
             p1: self.p1,
             p2: self.p2,
+            p2_gamma: self.p2_gamma,
             paths: match self.mode {
                 ModeArg::Paths8 => SgmPaths::Paths8,
                 ModeArg::Paths5 => SgmPaths::Paths5,

@@ -16,7 +16,11 @@ pub(crate) struct RowCtx<'a> {
     pub width: usize,
     pub dp: usize,
     pub p1: u8,
-    pub p2: u8,
+    /// P2 by the intensity step to a path's predecessor ([`super::params::SgmParams::p2_by_step`]).
+    pub p2_by_step: &'a [u8; 256],
+    /// The left image's row and the pass's previous row (the first row of a pass: unused).
+    pub image: &'a [u8],
+    pub image_prev: &'a [u8],
     /// The row's matching costs, `width * dp`.
     pub cost: &'a [u8],
     /// The zero slot (`dp` zeros) read by pixels without a predecessor.
@@ -42,7 +46,7 @@ unsafe fn steps<L: Lanes, const NP: usize>(
     s_in: *const u16,
     s_out: *mut u16,
     dp: usize,
-    (p1, p2): (u8, u8),
+    (p1, p2): (u8, [u8; NP]),
 ) -> [u8; NP] {
     // plain loops, not array `map`: a closure call would not inherit the caller's
     // target features, and its intrinsics would stay out of line
@@ -51,7 +55,7 @@ unsafe fn steps<L: Lanes, const NP: usize>(
     let mut pm2 = [vp1; NP];
     for i in 0..NP {
         pm[i] = L::splat(pmin[i]);
-        pm2[i] = L::splat(pmin[i].saturating_add(p2));
+        pm2[i] = L::splat(pmin[i].saturating_add(p2[i]));
     }
     let mut mins = [L::splat(u8::MAX); NP];
     let sentinel = L::splat(PATH_SENTINEL);
@@ -136,7 +140,16 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
 ) {
     let (w, dp) = (ctx.width, ctx.dp);
     let ps = dp;
-    let pen = (ctx.p1, ctx.p2);
+    let p1 = ctx.p1;
+    // P2 towards a predecessor of intensity `q` (a pixel with no predecessor reads the zero
+    // slot, where P2 cannot win: any value serves)
+    let p2_to = |x: usize, q: Option<u8>| {
+        q.map_or(ctx.p2_by_step[0], |q| {
+            ctx.p2_by_step[usize::from(ctx.image[x].abs_diff(q))]
+        })
+    };
+    let has_prev = prev.is_some();
+    let above = |x: Option<usize>| x.filter(|_| has_prev).map(|x| ctx.image_prev[x]);
     let [cs, cl, cr] = cur;
     let mut lr_min = 0u8;
     let s_base = s_in.map_or(std::ptr::null(), <[u16]>::as_ptr);
@@ -170,6 +183,19 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
             (lr[((i - 1) & 1) * ps..].as_ptr(), lr_min)
         };
         let out_h = lr[(i & 1) * ps..].as_mut_ptr();
+        let x_h = if i == 0 {
+            None
+        } else if descending {
+            Some(x + 1)
+        } else {
+            Some(x - 1)
+        };
+        let p2 = [
+            p2_to(x, above(Some(x))),
+            p2_to(x, above(x.checked_sub(1))),
+            p2_to(x, above((x + 1 < w).then_some(x + 1))),
+            p2_to(x, x_h.map(|q| ctx.image[q])),
+        ];
         // SAFETY: slots and rows sized as the contract says.
         let m = unsafe {
             steps::<L, 4>(
@@ -180,7 +206,7 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
                 s_in_x,
                 s_out_x,
                 dp,
-                pen,
+                (p1, p2),
             )
         };
         (cs.mins[x], cl.mins[x], cr.mins[x], lr_min) = (m[0], m[1], m[2], m[3]);
@@ -197,7 +223,8 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
             let s = s_out[x * dp..].as_mut_ptr();
             let c = ctx.cost[x * dp..].as_ptr();
             // SAFETY: as above; `s` is read before it is written at each lane group.
-            let m = unsafe { steps::<L, 1>(c, [prev_rl], [rl_pmin], [out_rl], s, s, dp, pen) };
+            let p2 = [p2_to(x, (x + 1 < w).then(|| ctx.image[x + 1]))];
+            let m = unsafe { steps::<L, 1>(c, [prev_rl], [rl_pmin], [out_rl], s, s, dp, (p1, p2)) };
             lr_min = m[0];
         }
     }

@@ -21,7 +21,9 @@ pub(crate) struct BandSpec {
     pub paths: SgmPaths,
     pub census_radius: (usize, usize),
     pub p1: u8,
-    pub p2: u8,
+    pub p2_by_step: [u8; 256],
+    /// Whether `p2_by_step` varies (else the passes need no image).
+    pub p2_adaptive: bool,
     /// Weight of the gradient term in sixteenths (0 = census only), and its cap.
     pub grad_weight: u8,
     pub grad_cap: u8,
@@ -45,6 +47,8 @@ pub(crate) struct SgmBand {
     census_l: Vec<u64>,
     census_r: Vec<u64>,
     grad_l: Vec<u8>,
+    /// The left image's context rows, box-filtered (the intensity-adapted P2).
+    smooth: Vec<u8>,
     grad_r: Vec<u8>,
     prefilter: crate::prefilter::PrefilterScratch,
     pad: Vec<u8>,
@@ -157,27 +161,51 @@ impl SgmBand {
                 kernels::decide_row(spec.simd, &spec.wta, &band.sums, o, &mut band.right_best);
             }
         };
+        // the intensity-adapted P2 reads a smoothed left image: sensor noise alone must
+        // not lower P2 (taken out of `self` for the passes, which borrow it mutably)
+        let mut smooth = std::mem::take(&mut self.smooth);
+        if spec.p2_adaptive {
+            box_rows(left, context.clone(), SMOOTH_RADIUS, &mut smooth);
+        } else {
+            smooth.clear();
+            smooth.resize(n * w, 0);
+        }
+        let image = |k: usize| &smooth[k * w..(k + 1) * w];
         for k in 0..n {
             let at = if eight { k * row_len } else { 0 };
             self.fill_cost(spec, k, w, dp, at);
+            let above = image(k.saturating_sub(1));
             if eight {
-                self.pass_row(spec, w, at, k > 0, Sums::IntoVolume(k));
+                self.pass_row(spec, w, at, k > 0, Sums::IntoVolume(k), image(k), above);
             } else {
-                self.pass_row(spec, w, at, k > 0, Sums::Fresh);
+                self.pass_row(spec, w, at, k > 0, Sums::Fresh, image(k), above);
                 decide(self, k, out);
             }
         }
         if eight {
             for k in (0..n).rev() {
-                self.pass_row(spec, w, k * row_len, k + 1 < n, Sums::FromVolume(k));
+                let below = image((k + 1).min(n - 1));
+                let sums = Sums::FromVolume(k);
+                self.pass_row(spec, w, k * row_len, k + 1 < n, sums, image(k), below);
                 decide(self, k, out);
             }
         }
+        self.smooth = smooth;
     }
 
     /// One row of the path passes over the costs at `cost_at`, continuing the paths of the
     /// previous row when `has_prev` (else they start here), the sums as `sums` says.
-    fn pass_row(&mut self, spec: &BandSpec, w: usize, cost_at: usize, has_prev: bool, sums: Sums) {
+    #[allow(clippy::too_many_arguments)]
+    fn pass_row(
+        &mut self,
+        spec: &BandSpec,
+        w: usize,
+        cost_at: usize,
+        has_prev: bool,
+        sums: Sums,
+        image: &[u8],
+        image_prev: &[u8],
+    ) {
         let dp = spec.wta.dp;
         let row_len = w * dp;
         let Self {
@@ -194,7 +222,9 @@ impl SgmBand {
             width: w,
             dp,
             p1: spec.p1,
-            p2: spec.p2,
+            p2_by_step: &spec.p2_by_step,
+            image,
+            image_prev,
             cost: &cost.as_slice()[cost_at..cost_at + row_len],
             zero: zero.as_slice(),
         };
@@ -275,5 +305,32 @@ impl SgmBand {
         };
         let out = &mut self.cost.as_mut_slice()[at..at + w * dp];
         kernels::cost_row(spec.simd, &inputs, spec.wta.min_d, spec.wta.range, dp, out);
+    }
+}
+
+/// Radius of the box filter before the intensity steps of the adapted P2.
+const SMOOTH_RADIUS: usize = 1;
+
+/// (2r+1)² box mean (rounded; borders replicated) of image rows `rows` into `out`
+/// (`rows.len() * width`).
+fn box_rows(img: &GrayImage, rows: Range<usize>, r: usize, out: &mut Vec<u8>) {
+    let (w, h) = (img.width(), img.height());
+    let (r, n) = (r as i64, ((2 * r + 1) * (2 * r + 1)) as u32);
+    out.resize(rows.len() * w, 0);
+    let mut col = vec![0u32; w];
+    for (k, y) in rows.enumerate() {
+        col.fill(0);
+        for dy in -r..=r {
+            let yy = (y as i64 + dy).clamp(0, h as i64 - 1) as usize;
+            for (c, &v) in col.iter_mut().zip(img.row(yy)) {
+                *c += u32::from(v);
+            }
+        }
+        let at = |x: i64| col[x.clamp(0, w as i64 - 1) as usize];
+        for (x, o) in out[k * w..(k + 1) * w].iter_mut().enumerate() {
+            let x = x as i64;
+            let sum: u32 = (-r..=r).map(|dx| at(x + dx)).sum();
+            *o = ((sum + n / 2) / n) as u8;
+        }
     }
 }

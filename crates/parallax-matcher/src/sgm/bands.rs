@@ -59,7 +59,8 @@ impl SemiGlobalMatcher {
             census_radius: p.sgm.census_radius(),
             // validated: 1 <= p1 < p2 <= P2_MAX < 256
             p1: p.sgm.p1 as u8,
-            p2: p.sgm.p2 as u8,
+            p2_by_step: p.sgm.p2_by_step(),
+            p2_adaptive: p.sgm.p2_gamma > 0,
             grad_weight: p.sgm.gradient_weight,
             grad_cap: p.prefilter_cap,
             wta: WtaParams {

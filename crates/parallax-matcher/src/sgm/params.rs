@@ -70,6 +70,11 @@ pub struct SgmParams {
     pub p1: u16,
     /// Penalty of a larger change (census bits, > `p1`, at most [`P2_MAX`]).
     pub p2: u16,
+    /// P2 adapted to the left image: along each path P2 falls with the intensity step
+    /// ΔI (grey levels) from the pixel's predecessor, P2(ΔI) = P1 + (P2 − P1)·γ/(γ + ΔI)
+    /// (Hirschmüller's P2'/ΔI, softened), so a disparity jump costs less across an image
+    /// edge; this is γ in grey levels, 0 = constant P2 (as StereoSGBM).
+    pub p2_gamma: u16,
     /// Path set.
     pub paths: SgmPaths,
     /// Census window width (odd); `width * height - 1 <= 64`.
@@ -100,6 +105,7 @@ impl Default for SgmParams {
         Self {
             p1: 12,
             p2: 100,
+            p2_gamma: 0,
             paths: SgmPaths::Paths8,
             census_width: 9,
             census_height: 7,
@@ -143,6 +149,26 @@ impl SgmParams {
             ));
         }
         Ok(())
+    }
+
+    /// P2 by intensity step: entry ΔI is P2(ΔI) (see [`SgmParams::p2_gamma`]), rounded,
+    /// never below P1 + 1.
+    pub(crate) fn p2_by_step(&self) -> [u8; 256] {
+        let (p1, p2, g) = (
+            f64::from(self.p1),
+            f64::from(self.p2),
+            f64::from(self.p2_gamma),
+        );
+        std::array::from_fn(|step| {
+            let v = if self.p2_gamma == 0 {
+                p2
+            } else {
+                (p1 + (p2 - p1) * g / (g + step as f64))
+                    .round()
+                    .max(p1 + 1.0)
+            };
+            v.min(p2) as u8
+        })
     }
 
     /// Census window half sizes (x, y).
