@@ -49,6 +49,7 @@ pub(crate) struct SgmBand {
     grad_l: Vec<u8>,
     /// The left image's context rows, box-filtered (the intensity-adapted P2).
     smooth: Vec<u8>,
+    smooth_columns: Vec<u32>,
     grad_r: Vec<u8>,
     prefilter: crate::prefilter::PrefilterScratch,
     pad: Vec<u8>,
@@ -73,6 +74,8 @@ impl SgmBand {
         8 * (self.census_l.capacity() + self.census_r.capacity())
             + self.grad_l.capacity()
             + self.grad_r.capacity()
+            + self.smooth.capacity()
+            + 4 * self.smooth_columns.capacity()
             + self.pad.capacity()
             + self.plane.capacity()
             + self.cost.bytes()
@@ -165,7 +168,13 @@ impl SgmBand {
         // not lower P2 (taken out of `self` for the passes, which borrow it mutably)
         let mut smooth = std::mem::take(&mut self.smooth);
         if spec.p2_adaptive {
-            box_rows(left, context.clone(), SMOOTH_RADIUS, &mut smooth);
+            box_rows(
+                left,
+                context.clone(),
+                SMOOTH_RADIUS,
+                &mut smooth,
+                &mut self.smooth_columns,
+            );
         } else {
             smooth.clear();
             smooth.resize(n * w, 0);
@@ -312,12 +321,12 @@ impl SgmBand {
 const SMOOTH_RADIUS: usize = 1;
 
 /// (2r+1)² box mean (rounded; borders replicated) of image rows `rows` into `out`
-/// (`rows.len() * width`).
-fn box_rows(img: &GrayImage, rows: Range<usize>, r: usize, out: &mut Vec<u8>) {
+/// (`rows.len() * width`); `col` is scratch.
+fn box_rows(img: &GrayImage, rows: Range<usize>, r: usize, out: &mut Vec<u8>, col: &mut Vec<u32>) {
     let (w, h) = (img.width(), img.height());
     let (r, n) = (r as i64, ((2 * r + 1) * (2 * r + 1)) as u32);
     out.resize(rows.len() * w, 0);
-    let mut col = vec![0u32; w];
+    col.resize(w, 0);
     for (k, y) in rows.enumerate() {
         col.fill(0);
         for dy in -r..=r {
