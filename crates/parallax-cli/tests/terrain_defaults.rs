@@ -14,7 +14,9 @@
 //! worst scene. `PARALLAX_SWEEP_GRID="means,K,SIGMA_D,MAX_STEP,UNDECIDED[,ERROR] extremes,…"`
 //! sets the candidates (step statistic `means`, `extremes` or `median`, k, σ_d px, critical
 //! step m, undecided fraction, and optionally `ray` or `vertical`: with or without the slope
-//! range error, default the library's); `PARALLAX_SWEEP_CALIBRATE=1` also prints how the
+//! range error, default the library's) and optionally k_pos, the position margin
+//! (`TerrainParams::position_sigmas`, default the library's) and `scatter` (with the
+//! cell's own scatter, `TerrainParams::cell_scatter`); `PARALLAX_SWEEP_CALIBRATE=1` also prints how the
 //! first candidate's cell σ compares with their real error; `PARALLAX_SWEEP_FA_DETAIL=1`
 //! where the false alarms lie (distance to the truth's hazards, range, which statistic);
 //! `PARALLAX_SWEEP_DUMP=s23_n6` every false alarm of the scenes whose path contains it;
@@ -50,7 +52,8 @@ fn candidates() -> Vec<Candidate> {
             .unwrap_or(TerrainParams::default().min_points),
         ..TerrainParams::default()
     };
-    let grid: Vec<(&str, StepFrom, f32, f64, f32, f32, bool)> =
+    #[allow(clippy::type_complexity)]
+    let grid: Vec<(&str, StepFrom, f32, f64, f32, f32, bool, f32, bool)> =
         std::env::var("PARALLAX_SWEEP_GRID")
             .ok()
             .map(|g| {
@@ -75,6 +78,10 @@ fn candidates() -> Vec<Candidate> {
                             f.get(3)?.parse().ok()?,
                             f.get(4)?.parse().ok()?,
                             ray,
+                            f.get(6)
+                                .and_then(|v| v.parse().ok())
+                                .unwrap_or(base.position_sigmas),
+                            f.get(7).map_or(base.cell_scatter, |v| *v == "scatter"),
                         ))
                     })
                     .collect()
@@ -89,6 +96,8 @@ fn candidates() -> Vec<Candidate> {
                         0.2,
                         0.5,
                         false,
+                        0.0,
+                        false,
                     ),
                     (
                         "extremes",
@@ -98,25 +107,92 @@ fn candidates() -> Vec<Candidate> {
                         0.2,
                         0.5,
                         false,
+                        0.0,
+                        false,
                     ),
-                    ("means", StepFrom::CellMeans, 0.0, 0.0, 0.2, 0.5, false),
-                    ("means", StepFrom::CellMeans, 1.0, 0.21, 0.2, 0.5, false),
-                    ("means", StepFrom::CellMeans, 2.0, 0.21, 0.2, 0.5, false),
-                    ("means", StepFrom::CellMeans, 3.0, 0.21, 0.2, 0.5, false),
-                    ("means", StepFrom::CellMeans, 2.0, 0.21, 0.18, 0.5, false),
-                    ("means", StepFrom::CellMeans, 3.0, 0.21, 0.18, 0.5, false),
+                    (
+                        "means",
+                        StepFrom::CellMeans,
+                        0.0,
+                        0.0,
+                        0.2,
+                        0.5,
+                        false,
+                        0.0,
+                        false,
+                    ),
+                    (
+                        "means",
+                        StepFrom::CellMeans,
+                        1.0,
+                        0.21,
+                        0.2,
+                        0.5,
+                        false,
+                        0.0,
+                        false,
+                    ),
+                    (
+                        "means",
+                        StepFrom::CellMeans,
+                        2.0,
+                        0.21,
+                        0.2,
+                        0.5,
+                        false,
+                        0.0,
+                        false,
+                    ),
+                    (
+                        "means",
+                        StepFrom::CellMeans,
+                        3.0,
+                        0.21,
+                        0.2,
+                        0.5,
+                        false,
+                        0.0,
+                        false,
+                    ),
+                    (
+                        "means",
+                        StepFrom::CellMeans,
+                        2.0,
+                        0.21,
+                        0.18,
+                        0.5,
+                        false,
+                        0.0,
+                        false,
+                    ),
+                    (
+                        "means",
+                        StepFrom::CellMeans,
+                        3.0,
+                        0.21,
+                        0.18,
+                        0.5,
+                        false,
+                        0.0,
+                        false,
+                    ),
                 ]
             });
-    for (step_name, step_from, k, sigma_px, max_step_m, undecided, ray) in grid {
+    for (step_name, step_from, k, sigma_px, max_step_m, undecided, ray, k_pos, scatter) in grid {
         let error = if ray { "ray" } else { "vertical" };
+        let scatter_name = if scatter { " scatter" } else { "" };
         out.push(Candidate {
-            name: format!("{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided} {error}"),
+            name: format!(
+                "{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided} {error} p{k_pos}{scatter_name}"
+            ),
             params: TerrainParams {
                 step_from,
                 uncertainty_sigmas: k,
                 max_step_m,
                 undecided_fraction: undecided,
                 slope_range_error: ray,
+                position_sigmas: k_pos,
+                cell_scatter: scatter,
                 ..base.clone()
             },
             sigma_px,

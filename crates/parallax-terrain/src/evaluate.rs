@@ -59,7 +59,18 @@ impl Evaluator {
     /// same order; NaN or 0 = certain), and goodness takes it into account (the step
     /// with each extreme's own σ, see `margins`; slope and roughness with the patch's
     /// largest σ; then `goodness_with_margins`).
-    pub fn evaluate(&mut self, cells: &[CellAccum], sigma_m: Option<&[f32]>) -> &TerrainMap {
+    ///
+    /// `position_m`, when given (single stereo frames), is each cell's horizontal
+    /// position σ along the ray from the camera at the origin (m, NaN = none): with
+    /// `TerrainParams::position_sigmas` k_pos > 0, a cell found unsafe is unknown instead
+    /// unless it is also unsafe over its patch shrunk by k_pos·σ_pos along the ray (see
+    /// [`Self::unsafe_when_shrunk`]).
+    pub fn evaluate(
+        &mut self,
+        cells: &[CellAccum],
+        sigma_m: Option<&[f32]>,
+        position_m: Option<&[f32]>,
+    ) -> &TerrainMap {
         self.cell_layers(cells);
         self.uncertain = false;
         if let (true, Some(sigma)) = (self.params.uncertainty_sigmas > 0.0, sigma_m) {
@@ -100,7 +111,8 @@ impl Evaluator {
             &mut self.sliding,
             &mut self.patch_min,
         );
-        self.patch_layers(cells);
+        let position = position_m.filter(|_| self.params.position_sigmas > 0.0);
+        self.patch_layers(cells, position);
         &self.map
     }
 
@@ -153,7 +165,7 @@ impl Evaluator {
         }
     }
 
-    fn patch_layers(&mut self, cells: &[CellAccum]) {
+    fn patch_layers(&mut self, cells: &[CellAccum], position: Option<&[f32]>) {
         let (cols, rows, r) = (self.geometry.cols, self.geometry.rows, self.radius);
         let cell_m = f64::from(self.geometry.cell_m);
         let min_points = self.params.min_points;
@@ -161,7 +173,6 @@ impl Evaluator {
         let (side, k) = (2 * r + 1, self.params.uncertainty_sigmas);
         let median_ref = self.params.step_from == StepFrom::MedianReference;
         let mut counts = ClassCounts::default();
-        let layers = &mut self.map.layers;
         for row in 0..rows {
             let (r0, r1) = (row.saturating_sub(r), (row + r).min(rows - 1));
             for col in 0..cols {
@@ -205,7 +216,13 @@ impl Evaluator {
                         Margins::default()
                     };
                     good = goodness_with_margins(fit, step, &margins, &self.params);
+                    if let Some(pos) = position {
+                        if good < unsafe_below && !self.unsafe_when_shrunk(i, pos[i]) {
+                            good = f32::NAN;
+                        }
+                    }
                 }
+                let layers = &mut self.map.layers;
                 layers[Layer::Slope.slot()][i] = slope;
                 layers[Layer::Roughness.slot()][i] = rough;
                 layers[Layer::Step.slot()][i] = step;
@@ -216,5 +233,88 @@ impl Evaluator {
             }
         }
         self.map.counts = counts;
+    }
+
+    /// Whether cell `i` (already found unsafe over its patch) is unsafe over its patch
+    /// shrunk along the ray by its position margin k_pos·σ_pos (`position_m`, m): the
+    /// ray from the camera's foot (the origin) to the cell centre has direction
+    /// (x, y)/d, so the patch loses round(k_pos·σ_pos·|x|/d / cell) columns and
+    /// round(k_pos·σ_pos·|y|/d / cell) rows on each side (never below the cell itself).
+    /// Content that may belong to a neighbour within its position uncertainty (a rock's
+    /// surface shifted into the ground cells in front of it) then no longer makes the
+    /// step, slope or roughness. The same statistics, margins and rule as the full patch.
+    fn unsafe_when_shrunk(&self, i: usize, position_m: f32) -> bool {
+        let g = &self.geometry;
+        let (cols, rows, r) = (g.cols, g.rows, self.radius);
+        let (row, col) = (i / cols, i % cols);
+        let (x, y) = g.cell_centre(col, row);
+        let d = x.hypot(y);
+        if !(position_m.is_finite() && position_m > 0.0 && d > 0.0) {
+            return true;
+        }
+        let reach = self.params.position_sigmas * position_m / (d * g.cell_m);
+        let cells_of = |v: f32| (v.abs() * reach).round().min(r as f32) as usize;
+        let (rr, rc) = (r - cells_of(y), r - cells_of(x));
+        if rr == r && rc == r {
+            return true;
+        }
+        let (r0, r1) = (row.saturating_sub(rr), (row + rr).min(rows - 1));
+        let (c0, c1) = (col.saturating_sub(rc), (col + rc).min(cols - 1));
+        let (mut top, mut bottom) = (f32::NEG_INFINITY, f32::INFINITY);
+        let mut ext = [
+            f32::NEG_INFINITY,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::INFINITY,
+        ];
+        let mut sigma = f32::NEG_INFINITY;
+        for rr in r0..=r1 {
+            for cc in c0..=c1 {
+                let j = rr * cols + cc;
+                top = top.max(self.z_max_in[j]);
+                bottom = bottom.min(self.z_min_in[j]);
+                if self.uncertain {
+                    let m = &self.margins.inputs;
+                    sigma = sigma.max(m[0][j]);
+                    ext[0] = ext[0].max(m[1][j]);
+                    ext[1] = ext[1].min(m[2][j]);
+                    ext[2] = ext[2].max(m[3][j]);
+                    ext[3] = ext[3].min(m[4][j]);
+                }
+            }
+        }
+        let k = self.params.uncertainty_sigmas;
+        let median = (self.params.step_from == StepFrom::MedianReference)
+            .then(|| (self.reference.median[i], k * self.reference.sigma[i]));
+        let step = match median {
+            Some((m, _)) => (top - m).max(m - bottom),
+            None => top - bottom,
+        };
+        let fit = fit_plane(&self.sat.rect(c0, r0, c1, r1), f64::from(g.cell_m));
+        let margins = if self.uncertain {
+            let [top_lo, bottom_lo, top_hi, bottom_hi] = ext;
+            let (step_lo, step_hi) = match median {
+                Some((m, km)) => (
+                    ((top_lo - (m + km)).max((m - km) - bottom_lo)).max(0.0),
+                    (top_hi - (m - km)).max((m + km) - bottom_hi),
+                ),
+                None => ((top_lo - bottom_lo).max(0.0), top_hi - bottom_hi),
+            };
+            let slope = fit.map_or(f32::NAN, |f| f.slope_deg);
+            Margins {
+                step_m: step - step_lo,
+                step_up_m: step_hi - step,
+                ..Margins::from_height_sigma(
+                    if sigma.is_finite() { sigma } else { 0.0 },
+                    2 * rr.min(rc) + 1,
+                    g.cell_m,
+                    slope,
+                    k,
+                )
+            }
+        } else {
+            Margins::default()
+        };
+        goodness_with_margins(fit, step, &margins, &self.params) < self.params.unsafe_below
     }
 }

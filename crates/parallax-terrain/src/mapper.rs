@@ -26,6 +26,10 @@ pub struct TerrainMapper {
     /// Σ of the points' height variances per cell (m²), and the cells' σ (m).
     variance_sums: Vec<f64>,
     sigma: Vec<f32>,
+    /// Horizontal position σ of each cell's content along the ray (m), and whether the
+    /// last frame had it (stereo error model only).
+    position: Vec<f32>,
+    with_position: bool,
     /// Whether the binned points came with variances.
     with_variance: bool,
     /// Observed / modelled spread ratios of the known cells (scratch) and the last scale.
@@ -53,6 +57,8 @@ impl TerrainMapper {
             cells: vec![CellAccum::EMPTY; geometry.len()],
             variance_sums: vec![0.0; geometry.len()],
             sigma: vec![0.0; geometry.len()],
+            position: vec![f32::NAN; geometry.len()],
+            with_position: false,
             with_variance: false,
             ratios: Vec::new(),
             noise_scale: 1.0,
@@ -95,6 +101,11 @@ impl TerrainMapper {
     /// widened by the height error the points' range error makes where the cell means
     /// slope along the ray (a rock's flank, shifted towards the camera, raises the cells
     /// in front of it; see the `ray_slope` module).
+    /// With the stereo model and `TerrainParams::position_sigmas` > 0, each cell also
+    /// gets the horizontal σ of its content's position along the ray, σ·d/(H − z̄) (d
+    /// the cell centre's distance from the camera's foot, z̄ its mean height): an
+    /// unsafe cell that is not unsafe over its patch shrunk by k_pos of that σ along the
+    /// ray is unknown (a rock's surface shifted into the ground in front of it).
     /// Errors only when per-point variances do not match the points in number.
     pub fn map_with_variance(
         &mut self,
@@ -141,8 +152,36 @@ impl TerrainMapper {
             *s = if c.n == 0 {
                 f32::NAN
             } else {
-                (scale * v / f64::from(c.n)).sqrt() as f32
+                let n = f64::from(c.n);
+                let scatter = if self.eval.params.cell_scatter {
+                    let mean = c.sums[2] / n;
+                    (c.sums[8] / n - mean * mean).max(0.0) / n
+                } else {
+                    0.0
+                };
+                (scale * v / n + scatter).sqrt() as f32
             };
+        }
+        if let HeightVariance::Stereo(noise) = variance {
+            // The vertical error σ_h of a point moves it along its ray by σ_h·d/(H − z)
+            // horizontally: the cell's σ (its points' σ_h, scaled) at the cell centre.
+            let h = f64::from(noise.camera_height_m());
+            for (i, p) in self.position.iter_mut().enumerate() {
+                let c = &self.cells[i];
+                let (x, y) = g.cell_centre(i % g.cols, i / g.cols);
+                let d = f64::from(x).hypot(f64::from(y));
+                let lever = if c.n > 0 {
+                    h - c.sums[2] / f64::from(c.n)
+                } else {
+                    0.0
+                };
+                *p = if lever > 0.0 {
+                    (f64::from(self.sigma[i]) * d / lever) as f32
+                } else {
+                    f32::NAN
+                };
+            }
+            self.with_position = true;
         }
         if let (HeightVariance::Stereo(noise), true) =
             (variance, self.eval.params.slope_range_error)
@@ -165,6 +204,7 @@ impl TerrainMapper {
     pub fn bin(&mut self, points: &[[f32; 3]]) -> usize {
         self.cells.fill(CellAccum::EMPTY);
         self.with_variance = false;
+        self.with_position = false;
         self.eval.map.points_binned = 0;
         self.bin_more(points)
     }
@@ -185,7 +225,8 @@ impl TerrainMapper {
     /// and classes from the binned points.
     pub fn evaluate(&mut self) -> &TerrainMap {
         let sigma = self.with_variance.then_some(self.sigma.as_slice());
-        self.eval.evaluate(&self.cells, sigma)
+        let position = self.with_position.then_some(self.position.as_slice());
+        self.eval.evaluate(&self.cells, sigma, position)
     }
 
     /// √s² of the last [`map_with_variance`](Self::map_with_variance): how much noisier

@@ -16,7 +16,8 @@ use crate::sliding::{sliding_2d, SlidingBuffers};
 /// Buffers of the margin passes, allocated once per grid.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct PatchMargins {
-    inputs: [Vec<f32>; 5],
+    /// Per cell: σ (−∞ unknown); top − kσ; bottom + kσ; top + kσ; bottom − kσ.
+    pub inputs: [Vec<f32>; 5],
     /// Patch max of σ; max(top − kσ); min(bottom + kσ); max(top + kσ); min(bottom − kσ).
     pub out: [Vec<f32>; 5],
 }

@@ -28,6 +28,8 @@ pub const DEFAULT_UNCERTAINTY_SIGMAS: f32 = 2.0;
 /// Default: a statistic whose margin k·σ is at least this fraction of its critical
 /// value, and which could be unsafe within that margin, leaves its cell unknown.
 pub const DEFAULT_UNDECIDED_FRACTION: f32 = 0.75;
+/// Default k_pos of the position margin (0: off): see [`TerrainParams::position_sigmas`].
+pub const DEFAULT_POSITION_SIGMAS: f32 = 0.0;
 
 /// Which per-cell heights the step (largest height difference in the patch) is taken over.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -89,6 +91,21 @@ pub struct TerrainParams {
     /// rendered fields but not on 5 held-out ones (terrain README, *Robust defaults*).
     #[serde(default)]
     pub slope_range_error: bool,
+    /// Single frame, stereo error model: k_pos of the **position** margin. A disparity
+    /// error moves a point along its ray, by σ_pos = σ_h·d/(H − z) horizontally (d its
+    /// distance from the camera's foot, H the camera height), so a cell's content may
+    /// belong up to k_pos·σ_pos away along the ray (a rock's surface seen in the ground
+    /// cell in front of it). An unsafe cell stays unsafe only if it is also unsafe over
+    /// its patch shrunk by k_pos·σ_pos along the ray (rounded to cells, per axis);
+    /// otherwise it is unknown. 0 is off (see
+    /// [`TerrainMapper::map_with_variance`](crate::TerrainMapper::map_with_variance)).
+    #[serde(default)]
+    pub position_sigmas: f32,
+    /// With per-point variances: add each cell's own scatter over its count
+    /// (spread/n, the standard error of independent errors such as a few mismatched
+    /// points) to its σ², on top of the sensor part (taken as correlated within the cell).
+    #[serde(default)]
+    pub cell_scatter: bool,
 }
 
 impl Default for TerrainParams {
@@ -109,6 +126,8 @@ impl Default for TerrainParams {
             uncertainty_sigmas: DEFAULT_UNCERTAINTY_SIGMAS,
             undecided_fraction: DEFAULT_UNDECIDED_FRACTION,
             slope_range_error: false,
+            position_sigmas: DEFAULT_POSITION_SIGMAS,
+            cell_scatter: false,
         }
     }
 }
@@ -172,6 +191,13 @@ impl TerrainParams {
             });
         }
         positive("undecided_fraction", self.undecided_fraction)?;
+        if !(self.position_sigmas.is_finite() && self.position_sigmas >= 0.0) {
+            return Err(TerrainError::InvalidParam {
+                name: "position_sigmas",
+                value: f64::from(self.position_sigmas),
+                expected: "a finite k >= 0 (0: no position margin)",
+            });
+        }
         if self.min_points == 0 {
             return Err(TerrainError::InvalidParam {
                 name: "min_points",

@@ -66,6 +66,18 @@ pub struct TerrainMapArgs {
     /// with --uncertainty-sigmas 1.25 --undecided-fraction 0.4).
     #[arg(long)]
     pub slope_range_error: bool,
+    /// Position margin k_pos: a disparity error moves a point along its ray, by
+    /// σ_h·d/(H − z) horizontally, so a rock's surface can show in the ground cell in
+    /// front of it. An unsafe cell stays unsafe only if it is also unsafe over its patch
+    /// shrunk by k_pos of that σ along the ray; otherwise it is unknown. Stereo input
+    /// only; 0 is off.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_POSITION_SIGMAS)]
+    pub position_sigmas: f32,
+    /// Add each cell's own scatter over its point count (the standard error of
+    /// independent errors, such as a few mismatched points in a sparse cell) to its σ².
+    /// Stereo input only; off by default.
+    #[arg(long)]
+    pub cell_scatter: bool,
     /// σ_d of the stereo error model, px: the matcher's sub-pixel disparity noise
     /// [default: 0.21, SGM's, measured on rendered rock fields; see the README]. Stereo
     /// input only: a PLY cloud carries no calibration, and a given --disparity map (e.g.
@@ -126,6 +138,8 @@ impl TerrainMapArgs {
             uncertainty_sigmas: self.uncertainty_sigmas,
             undecided_fraction: self.undecided_fraction,
             slope_range_error: self.slope_range_error,
+            position_sigmas: self.position_sigmas,
+            cell_scatter: self.cell_scatter,
         }
     }
 
@@ -173,6 +187,7 @@ fn flag_of(field: &str) -> &'static str {
         "unsafe_below" => "--unsafe-below",
         "uncertainty_sigmas" => "--uncertainty-sigmas",
         "undecided_fraction" => "--undecided-fraction",
+        "position_sigmas" => "--position-sigmas",
         "disparity_sigma_px" => "--disparity-sigma-px",
         _ => "terrain options",
     }
