@@ -20,7 +20,9 @@
 //! first candidate's cell σ compares with their real error; `PARALLAX_SWEEP_FA_DETAIL=1`
 //! where the false alarms lie (distance to the truth's hazards, range, which statistic);
 //! `PARALLAX_SWEEP_DUMP=s23_n6` every false alarm of the scenes whose path contains it;
-//! `PARALLAX_SWEEP_MIN_POINTS=N` sets every candidate's `min_points`.
+//! `PARALLAX_SWEEP_MIN_POINTS=N` sets every candidate's `min_points`;
+//! `PARALLAX_SWEEP_SUPPORT_PX=W` gives the noise model the matcher's support window (px)
+//! for the position margin (`StereoHeightNoise::with_support_window`).
 //! The scenes of the README: `parallax render --seed S --tilt-deg 15 --noise-sigma N --out
 //! scenes/sS_nN` (choosing seeds 11-18, validation seeds 21-25 and 41-45).
 
@@ -297,7 +299,12 @@ fn sweep_terrain_defaults() -> anyhow::Result<()> {
             }
         };
         for (ci, c) in cands.iter().enumerate() {
-            let noise = height_noise(&scene.calib, &pose, c.sigma_px)?;
+            let support: f64 = std::env::var("PARALLAX_SWEEP_SUPPORT_PX")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0.0);
+            let noise = height_noise(&scene.calib, &pose, c.sigma_px)?
+                .map(|n| n.with_support_window(support));
             let map = measured_map(&c.params, CELL_M, &points, noise.as_ref())?;
             let s = score_map(&map, &truth, &visible, scene.rocks.as_deref(), &score);
             let near: Vec<_> = s

@@ -103,7 +103,9 @@ impl TerrainMapper {
     /// in front of it; see the `ray_slope` module).
     /// With the stereo model and `TerrainParams::position_sigmas` > 0, each cell also
     /// gets the horizontal σ of its content's position along the ray, σ·d/(H − z̄) (d
-    /// the cell centre's distance from the camera's foot, z̄ its mean height): an
+    /// the cell centre's distance from the camera's foot, z̄ its mean height; in
+    /// quadrature with the matcher's support window when the noise has one,
+    /// [`StereoHeightNoise::with_support_window`](crate::StereoHeightNoise::with_support_window)): an
     /// unsafe cell that is not unsafe over its patch shrunk by k_pos of that σ along the
     /// ray is unknown (a rock's surface shifted into the ground in front of it).
     /// Errors only when per-point variances do not match the points in number.
@@ -176,7 +178,9 @@ impl TerrainMapper {
                     0.0
                 };
                 *p = if lever > 0.0 {
-                    (f64::from(self.sigma[i]) * d / lever) as f32
+                    let noise_part = f64::from(self.sigma[i]) * d / lever;
+                    let support = f64::from(noise.support_position_sigma_m(d as f32, lever as f32));
+                    noise_part.hypot(support) as f32
                 } else {
                     f32::NAN
                 };

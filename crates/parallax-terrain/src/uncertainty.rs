@@ -92,6 +92,9 @@ pub struct StereoHeightNoise {
     camera_height_m: f32,
     /// σ_d / (f·b), 1/m.
     scale_per_m: f32,
+    /// Focal length, px, and the matcher's support window, px (0: none).
+    focal_px: f32,
+    support_window_px: f32,
 }
 
 impl StereoHeightNoise {
@@ -107,7 +110,36 @@ impl StereoHeightNoise {
             axis: [r[0][2], r[1][2], r[2][2]].map(|v| v as f32),
             camera_height_m: ground_from_camera.camera_height_m() as f32,
             scale_per_m: (model.disparity_sigma_px / (model.focal_px * model.baseline_m)) as f32,
+            focal_px: model.focal_px as f32,
+            support_window_px: 0.0,
         })
+    }
+
+    /// The same noise with the matcher's support window (side, px): a window-based
+    /// matcher gives each pixel the disparity of whatever dominates its window, so a
+    /// point may belong anywhere within the window's footprint (at a depth edge, the
+    /// nearer surface's disparity spreads over the farther one's pixels). Only the
+    /// position margin uses it (see [`Self::support_position_sigma_m`]); non-finite or
+    /// negative sides count as 0.
+    pub fn with_support_window(mut self, window_px: f64) -> Self {
+        self.support_window_px = if window_px.is_finite() && window_px > 0.0 {
+            window_px as f32
+        } else {
+            0.0
+        };
+        self
+    }
+
+    /// σ of a point's horizontal position from the support window, m, at horizontal
+    /// distance `d_m` from the camera's foot and `lever_m` = H − z below the camera:
+    /// the window's side w as a uniform spread (σ = w/√12 px), times the ground length
+    /// of one pixel row there, ρ²/(f·(H − z)) (ρ the slant range). 0 without a window.
+    pub fn support_position_sigma_m(&self, d_m: f32, lever_m: f32) -> f32 {
+        if self.support_window_px <= 0.0 || lever_m <= 0.0 {
+            return 0.0;
+        }
+        let rho2 = d_m * d_m + lever_m * lever_m;
+        self.support_window_px / 12f32.sqrt() * rho2 / (self.focal_px * lever_m)
     }
 
     /// The camera's height above the ground origin, m.
@@ -181,5 +213,30 @@ mod tests {
             ..model
         };
         assert!(StereoHeightNoise::new(&bad, &t).is_err());
+    }
+
+    #[test]
+    fn the_support_window_spreads_a_point_over_its_footprint_on_the_ground() {
+        let model = StereoErrorModel {
+            focal_px: 500.0,
+            baseline_m: 0.2,
+            disparity_sigma_px: 0.25,
+        };
+        let t = GroundFromCamera::from_height_tilt(1.5, 15.0).unwrap();
+        let plain = StereoHeightNoise::new(&model, &t).unwrap();
+        assert_eq!(plain.support_position_sigma_m(6.0, 1.5), 0.0);
+        let windowed = plain.with_support_window(9.0);
+        // One pixel row at 6 m on the ground: ρ²/(f·H) = (36 + 2.25)/(500·1.5) m; a
+        // 9 px window as a uniform spread has σ = 9/√12 px.
+        let expect = 9.0 / 12f32.sqrt() * 38.25 / 750.0;
+        assert!((windowed.support_position_sigma_m(6.0, 1.5) - expect).abs() < 1e-6);
+        // Farther is coarser (∝ ρ²), and nothing at or above the camera.
+        assert!(windowed.support_position_sigma_m(8.0, 1.5) > 1.7 * expect);
+        assert_eq!(windowed.support_position_sigma_m(6.0, 0.0), 0.0);
+        assert_eq!(
+            windowed.height_sigma_m([0.0, 6.0, 0.0]),
+            plain.height_sigma_m([0.0, 6.0, 0.0])
+        );
+        assert_eq!(plain.with_support_window(f64::NAN), plain);
     }
 }
