@@ -15,7 +15,7 @@ use super::SemiGlobalMatcher;
 use crate::codes::INVALID_CODE;
 use crate::error::MatchError;
 use crate::speckle::{self, OpenEdges, SpeckleScratch};
-use crate::split::row_band;
+use crate::split::{band_chunks_mut, par_band_chunks_mut, row_band};
 
 impl SemiGlobalMatcher {
     /// Bands of `rows`: at least one per worker, more when one band's cost volume would
@@ -129,32 +129,44 @@ impl SemiGlobalMatcher {
                 sp,
             );
         };
-        // bands in groups of `workers`, each group on the pool with one scratch per worker
-        let mut chunks: Vec<&mut [i16]> = Vec::with_capacity(n_bands);
-        let mut rest = out;
-        for i in 0..n_bands {
-            let (a, b) = rest.split_at_mut(band_rows(i).len() * w);
-            chunks.push(a);
-            rest = b;
-        }
-        for (g, group) in chunks.chunks_mut(workers).enumerate() {
-            let run_group = |(k, (chunk, (band, sp))): (
-                usize,
-                (&mut &mut [i16], (&mut SgmBand, &mut SpeckleScratch)),
-            )| { job(g * workers + k, chunk, band, sp) };
+        if n_bands <= workers {
+            // one band per worker (the usual case): the chunks straight from the split,
+            // nothing allocated
             match pool {
                 Some(pool) => pool.install(|| {
-                    group
-                        .par_iter_mut()
+                    par_band_chunks_mut(out, w, n_bands)
                         .zip(bands.par_iter_mut().zip(band_speckle.par_iter_mut()))
                         .enumerate()
-                        .for_each(run_group)
+                        .for_each(|(i, (chunk, (band, sp)))| job(i, chunk, band, sp))
                 }),
-                None => group
-                    .iter_mut()
+                None => band_chunks_mut(out, w, n_bands)
                     .zip(bands.iter_mut().zip(band_speckle.iter_mut()))
                     .enumerate()
-                    .for_each(run_group),
+                    .for_each(|(i, (chunk, (band, sp)))| job(i, chunk, band, sp)),
+            }
+        } else {
+            // memory strips: bands in groups of `workers`, each group on the pool with one
+            // scratch per worker
+            let mut chunks: Vec<&mut [i16]> = band_chunks_mut(out, w, n_bands).collect();
+            for (g, group) in chunks.chunks_mut(workers).enumerate() {
+                let run_group = |(k, (chunk, (band, sp))): (
+                    usize,
+                    (&mut &mut [i16], (&mut SgmBand, &mut SpeckleScratch)),
+                )| { job(g * workers + k, chunk, band, sp) };
+                match pool {
+                    Some(pool) => pool.install(|| {
+                        group
+                            .par_iter_mut()
+                            .zip(bands.par_iter_mut().zip(band_speckle.par_iter_mut()))
+                            .enumerate()
+                            .for_each(run_group)
+                    }),
+                    None => group
+                        .iter_mut()
+                        .zip(bands.iter_mut().zip(band_speckle.iter_mut()))
+                        .enumerate()
+                        .for_each(run_group),
+                }
             }
         }
         if speckle_size > 0 && n_bands > 1 {
