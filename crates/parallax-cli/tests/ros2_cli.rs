@@ -7,6 +7,12 @@
 //! disparity equal to `parallax disparity` on the same pair; Ctrl-C ends the node cleanly
 //! with its --json report.
 //!
+//! The rclpy side runs on Fast DDS's defaults (no profile XML, the kernel's default
+//! 208 KiB UDP receive buffer), as a user's subscriber would: every output message
+//! must arrive within [`ARRIVAL_BOUND_MS`] of its left image's publication. A generous
+//! bound, not a timing: it catches large samples stuck in slow repair (before the
+//! vendored RustDDS patch, a 320x240 PointCloud2 took about 6 s on these defaults).
+//!
 //! The Python is `PARALLAX_ROS2_PYTHON` (a venv's python with ros-rclpy,
 //! ros-rmw-fastrtps-cpp, ros-sensor-msgs, ros-stereo-msgs, ros-nav-msgs and pillow; `.ci/run`
 //! makes it), else `.venv/bin/python` at the repository root. Without it, or without
@@ -20,6 +26,9 @@ use common::{parallax, read_json, read_npy_f32, render_drive_320, stderr, Scratc
 
 const FRAMES: usize = 3;
 const MOUNT: [&str; 4] = ["--camera-height-m", "1.44", "--tilt-deg", "15"];
+/// Every output message arrives within this of its left image's publication (one frame
+/// at a time, `--wait-each`).
+const ARRIVAL_BOUND_MS: f64 = 2000.0;
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -77,7 +86,6 @@ fn have_netns() -> bool {
 /// Runs `python tool ARGS` inside a fresh network namespace with loopback multicast.
 fn in_netns(python: &Path, args: &[&str]) -> std::process::Output {
     let tool = repo().join("scripts/ros2_node_tool.py");
-    let profile = repo().join("scripts/fastdds_udp_buffers.xml");
     let quoted: Vec<String> = std::iter::once(s(python))
         .chain(std::iter::once(s(&tool)))
         .chain(args.iter().copied())
@@ -85,8 +93,7 @@ fn in_netns(python: &Path, args: &[&str]) -> std::process::Output {
         .collect();
     let script = format!(
         "set -e; ip link set lo up; ip link set lo multicast on; ip route add 224.0.0.0/4 dev lo; \
-         export FASTDDS_DEFAULT_PROFILES_FILE='{}'; unset ROS_DOMAIN_ID; exec {}",
-        s(&profile),
+         unset FASTDDS_DEFAULT_PROFILES_FILE; unset ROS_DOMAIN_ID; exec {}",
         quoted.join(" ")
     );
     Command::new("unshare")
@@ -165,6 +172,17 @@ fn rclpy_nodes_get_every_output_equal_to_parallax_disparity_and_bad_traffic_is_s
         .map(|v| v.as_u64().unwrap())
         .collect();
     assert_eq!(good.len(), FRAMES);
+    // on Fast DDS's defaults, every message arrives promptly (no slow repair)
+    for (topic, arrivals) in r["latency_ms"].as_object().unwrap() {
+        for a in arrivals.as_array().unwrap() {
+            let ms = a[1].as_f64().unwrap();
+            assert!(
+                ms < ARRIVAL_BOUND_MS,
+                "{topic}: a message arrived {ms:.0} ms after its left image (bound {ARRIVAL_BOUND_MS} ms): {}",
+                r["latency_ms"]
+            );
+        }
+    }
     let stamps = |topic: &str| -> Vec<u64> {
         r["messages"][topic]
             .as_array()

@@ -52,8 +52,9 @@ pub enum QosArg {
 /// The wire protocol is DDS/RTPS with CDR (pure Rust, ros2-client on RustDDS), as the
 /// DDS-based rmw layers speak it: ordinary rclpy / rclcpp nodes on the same domain
 /// (--domain-id, default ROS_DOMAIN_ID, else 0) see it as a node (tested with rclpy 9 on
-/// rmw_fastrtps_cpp). A subscriber of the large messages (disparity, points2) needs UDP
-/// receive buffers that hold one: see the README.
+/// rmw_fastrtps_cpp). The large messages (disparity, points2) are paced and repaired so
+/// that a subscriber on Fast DDS's default socket buffers gets them promptly (RustDDS with
+/// a patch: see the README).
 #[derive(clap::Args)]
 #[command(
     after_help = "Examples:\n  parallax ros2 --namespace /stereo --camera-height-m 1.44 --tilt-deg 15\n  ROS_DOMAIN_ID=7 parallax ros2 --odom-topic /odom --qos reliable --camera-height-m 1.44 --tilt-deg 15 --json node.json\n\nWrites: --json FILE on exit (frames_in, frames_out, dropped, stages [median_ms, max_ms], latency [median_ms, p99_ms, max_ms], fps, slowest_stage_fps, skipped, skip_reasons)."
