@@ -94,6 +94,11 @@ enum Command {
         after_help = "Examples:\n  parallax distributed --workers 3 --spawn --frames 20 --json d.json\n  parallax distributed --workers 3 --spawn --algorithm sgm --json d.json   # reports differ_over_1px_fraction\n\nWrites: --json FILE (the report: frames, predictions, network terms, identical_to_single_host)."
     )]
     Distributed(cmd::distributed::Args),
+    /// Make a CA and host and worker certificates for the secure mode (`--tls DIR`).
+    #[command(
+        after_help = "Example:\n  parallax keys --out cluster/ --workers 2\n  parallax distributed --tls cluster/ --workers 3 --spawn\n\nWrites: OUT/ca.pem, host.pem, host.key, worker-K.pem and worker-K.key for K = 1..N (keys mode 0600; the CA's private key is not kept)."
+    )]
+    Keys(cmd::keys::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -117,6 +122,7 @@ fn main() -> std::process::ExitCode {
         Command::Fidelity(a) => cmd::fidelity::run(a),
         Command::Worker(a) => cmd::worker::run(a),
         Command::Distributed(a) => cmd::distributed::run(a),
+        Command::Keys(a) => cmd::keys::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -31,7 +31,11 @@ pub const MAX_MESSAGE_BYTES: usize = 256 << 20;
 /// Which transport is measured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BenchTransport {
+    /// Zenoh over plain TCP.
     Zenoh,
+    /// Zenoh over TLS with mutual certificates and access control (`--tls DIR`).
+    ZenohTls,
+    /// Raw TCP (`std::net`, TCP_NODELAY): the baseline.
     Tcp,
 }
 
@@ -39,6 +43,7 @@ impl BenchTransport {
     pub fn as_str(self) -> &'static str {
         match self {
             BenchTransport::Zenoh => "zenoh",
+            BenchTransport::ZenohTls => "zenoh-tls",
             BenchTransport::Tcp => "tcp",
         }
     }
@@ -49,9 +54,10 @@ impl std::str::FromStr for BenchTransport {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "zenoh" => Ok(Self::Zenoh),
+            "zenoh-tls" => Ok(Self::ZenohTls),
             "tcp" => Ok(Self::Tcp),
             other => Err(format!(
-                "unknown transport `{other}` (expected zenoh or tcp)"
+                "unknown transport `{other}` (expected zenoh, zenoh-tls or tcp)"
             )),
         }
     }

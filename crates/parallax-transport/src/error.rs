@@ -14,8 +14,8 @@ pub enum TransportError {
     /// it as their source too, so a chain would show it twice.
     #[error("zenoh: {context}: {message}")]
     Zenoh { context: String, message: String },
-    /// An endpoint string is not of the form `tcp/ADDR:PORT`.
-    #[error("endpoint `{endpoint}`: {reason} (expected tcp/ADDR:PORT, e.g. tcp/127.0.0.1:7447)")]
+    /// An endpoint string is not of the form `tcp/ADDR:PORT` (or `tls/ADDR:PORT` with `--tls`).
+    #[error("endpoint `{endpoint}`: {reason} (expected tcp/ADDR:PORT, e.g. tcp/127.0.0.1:7447, or tls/ADDR:PORT with --tls)")]
     Endpoint { endpoint: String, reason: String },
     /// Zenoh refused a configuration key or its value (zenoh's message kept as text, as for
     /// `Zenoh`).
@@ -42,6 +42,9 @@ pub enum TransportError {
     /// The matcher rejected the parameters or the pair; its error is the source.
     #[error("matcher")]
     Match(#[from] parallax_matcher::MatchError),
+    /// The cluster's certificates could not be made or found; that error is the source.
+    #[error("TLS certificates")]
+    Certs(#[from] crate::certs::CertError),
     /// Something did not happen in time.
     #[error("timed out after {waited_ms} ms waiting for {what}")]
     Timeout { what: String, waited_ms: u64 },

@@ -78,9 +78,10 @@ struct FrameState {
     refused: BTreeMap<u64, String>,
 }
 
+/// A message and the worker id of the key it came on (`None`: the key names no id).
 enum Event {
-    Band(ZBytes),
-    ProbeReply(ZBytes),
+    Band(Option<u64>, ZBytes),
+    ProbeReply(Option<u64>, ZBytes),
     Joined(u64),
     Left(u64),
 }
@@ -113,7 +114,8 @@ impl Host {
         let bands = session
             .declare_subscriber(keys.bands())
             .callback(move |s| {
-                let _ = tx_band.send(Event::Band(s.payload().clone()));
+                let key_id = id_of_key(s.key_expr().as_str());
+                let _ = tx_band.send(Event::Band(key_id, s.payload().clone()));
             })
             .wait()
             .map_err(|e| TransportError::zenoh("subscribing to bands", e))?;
@@ -121,7 +123,8 @@ impl Host {
         let probes = session
             .declare_subscriber(keys.probe_replies())
             .callback(move |s| {
-                let _ = tx_probe.send(Event::ProbeReply(s.payload().clone()));
+                let key_id = id_of_key(s.key_expr().as_str());
+                let _ = tx_probe.send(Event::ProbeReply(key_id, s.payload().clone()));
             })
             .wait()
             .map_err(|e| TransportError::zenoh("subscribing to probe replies", e))?;
@@ -182,10 +185,13 @@ impl Host {
                 self.live.remove(&id);
                 self.suspects.remove(&id);
             }
-            Event::Band(payload) => self.handle_band(&payload),
-            Event::ProbeReply(payload) => {
+            Event::Band(key_id, payload) => self.handle_band(key_id, &payload),
+            Event::ProbeReply(key_id, payload) => {
                 let bytes = payload.to_bytes();
                 match wire::decode(&bytes) {
+                    Ok(Message::ProbeReply(p)) if key_id != Some(p.worker_id) => {
+                        self.drops.wrong_key += 1
+                    }
                     Ok(Message::ProbeReply(p)) => {
                         self.suspects.remove(&p.worker_id);
                         self.probe_replies
@@ -198,9 +204,20 @@ impl Host {
         }
     }
 
-    fn handle_band(&mut self, payload: &ZBytes) {
+    /// A band (or refusal) is taken only from the key of the worker its body names, and
+    /// only if that worker was assigned exactly these rows of this frame: no worker can
+    /// answer for another, whatever its message claims.
+    fn handle_band(&mut self, key_id: Option<u64>, payload: &ZBytes) {
         let bytes = payload.to_bytes();
         let band = match wire::decode(&bytes) {
+            Ok(Message::Band(b)) if key_id != Some(b.worker_id) => {
+                self.drops.wrong_key += 1;
+                return;
+            }
+            Ok(Message::Refusal(r)) if key_id != Some(r.worker_id) => {
+                self.drops.wrong_key += 1;
+                return;
+            }
             Ok(Message::Band(b)) => b,
             Ok(Message::Refusal(r)) => {
                 // no sign of life for the suspects list: the worker cannot serve

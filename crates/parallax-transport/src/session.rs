@@ -10,6 +10,7 @@ use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
 use crate::error::TransportError;
+use crate::secure::SecureOptions;
 
 /// How long a blocked, non-droppable message may wait before Zenoh closes the transport, µs.
 /// The default (5 s) closes the link while a 10 MB message crosses a 10 Mbit/s link (8.5 s).
@@ -65,9 +66,9 @@ impl std::str::FromStr for Mode {
 #[derive(Clone, Debug, Default)]
 pub struct SessionOptions {
     pub mode: Mode,
-    /// Endpoints to listen on, `tcp/ADDR:PORT`.
+    /// Endpoints to listen on, `tcp/ADDR:PORT` (`tls/ADDR:PORT` with [`Self::tls`]).
     pub listen: Vec<String>,
-    /// Endpoints to connect to, `tcp/ADDR:PORT`.
+    /// Endpoints to connect to, `tcp/ADDR:PORT` (`tls/ADDR:PORT` with [`Self::tls`]).
     pub connect: Vec<String>,
     /// Multicast scouting (off unless asked for: endpoints are explicit).
     pub multicast_scouting: bool,
@@ -75,18 +76,42 @@ pub struct SessionOptions {
     pub stock_tuning: bool,
     /// Raw `key=json5` overrides applied last (e.g. `transport/link/tx/queue/batching/enabled=false`).
     pub overrides: Vec<(String, String)>,
+    /// The secure mode (`--tls DIR`): TLS links with mutual certificates and access control;
+    /// every endpoint must then be `tls/…` (a `tcp/…` one is refused, not rewritten).
+    pub tls: Option<SecureOptions>,
 }
 
-/// Checks that `endpoint` is `tcp/ADDR:PORT` (an optional `#…` suffix carries link options).
-pub fn validate_endpoint(endpoint: &str) -> Result<(), TransportError> {
+/// The link protocols an endpoint may name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Protocol {
+    /// Plain TCP: no authentication, no encryption.
+    Tcp,
+    /// TLS over TCP (`--tls DIR`).
+    Tls,
+}
+
+impl Protocol {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Protocol::Tcp => "tcp",
+            Protocol::Tls => "tls",
+        }
+    }
+}
+
+/// Checks that `endpoint` is `tcp/ADDR:PORT` or `tls/ADDR:PORT` (an optional `#…` suffix
+/// carries link options) and returns its protocol.
+pub fn validate_endpoint(endpoint: &str) -> Result<Protocol, TransportError> {
     let bad = |reason: &str| TransportError::Endpoint {
         endpoint: endpoint.to_string(),
         reason: reason.to_string(),
     };
     let (proto, rest) = endpoint.split_once('/').ok_or_else(|| bad("no protocol"))?;
-    if proto != "tcp" {
-        return Err(bad("only the tcp protocol is built in"));
-    }
+    let protocol = match proto {
+        "tcp" => Protocol::Tcp,
+        "tls" => Protocol::Tls,
+        _ => return Err(bad("only the tcp and tls protocols are built in")),
+    };
     let addr = rest.split('#').next().unwrap_or(rest);
     let (host, port) = addr.rsplit_once(':').ok_or_else(|| bad("no port"))?;
     if host.is_empty() {
@@ -94,12 +119,31 @@ pub fn validate_endpoint(endpoint: &str) -> Result<(), TransportError> {
     }
     port.parse::<u16>()
         .map_err(|_| bad("port is not a number in 0..=65535"))?;
-    Ok(())
+    Ok(protocol)
+}
+
+/// [`validate_endpoint`], and the protocol must be `expected`: with `--tls` every endpoint is
+/// `tls/…` (a plain `tcp/…` one would be an unauthenticated way in), without it none is.
+pub fn validate_endpoint_for(endpoint: &str, expected: Protocol) -> Result<(), TransportError> {
+    let found = validate_endpoint(endpoint)?;
+    if found == expected {
+        return Ok(());
+    }
+    Err(TransportError::Endpoint {
+        endpoint: endpoint.to_string(),
+        reason: match expected {
+            Protocol::Tls => {
+                "with --tls every endpoint must be tls/ADDR:PORT (plain tcp is unauthenticated)"
+                    .into()
+            }
+            Protocol::Tcp => "a tls endpoint needs --tls DIR (the cluster's certificates)".into(),
+        },
+    })
 }
 
 /// The `ADDR:PORT` part of a `tcp/ADDR:PORT` endpoint (for the raw-TCP baseline).
 pub fn socket_addr_of(endpoint: &str) -> Result<String, TransportError> {
-    validate_endpoint(endpoint)?;
+    validate_endpoint_for(endpoint, Protocol::Tcp)?;
     let rest = endpoint.split_once('/').map(|(_, r)| r).unwrap_or(endpoint);
     Ok(rest.split('#').next().unwrap_or(rest).to_string())
 }
@@ -136,10 +180,19 @@ impl SessionOptions {
         }
     }
 
+    /// The protocol every endpoint must name: `tls` in the secure mode, else `tcp`.
+    pub fn protocol(&self) -> Protocol {
+        if self.tls.is_some() {
+            Protocol::Tls
+        } else {
+            Protocol::Tcp
+        }
+    }
+
     /// The settings as `(key, json5)` pairs, in the order they are applied.
     pub fn settings(&self) -> Result<Vec<(String, String)>, TransportError> {
         for e in self.listen.iter().chain(&self.connect) {
-            validate_endpoint(e)?;
+            validate_endpoint_for(e, self.protocol())?;
         }
         let mut kv = vec![
             ("mode".to_string(), format!("{:?}", self.mode.as_str())),
@@ -164,6 +217,9 @@ impl SessionOptions {
                 TX_QUEUE_DATA_BATCHES.to_string(),
             ));
         }
+        if let Some(secure) = &self.tls {
+            kv.extend(secure.settings()?);
+        }
         kv.extend(self.overrides.iter().cloned());
         Ok(kv)
     }
@@ -183,9 +239,13 @@ impl SessionOptions {
         Ok(config)
     }
 
-    /// The endpoints this session listens on beyond the loopback interface: there, any host
-    /// on the network can read the pairs and send bands (no TLS, no access control yet).
+    /// The endpoints this session listens on beyond the loopback interface without TLS:
+    /// there, any host on the network can read the pairs and send bands (none in the secure
+    /// mode).
     pub fn exposed_endpoints(&self) -> Vec<String> {
+        if self.tls.is_some() {
+            return Vec::new();
+        }
         self.listen
             .iter()
             .filter(|e| {
@@ -280,6 +340,13 @@ mod tests {
         assert!(validate_endpoint("tcp/127.0.0.1:7447").is_ok());
         assert!(validate_endpoint("tcp/[::1]:7447#so_sndbuf=65000").is_ok());
         assert!(validate_endpoint("udp/127.0.0.1:7447").is_err());
+        assert_eq!(
+            validate_endpoint("tls/127.0.0.1:7447").unwrap(),
+            Protocol::Tls
+        );
+        assert!(validate_endpoint_for("tls/127.0.0.1:7447", Protocol::Tcp).is_err());
+        assert!(validate_endpoint_for("tcp/127.0.0.1:7447", Protocol::Tls).is_err());
+        assert!(socket_addr_of("tls/127.0.0.1:7447").is_err());
         assert!(validate_endpoint("tcp/127.0.0.1").is_err());
         assert!(validate_endpoint("tcp/:7447").is_err());
         assert!(validate_endpoint("127.0.0.1:7447").is_err());

@@ -89,6 +89,9 @@ pub struct DropCounts {
     pub stale: u64,
     /// A trigger for a pair this worker does not hold (no local pair, or another digest).
     pub not_held: u64,
+    /// A band, refusal or probe reply whose body names another worker than its key
+    /// (`…/band/K` carries only worker K's messages): forged or misrouted.
+    pub wrong_key: u64,
 }
 
 impl DropCounts {
@@ -113,6 +116,7 @@ impl DropCounts {
             + self.malformed
             + self.stale
             + self.not_held
+            + self.wrong_key
     }
 }
 

@@ -287,3 +287,59 @@ fn triggers_use_the_workers_own_pair_and_a_foreign_pair_is_refused() {
         assert_eq!(w.finish(), ServeOutcome::Stopped);
     }
 }
+
+/// A forger that reads worker 41's pair and at once answers it with a band that claims to
+/// be worker 41's, but on another worker's key: the host takes a band only from the key of
+/// the worker its body names (and that was assigned), so it is counted and never merged.
+#[test]
+fn a_band_on_another_workers_key_is_counted_not_merged() {
+    use parallax_transport::wire::{self, Message};
+    let (left, right, single) = pair_and_single_host_map(64, 48);
+    let endpoint = "tcp/127.0.0.1:27451";
+    let (_session, mut host) = host(endpoint, 1, Duration::from_secs(20));
+    let worker = spawn_worker(endpoint, 41, None);
+    host.wait_for_workers(1, JOIN_TIMEOUT).unwrap();
+    host.run_frame(0, &left, &right).unwrap();
+
+    let forger = SessionOptions::peer_connecting(endpoint).open().unwrap();
+    let keys = Keys::default();
+    let wrong_key = keys.band(42);
+    let sender = forger.clone();
+    let forged = Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let count = forged.clone();
+    let _sub = forger
+        .declare_subscriber(keys.pair(41))
+        .callback(move |s| {
+            let bytes = s.payload().to_bytes();
+            if let Ok(Message::Pair(p)) = wire::decode(&bytes) {
+                if let Some(rows) = p.rows_for(41) {
+                    let fake = Image::new(p.width, rows.len(), 3.0);
+                    let band = wire::encode_band(p.frame_id, 41, rows.start, &fake, 0);
+                    sender.put(&wrong_key, band).wait().unwrap();
+                    count.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        })
+        .wait()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    for frame in 1..4 {
+        let out = host.run_frame(frame, &left, &right).unwrap();
+        assert_eq!(bits(&out.disparity), bits(&single), "frame {frame}");
+    }
+    for _ in 0..100 {
+        host.poll();
+        if host.drops().wrong_key >= 3 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert_eq!(
+        forged.load(Ordering::Relaxed),
+        3,
+        "the forger read every pair"
+    );
+    let d = host.drops();
+    assert_eq!(d.wrong_key, 3, "{d:?}");
+    worker.finish();
+}

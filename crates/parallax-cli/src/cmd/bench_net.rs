@@ -11,8 +11,9 @@ use parallax_lab::net_plot::{write_net_plot, LatencySeries};
 use parallax_transport::bench::{
     self, BenchOptions, BenchTransport, SizeResult, CONNECT_TIMEOUT, PAPER_SIZES_BYTES,
 };
+use parallax_transport::secure::bench_grants;
 use parallax_transport::session::socket_addr_of;
-use parallax_transport::TransportError;
+use parallax_transport::{Role, SessionOptions, TransportError};
 use serde::Serialize;
 
 use crate::args::session::SessionArgs;
@@ -21,9 +22,12 @@ use crate::spawn::{free_loopback_port, Children};
 /// Arguments of `parallax bench net`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Transport(s) to measure: zenoh, tcp (raw std::net with TCP_NODELAY, the baseline), or
-    /// both as zenoh,tcp (only without explicit endpoints).
-    #[arg(long, value_delimiter = ',', default_value = "zenoh")]
+    /// Transport(s) to measure: zenoh (over plain TCP), zenoh-tls (Zenoh over TLS with mutual
+    /// certificates and access control; needs --tls DIR: host 1's certificate measures,
+    /// worker 1's echoes), tcp (raw std::net with TCP_NODELAY, the baseline), or several as
+    /// zenoh,zenoh-tls,tcp (only without explicit endpoints). Default: zenoh, and with --tls
+    /// zenoh,zenoh-tls (TLS against plain TCP in the same run).
+    #[arg(long, value_delimiter = ',')]
     pub transport: Vec<BenchTransport>,
     /// Message sizes, bytes.
     #[arg(long, value_delimiter = ',', default_values_t = PAPER_SIZES_BYTES)]
@@ -68,10 +72,38 @@ fn endpoint_given(s: &SessionArgs) -> bool {
     !s.listen.is_empty() || !s.connect.is_empty()
 }
 
+/// The transports to measure: as given, else zenoh (and zenoh-tls with --tls).
+fn transports(args: &Args) -> Vec<BenchTransport> {
+    match (&args.transport[..], &args.session.tls) {
+        ([], None) => vec![BenchTransport::Zenoh],
+        ([], Some(_)) => vec![BenchTransport::Zenoh, BenchTransport::ZenohTls],
+        (given, _) => given.to_vec(),
+    }
+}
+
+/// The Zenoh session of `transport` for `role` (TLS and access control for zenoh-tls).
+fn zenoh_options(
+    transport: BenchTransport,
+    session: &SessionArgs,
+    role: Role,
+) -> anyhow::Result<SessionOptions> {
+    match transport {
+        BenchTransport::ZenohTls => {
+            if session.tls.is_none() {
+                bail!(
+                    "--transport zenoh-tls needs --tls DIR (the cluster made by `parallax keys`)"
+                );
+            }
+            session.options_as(role, bench_grants)
+        }
+        _ => session.plain_options(),
+    }
+}
+
 /// The echo side: serves until the measuring side goes away (TCP) or it is killed (Zenoh).
 fn run_echo(args: &Args) -> anyhow::Result<()> {
-    let [transport] = args.transport[..] else {
-        bail!("--echo serves one transport; got {:?}", args.transport);
+    let [transport] = transports(args)[..] else {
+        bail!("--echo serves one transport; got {:?}", transports(args));
     };
     match transport {
         BenchTransport::Tcp => {
@@ -82,11 +114,12 @@ fn run_echo(args: &Args) -> anyhow::Result<()> {
             };
             bench::tcp_echo(stream)?;
         }
-        BenchTransport::Zenoh => {
+        BenchTransport::Zenoh | BenchTransport::ZenohTls => {
             if !endpoint_given(&args.session) {
                 bail!("--echo needs --listen or --connect");
             }
-            let session = args.session.options()?.open()?;
+            // the echo is worker 1 of the cluster (host 1 measures)
+            let session = zenoh_options(transport, &args.session, Role::Worker(1))?.open()?;
             let stop = Arc::new(AtomicBool::new(false));
             bench::zenoh_echo(&session, &args.session.keys(), || {
                 stop.load(Ordering::Relaxed)
@@ -118,7 +151,12 @@ fn measure(
 ) -> anyhow::Result<Vec<SizeResult>> {
     let own_echo = !endpoint_given(&args.session);
     let mut session_args = args.session.clone();
-    let local = format!("tcp/127.0.0.1:{}", free_loopback_port()?);
+    let protocol = if transport == BenchTransport::ZenohTls {
+        "tls"
+    } else {
+        "tcp"
+    };
+    let local = format!("{protocol}/127.0.0.1:{}", free_loopback_port()?);
     if own_echo {
         session_args.listen.push(local.clone());
     }
@@ -145,8 +183,8 @@ fn measure(
             };
             Ok(bench::tcp_ping(stream, options)?)
         }
-        BenchTransport::Zenoh => {
-            let session = session_args.options()?.open()?;
+        BenchTransport::Zenoh | BenchTransport::ZenohTls => {
+            let session = zenoh_options(transport, &session_args, Role::Host)?.open()?;
             let _echo = if own_echo {
                 Some(spawn_echo(transport, &args.session, &local)?)
             } else {
@@ -186,10 +224,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.echo {
         return run_echo(&args);
     }
-    if args.transport.is_empty() {
-        bail!("--transport: give zenoh, tcp or zenoh,tcp");
-    }
-    if args.transport.len() > 1 && endpoint_given(&args.session) {
+    let transports = transports(&args);
+    if transports.len() > 1 && endpoint_given(&args.session) {
         bail!("several transports can only be measured with local echoes (no --listen/--connect)");
     }
     if args.sizes.is_empty() {
@@ -218,7 +254,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         other => other.into(),
     })?;
     let mut all = Vec::new();
-    for &t in &args.transport {
+    for &t in &transports {
         let results =
             measure(t, &args, &options).with_context(|| format!("measuring {}", t.as_str()))?;
         outln!("{} one-way latency (round trip / 2):", t.as_str());

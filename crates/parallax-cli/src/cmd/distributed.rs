@@ -12,7 +12,8 @@ use anyhow::{bail, Context};
 use parallax_lab::distributed::{
     measure_single_host, DistributedReport, FrameReport, Probe, RunInfo, SingleHost, StereoTimer,
 };
-use parallax_transport::{Host, HostOptions};
+use parallax_transport::secure::stereo_grants;
+use parallax_transport::{Host, HostOptions, Role};
 
 use crate::args::matcher::MatcherArgs;
 use crate::args::pair_input::PairInputArgs;
@@ -136,11 +137,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut session_args = args.session.clone();
     let mut children = Children::default();
     if args.spawn && args.workers > 1 && session_args.listen.is_empty() {
-        session_args
-            .listen
-            .push(format!("tcp/127.0.0.1:{}", free_loopback_port()?));
+        session_args.listen.push(format!(
+            "{}/127.0.0.1:{}",
+            session_args.protocol(),
+            free_loopback_port()?
+        ));
     }
-    let options = session_args.options()?;
+    let options = session_args.options_as(Role::Host, |keys| stereo_grants(keys, Role::Host))?;
     let session = options
         .open()
         .context("cannot open host 1's Zenoh session")?;
@@ -174,8 +177,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Duration::from_secs_f64(args.join_timeout_s),
     )?;
     outln!(
-        "distributed stereo: {scene}, N = {} host(s), workers {:?}, single-host T_stereo {:.2} ms (min {:.2})",
-        args.workers, joined, single.t_stereo_ms, single.t_stereo_min_ms
+        "distributed stereo: {scene}, N = {} host(s), workers {:?}, single-host T_stereo {:.2} ms (min {:.2}), {}",
+        args.workers, joined, single.t_stereo_ms, single.t_stereo_min_ms,
+        match &args.session.tls {
+            Some(dir) => format!("TLS with mutual certificates and access control ({})", dir.display()),
+            None => "plain TCP (unauthenticated)".to_string(),
+        }
     );
 
     // T_network for each N that a frame may use, and the pair message to each worker.

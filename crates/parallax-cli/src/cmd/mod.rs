@@ -11,6 +11,7 @@ pub mod disparity;
 pub mod distributed;
 pub mod fidelity;
 pub mod fit;
+pub mod keys;
 pub mod rectify;
 pub mod render;
 pub mod ros2;

@@ -1,8 +1,9 @@
 //! `parallax worker`: host 2..N of distributed stereo (paper Figure 1). Waits for pairs on
 //! Zenoh, computes the rows host 1 assigned it and publishes its band.
 
-use anyhow::Context;
-use parallax_transport::{ServeOutcome, Worker, WorkerFault, WorkerOptions};
+use anyhow::{bail, Context};
+use parallax_transport::secure::stereo_grants;
+use parallax_transport::{Role, ServeOutcome, Worker, WorkerFault, WorkerOptions};
 
 use crate::args::pair_input::PairInputArgs;
 use crate::args::session::SessionArgs;
@@ -29,6 +30,8 @@ pub struct Args {
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// Worker id, unique among host 1's workers (default: from the process id and clock).
+    /// With --tls it is required and picks the certificate (DIR/worker-ID.pem): only worker ID
+    /// may publish worker ID's bands.
     #[arg(long)]
     pub id: Option<u64>,
     /// Hold the pair given by the input flags below and compute on it when host 1 sends
@@ -55,11 +58,21 @@ fn default_id() -> u64 {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let options = args.session.options()?;
+    let id = match (args.id, &args.session.tls) {
+        (Some(id), _) => id,
+        (None, None) => default_id(),
+        (None, Some(dir)) => bail!(
+            "--tls {}: give --id K, the worker whose certificate (worker-K.pem) this process uses",
+            dir.display()
+        ),
+    };
+    let role = Role::Worker(id);
+    let options = args
+        .session
+        .options_as(role, |keys| stereo_grants(keys, role))?;
     let session = options
         .open()
         .context("cannot open the worker's Zenoh session")?;
-    let id = args.id.unwrap_or_else(default_id);
     let local_pair = if args.local_pair {
         let (name, left, right) = args
             .input
@@ -86,8 +99,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         },
     )?;
     outln!(
-        "worker {id}: ready (mode {}, listen {:?}, connect {:?}, {} thread(s))",
+        "worker {id}: ready (mode {}, {}, listen {:?}, connect {:?}, {} thread(s))",
         options.mode.as_str(),
+        if options.tls.is_some() {
+            "TLS"
+        } else {
+            "plain TCP"
+        },
         options.listen,
         options.connect,
         args.threads
