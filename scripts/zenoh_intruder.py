@@ -108,8 +108,10 @@ def main():
     conf.insert_json5("listen/endpoints", "[]")
     conf.insert_json5("scouting/multicast/enabled", "false")
     # retry soon and often: host 1 may not listen yet
-    conf.insert_json5("connect/retry/period_init_ms", "100")
-    conf.insert_json5("connect/retry/period_max_ms", "200")
+    conf.insert_json5(
+        "connect/retry",
+        '{"period_init_ms": 100, "period_max_ms": 200, "period_increase_factor": 1.5}',
+    )
     try:
         session = zenoh.open(conf)
     except Exception as e:  # refused at open: nothing reached

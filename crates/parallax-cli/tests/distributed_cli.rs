@@ -315,6 +315,155 @@ fn bad_endpoints_and_counts_are_refused_clearly() {
     assert_fails_mentioning(&["distributed", "--workers", "0"], "--workers");
 }
 
+/// `parallax keys` makes a cluster folder once (keys 0600) and refuses to overwrite it.
+fn make_keys(dir: &Path, workers: &str) {
+    run_ok(&[
+        "keys",
+        "--out",
+        dir.to_str().unwrap(),
+        "--workers",
+        workers,
+        "--san",
+        "198.18.0.1",
+    ]);
+}
+
+#[test]
+fn keys_make_a_cluster_and_tls_flags_are_checked() {
+    let dir = Scratch::new("keys");
+    let keys = dir.join("cluster");
+    make_keys(&keys, "2");
+    for f in [
+        "ca.pem",
+        "host.pem",
+        "host.key",
+        "worker-1.pem",
+        "worker-2.key",
+    ] {
+        assert!(keys.join(f).is_file(), "{f}");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(keys.join("worker-2.key"))
+            .unwrap()
+            .permissions()
+            .mode();
+        assert_eq!(mode & 0o777, 0o600);
+    }
+    let k = keys.to_str().unwrap();
+    let before = std::fs::read(keys.join("host.key")).unwrap();
+    assert_fails_mentioning(&["keys", "--out", k, "--workers", "2"], "--force");
+    assert_eq!(std::fs::read(keys.join("host.key")).unwrap(), before);
+    assert_fails_mentioning(&["keys", "--out", k, "--workers", "0"], "--workers 0");
+    // with --tls, a plain endpoint is an error, not silently plain
+    let err = assert_fails_mentioning(
+        &[
+            "worker",
+            "--tls",
+            k,
+            "--id",
+            "1",
+            "--connect",
+            "tcp/127.0.0.1:1",
+        ],
+        "tcp/127.0.0.1:1",
+    );
+    assert!(
+        err.contains("with --tls every endpoint must be tls/"),
+        "{err}"
+    );
+    assert_fails_mentioning(
+        &["worker", "--connect", "tls/127.0.0.1:1"],
+        "needs --tls DIR",
+    );
+    // a worker's certificate is chosen by its id
+    assert_fails_mentioning(
+        &["worker", "--tls", k, "--connect", "tls/127.0.0.1:1"],
+        "--id",
+    );
+    assert_fails_mentioning(
+        &[
+            "worker",
+            "--tls",
+            k,
+            "--id",
+            "3",
+            "--connect",
+            "tls/127.0.0.1:1",
+        ],
+        "worker-3.pem",
+    );
+    assert_fails_mentioning(
+        &["bench", "net", "--transport", "zenoh-tls", "--sizes", "100"],
+        "needs --tls DIR",
+    );
+}
+
+#[test]
+fn a_plain_listener_beyond_loopback_is_warned_about_and_a_tls_one_is_not() {
+    let dir = Scratch::new("warn");
+    let keys = dir.join("cluster");
+    make_keys(&keys, "1");
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    for (endpoint, tls, warned) in [
+        (format!("tcp/0.0.0.0:{port}"), None, true),
+        (format!("tls/0.0.0.0:{port}"), Some(&keys), false),
+    ] {
+        let mut args = vec!["worker", "--id", "1", "--listen", &endpoint];
+        let k;
+        if let Some(t) = tls {
+            k = t.to_str().unwrap().to_string();
+            args.extend(["--tls", &k]);
+        }
+        let mut child = start(&args, Stdio::piped());
+        wait_for_listener(&format!("127.0.0.1:{port}"));
+        child.kill().unwrap();
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            err.contains("the link is unauthenticated"),
+            warned,
+            "{endpoint}: {err}"
+        );
+    }
+}
+
+#[test]
+fn bench_net_measures_tls_beside_plain_tcp() {
+    let dir = Scratch::new("bench-tls");
+    let keys = dir.join("cluster");
+    make_keys(&keys, "1");
+    let out = dir.join("net.json");
+    run_ok(&[
+        "bench",
+        "net",
+        "--tls",
+        keys.to_str().unwrap(),
+        "--sizes",
+        "1000,100000",
+        "--runs",
+        "3",
+        "--json",
+        out.to_str().unwrap(),
+    ]);
+    let r = read_json(&out);
+    let runs = r.as_array().unwrap();
+    let names: Vec<_> = runs.iter().map(|r| r["transport"].clone()).collect();
+    assert_eq!(names, ["zenoh", "zenoh-tls"]);
+    for run in runs {
+        let results = run["results"].as_array().unwrap();
+        assert_eq!(results.len(), 2);
+        assert!(results
+            .iter()
+            .all(|s| s["median_us"].as_f64().unwrap() > 0.0));
+    }
+}
+
 #[test]
 fn client_mode_through_a_router_process() {
     // A Parallax process in router mode stands in for zenohd; host 1 and the worker are clients.

@@ -95,12 +95,14 @@ fn attacked_run(dir: &Scratch, name: &str, tls: Option<&Path>) -> Attacked {
         "--workers",
         "3",
         "--spawn",
+        // long enough (about a second or more) for the intruder's link attempts, every
+        // 0.1-0.2 s, to land while frames run
         "--frames",
-        "12",
+        "100",
         "--baseline-runs",
-        "5",
+        "100",
         "--probe-runs",
-        "5",
+        "20",
         "--scene",
         "texture",
         "--width",
