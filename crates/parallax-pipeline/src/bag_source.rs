@@ -12,10 +12,11 @@ use parallax_geometry::RobotPose;
 use parallax_image::GrayImage;
 use parallax_ros::bag::{BagMessage, BagMessages, BagReader};
 use parallax_ros::cdr::decode;
-use parallax_ros::convert::{compressed_to_gray, image_to_gray, stereo_calibration};
-use parallax_ros::msg::{CameraInfo, CompressedImage, Header, Image, RosMessage};
+use parallax_ros::convert::{
+    compressed_bytes_to_gray_into, header_stamp, image_bytes_to_gray_into, stereo_calibration,
+};
+use parallax_ros::msg::{CameraInfo, CompressedImage, Image, RosMessage};
 use parallax_stereo::{StereoCalibration, StereoPair};
-use serde::Deserialize;
 
 use crate::bag_poses::{read_poses, OdometryPoses, MAX_POSE_GAP_NS};
 use crate::error::PipelineError;
@@ -62,6 +63,8 @@ const UNPAIRED: &str = "unpaired image (no image of the other side within the to
 const MAX_PENDING: usize = 8;
 /// Pairs waiting for their CameraInfos.
 const MAX_WAITING: usize = 4;
+/// Frames handed back and kept for reuse, at most.
+const MAX_SPARE: usize = 16;
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum ImageKind {
@@ -74,12 +77,9 @@ struct Pending {
     message: BagMessage,
 }
 
-/// The header that starts both image messages (decoded alone to pair by stamp before the
-/// pixels are decoded).
-#[derive(Deserialize)]
-struct StampOnly {
-    header: Header,
-}
+/// Bytes of a CameraInfo message before its header's frame id: the CDR encapsulation (4)
+/// and the stamp (8). Two messages equal after these describe the same camera.
+const CAMERA_INFO_STAMP_END: usize = 12;
 
 pub struct BagSource {
     reader: BagReader,
@@ -96,6 +96,13 @@ pub struct BagSource {
     ended: bool,
     /// The odometry's poses (read before the frames).
     poses: Option<OdometryPoses>,
+    /// Message buffers done with, reused for the next messages.
+    free: Vec<BagMessage>,
+    /// Frames handed back by the loop ([`FrameSource::recycle`]), refilled in place.
+    spare: Vec<SourceFrame>,
+    /// The last CameraInfo message of each side, as read: one equal to it past the stamp
+    /// is not decoded again.
+    info_bytes: [Vec<u8>; 2],
 }
 
 impl BagSource {
@@ -162,6 +169,9 @@ impl BagSource {
             frames: 0,
             ended: false,
             poses,
+            free: Vec::new(),
+            spare: Vec::new(),
+            info_bytes: [Vec::new(), Vec::new()],
         })
     }
 
@@ -192,17 +202,32 @@ impl BagSource {
             None
         };
         if let Some(side) = info_side {
-            match decode::<CameraInfo>(&message.data, &message.topic) {
-                Ok(info) => self.info[side] = Some(info),
-                Err(e) => self.skip(format!("undecodable CameraInfo: {e}")),
+            let unchanged = self.info[side].is_some()
+                && message.data.len() > CAMERA_INFO_STAMP_END
+                && self.info_bytes[side].get(CAMERA_INFO_STAMP_END..)
+                    == message.data.get(CAMERA_INFO_STAMP_END..);
+            if !unchanged {
+                match decode::<CameraInfo>(&message.data, &message.topic) {
+                    Ok(info) => {
+                        self.info[side] = Some(info);
+                        self.info_bytes[side].clear();
+                        self.info_bytes[side].extend_from_slice(&message.data);
+                    }
+                    Err(e) => self.skip(format!("undecodable CameraInfo: {e}")),
+                }
             }
+            self.free.push(message);
             return self.waiting_ready();
         }
-        let side = self.side_of(&message.topic)?;
-        let stamp_ns = match decode::<StampOnly>(&message.data, &message.topic) {
-            Ok(s) => s.header.stamp.as_nanos(),
+        let Some(side) = self.side_of(&message.topic) else {
+            self.free.push(message);
+            return None;
+        };
+        let stamp_ns = match header_stamp(&message.data, &message.topic) {
+            Ok(s) => s.as_nanos(),
             Err(e) => {
                 self.skip(format!("undecodable image message: {e}"));
+                self.free.push(message);
                 return None;
             }
         };
@@ -217,18 +242,23 @@ impl BagSource {
             .map(|(i, _)| i);
         let Some(i) = best else {
             if self.pending[side].len() == MAX_PENDING {
-                self.pending[side].pop_front();
+                if let Some(old) = self.pending[side].pop_front() {
+                    self.free.push(old.message);
+                }
                 self.skip(UNPAIRED.into());
             }
             self.pending[side].push_back(Pending { stamp_ns, message });
             return None;
         };
         // the match and everything older on the other side leave; the older ones never pair
-        let mut older: Vec<Pending> = self.pending[other].drain(..=i).collect();
-        let matched = older.pop()?;
-        for _ in older {
-            self.skip(UNPAIRED.into());
+        // the match and everything older on the other side leave; the older ones never pair
+        for _ in 0..i {
+            if let Some(old) = self.pending[other].pop_front() {
+                self.free.push(old.message);
+                self.skip(UNPAIRED.into());
+            }
         }
+        let matched = self.pending[other].pop_front()?;
         let this = Pending { stamp_ns, message };
         let pair = if side == 0 {
             (this, matched)
@@ -237,7 +267,10 @@ impl BagSource {
         };
         self.waiting.push_back(pair);
         if self.waiting.len() > MAX_WAITING {
-            self.waiting.pop_front();
+            if let Some((l, r)) = self.waiting.pop_front() {
+                self.free.push(l.message);
+                self.free.push(r.message);
+            }
             self.skip("pair without CameraInfo on both sides".into());
         }
         self.waiting_ready()
@@ -252,51 +285,78 @@ impl BagSource {
         }
     }
 
-    fn image(&self, side: usize, m: &BagMessage) -> Result<GrayImage, String> {
-        let what = m.topic.to_string();
+    /// Decodes an image message into `out` (its pixels reused).
+    fn image(&self, side: usize, m: &BagMessage, out: &mut GrayImage) -> Result<(), String> {
         let result = match self.kinds[side] {
-            ImageKind::Raw => {
-                decode::<Image>(&m.data, &what).and_then(|i| image_to_gray(&i, &what))
-            }
-            ImageKind::Compressed => decode::<CompressedImage>(&m.data, &what)
-                .and_then(|i| compressed_to_gray(&i, &what)),
+            ImageKind::Raw => image_bytes_to_gray_into(&m.data, &m.topic, out),
+            ImageKind::Compressed => compressed_bytes_to_gray_into(&m.data, &m.topic, out),
         };
-        result.map_err(|e| e.to_string())
+        result.map(|_| ()).map_err(|e| e.to_string())
     }
 
     /// The calibration of the current CameraInfos (rebuilt only when they change).
-    fn current_calibration(&mut self) -> Result<StereoCalibration, String> {
+    fn current_calibration(&mut self) -> Result<&StereoCalibration, String> {
         let (Some(l), Some(r)) = (&self.info[0], &self.info[1]) else {
             return Err("pair without CameraInfo on both sides".into());
         };
-        if let Some((cl, cr, calib)) = &self.calibration {
-            if same_camera(cl, l) && same_camera(cr, r) {
-                return Ok(calib.clone());
-            }
+        let same = self
+            .calibration
+            .as_ref()
+            .is_some_and(|(cl, cr, _)| same_camera(cl, l) && same_camera(cr, r));
+        if !same {
+            let t = &self.options.topics;
+            let calib = stereo_calibration(
+                l,
+                r,
+                [t.left_info.as_str(), t.right_info.as_str()],
+                self.options.rectified,
+            )
+            .map_err(|e| format!("CameraInfo: {e}"))?;
+            self.calibration = Some((l.clone(), r.clone(), calib));
         }
-        let t = &self.options.topics;
-        let calib = stereo_calibration(
-            l,
-            r,
-            [t.left_info.as_str(), t.right_info.as_str()],
-            self.options.rectified,
-        )
-        .map_err(|e| format!("CameraInfo: {e}"))?;
-        self.calibration = Some((l.clone(), r.clone(), calib.clone()));
-        Ok(calib)
+        self.calibration
+            .as_ref()
+            .map(|(_, _, c)| c)
+            .ok_or_else(|| "pair without CameraInfo on both sides".into())
     }
 
-    /// The frame of a ready pair, or the reason it is skipped.
+    /// The frame of a ready pair, or the reason it is skipped; the pair's messages go
+    /// back to the free buffers either way.
     fn frame(&mut self, left: Pending, right: Pending) -> Result<SourceFrame, String> {
-        let left_image = self.image(0, &left.message)?;
-        let right_image = self.image(1, &right.message)?;
+        let mut frame = self.spare.pop().unwrap_or_else(empty_frame);
+        let result = self.fill(&left, &right, &mut frame);
+        self.free.push(left.message);
+        self.free.push(right.message);
+        match result {
+            Ok(()) => Ok(frame),
+            Err(reason) => {
+                self.spare.push(frame);
+                Err(reason)
+            }
+        }
+    }
+
+    /// Fills `frame` (a new one, or one handed back: its images, names and calibration
+    /// are reused) with a ready pair.
+    fn fill(
+        &mut self,
+        left: &Pending,
+        right: &Pending,
+        frame: &mut SourceFrame,
+    ) -> Result<(), String> {
+        self.image(0, &left.message, &mut frame.pair.left)?;
+        self.image(1, &right.message, &mut frame.pair.right)?;
+        let (left_image, right_image) = (&frame.pair.left, &frame.pair.right);
         // the sizes first: a mismatch is the reason, whatever the CameraInfo says
-        if let Some(reason) = pair_mismatch(&left_image, &right_image, None) {
+        if let Some(reason) = pair_mismatch(left_image, right_image, None) {
             return Err(reason);
         }
         let calibration = self.current_calibration()?;
-        if let Some(reason) = pair_mismatch(&left_image, &right_image, Some(&calibration)) {
+        if let Some(reason) = pair_mismatch(left_image, right_image, Some(calibration)) {
             return Err(reason);
+        }
+        if frame.pair.calibration.as_ref() != Some(calibration) {
+            frame.pair.calibration = Some(calibration.clone());
         }
         let pose = self.poses.as_ref().and_then(|p| p.nearest(left.stamp_ns));
         if self.poses.is_some() && pose.is_none() {
@@ -306,27 +366,54 @@ impl BagSource {
             ));
         }
         let first = *self.first_stamp_ns.get_or_insert(left.stamp_ns);
-        let name = format!("frame_{:06}", self.frames);
+        use std::fmt::Write as _;
+        frame.name.clear();
+        let _ = write!(frame.name, "frame_{:06}", self.frames);
+        frame.pair.name.clear();
+        frame.pair.name.push_str(&frame.name);
         self.frames += 1;
-        let frame_id = self.info[0]
-            .as_ref()
-            .map(|i| i.header.frame_id.clone())
-            .unwrap_or_default();
-        Ok(SourceFrame {
-            pair: StereoPair {
-                name: name.clone(),
-                left: left_image,
-                right: right_image,
-                calibration: Some(calibration),
-                left_path: None,
-                right_path: None,
-            },
-            name,
-            stamp_s: left.stamp_ns.saturating_sub(first) as f64 * 1e-9,
-            stamp_ns: left.stamp_ns,
-            frame_id,
-            pose,
-        })
+        frame.frame_id.clear();
+        if let Some(info) = &self.info[0] {
+            frame.frame_id.push_str(&info.header.frame_id);
+        }
+        frame.pair.left_path = None;
+        frame.pair.right_path = None;
+        frame.stamp_s = left.stamp_ns.saturating_sub(first) as f64 * 1e-9;
+        frame.stamp_ns = left.stamp_ns;
+        frame.pose = pose;
+        Ok(())
+    }
+
+    /// The next message, in a free buffer when there is one.
+    fn next_message(&mut self) -> Option<Result<BagMessage, parallax_ros::RosError>> {
+        let mut m = self.free.pop().unwrap_or_default();
+        match self.messages.next_into(&mut m) {
+            None => {
+                self.free.push(m);
+                None
+            }
+            Some(Ok(())) => Some(Ok(m)),
+            Some(Err(e)) => Some(Err(e)),
+        }
+    }
+}
+
+/// A frame with nothing in it yet.
+fn empty_frame() -> SourceFrame {
+    SourceFrame {
+        name: String::new(),
+        pair: StereoPair {
+            name: String::new(),
+            left: GrayImage::new(0, 0, 0),
+            right: GrayImage::new(0, 0, 0),
+            calibration: None,
+            left_path: None,
+            right_path: None,
+        },
+        stamp_s: 0.0,
+        stamp_ns: 0,
+        frame_id: String::new(),
+        pose: None,
     }
 }
 
@@ -359,7 +446,7 @@ impl FrameSource for BagSource {
             if self.ended {
                 return None;
             }
-            let ready = match self.messages.next() {
+            let ready = match self.next_message() {
                 None => {
                     self.ended = true;
                     let unpaired = self.pending[0].len() + self.pending[1].len();
@@ -402,6 +489,13 @@ impl FrameSource for BagSource {
 
     fn skipped(&self) -> BTreeMap<String, usize> {
         self.skipped.clone()
+    }
+
+    fn recycle(&mut self, frame: SourceFrame) {
+        // as many as can be in flight come back; more are not kept
+        if self.spare.len() < MAX_SPARE {
+            self.spare.push(frame);
+        }
     }
 
     fn describe(&self) -> String {

@@ -79,6 +79,28 @@ impl<T> FrameQueue<T> {
         }
     }
 
+    /// The oldest item if there is one, without waiting.
+    pub fn try_pop(&self) -> Option<T> {
+        let mut s = self.lock();
+        let item = s.items.pop_front();
+        if item.is_some() {
+            self.changed.notify_all();
+        }
+        item
+    }
+
+    /// Appends when there is room and the queue is open; otherwise hands `item` back
+    /// (a pool of buffers: one that does not fit is dropped by the caller, not waited for).
+    pub fn offer(&self, item: T) -> Result<(), T> {
+        let mut s = self.lock();
+        if s.closed || s.items.len() >= self.capacity {
+            return Err(item);
+        }
+        s.items.push_back(item);
+        self.changed.notify_all();
+        Ok(())
+    }
+
     /// No more pushes; `pop` drains what is left.
     pub fn close(&self) {
         self.lock().closed = true;
@@ -104,6 +126,18 @@ mod tests {
         q.close();
         assert_eq!(q.dropped(), 3);
         assert_eq!((q.pop(), q.pop(), q.pop()), (Some(3), Some(4), None));
+    }
+
+    #[test]
+    fn offer_never_waits_and_try_pop_never_blocks() {
+        let q = FrameQueue::new(1);
+        assert_eq!(q.try_pop(), None);
+        assert_eq!(q.offer(1), Ok(()));
+        assert_eq!(q.offer(2), Err(2));
+        assert_eq!(q.try_pop(), Some(1));
+        q.close();
+        assert_eq!(q.offer(3), Err(3));
+        assert_eq!(q.dropped(), 0);
     }
 
     #[test]

@@ -8,9 +8,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use parallax_geometry::{ground_from_ground, GroundFromCamera};
-use parallax_image::Image;
 use parallax_ros::convert::DisparityRange;
-use parallax_stereo::{EngineConfig, RectifiedGeometry, StereoEngine};
+use parallax_stereo::{EngineConfig, FrameBuffers, StereoEngine};
 use parallax_terrain::{
     FusedTerrainMap, FusionParams, HeightVariance, RenderOptions, StereoErrorModel,
     StereoHeightNoise, TerrainMapper, TerrainParams,
@@ -21,7 +20,7 @@ use crate::queue::FrameQueue;
 use crate::report::{latency_summary, stage_summary, LoopReport};
 use crate::sequence::Sequence;
 use crate::sink::{BagSink, FilesSink, FrameResult, FrameSink, StereoResult, StereoSink};
-use crate::source::{FrameSource, SequenceSource};
+use crate::source::{FrameSource, SequenceSource, SourceFrame};
 
 /// How the loop runs.
 #[derive(Clone)]
@@ -52,14 +51,14 @@ pub struct BagOutput {
     pub namespace: String,
 }
 
-/// A frame between stages, with the instant it arrived.
-struct InFlight<T> {
-    name: String,
+/// A frame between stages: the source's frame, the instant it arrived, and the engine's
+/// output buffers. After the terrain stage it goes back to the reader (a bounded pool), so
+/// its images, names, disparity and cloud are filled again instead of allocated.
+struct Slot {
+    frame: SourceFrame,
     arrived: Instant,
-    stamp_ns: u64,
-    frame_id: String,
-    pose: Option<parallax_geometry::RobotPose>,
-    data: T,
+    out: FrameBuffers,
+    stereo_ms: f64,
 }
 
 /// The reader's decode times, the error that ended its source early, its skips.
@@ -72,14 +71,6 @@ type ReaderOut = (
 
 /// The terrain stage's samples: its own times, the stereo times and the latencies, ms.
 type TerrainSamples = (Vec<f64>, Vec<f64>, Vec<f64>);
-
-/// One frame's stereo result.
-struct StereoOut {
-    disparity: Image<f32>,
-    points: Vec<[f32; 3]>,
-    geometry: RectifiedGeometry,
-    stereo_ms: f64,
-}
 
 /// Runs `sequence` through the loop (see [`run_source`]).
 pub fn run(
@@ -187,8 +178,11 @@ pub fn run_source_with(
     }
     sinks.extend(extra_sinks);
     let cap = options.queue_capacity.max(1);
-    let to_stereo = Arc::new(FrameQueue::new(cap));
-    let to_terrain = Arc::new(FrameQueue::new(cap));
+    let to_stereo = Arc::new(FrameQueue::<Slot>::new(cap));
+    let to_terrain = Arc::new(FrameQueue::<Slot>::new(cap));
+    // done frames back to the reader: as many as can be in flight (two queues, a frame
+    // in each stage)
+    let returned = FrameQueue::<Slot>::new(2 * cap + 3);
     let start = Instant::now();
     let n = source.len_hint();
     std::thread::scope(|scope| {
@@ -196,7 +190,12 @@ pub fn run_source_with(
             let source = source; // the reader thread owns the source
             let mut decode_ms = Vec::with_capacity(n);
             let mut source_error = None;
+            let mut outs: Vec<FrameBuffers> = Vec::new();
             loop {
+                while let Some(done) = returned.try_pop() {
+                    source.recycle(done.frame);
+                    outs.push(done.out);
+                }
                 let t = Instant::now();
                 let frame = match source.next_frame() {
                     None => break,
@@ -215,13 +214,11 @@ pub fn run_source_with(
                         std::thread::sleep(wait);
                     }
                 }
-                let item = InFlight {
-                    name: frame.name,
+                let item = Slot {
+                    frame,
                     arrived: Instant::now(),
-                    stamp_ns: frame.stamp_ns,
-                    frame_id: frame.frame_id,
-                    pose: frame.pose,
-                    data: frame.pair,
+                    out: outs.pop().unwrap_or_default(),
+                    stereo_ms: 0.0,
                 };
                 let open = if options.realtime {
                     to_stereo.push_dropping_oldest(item)
@@ -237,45 +234,33 @@ pub fn run_source_with(
         });
         let stereo = scope.spawn(|| -> Result<(), PipelineError> {
             let result = (|| {
-                while let Some(f) = to_stereo.pop() {
+                while let Some(mut item) = to_stereo.pop() {
                     let t = Instant::now();
-                    let frame =
-                        engine
-                            .process(&f.data)
-                            .map_err(|source| PipelineError::Stereo {
-                                frame: f.name.clone(),
-                                source,
-                            })?;
-                    let geometry = frame.geometry.ok_or_else(|| PipelineError::Sequence {
-                        path: PathBuf::from(&source_name).join(&f.name),
-                        problem: "the calibration gives no rectified geometry (no metric cloud)"
-                            .into(),
-                    })?;
-                    let points = frame.cloud.map(|c| c.points).unwrap_or_default();
-                    let stereo_ms = ms(t.elapsed());
+                    let f = &item.frame;
+                    engine
+                        .process_into(&f.pair, &mut item.out)
+                        .map_err(|source| PipelineError::Stereo {
+                            frame: f.name.clone(),
+                            source,
+                        })?;
+                    let Some(geometry) = &item.out.geometry else {
+                        return Err(PipelineError::Sequence {
+                            path: PathBuf::from(&source_name).join(&f.name),
+                            problem:
+                                "the calibration gives no rectified geometry (no metric cloud)"
+                                    .into(),
+                        });
+                    };
+                    item.stereo_ms = ms(t.elapsed());
                     for sink in stereo_sinks.iter_mut() {
                         sink.write(&StereoResult {
                             name: &f.name,
                             stamp_ns: f.stamp_ns,
                             frame_id: &f.frame_id,
-                            disparity: &frame.disparity,
-                            geometry: &geometry,
+                            disparity: &item.out.disparity,
+                            geometry,
                         })?;
                     }
-                    let out = StereoOut {
-                        disparity: frame.disparity,
-                        points,
-                        geometry,
-                        stereo_ms,
-                    };
-                    let item = InFlight {
-                        name: f.name,
-                        arrived: f.arrived,
-                        stamp_ns: f.stamp_ns,
-                        frame_id: f.frame_id,
-                        pose: f.pose,
-                        data: out,
-                    };
                     let open = if options.realtime {
                         to_terrain.push_dropping_oldest(item)
                     } else {
@@ -293,23 +278,32 @@ pub fn run_source_with(
             result
         });
         let terrain = (|| -> Result<TerrainSamples, PipelineError> {
-            let (mut terrain_ms, mut stereo_ms, mut latency_ms) =
-                (Vec::new(), Vec::new(), Vec::new());
-            while let Some(f) = to_terrain.pop() {
+            let (mut terrain_ms, mut stereo_ms, mut latency_ms) = (
+                Vec::with_capacity(n),
+                Vec::with_capacity(n),
+                Vec::with_capacity(n),
+            );
+            while let Some(slot) = to_terrain.pop() {
                 let t = Instant::now();
+                let (f, out) = (&slot.frame, &slot.out);
                 let terrain_err = |source| PipelineError::Terrain {
                     frame: f.name.clone(),
                     source,
                 };
+                // the stereo stage sent only frames with a geometry
+                let Some(geometry) = &out.geometry else {
+                    continue;
+                };
+                let points = &out.cloud.points[..];
                 let model = StereoErrorModel {
-                    focal_px: f.data.geometry.f_px,
-                    baseline_m: f.data.geometry.baseline_m,
+                    focal_px: geometry.f_px,
+                    baseline_m: geometry.baseline_m,
                     disparity_sigma_px: options.disparity_sigma_px,
                 };
                 let noise =
                     StereoHeightNoise::new(&model, &ground_from_camera).map_err(terrain_err)?;
                 let map = mapper
-                    .map_with_variance(&f.data.points, HeightVariance::Stereo(&noise))
+                    .map_with_variance(points, HeightVariance::Stereo(&noise))
                     .map_err(terrain_err)?;
                 let fused_map = match (&mut fused, &f.pose) {
                     (Some((first, fused)), Some(pose)) => {
@@ -317,11 +311,7 @@ pub fn run_source_with(
                         let first = *first.get_or_insert(*pose);
                         let map_from_frame = ground_from_ground(&first, pose);
                         fused
-                            .integrate(
-                                &f.data.points,
-                                HeightVariance::Stereo(&noise),
-                                &map_from_frame,
-                            )
+                            .integrate(points, HeightVariance::Stereo(&noise), &map_from_frame)
                             .map_err(terrain_err)?;
                         Some(fused.evaluate())
                     }
@@ -331,8 +321,8 @@ pub fn run_source_with(
                     name: &f.name,
                     stamp_ns: f.stamp_ns,
                     frame_id: &f.frame_id,
-                    disparity: &f.data.disparity,
-                    geometry: &f.data.geometry,
+                    disparity: &out.disparity,
+                    geometry,
                     map,
                     fused: fused_map,
                 };
@@ -340,8 +330,8 @@ pub fn run_source_with(
                     sink.write(&result)?;
                 }
                 terrain_ms.push(ms(t.elapsed()));
-                stereo_ms.push(f.data.stereo_ms);
-                let latency = ms(f.arrived.elapsed());
+                stereo_ms.push(slot.stereo_ms);
+                let latency = ms(slot.arrived.elapsed());
                 latency_ms.push(latency);
                 on_frame(
                     latency_ms.len(),
@@ -349,6 +339,8 @@ pub fn run_source_with(
                     to_stereo.dropped() + to_terrain.dropped(),
                     latency,
                 );
+                // back to the reader's pool (dropped when the pool is full)
+                let _ = returned.offer(slot);
             }
             Ok((terrain_ms, stereo_ms, latency_ms))
         })();

@@ -75,6 +75,11 @@ pub trait FrameSource: Send {
     fn last_decode_ms(&self) -> Option<f64> {
         None
     }
+    /// A frame the loop is done with, handed back so that the source can fill its
+    /// buffers (images, names) again instead of allocating new ones; by default dropped.
+    fn recycle(&mut self, frame: SourceFrame) {
+        drop(frame);
+    }
     /// Where the frames come from, for messages.
     fn describe(&self) -> String;
     /// Every pose of the drive, known before the frames (they size the fused map's grid);

@@ -33,6 +33,15 @@ pub fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, RosError> {
 /// Decodes one message from `bytes` (header and body); `what` names it in the error (a
 /// topic and message index, say).
 pub fn decode<T: for<'de> Deserialize<'de>>(bytes: &[u8], what: &str) -> Result<T, RosError> {
+    decode_borrowed(bytes, what)
+}
+
+/// [`decode`] into a type that may borrow from `bytes` (a `&[u8]` field is the message's
+/// own bytes, not a copy).
+pub fn decode_borrowed<'de, T: Deserialize<'de>>(
+    bytes: &'de [u8],
+    what: &str,
+) -> Result<T, RosError> {
     let bad = |problem: String| RosError::Decode {
         what: what.to_string(),
         problem,

@@ -11,6 +11,9 @@ use parallax_stereo::{
 };
 use parallax_terrain::{CellClass, Layer, TerrainMap};
 
+use serde::Deserialize;
+
+use crate::cdr::decode_borrowed;
 use crate::error::RosError;
 use crate::msg::{
     CameraInfo, CompressedImage, DisparityImage, Header, Image, MapMetaData, OccupancyGrid,
@@ -33,6 +36,165 @@ const MIN_LEVELS_FROM_16_BIT: u16 = 16;
 /// `imread` and `load_gray`), colour as Rec. 601 luminance rounded as `cvtColor`.
 /// `what` names the message in errors.
 pub fn image_to_gray(msg: &Image, what: &str) -> Result<GrayImage, RosError> {
+    let mut out = PxImage::new(0, 0, 0);
+    raw_to_gray_into(
+        &RawImage {
+            width: msg.width,
+            height: msg.height,
+            encoding: &msg.encoding,
+            is_bigendian: msg.is_bigendian,
+            step: msg.step,
+            data: &msg.data,
+        },
+        what,
+        &mut out,
+    )?;
+    Ok(out)
+}
+
+/// An image message's fields, borrowed.
+struct RawImage<'a> {
+    width: u32,
+    height: u32,
+    encoding: &'a str,
+    is_bigendian: u8,
+    step: u32,
+    data: &'a [u8],
+}
+
+/// A string field read without keeping it (a header's `frame_id`).
+struct SkipStr;
+
+impl<'de> Deserialize<'de> for SkipStr {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = SkipStr;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a string")
+            }
+            fn visit_str<E: serde::de::Error>(self, _: &str) -> Result<SkipStr, E> {
+                Ok(SkipStr)
+            }
+        }
+        d.deserialize_str(V)
+    }
+}
+
+/// A short string field (an encoding, a format) kept inline: CDR strings are not
+/// borrowed, and a `String` would allocate per message. Longer ones keep their first
+/// [`SHORT_STR`] bytes (an encoding that long is not one Parallax reads anyway).
+struct ShortStr {
+    bytes: [u8; SHORT_STR],
+    len: usize,
+}
+
+const SHORT_STR: usize = 64;
+
+impl ShortStr {
+    fn as_str(&self) -> &str {
+        std::str::from_utf8(&self.bytes[..self.len]).unwrap_or("")
+    }
+}
+
+impl<'de> Deserialize<'de> for ShortStr {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = ShortStr;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a string")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<ShortStr, E> {
+                let mut end = v.len().min(SHORT_STR);
+                while !v.is_char_boundary(end) {
+                    end -= 1;
+                }
+                let mut bytes = [0; SHORT_STR];
+                bytes[..end].copy_from_slice(&v.as_bytes()[..end]);
+                Ok(ShortStr { bytes, len: end })
+            }
+        }
+        d.deserialize_str(V)
+    }
+}
+
+/// A header without its frame id.
+#[derive(Deserialize)]
+struct StampView {
+    stamp: Time,
+    #[allow(dead_code)] // read to get past it
+    frame_id: SkipStr,
+}
+
+#[derive(Deserialize)]
+struct ImageView<'a> {
+    header: StampView,
+    height: u32,
+    width: u32,
+    encoding: ShortStr,
+    is_bigendian: u8,
+    step: u32,
+    #[serde(borrow)]
+    data: &'a [u8],
+}
+
+#[derive(Deserialize)]
+struct CompressedView<'a> {
+    header: StampView,
+    format: ShortStr,
+    #[serde(borrow)]
+    data: &'a [u8],
+}
+
+/// The header stamp of a message that starts with a `std_msgs/Header` (an image), read
+/// from its CDR bytes without decoding the rest.
+pub fn header_stamp(bytes: &[u8], what: &str) -> Result<Time, RosError> {
+    #[derive(Deserialize)]
+    struct StampOnly {
+        header: StampView,
+    }
+    decode_borrowed::<StampOnly>(bytes, what).map(|m| m.header.stamp)
+}
+
+/// A `sensor_msgs/Image`'s CDR bytes as 8-bit grey in `out` (as [`image_to_gray`]),
+/// reusing `out`'s pixels: the message is read in place, so a stream of images of one
+/// size allocates nothing. Returns the header stamp.
+pub fn image_bytes_to_gray_into(
+    bytes: &[u8],
+    what: &str,
+    out: &mut GrayImage,
+) -> Result<Time, RosError> {
+    let m = decode_borrowed::<ImageView>(bytes, what)?;
+    raw_to_gray_into(
+        &RawImage {
+            width: m.width,
+            height: m.height,
+            encoding: m.encoding.as_str(),
+            is_bigendian: m.is_bigendian,
+            step: m.step,
+            data: m.data,
+        },
+        what,
+        out,
+    )?;
+    Ok(m.header.stamp)
+}
+
+/// A `sensor_msgs/CompressedImage`'s CDR bytes as 8-bit grey in `out` (as
+/// [`compressed_to_gray`]); the payload is read in place, the picture decoder makes its
+/// own image (its allocations are the png / jpeg decoder's). Returns the header stamp.
+pub fn compressed_bytes_to_gray_into(
+    bytes: &[u8],
+    what: &str,
+    out: &mut GrayImage,
+) -> Result<Time, RosError> {
+    let m = decode_borrowed::<CompressedView>(bytes, what)?;
+    *out = compressed_data_to_gray(m.format.as_str(), m.data, what)?;
+    Ok(m.header.stamp)
+}
+
+fn raw_to_gray_into(msg: &RawImage<'_>, what: &str, out: &mut GrayImage) -> Result<(), RosError> {
     let bad = |problem: String| RosError::Image {
         what: what.to_string(),
         problem,
@@ -41,7 +203,7 @@ pub fn image_to_gray(msg: &Image, what: &str) -> Result<GrayImage, RosError> {
     if w == 0 || h == 0 {
         return Err(bad(format!("empty image ({w}x{h})")));
     }
-    let bytes_per_pixel = match msg.encoding.as_str() {
+    let bytes_per_pixel = match msg.encoding {
         "mono8" | "8UC1" => 1,
         "mono16" | "16UC1" => 2,
         "rgb8" | "bgr8" => 3,
@@ -70,8 +232,11 @@ pub fn image_to_gray(msg: &Image, what: &str) -> Result<GrayImage, RosError> {
         )));
     }
     let rows = (0..h).map(|y| &msg.data[y * step..y * step + row_bytes]);
-    let mut grey = Vec::with_capacity(w * h);
-    match msg.encoding.as_str() {
+    // the previous image's pixels, refilled
+    let mut grey = std::mem::replace(out, PxImage::new(0, 0, 0)).into_vec();
+    grey.clear();
+    grey.reserve(w * h);
+    match msg.encoding {
         "mono8" | "8UC1" => rows.for_each(|r| grey.extend_from_slice(r)),
         "mono16" | "16UC1" => {
             let big = msg.is_bigendian != 0;
@@ -107,21 +272,32 @@ pub fn image_to_gray(msg: &Image, what: &str) -> Result<GrayImage, RosError> {
             }
         }
     }
-    PxImage::from_vec(w, h, grey).map_err(|e| bad(e.to_string()))
+    *out = PxImage::from_vec(w, h, grey).map_err(|e| bad(e.to_string()))?;
+    Ok(())
 }
 
 /// A compressed image message (png or jpeg, including image_transport's
 /// `mono8; png compressed` formats) as 8-bit grey, converted as `parallax_image::load_gray`
 /// converts the same file.
 pub fn compressed_to_gray(msg: &CompressedImage, what: &str) -> Result<GrayImage, RosError> {
-    let format = msg.format.to_ascii_lowercase();
-    if !(format.contains("png") || format.contains("jpeg") || format.contains("jpg")) {
+    compressed_data_to_gray(&msg.format, &msg.data, what)
+}
+
+fn compressed_data_to_gray(format: &str, data: &[u8], what: &str) -> Result<GrayImage, RosError> {
+    let known = ["png", "jpeg", "jpg"];
+    let lower = |k: &&str| {
+        format
+            .as_bytes()
+            .windows(k.len())
+            .any(|w| w.eq_ignore_ascii_case(k.as_bytes()))
+    };
+    if !known.iter().any(lower) {
         return Err(RosError::Encoding {
             what: what.to_string(),
-            encoding: msg.format.clone(),
+            encoding: format.to_string(),
         });
     }
-    decode_gray(Path::new(what), &msg.data).map_err(|source| RosError::Decompress {
+    decode_gray(Path::new(what), data).map_err(|source| RosError::Decompress {
         what: what.to_string(),
         source,
     })

@@ -216,6 +216,37 @@ pub fn disparity_to_points(
     ))
 }
 
+/// [`disparity_to_points`] into `out`, reusing its points and intensity (no allocation
+/// once they have the disparity's size); `ray_x` is scratch kept by the caller.
+pub fn disparity_to_points_into(
+    disparity: &Image<f32>,
+    geometry: &RectifiedGeometry,
+    intensity: Option<&GrayImage>,
+    ground: Option<&GroundFromCamera>,
+    max_range_m: f64,
+    out: &mut PointCloud,
+    ray_x: &mut Vec<f32>,
+) -> Result<(), StereoError> {
+    check_inputs(disparity, geometry, intensity)?;
+    if max_range_m.is_nan() || max_range_m <= 0.0 {
+        return Err(StereoError::Param {
+            name: "max_range_m",
+            value: max_range_m.to_string(),
+            allowed: "a positive number of metres (inf = no limit)".into(),
+        });
+    }
+    reproject_into(
+        disparity,
+        geometry,
+        intensity,
+        ground,
+        max_range_m,
+        out,
+        ray_x,
+    );
+    Ok(())
+}
+
 /// The reprojection of a checked disparity map, in f32: camera frame, or ground frame
 /// with `ground`.
 fn reproject(
@@ -225,14 +256,42 @@ fn reproject(
     ground: Option<&GroundFromCamera>,
     max_range_m: f64,
 ) -> PointCloud {
+    let mut out = PointCloud {
+        width: 0,
+        height: 0,
+        points: Vec::new(),
+        intensity: None,
+        frame: CloudFrame::CameraOptical,
+    };
+    reproject_into(
+        disparity,
+        g,
+        intensity,
+        ground,
+        max_range_m,
+        &mut out,
+        &mut Vec::new(),
+    );
+    out
+}
+
+/// [`reproject`] into `out`'s buffers.
+fn reproject_into(
+    disparity: &Image<f32>,
+    g: &RectifiedGeometry,
+    intensity: Option<&GrayImage>,
+    ground: Option<&GroundFromCamera>,
+    max_range_m: f64,
+    out: &mut PointCloud,
+    ray_x: &mut Vec<f32>,
+) {
     let (w, h) = (disparity.width(), disparity.height());
     let fb = (g.f_px * g.baseline_m) as f32;
     let doffs = g.doffs_px as f32;
     // z = fb / (d + doffs) <= max  <=>  d + doffs >= fb / max (0 for no limit)
     let min_denom = (g.f_px * g.baseline_m / max_range_m).max(0.0) as f32;
-    let ray_x: Vec<f32> = (0..w)
-        .map(|x| ((x as f64 - g.cx_px) / g.f_px) as f32)
-        .collect();
+    ray_x.clear();
+    ray_x.extend((0..w).map(|x| ((x as f64 - g.cx_px) / g.f_px) as f32));
     // the transform's columns (camera axes in the ground frame) and offset
     let (r, t) = match ground {
         Some(gc) => {
@@ -248,12 +307,14 @@ fn reproject(
             [0.0; 3],
         ),
     };
-    let mut points = vec![NAN3; w * h];
+    let points = &mut out.points;
+    points.clear();
+    points.resize(w * h, NAN3);
     for (y, out) in points.chunks_exact_mut(w.max(1)).enumerate().take(h) {
         let ray_y = ((y as f64 - g.cy_px) / g.fy_px) as f32;
         // R · (0, ray_y, 1): the part of R·ray shared by the row
         let base = [0, 1, 2].map(|k| r[1][k] * ray_y + r[2][k]);
-        for ((p, &d), &ax) in out.iter_mut().zip(disparity.row(y)).zip(&ray_x) {
+        for ((p, &d), &ax) in out.iter_mut().zip(disparity.row(y)).zip(ray_x.iter()) {
             let denom = d + doffs;
             if d.is_finite() && denom > 0.0 && denom >= min_denom {
                 let z = fb / denom;
@@ -261,17 +322,21 @@ fn reproject(
             }
         }
     }
-    PointCloud {
-        width: w,
-        height: h,
-        points,
-        intensity: intensity.map(|i| i.data().to_vec()),
-        frame: if ground.is_some() {
-            CloudFrame::Ground
-        } else {
-            CloudFrame::CameraOptical
-        },
+    out.width = w;
+    out.height = h;
+    match (intensity, &mut out.intensity) {
+        (Some(i), Some(kept)) => {
+            kept.clear();
+            kept.extend_from_slice(i.data());
+        }
+        (Some(i), kept) => *kept = Some(i.data().to_vec()),
+        (None, kept) => *kept = None,
     }
+    out.frame = if ground.is_some() {
+        CloudFrame::Ground
+    } else {
+        CloudFrame::CameraOptical
+    };
 }
 
 /// The ground-frame cloud of a camera-frame cloud (computed in f64).

@@ -10,12 +10,14 @@ use parallax_matcher::{Matcher, MatcherParams};
 use crate::calib::{RectifiedGeometry, StereoCalibration};
 use parallax_geometry::{GroundFromCamera, GroundPose};
 
-use crate::cloud::{disparity_to_points, PointCloud};
+use crate::cloud::{disparity_to_points, disparity_to_points_into, CloudFrame, PointCloud};
 use crate::error::StereoError;
 use crate::instrument::{
     Instrument, StageTiming, STAGE_DISPARITY, STAGE_POINT_CLOUD, STAGE_RECTIFY,
 };
-use crate::rectify::{validate_alpha, RectifiedPair, Rectifier, ALPHA_DEFAULT, MASK_VALID};
+use crate::rectify::{
+    copy_into, validate_alpha, RectifiedPair, Rectifier, ALPHA_DEFAULT, MASK_VALID,
+};
 use crate::source::StereoPair;
 
 /// Engine settings.
@@ -64,6 +66,50 @@ pub struct Frame {
     pub cloud: Option<PointCloud>,
     /// Stage timings in execution order (`rectify`, `disparity`, `point_cloud`).
     pub timings: Vec<StageTiming>,
+}
+
+/// A frame's outputs kept from frame to frame: [`StereoEngine::process_into`] fills them
+/// in place, so a loop that hands the same buffers back allocates nothing per frame once
+/// they have the pair's size (the [`Frame`] of [`StereoEngine::process`] is new each time).
+#[derive(Debug)]
+pub struct FrameBuffers {
+    pub rectified: RectifiedPair,
+    /// Disparity of the rectified left image, pixels; invalid = +inf.
+    pub disparity: Image<f32>,
+    /// Geometry of the rectified pair (`None` without calibration).
+    pub geometry: Option<RectifiedGeometry>,
+    /// The cloud, when the config makes one and the pair is calibrated (else its
+    /// `points` are empty).
+    pub cloud: PointCloud,
+    /// Whether `cloud` is this frame's.
+    pub has_cloud: bool,
+    ray_x: Vec<f32>,
+}
+
+impl Default for FrameBuffers {
+    fn default() -> Self {
+        Self {
+            rectified: RectifiedPair::default(),
+            disparity: Image::new(0, 0, INVALID_DISPARITY),
+            geometry: None,
+            cloud: PointCloud::default(),
+            has_cloud: false,
+            ray_x: Vec::new(),
+        }
+    }
+}
+
+impl Default for PointCloud {
+    /// An empty camera-frame cloud.
+    fn default() -> Self {
+        Self {
+            width: 0,
+            height: 0,
+            points: Vec::new(),
+            intensity: None,
+            frame: CloudFrame::CameraOptical,
+        }
+    }
 }
 
 /// The stereo engine: keeps the matcher and the rectifier (maps) between frames.
@@ -208,6 +254,62 @@ impl StereoEngine {
             cloud,
             timings: inst.into_timings(),
         })
+    }
+}
+
+impl StereoEngine {
+    /// [`StereoEngine::process`] into `out`'s buffers (the same rectified pair, disparity
+    /// and cloud, without the stage timings: the caller times the call).
+    pub fn process_into(
+        &mut self,
+        pair: &StereoPair,
+        out: &mut FrameBuffers,
+    ) -> Result<(), StereoError> {
+        if !pair.left.same_size(&pair.right) {
+            // the same error as `rectify`'s
+            return self.rectify(pair).map(|_| ());
+        }
+        out.geometry = match &pair.calibration {
+            None => {
+                copy_into(&pair.left, &mut out.rectified.left);
+                copy_into(&pair.right, &mut out.rectified.right);
+                out.rectified.left_valid = None;
+                out.rectified.right_valid = None;
+                None
+            }
+            Some(calib) => {
+                let rectifier = self.rectifier_for(calib)?;
+                rectifier.rectify_into(&pair.left, &pair.right, &mut out.rectified)?;
+                Some(rectifier.geometry())
+            }
+        };
+        self.check_disparity_range(out.rectified.left.width())?;
+        self.matcher.compute_into(
+            &out.rectified.left,
+            &out.rectified.right,
+            &mut out.disparity,
+        )?;
+        mask_invalid(&mut out.disparity, &out.rectified);
+        out.has_cloud = false;
+        if let (Some(g), true) = (&out.geometry, self.config.cloud) {
+            let intensity = self.config.cloud_intensity.then_some(&out.rectified.left);
+            let max_range_m = self.config.max_range_m.unwrap_or_else(|| {
+                g.f_px * g.baseline_m / (CLOUD_MIN_DISPARITY_PX + g.doffs_px).max(1e-9)
+            });
+            disparity_to_points_into(
+                &out.disparity,
+                g,
+                intensity,
+                self.ground_from_camera.as_ref(),
+                max_range_m,
+                &mut out.cloud,
+                &mut out.ray_x,
+            )?;
+            out.has_cloud = true;
+        } else {
+            out.cloud.points.clear();
+        }
+        Ok(())
     }
 }
 

@@ -23,10 +23,10 @@ pub use calib::{
 };
 pub use cloud::{
     disparity_to_points, disparity_to_points_camera, disparity_to_points_ground,
-    disparity_to_points_in_ground, ground_cloud_from_camera, ground_from_rep103,
-    rep103_from_ground, PointCloud,
+    disparity_to_points_in_ground, disparity_to_points_into, ground_cloud_from_camera,
+    ground_from_rep103, rep103_from_ground, PointCloud,
 };
-pub use engine::{EngineConfig, Frame, StereoEngine, CLOUD_MIN_DISPARITY_PX};
+pub use engine::{EngineConfig, Frame, FrameBuffers, StereoEngine, CLOUD_MIN_DISPARITY_PX};
 pub use error::{CalibError, StereoError};
 pub use instrument::{Instrument, StageTiming};
 pub use ply::{read_ply, read_ply_in_frame, write_ply, write_ply_organized, PlyFormat};

@@ -299,11 +299,22 @@ impl RemapTable {
     /// 1/32-px fractions, summing to 1024), so a pixel equals `cv2.remap`'s with the same
     /// maps converted to CV_16SC2.
     pub fn apply(&self, raw: &GrayImage) -> (GrayImage, Arc<Image<u8>>) {
+        let mut out = GrayImage::new(0, 0, 0);
+        let valid = self.apply_into(raw, &mut out);
+        (out, valid)
+    }
+
+    /// [`RemapTable::apply`] into `out` (resized only when its size differs, so a reused
+    /// image does not allocate); returns the validity mask.
+    pub fn apply_into(&self, raw: &GrayImage, out: &mut GrayImage) -> Arc<Image<u8>> {
         let (w, h) = (self.map_x.width(), self.map_x.height());
-        let mut out = GrayImage::new(w, h, 0);
+        if out.width() != w || out.height() != h {
+            *out = GrayImage::new(w, h, 0);
+        }
         if raw.width() != self.source.width || raw.height() != self.source.height {
             // the caller checked the size; no pixel without a source
-            return (out, Arc::new(Image::new(w, h, 0u8)));
+            out.data_mut().fill(0);
+            return Arc::new(Image::new(w, h, 0u8));
         }
         // a tap is at most (sh-2)*sw + sw-2: all four of its pixels are inside
         remap_simd::remap(
@@ -313,7 +324,7 @@ impl RemapTable {
             raw.width(),
             out.data_mut(),
         );
-        (out, self.valid.clone())
+        self.valid.clone()
     }
 }
 
@@ -501,6 +512,54 @@ impl Rectifier {
                     right_valid: Some(rv),
                 })
             }
+        }
+    }
+
+    /// [`Rectifier::rectify`] into `out`, reusing its images (no allocation once they have
+    /// the rectified size).
+    pub fn rectify_into(
+        &self,
+        left: &GrayImage,
+        right: &GrayImage,
+        out: &mut RectifiedPair,
+    ) -> Result<(), StereoError> {
+        self.calibration
+            .check_image_size(left.width(), left.height(), "left image")?;
+        self.calibration
+            .check_image_size(right.width(), right.height(), "right image")?;
+        match &self.maps {
+            None => {
+                copy_into(left, &mut out.left);
+                copy_into(right, &mut out.right);
+                out.left_valid = None;
+                out.right_valid = None;
+            }
+            Some([ml, mr]) => {
+                out.left_valid = Some(ml.apply_into(left, &mut out.left));
+                out.right_valid = Some(mr.apply_into(right, &mut out.right));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Copies `from` into `to`, reusing `to`'s pixels when the sizes agree.
+pub(crate) fn copy_into(from: &GrayImage, to: &mut GrayImage) {
+    if to.same_size(from) {
+        to.data_mut().copy_from_slice(from.data());
+    } else {
+        *to = from.clone();
+    }
+}
+
+impl Default for RectifiedPair {
+    /// An empty pair, to be filled by [`Rectifier::rectify_into`].
+    fn default() -> Self {
+        Self {
+            left: GrayImage::new(0, 0, 0),
+            right: GrayImage::new(0, 0, 0),
+            left_valid: None,
+            right_valid: None,
         }
     }
 }

@@ -109,3 +109,32 @@ fn dataset_sources_find_middlebury_eth3d_and_kitti() {
     assert_eq!(c.image_size.unwrap().width, 620);
     assert!(src.next_pair().is_none());
 }
+
+/// `process_into` fills reused buffers with what `process` returns, bit for bit, frame
+/// after frame (an uncalibrated pair between two calibrated ones, the ground frame).
+#[test]
+fn process_into_reused_buffers_equals_process() {
+    let mut cfg = config();
+    cfg.ground = Some(GroundPose {
+        camera_height_m: 1.0,
+        tilt_deg: 10.0,
+    });
+    let mut engine = StereoEngine::new(cfg).unwrap();
+    let mut out = parallax_stereo::FrameBuffers::default();
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for calibrated in [true, false, true] {
+        let p = pair(calibrated);
+        engine.process_into(&p, &mut out).unwrap();
+        let frame = engine.process(&p).unwrap();
+        assert_eq!(bits(out.disparity.data()), bits(frame.disparity.data()));
+        assert_eq!(out.rectified.left, frame.rectified.left);
+        assert_eq!(out.geometry, frame.geometry);
+        assert_eq!(out.has_cloud, frame.cloud.is_some());
+        if let Some(cloud) = frame.cloud {
+            let flat = |c: &[[f32; 3]]| bits(&c.iter().flatten().copied().collect::<Vec<_>>());
+            assert_eq!(flat(&out.cloud.points), flat(&cloud.points));
+            assert_eq!(out.cloud.intensity, cloud.intensity);
+            assert_eq!(out.cloud.frame, cloud.frame);
+        }
+    }
+}

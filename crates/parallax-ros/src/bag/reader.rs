@@ -7,7 +7,9 @@ use std::io::{BufReader, Read, Seek};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use mcap::sans_io::linear_reader::LinearReaderOptions;
+use mcap::read::ChannelAccumulator;
+use mcap::records::{op, Record};
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
 
 use super::metadata::{self, METADATA_FILE};
@@ -31,6 +33,7 @@ pub struct BagReader {
 }
 
 /// One message: the raw CDR bytes and where they came from.
+#[derive(Clone, Debug)]
 pub struct BagMessage {
     pub topic: Arc<str>,
     pub type_name: Arc<str>,
@@ -39,6 +42,19 @@ pub struct BagMessage {
     pub index: u64,
     /// The CDR payload (encapsulation header included).
     pub data: Vec<u8>,
+}
+
+impl Default for BagMessage {
+    /// An empty message, to be filled by [`BagMessages::next_into`].
+    fn default() -> Self {
+        Self {
+            topic: Arc::from(""),
+            type_name: Arc::from(""),
+            log_time_ns: 0,
+            index: 0,
+            data: Vec::new(),
+        }
+    }
 }
 
 impl BagReader {
@@ -245,11 +261,21 @@ fn scan_topics(path: &Path) -> Result<Vec<TopicInfo>, RosError> {
     Ok(topics)
 }
 
+/// One MCAP file being read: the bytes in, its schemas and channels so far.
+struct FileReader {
+    path: PathBuf,
+    file: BufReader<File>,
+    reader: LinearReader,
+    channels: ChannelAccumulator<'static>,
+    /// Past the data end record: the summary's records follow, no more messages.
+    past_data_end: bool,
+}
+
 /// The messages of a bag, in file order.
 pub struct BagMessages {
     files: Vec<PathBuf>,
     next_file: usize,
-    current: Option<(PathBuf, mcap::io::MessageReader<BufReader<File>>)>,
+    current: Option<FileReader>,
     index: u64,
     failed: bool,
     /// Channel id, topic and type of the channels seen.
@@ -275,12 +301,11 @@ impl BagMessages {
             .push((channel.id, topic.clone(), type_name.clone()));
         (topic, type_name)
     }
-}
 
-impl Iterator for BagMessages {
-    type Item = Result<BagMessage, RosError>;
-
-    fn next(&mut self) -> Option<Self::Item> {
+    /// The next message into `out`, reusing its buffer: its payload is copied from the
+    /// reader's own (reused) buffer into `out.data`, so a stream of messages no larger than
+    /// the ones before allocates nothing. `None` at the end; after an error, `None`.
+    pub fn next_into(&mut self, out: &mut BagMessage) -> Option<Result<(), RosError>> {
         if self.failed {
             return None;
         }
@@ -292,10 +317,15 @@ impl Iterator for BagMessages {
                     Ok(f) => {
                         let file_size = f.metadata().map(|m| m.len()).unwrap_or(0);
                         let options = LinearReaderOptions::default()
-                            .with_record_length_limit(record_length_limit(file_size));
-                        let reader =
-                            mcap::io::MessageReader::new_with_options(BufReader::new(f), options);
-                        self.current = Some((path, reader));
+                            .with_record_length_limit(record_length_limit(file_size))
+                            .with_emit_chunks(false);
+                        self.current = Some(FileReader {
+                            path,
+                            file: BufReader::new(f),
+                            reader: LinearReader::new_with_options(options),
+                            channels: ChannelAccumulator::default(),
+                            past_data_end: false,
+                        });
                     }
                     Err(source) => {
                         self.failed = true;
@@ -303,32 +333,101 @@ impl Iterator for BagMessages {
                     }
                 }
             }
-            let (path, reader) = self.current.as_mut()?;
-            match reader.next() {
-                None => self.current = None,
-                Some(Err(source)) => {
+            let current = self.current.as_mut()?;
+            match next_message(current, &mut out.data) {
+                Ok(None) => self.current = None,
+                Err(source) => {
+                    let path = current.path.clone();
                     self.failed = true;
                     return Some(Err(RosError::Bag {
-                        path: path.clone(),
+                        path,
                         problem: format!(
                             "corrupt or truncated after {} messages: {source}",
                             self.index
                         ),
                     }));
                 }
-                Some(Ok(m)) => {
+                Ok(Some((channel, log_time_ns))) => {
                     let index = self.index;
                     self.index += 1;
-                    let (topic, type_name) = self.names(&m.channel);
-                    return Some(Ok(BagMessage {
-                        topic,
-                        type_name,
-                        log_time_ns: m.log_time,
-                        index,
-                        data: m.data.into_owned(),
-                    }));
+                    let (topic, type_name) = self.names(&channel);
+                    out.topic = topic;
+                    out.type_name = type_name;
+                    out.log_time_ns = log_time_ns;
+                    out.index = index;
+                    return Some(Ok(()));
                 }
             }
         }
+    }
+}
+
+/// The file's next message: its payload copied into `data`, its channel and log time;
+/// `None` at the end of the file. The checks are `mcap::sans_io::MessageReader`'s (schema
+/// and channel ids, redefinitions, a message of an unknown channel), which copies every
+/// payload into a new buffer; this reads the same records into the caller's buffer.
+fn next_message(
+    f: &mut FileReader,
+    data: &mut Vec<u8>,
+) -> mcap::McapResult<Option<(Arc<mcap::Channel<'static>>, u64)>> {
+    loop {
+        let Some(event) = f.reader.next_event() else {
+            return Ok(None);
+        };
+        match event? {
+            LinearReadEvent::ReadRequest(need) => {
+                // `Read` says retry on `Interrupted` (zero bytes would mean the end)
+                let n = loop {
+                    match f.file.read(f.reader.insert(need)) {
+                        Ok(n) => break n,
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                        Err(e) => return Err(e.into()),
+                    }
+                };
+                f.reader.notify_read(n);
+            }
+            // the summary repeats schemas and channels: read on to the end magic (so a
+            // truncated file is still reported) without taking its records
+            LinearReadEvent::Record {
+                opcode: op::DATA_END,
+                ..
+            } => f.past_data_end = true,
+            LinearReadEvent::Record { opcode, data: body } => {
+                // only schemas, channels and messages are read (the chunks' own records
+                // are checked by the linear reader; message indexes, statistics and the
+                // like are not needed, and parsing them would allocate per chunk)
+                if f.past_data_end || !matches!(opcode, op::SCHEMA | op::CHANNEL | op::MESSAGE) {
+                    continue;
+                }
+                match mcap::parse_record(opcode, body)? {
+                    Record::Schema { header, data } => {
+                        f.channels.add_schema_from_slice(header, &data)?
+                    }
+                    Record::Channel(channel) => f.channels.add_channel(channel)?,
+                    Record::Message {
+                        header,
+                        data: payload,
+                    } => {
+                        let channel = f.channels.get(header.channel_id).ok_or(
+                            mcap::McapError::UnknownChannel(header.sequence, header.channel_id),
+                        )?;
+                        data.clear();
+                        data.extend_from_slice(&payload);
+                        return Ok(Some((channel, header.log_time)));
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+}
+
+impl Iterator for BagMessages {
+    type Item = Result<BagMessage, RosError>;
+
+    /// The next message in a new buffer (see [`BagMessages::next_into`] to reuse one).
+    fn next(&mut self) -> Option<Self::Item> {
+        let mut m = BagMessage::default();
+        self.next_into(&mut m).map(|r| r.map(|()| m))
     }
 }
