@@ -180,3 +180,35 @@ fn a_missing_mount_or_folder_is_a_clear_error() {
         stderr(&o)
     );
 }
+
+/// A flag that only a bag uses, given with --sequence (and --fps, a sequence's, with
+/// --bag), is an error naming it, not silently ignored; --namespace with --sequence
+/// names only --out-bag's topics.
+#[test]
+fn a_flag_of_the_other_source_is_an_error_naming_it() {
+    let s = Scratch::new("run-flags");
+    let dir = s.join("drive");
+    let dir = dir.to_str().unwrap();
+    let mount = ["--camera-height-m", "1.44", "--tilt-deg", "15"];
+    for flag in [
+        &["--left-topic", "/x"][..],
+        &["--right-topic", "/x"],
+        &["--left-info-topic", "/x"],
+        &["--right-info-topic", "/x"],
+        &["--odom-topic", "/odom"],
+        &["--sync-tolerance-ms", "5"],
+        &["--rectified"],
+    ] {
+        let mut args = vec!["run", "--sequence", dir];
+        args.extend_from_slice(flag);
+        args.extend_from_slice(&mount);
+        let err = common::assert_fails_mentioning(&args, flag[0]);
+        assert!(err.contains("--sequence"), "{err}");
+    }
+    let mut args = vec!["run", "--bag", dir, "--fps", "30"];
+    args.extend_from_slice(&mount);
+    common::assert_fails_mentioning(&args, "--fps");
+    let mut args = vec!["run", "--sequence", dir, "--namespace", "/robot"];
+    args.extend_from_slice(&mount);
+    common::assert_fails_mentioning(&args, "--out-bag");
+}

@@ -2,6 +2,9 @@
 
 use parallax_pipeline::BagTopics;
 
+/// `--namespace`'s default.
+pub const DEFAULT_NAMESPACE: &str = "/stereo";
+
 /// The stereo topics: NS/{left,right}/image_raw and NS/{left,right}/camera_info unless
 /// overridden one by one.
 #[derive(clap::Args, Clone, Debug)]
@@ -9,7 +12,7 @@ pub struct TopicArgs {
     /// The namespace of the stereo topics (NS/left/image_raw, NS/right/image_raw,
     /// NS/left/camera_info, NS/right/camera_info) and of the outputs NS/disparity and
     /// NS/points2.
-    #[arg(long, default_value = "/stereo")]
+    #[arg(long, default_value = DEFAULT_NAMESPACE)]
     pub namespace: String,
     /// The left image topic (default NS/left/image_raw).
     #[arg(long)]

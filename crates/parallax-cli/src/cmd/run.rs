@@ -48,10 +48,13 @@ use crate::args::topics::TopicArgs;
 #[derive(clap::Args)]
 #[command(
     group(clap::ArgGroup::new("input").required(true).args(["sequence", "bag"])),
-    mut_arg("left_topic", |a| a.requires("bag")),
-    mut_arg("right_topic", |a| a.requires("bag")),
-    mut_arg("left_info_topic", |a| a.requires("bag")),
-    mut_arg("right_info_topic", |a| a.requires("bag")),
+    // a bag's flags with --sequence are an error naming the flag (`requires = "bag"` is not
+    // checked by clap here: a required argument that conflicts with one given, as --bag
+    // with --sequence, counts as satisfied)
+    mut_arg("left_topic", |a| a.conflicts_with("sequence")),
+    mut_arg("right_topic", |a| a.conflicts_with("sequence")),
+    mut_arg("left_info_topic", |a| a.conflicts_with("sequence")),
+    mut_arg("right_info_topic", |a| a.conflicts_with("sequence")),
     after_help = "Examples:\n  parallax render --frames 20 --step-m 0.25 --out drive/\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --json loop.json\n  parallax run --sequence drive/ --camera-height-m 1.44 --tilt-deg 15 --realtime --fps 30 --out frames/\n  parallax run --bag drive_bag/ --namespace /stereo --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n  parallax run --bag drive_bag/ --odom-topic /odom --sync-tolerance-ms 5 --camera-height-m 1.44 --tilt-deg 15 --out-bag result_bag/\n\nWrites: --json FILE (frames_in, frames_out, dropped, stages [median_ms, max_ms], latency [median_ms, p99_ms, max_ms], fps, slowest_stage_fps, skipped, skip_reasons, source_error, out_bag, and with --robot/--preset response [measured_t_response_ms, predicted_t_response_ms, measured_d_response_m, predicted_d_response_m, measured_over_predicted]), with --out DIR, DIR/<frame>/{disparity.pfm, map.png, goodness.pfm, elevation.pfm, count.pfm, map.json}, and with --out-bag DIR a rosbag2 folder (metadata.yaml, DIR_0.mcap)."
 )]
 pub struct Args {
@@ -64,16 +67,16 @@ pub struct Args {
     #[command(flatten)]
     pub topics: TopicArgs,
     /// The bag's images are rectified: use only the CameraInfos' P (no remap).
-    #[arg(long, requires = "bag")]
+    #[arg(long, conflicts_with = "sequence")]
     pub rectified: bool,
     /// The robot's odometry (nav_msgs/msg/Odometry) in the bag: each frame takes the pose
     /// nearest its stamp (within 100 ms; a frame without one is skipped and counted), and
     /// --out-bag gains /terrain/map, the fused map in the first frame's ground frame.
-    #[arg(long, requires = "bag")]
+    #[arg(long, conflicts_with = "sequence")]
     pub odom_topic: Option<String>,
     /// Pair left and right images whose stamps differ by at most this, ms (default 0: equal
     /// stamps only).
-    #[arg(long, default_value_t = 0.0, requires = "bag")]
+    #[arg(long, default_value_t = 0.0, conflicts_with = "sequence")]
     pub sync_tolerance_ms: f64,
     /// Write the frames' disparity, cloud and map as ROS 2 messages into this rosbag2
     /// folder (MCAP; written under a temporary name and renamed when complete).
@@ -95,8 +98,8 @@ pub struct Args {
     #[arg(long)]
     pub realtime: bool,
     /// The frames' rate for `--realtime`, replacing the poses' stamps (default: the stamps,
-    /// or 10 frames a second without poses).
-    #[arg(long)]
+    /// or 10 frames a second without poses); a sequence's only (a bag has its stamps).
+    #[arg(long, conflicts_with = "bag")]
     pub fps: Option<f64>,
     /// Frames waiting between two stages (default 2; 1 with --realtime, so the newest frame
     /// is the next one matched).
@@ -136,6 +139,15 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
         args.sync_tolerance_ms.is_finite() && args.sync_tolerance_ms >= 0.0,
         "--sync-tolerance-ms must be a number of milliseconds >= 0, got {}",
         args.sync_tolerance_ms
+    );
+    // --namespace names a bag's topics and --out-bag's; a sequence with no --out-bag has
+    // none (the default is not told from the same value given)
+    anyhow::ensure!(
+        args.sequence.is_none()
+            || args.out_bag.is_some()
+            || args.topics.namespace == crate::args::topics::DEFAULT_NAMESPACE,
+        "--namespace {} with --sequence names only --out-bag's topics: give --out-bag, or leave --namespace out",
+        args.topics.namespace
     );
     let topics = args.topics.topics(|raw| raw)?;
     args.map.mapper()?; // the map options, checked with their flags' names
