@@ -58,10 +58,10 @@ pub use bag_source::{BagSource, BagSourceOptions, BagTopics};
 pub use drive::{drive_grid, live_grid};
 pub use error::PipelineError;
 pub use report::{LatencySummary, LoopReport, StageSummary};
-pub use run::{run, run_source, run_source_with, BagOutput, RunOptions};
+pub use run::{fuse_drive, run, run_source, run_source_with, BagOutput, RunOptions};
 pub use sequence::{Sequence, SequenceFrame, FRAME_CALIB, FRAME_LEFT, FRAME_RIGHT, SEQUENCE_POSES};
 pub use sink::{
-    BagSink, FilesSink, FrameResult, FrameSink, StereoResult, StereoSink, DEFAULT_OPTICAL_FRAME,
-    GRID_TOPIC, MAP_TOPIC,
+    BagSink, FilesSink, FrameResult, FrameSink, FusedFrame, FusedMapSink, FusedOutput,
+    FusedSummary, StereoResult, StereoSink, DEFAULT_OPTICAL_FRAME, GRID_TOPIC, MAP_TOPIC,
 };
 pub use source::{pair_mismatch, FrameSource, SequenceSource, SourceFrame};

@@ -4,7 +4,7 @@
 //! stages overlap and the loop runs at its slowest stage's rate.
 
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use parallax_geometry::{ground_from_ground, GroundFromCamera};
@@ -19,7 +19,10 @@ use crate::error::PipelineError;
 use crate::queue::FrameQueue;
 use crate::report::{latency_summary, stage_summary, LoopReport};
 use crate::sequence::Sequence;
-use crate::sink::{BagSink, FilesSink, FrameResult, FrameSink, StereoResult, StereoSink};
+use crate::sink::{
+    BagSink, FilesSink, FrameResult, FrameSink, FusedFrame, FusedMapSink, FusedOutput,
+    FusedSummary, StereoResult, StereoSink,
+};
 use crate::source::{FrameSource, SequenceSource, SourceFrame};
 
 /// How the loop runs.
@@ -85,6 +88,43 @@ pub fn run(
     )
 }
 
+/// Fuses a drive (a source with poses) into one map through the loop and writes it to
+/// `out` at the end, in the first frame's ground frame (`parallax terrain --sequence`);
+/// `on_frame` is told each frame's part. Errors when the source has no poses or the
+/// source stopped early (the map of the frames before it is written).
+pub fn fuse_drive(
+    source: &mut dyn FrameSource,
+    options: &RunOptions,
+    out: FusedOutput,
+    on_frame: Box<dyn FnMut(&FusedFrame<'_>) + Send>,
+) -> Result<(LoopReport, FusedSummary), PipelineError> {
+    let name = source.describe();
+    let no_poses = || PipelineError::Sequence {
+        path: PathBuf::from(&name),
+        problem: "no poses: a fused map needs one per frame".into(),
+    };
+    if source.drive_poses().is_none_or(|p| p.is_empty()) {
+        return Err(no_poses());
+    }
+    let slot = Arc::new(Mutex::new(None));
+    let sink = FusedMapSink::new(out, on_frame, slot.clone());
+    let report = run_source_with(
+        source,
+        options,
+        Vec::new(),
+        vec![Box::new(sink)],
+        &|_, _, _, _| {},
+    )?;
+    if let Some(problem) = &report.source_error {
+        return Err(PipelineError::Sequence {
+            path: PathBuf::from(&name),
+            problem: problem.clone(),
+        });
+    }
+    let summary = slot.lock().unwrap_or_else(|p| p.into_inner()).take();
+    summary.map(|s| (report, s)).ok_or_else(no_poses)
+}
+
 /// Runs a source's frames through the loop; `on_frame(frames_out, frames_total, dropped,
 /// latency_ms)` is called as each frame's map is done (progress lines). An error that ends
 /// the source early (a corrupt bag, a frame that cannot be read) does not fail the run: the
@@ -120,11 +160,20 @@ pub fn run_source_with(
         })?;
     let ground_from_camera = GroundFromCamera::from_pose(&pose)?;
     // check the settings before any thread starts
-    let mut engine =
-        StereoEngine::new(options.engine.clone()).map_err(|source| PipelineError::Stereo {
-            frame: "(settings)".into(),
-            source,
-        })?;
+    StereoEngine::new(options.engine.clone()).map_err(|source| PipelineError::Stereo {
+        frame: "(settings)".into(),
+        source,
+    })?;
+    // the cloud in the camera frame, then moved to the ground frame as `parallax terrain`
+    // moves it (`GroundFromCamera::apply_in_place`), so a frame's map is that command's
+    let mut engine = StereoEngine::new(EngineConfig {
+        ground: None,
+        ..options.engine.clone()
+    })
+    .map_err(|source| PipelineError::Stereo {
+        frame: "(settings)".into(),
+        source,
+    })?;
     let mut mapper =
         TerrainMapper::new(options.terrain.clone()).map_err(|source| PipelineError::Terrain {
             frame: "(settings)".into(),
@@ -251,6 +300,7 @@ pub fn run_source_with(
                                     .into(),
                         });
                     };
+                    ground_from_camera.apply_in_place(&mut item.out.cloud.points);
                     item.stereo_ms = ms(t.elapsed());
                     for sink in stereo_sinks.iter_mut() {
                         sink.write(&StereoResult {
@@ -305,17 +355,17 @@ pub fn run_source_with(
                 let map = mapper
                     .map_with_variance(points, HeightVariance::Stereo(&noise))
                     .map_err(terrain_err)?;
-                let fused_map = match (&mut fused, &f.pose) {
+                let (fused_map, fusion) = match (&mut fused, &f.pose) {
                     (Some((first, fused)), Some(pose)) => {
                         // the map's frame is the first pose's ground frame
                         let first = *first.get_or_insert(*pose);
                         let map_from_frame = ground_from_ground(&first, pose);
-                        fused
+                        let stats = fused
                             .integrate(points, HeightVariance::Stereo(&noise), &map_from_frame)
                             .map_err(terrain_err)?;
-                        Some(fused.evaluate())
+                        (Some(fused.evaluate()), Some(stats))
                     }
-                    _ => None,
+                    _ => (None, None),
                 };
                 let result = FrameResult {
                     name: &f.name,
@@ -325,6 +375,7 @@ pub fn run_source_with(
                     geometry,
                     map,
                     fused: fused_map,
+                    fusion,
                 };
                 for sink in sinks.iter_mut() {
                     sink.write(&result)?;
@@ -355,6 +406,11 @@ pub fn run_source_with(
             .map_err(|_| PipelineError::StageLost { stage: "decode" })??;
         let (terrain_ms, stereo_ms, latency_ms) = terrain?;
         stereo_result?;
+        if let Some((_, fused)) = &mut fused {
+            for sink in sinks.iter_mut() {
+                sink.finish_fused(fused)?;
+            }
+        }
         let mut out_bag = None;
         for sink in sinks {
             let counts = sink.finish()?;

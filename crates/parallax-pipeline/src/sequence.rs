@@ -25,6 +25,8 @@ pub struct Sequence {
     pub frames: Vec<PathBuf>,
     /// One per frame, when a pose file was given or `DIR/poses.txt` exists.
     pub poses: Option<Vec<RobotPose>>,
+    /// Each pair is decimated by this (1: full size; `--decimate`).
+    pub decimation: usize,
 }
 
 /// One loaded frame.
@@ -46,6 +48,7 @@ impl Sequence {
             dir: dir.to_path_buf(),
             frames: Self::frame_dirs(dir)?,
             poses: None,
+            decimation: 1,
         }
         .with_poses(poses)
     }
@@ -110,7 +113,7 @@ impl Sequence {
             &dir.join(FRAME_LEFT),
             &dir.join(FRAME_RIGHT),
             Some(&calib),
-            1,
+            self.decimation,
         )
         .map_err(stereo)?;
         let pose = self.poses.as_ref().map(|p| p[index]);

@@ -13,7 +13,10 @@ use parallax_ros::convert::{
 };
 use parallax_ros::msg::{DisparityImage, Header, OccupancyGrid, PointCloud2, Time};
 use parallax_stereo::RectifiedGeometry;
-use parallax_terrain::{write_map_files, RenderOptions, TerrainMap, TerrainParams};
+use parallax_terrain::{
+    write_map_files, ClassCounts, FusedMapFiles, FusedTerrainMap, FusionStats, GridGeometry, Layer,
+    RenderOptions, TerrainMap, TerrainParams,
+};
 
 use crate::error::PipelineError;
 
@@ -28,11 +31,18 @@ pub struct FrameResult<'a> {
     pub map: &'a TerrainMap,
     /// The fused map after this frame (when poses are given and a sink wants it).
     pub fused: Option<&'a TerrainMap>,
+    /// What this frame did to the fused map (with `fused`).
+    pub fusion: Option<FusionStats>,
 }
 
 /// Takes every frame's results; `finish` once at the end.
 pub trait FrameSink: Send {
     fn write(&mut self, frame: &FrameResult<'_>) -> Result<(), PipelineError>;
+    /// The fused map once every frame is in (when the loop made one), before `finish`.
+    fn finish_fused(&mut self, fused: &mut FusedTerrainMap) -> Result<(), PipelineError> {
+        let _ = fused;
+        Ok(())
+    }
     /// Completes the output; returns messages per topic for a bag (empty otherwise).
     fn finish(self: Box<Self>) -> Result<BTreeMap<String, u64>, PipelineError>;
 }
@@ -200,5 +210,123 @@ impl FrameSink for BagSink {
             .finish()
             .map_err(|source| PipelineError::Ros { source })?;
         Ok(counts)
+    }
+}
+
+/// One frame's part in the fused map, for a progress line.
+pub struct FusedFrame<'a> {
+    /// From 1.
+    pub index: usize,
+    pub name: &'a str,
+    pub stats: FusionStats,
+    /// Since the previous frame's (the loop's time a frame), ms.
+    pub ms: f64,
+}
+
+/// The fused map a [`FusedMapSink`] wrote.
+#[derive(Clone, Debug)]
+pub struct FusedSummary {
+    pub frames: usize,
+    pub geometry: GridGeometry,
+    pub counts: ClassCounts,
+    /// Known cells of the map after the first frame alone.
+    pub first_frame_known: usize,
+    pub files: FusedMapFiles,
+    /// `layer-<name>.pfm` of every layer, when asked for.
+    pub layer_files: Vec<PathBuf>,
+}
+
+/// Where the fused map of a drive is written: its folder (`map.png`, `goodness.pfm`,
+/// `elevation.pfm`, `count.pfm`, `map.json`, `variance.pfm`, as
+/// [`FusedTerrainMap::write_files`]) and, with `all_layers`, `layer-<name>.pfm` of each layer.
+#[derive(Clone, Debug)]
+pub struct FusedOutput {
+    pub dir: PathBuf,
+    pub render: RenderOptions,
+    pub all_layers: bool,
+}
+
+/// Writes the fused map once the drive is in (the first frame's ground frame); its
+/// summary is left in the shared slot, and each frame's part goes to `on_frame`.
+pub struct FusedMapSink {
+    out: FusedOutput,
+    on_frame: Box<dyn FnMut(&FusedFrame<'_>) + Send>,
+    frames: usize,
+    first_frame_known: Option<usize>,
+    last: std::time::Instant,
+    summary: std::sync::Arc<std::sync::Mutex<Option<FusedSummary>>>,
+}
+
+impl FusedMapSink {
+    pub fn new(
+        out: FusedOutput,
+        on_frame: Box<dyn FnMut(&FusedFrame<'_>) + Send>,
+        summary: std::sync::Arc<std::sync::Mutex<Option<FusedSummary>>>,
+    ) -> Self {
+        Self {
+            out,
+            on_frame,
+            frames: 0,
+            first_frame_known: None,
+            last: std::time::Instant::now(),
+            summary,
+        }
+    }
+}
+
+impl FrameSink for FusedMapSink {
+    fn write(&mut self, f: &FrameResult<'_>) -> Result<(), PipelineError> {
+        let (Some(map), Some(stats)) = (f.fused, f.fusion) else {
+            return Ok(());
+        };
+        self.frames += 1;
+        if self.first_frame_known.is_none() {
+            self.first_frame_known = Some(map.class_counts().known());
+        }
+        let now = std::time::Instant::now();
+        (self.on_frame)(&FusedFrame {
+            index: self.frames,
+            name: f.name,
+            stats,
+            ms: (now - self.last).as_secs_f64() * 1e3,
+        });
+        self.last = now;
+        Ok(())
+    }
+
+    fn finish_fused(&mut self, fused: &mut FusedTerrainMap) -> Result<(), PipelineError> {
+        let dir = &self.out.dir;
+        let write_err = |path: PathBuf, message: String| PipelineError::Write {
+            frame: "(fused map)".into(),
+            path,
+            message,
+        };
+        let files = fused
+            .write_files(dir, &self.out.render)
+            .map_err(|e| write_err(dir.clone(), e.to_string()))?;
+        let map = fused.last_map();
+        let mut layer_files = Vec::new();
+        if self.out.all_layers {
+            for layer in Layer::ALL {
+                let path = dir.join(format!("layer-{}.pfm", layer.name()));
+                write_pfm(&path, &map.layer_image(layer))
+                    .map_err(|e| write_err(path.clone(), e.to_string()))?;
+                layer_files.push(path);
+            }
+        }
+        let summary = FusedSummary {
+            frames: self.frames,
+            geometry: *map.geometry(),
+            counts: map.class_counts(),
+            first_frame_known: self.first_frame_known.unwrap_or(0),
+            files,
+            layer_files,
+        };
+        *self.summary.lock().unwrap_or_else(|p| p.into_inner()) = Some(summary);
+        Ok(())
+    }
+
+    fn finish(self: Box<Self>) -> Result<BTreeMap<String, u64>, PipelineError> {
+        Ok(BTreeMap::new())
     }
 }
