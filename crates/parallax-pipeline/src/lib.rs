@@ -5,7 +5,12 @@
 //! with a bounded [`queue::FrameQueue`] between them; [`run`] returns the
 //! [`LoopReport`] (JSON keys `frames_in`, `frames_out`, `dropped`, `stages`, `latency`,
 //! `fps`, and `skipped`, `skip_reasons`, `source_error`, `out_bag`). [`run_source`] takes
-//! any [`FrameSource`]; with [`RunOptions::out_bag`] a [`BagSink`] writes ROS 2 messages.
+//! any [`FrameSource`]; with [`RunOptions::out_bag`] a [`BagSink`] writes ROS 2 messages;
+//! [`fuse_drive`] fuses a drive into one map written at the end ([`FusedMapSink`],
+//! `parallax terrain --sequence`). A frame's buffers (its images, the engine's
+//! [`parallax_stereo::FrameBuffers`]) go back to the reader once its maps are done and
+//! are filled again ([`FrameSource::recycle`]): after the first frames a bag of raw
+//! images runs without allocating (tests/no_allocation.rs counts it).
 //!
 //! The whole pipeline as a library, on the built-in rendered rock field (the same calls take
 //! your own pair: `parallax_stereo::source::load_pair` and `load_calibration`):
