@@ -4,13 +4,12 @@
 //! stages overlap and the loop runs at its slowest stage's rate.
 
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use parallax_geometry::{ground_from_ground, GroundFromCamera};
-use parallax_image::Image;
 use parallax_ros::convert::DisparityRange;
-use parallax_stereo::{EngineConfig, RectifiedGeometry, StereoEngine};
+use parallax_stereo::{EngineConfig, FrameBuffers, StereoEngine};
 use parallax_terrain::{
     FusedTerrainMap, FusionParams, HeightVariance, RenderOptions, StereoErrorModel,
     StereoHeightNoise, TerrainMapper, TerrainParams,
@@ -20,8 +19,11 @@ use crate::error::PipelineError;
 use crate::queue::FrameQueue;
 use crate::report::{latency_summary, stage_summary, LoopReport};
 use crate::sequence::Sequence;
-use crate::sink::{BagSink, FilesSink, FrameResult, FrameSink, StereoResult, StereoSink};
-use crate::source::{FrameSource, SequenceSource};
+use crate::sink::{
+    BagSink, FilesSink, FrameResult, FrameSink, FusedFrame, FusedMapSink, FusedOutput,
+    FusedSummary, StereoResult, StereoSink,
+};
+use crate::source::{FrameSource, SequenceSource, SourceFrame};
 
 /// How the loop runs.
 #[derive(Clone)]
@@ -52,14 +54,14 @@ pub struct BagOutput {
     pub namespace: String,
 }
 
-/// A frame between stages, with the instant it arrived.
-struct InFlight<T> {
-    name: String,
+/// A frame between stages: the source's frame, the instant it arrived, and the engine's
+/// output buffers. After the terrain stage it goes back to the reader (a bounded pool), so
+/// its images, names, disparity and cloud are filled again instead of allocated.
+struct Slot {
+    frame: SourceFrame,
     arrived: Instant,
-    stamp_ns: u64,
-    frame_id: String,
-    pose: Option<parallax_geometry::RobotPose>,
-    data: T,
+    out: FrameBuffers,
+    stereo_ms: f64,
 }
 
 /// The reader's decode times, the error that ended its source early, its skips.
@@ -73,14 +75,6 @@ type ReaderOut = (
 /// The terrain stage's samples: its own times, the stereo times and the latencies, ms.
 type TerrainSamples = (Vec<f64>, Vec<f64>, Vec<f64>);
 
-/// One frame's stereo result.
-struct StereoOut {
-    disparity: Image<f32>,
-    points: Vec<[f32; 3]>,
-    geometry: RectifiedGeometry,
-    stereo_ms: f64,
-}
-
 /// Runs `sequence` through the loop (see [`run_source`]).
 pub fn run(
     sequence: &Sequence,
@@ -92,6 +86,43 @@ pub fn run(
         options,
         on_frame,
     )
+}
+
+/// Fuses a drive (a source with poses) into one map through the loop and writes it to
+/// `out` at the end, in the first frame's ground frame (`parallax terrain --sequence`);
+/// `on_frame` is told each frame's part. Errors when the source has no poses or the
+/// source stopped early (the map of the frames before it is written).
+pub fn fuse_drive(
+    source: &mut dyn FrameSource,
+    options: &RunOptions,
+    out: FusedOutput,
+    on_frame: Box<dyn FnMut(&FusedFrame<'_>) + Send>,
+) -> Result<(LoopReport, FusedSummary), PipelineError> {
+    let name = source.describe();
+    let no_poses = || PipelineError::Sequence {
+        path: PathBuf::from(&name),
+        problem: "no poses: a fused map needs one per frame".into(),
+    };
+    if source.drive_poses().is_none_or(|p| p.is_empty()) {
+        return Err(no_poses());
+    }
+    let slot = Arc::new(Mutex::new(None));
+    let sink = FusedMapSink::new(out, on_frame, slot.clone());
+    let report = run_source_with(
+        source,
+        options,
+        Vec::new(),
+        vec![Box::new(sink)],
+        &|_, _, _, _| {},
+    )?;
+    if let Some(problem) = &report.source_error {
+        return Err(PipelineError::Sequence {
+            path: PathBuf::from(&name),
+            problem: problem.clone(),
+        });
+    }
+    let summary = slot.lock().unwrap_or_else(|p| p.into_inner()).take();
+    summary.map(|s| (report, s)).ok_or_else(no_poses)
 }
 
 /// Runs a source's frames through the loop; `on_frame(frames_out, frames_total, dropped,
@@ -129,11 +160,20 @@ pub fn run_source_with(
         })?;
     let ground_from_camera = GroundFromCamera::from_pose(&pose)?;
     // check the settings before any thread starts
-    let mut engine =
-        StereoEngine::new(options.engine.clone()).map_err(|source| PipelineError::Stereo {
-            frame: "(settings)".into(),
-            source,
-        })?;
+    StereoEngine::new(options.engine.clone()).map_err(|source| PipelineError::Stereo {
+        frame: "(settings)".into(),
+        source,
+    })?;
+    // the cloud in the camera frame, then moved to the ground frame as `parallax terrain`
+    // moves it (`GroundFromCamera::apply_in_place`), so a frame's map is that command's
+    let mut engine = StereoEngine::new(EngineConfig {
+        ground: None,
+        ..options.engine.clone()
+    })
+    .map_err(|source| PipelineError::Stereo {
+        frame: "(settings)".into(),
+        source,
+    })?;
     let mut mapper =
         TerrainMapper::new(options.terrain.clone()).map_err(|source| PipelineError::Terrain {
             frame: "(settings)".into(),
@@ -187,8 +227,11 @@ pub fn run_source_with(
     }
     sinks.extend(extra_sinks);
     let cap = options.queue_capacity.max(1);
-    let to_stereo = Arc::new(FrameQueue::new(cap));
-    let to_terrain = Arc::new(FrameQueue::new(cap));
+    let to_stereo = Arc::new(FrameQueue::<Slot>::new(cap));
+    let to_terrain = Arc::new(FrameQueue::<Slot>::new(cap));
+    // done frames back to the reader: as many as can be in flight (two queues, a frame
+    // in each stage)
+    let returned = FrameQueue::<Slot>::new(2 * cap + 3);
     let start = Instant::now();
     let n = source.len_hint();
     std::thread::scope(|scope| {
@@ -196,7 +239,12 @@ pub fn run_source_with(
             let source = source; // the reader thread owns the source
             let mut decode_ms = Vec::with_capacity(n);
             let mut source_error = None;
+            let mut outs: Vec<FrameBuffers> = Vec::new();
             loop {
+                while let Some(done) = returned.try_pop() {
+                    source.recycle(done.frame);
+                    outs.push(done.out);
+                }
                 let t = Instant::now();
                 let frame = match source.next_frame() {
                     None => break,
@@ -215,13 +263,11 @@ pub fn run_source_with(
                         std::thread::sleep(wait);
                     }
                 }
-                let item = InFlight {
-                    name: frame.name,
+                let item = Slot {
+                    frame,
                     arrived: Instant::now(),
-                    stamp_ns: frame.stamp_ns,
-                    frame_id: frame.frame_id,
-                    pose: frame.pose,
-                    data: frame.pair,
+                    out: outs.pop().unwrap_or_default(),
+                    stereo_ms: 0.0,
                 };
                 let open = if options.realtime {
                     to_stereo.push_dropping_oldest(item)
@@ -237,45 +283,34 @@ pub fn run_source_with(
         });
         let stereo = scope.spawn(|| -> Result<(), PipelineError> {
             let result = (|| {
-                while let Some(f) = to_stereo.pop() {
+                while let Some(mut item) = to_stereo.pop() {
                     let t = Instant::now();
-                    let frame =
-                        engine
-                            .process(&f.data)
-                            .map_err(|source| PipelineError::Stereo {
-                                frame: f.name.clone(),
-                                source,
-                            })?;
-                    let geometry = frame.geometry.ok_or_else(|| PipelineError::Sequence {
-                        path: PathBuf::from(&source_name).join(&f.name),
-                        problem: "the calibration gives no rectified geometry (no metric cloud)"
-                            .into(),
-                    })?;
-                    let points = frame.cloud.map(|c| c.points).unwrap_or_default();
-                    let stereo_ms = ms(t.elapsed());
+                    let f = &item.frame;
+                    engine
+                        .process_into(&f.pair, &mut item.out)
+                        .map_err(|source| PipelineError::Stereo {
+                            frame: f.name.clone(),
+                            source,
+                        })?;
+                    let Some(geometry) = &item.out.geometry else {
+                        return Err(PipelineError::Sequence {
+                            path: PathBuf::from(&source_name).join(&f.name),
+                            problem:
+                                "the calibration gives no rectified geometry (no metric cloud)"
+                                    .into(),
+                        });
+                    };
+                    ground_from_camera.apply_in_place(&mut item.out.cloud.points);
+                    item.stereo_ms = ms(t.elapsed());
                     for sink in stereo_sinks.iter_mut() {
                         sink.write(&StereoResult {
                             name: &f.name,
                             stamp_ns: f.stamp_ns,
                             frame_id: &f.frame_id,
-                            disparity: &frame.disparity,
-                            geometry: &geometry,
+                            disparity: &item.out.disparity,
+                            geometry,
                         })?;
                     }
-                    let out = StereoOut {
-                        disparity: frame.disparity,
-                        points,
-                        geometry,
-                        stereo_ms,
-                    };
-                    let item = InFlight {
-                        name: f.name,
-                        arrived: f.arrived,
-                        stamp_ns: f.stamp_ns,
-                        frame_id: f.frame_id,
-                        pose: f.pose,
-                        data: out,
-                    };
                     let open = if options.realtime {
                         to_terrain.push_dropping_oldest(item)
                     } else {
@@ -293,55 +328,61 @@ pub fn run_source_with(
             result
         });
         let terrain = (|| -> Result<TerrainSamples, PipelineError> {
-            let (mut terrain_ms, mut stereo_ms, mut latency_ms) =
-                (Vec::new(), Vec::new(), Vec::new());
-            while let Some(f) = to_terrain.pop() {
+            let (mut terrain_ms, mut stereo_ms, mut latency_ms) = (
+                Vec::with_capacity(n),
+                Vec::with_capacity(n),
+                Vec::with_capacity(n),
+            );
+            while let Some(slot) = to_terrain.pop() {
                 let t = Instant::now();
+                let (f, out) = (&slot.frame, &slot.out);
                 let terrain_err = |source| PipelineError::Terrain {
                     frame: f.name.clone(),
                     source,
                 };
+                // the stereo stage sent only frames with a geometry
+                let Some(geometry) = &out.geometry else {
+                    continue;
+                };
+                let points = &out.cloud.points[..];
                 let model = StereoErrorModel {
-                    focal_px: f.data.geometry.f_px,
-                    baseline_m: f.data.geometry.baseline_m,
+                    focal_px: geometry.f_px,
+                    baseline_m: geometry.baseline_m,
                     disparity_sigma_px: options.disparity_sigma_px,
                 };
                 let noise =
                     StereoHeightNoise::new(&model, &ground_from_camera).map_err(terrain_err)?;
                 let map = mapper
-                    .map_with_variance(&f.data.points, HeightVariance::Stereo(&noise))
+                    .map_with_variance(points, HeightVariance::Stereo(&noise))
                     .map_err(terrain_err)?;
-                let fused_map = match (&mut fused, &f.pose) {
+                let (fused_map, fusion) = match (&mut fused, &f.pose) {
                     (Some((first, fused)), Some(pose)) => {
                         // the map's frame is the first pose's ground frame
                         let first = *first.get_or_insert(*pose);
                         let map_from_frame = ground_from_ground(&first, pose);
-                        fused
-                            .integrate(
-                                &f.data.points,
-                                HeightVariance::Stereo(&noise),
-                                &map_from_frame,
-                            )
+                        let stats = fused
+                            .integrate(points, HeightVariance::Stereo(&noise), &map_from_frame)
                             .map_err(terrain_err)?;
-                        Some(fused.evaluate())
+                        (Some(fused.evaluate()), Some(stats))
                     }
-                    _ => None,
+                    _ => (None, None),
                 };
                 let result = FrameResult {
                     name: &f.name,
                     stamp_ns: f.stamp_ns,
                     frame_id: &f.frame_id,
-                    disparity: &f.data.disparity,
-                    geometry: &f.data.geometry,
+                    disparity: &out.disparity,
+                    geometry,
                     map,
                     fused: fused_map,
+                    fusion,
                 };
                 for sink in sinks.iter_mut() {
                     sink.write(&result)?;
                 }
                 terrain_ms.push(ms(t.elapsed()));
-                stereo_ms.push(f.data.stereo_ms);
-                let latency = ms(f.arrived.elapsed());
+                stereo_ms.push(slot.stereo_ms);
+                let latency = ms(slot.arrived.elapsed());
                 latency_ms.push(latency);
                 on_frame(
                     latency_ms.len(),
@@ -349,6 +390,8 @@ pub fn run_source_with(
                     to_stereo.dropped() + to_terrain.dropped(),
                     latency,
                 );
+                // back to the reader's pool (dropped when the pool is full)
+                let _ = returned.offer(slot);
             }
             Ok((terrain_ms, stereo_ms, latency_ms))
         })();
@@ -363,6 +406,11 @@ pub fn run_source_with(
             .map_err(|_| PipelineError::StageLost { stage: "decode" })??;
         let (terrain_ms, stereo_ms, latency_ms) = terrain?;
         stereo_result?;
+        if let Some((_, fused)) = &mut fused {
+            for sink in sinks.iter_mut() {
+                sink.finish_fused(fused)?;
+            }
+        }
         let mut out_bag = None;
         for sink in sinks {
             let counts = sink.finish()?;
