@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use parallax_image::Image;
-use parallax_matcher::{BlockMatcher, MatcherParams};
+use parallax_matcher::{BlockMatcher, DisparityMatcher, MatcherParams};
 use parallax_transport::certs::{write_cluster, ClusterSpec, Identity, Role};
 use parallax_transport::secure::{stereo_grants, SecureOptions};
 use parallax_transport::wire;
