@@ -265,9 +265,9 @@ fn bag_per_frame(compressed: bool, out_bag: bool) -> Counted {
     per_frame(&mut source, out_bag.then_some(out.as_path()))
 }
 
-/// The semi-global matcher's one allocation a frame: the list of its row bands' output
-/// slices (`parallax_matcher::sgm` `run_rows`, 16 bytes for one band), not yet reused.
-const MATCHER_PER_FRAME: usize = 1;
+/// What the loop itself may allocate per frame once its pool is full: nothing (the
+/// semi-global matcher's list of band slices, once one allocation a frame, is gone).
+const MATCHER_PER_FRAME: usize = 0;
 
 /// One test runs them all, one after the other: the counter is the process's.
 #[test]
