@@ -265,10 +265,6 @@ fn bag_per_frame(compressed: bool, out_bag: bool) -> Counted {
     per_frame(&mut source, out_bag.then_some(out.as_path()))
 }
 
-/// What the loop itself may allocate per frame once its pool is full: nothing (the
-/// semi-global matcher's list of band slices, once one allocation a frame, is gone).
-const MATCHER_PER_FRAME: usize = 0;
-
 /// One test runs them all, one after the other: the counter is the process's.
 #[test]
 fn frames_after_the_first_allocate_nothing() {
@@ -304,15 +300,16 @@ fn frames_after_the_first_allocate_nothing() {
         png.line(),
         seq.line()
     );
-    assert!(
-        raw.median() <= MATCHER_PER_FRAME,
+    // once its pool is full the loop itself allocates nothing a frame
+    assert_eq!(
+        raw.median(),
+        0,
         "bag (mono8) → engine → sinks: {}",
         raw.line()
     );
-    // the pool's frames made after the warm-up, at most all of it, beside the matcher's
-    let n = raw.per_frame.len();
+    // the pool's frames made after the warm-up, at most all of it
     assert!(
-        raw.total() <= n * MATCHER_PER_FRAME + POOL * POOL_FRAME_ALLOCATIONS,
+        raw.total() <= POOL * POOL_FRAME_ALLOCATIONS,
         "bag (mono8): {}",
         raw.line()
     );
