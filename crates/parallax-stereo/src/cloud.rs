@@ -199,21 +199,17 @@ pub fn disparity_to_points(
     ground: Option<&GroundFromCamera>,
     max_range_m: f64,
 ) -> Result<PointCloud, StereoError> {
-    check_inputs(disparity, geometry, intensity)?;
-    if max_range_m.is_nan() || max_range_m <= 0.0 {
-        return Err(StereoError::Param {
-            name: "max_range_m",
-            value: max_range_m.to_string(),
-            allowed: "a positive number of metres (inf = no limit)".into(),
-        });
-    }
-    Ok(reproject(
+    let mut out = PointCloud::default();
+    disparity_to_points_into(
         disparity,
         geometry,
         intensity,
         ground,
         max_range_m,
-    ))
+        &mut out,
+        &mut Vec::new(),
+    )?;
+    Ok(out)
 }
 
 /// [`disparity_to_points`] into `out`, reusing its points and intensity (no allocation
