@@ -1,15 +1,16 @@
 #!/usr/bin/env python3
 """Parallax's rectification and point-cloud stages against OpenCV, in one run (issue #18).
 
-Speed: `parallax bench stereo` (its rectify and point_cloud stage medians, one thread)
+Speed: `parallax bench stereo` (its rectify and point_cloud stage medians, --threads T)
 against `cv2.remap` of both images (float maps converted once with `cv2.convertMaps` to
 CV_16SC2 + interpolation table, INTER_LINEAR) and `cv2.reprojectImageTo3D`, at each size,
-with cv2.setNumThreads(1), both pinned to the same core. The ratio is the median over
+with cv2.setNumThreads(T); with one thread both are pinned to the same core, with more both
+run on the first T cores. The ratio is the median over
 --repeats alternating blocks. Accuracy: `parallax rectify --maps` on a raw MYNT EYE pair
 against cv2.remap with the same maps (CV_16SC2): the share of valid pixels within 1 grey level.
 
   scripts/compare_stages.py [--bin target/release/parallax] [--sizes 320x240,640x480,1241x376]
-        [--runs 30] [--repeats 3] [--pin-cpu 1] [--json OUT]
+        [--runs 30] [--repeats 3] [--pin-cpu 1] [--threads 1,2] [--json OUT]
 """
 import argparse
 import glob
@@ -30,17 +31,17 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from compare_opencv import read_pfm  # noqa: E402
 
 
-def bench(binary, size, runs, threads, cpu):
+def bench(binary, size, runs, threads, cpus):
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "b.json")
-        cmd = ["taskset", "-c", str(cpu), binary, "bench", "stereo", "--sizes", size, "--runs", str(runs),
+        cmd = ["taskset", "-c", ",".join(map(str, sorted(cpus))), binary, "bench", "stereo", "--sizes", size, "--runs", str(runs),
                "--algorithm", "bm", "--threads", str(threads), "--json", out]
         subprocess.run(cmd, check=True, capture_output=True)
         res = json.load(open(out))["results"]
     return {r["stage"]: r["median_ms"] for r in res}
 
 
-def opencv_times(w, h, runs):
+def opencv_times(w, h, runs, threads):
     """Median ms of remapping two w x h images and of reprojectImageTo3D."""
     rng = np.random.default_rng(1)
     img = rng.integers(0, 256, (h, w), dtype=np.uint8)
@@ -50,7 +51,7 @@ def opencv_times(w, h, runs):
     m1, m2 = cv2.convertMaps(mx, my, cv2.CV_16SC2)
     disp = rng.uniform(1, 64, (h, w)).astype(np.float32)
     q = np.array([[1, 0, 0, -w / 2], [0, 1, 0, -h / 2], [0, 0, 0, 500.0], [0, 0, 10.0, 0]], np.float32)
-    cv2.setNumThreads(1)
+    cv2.setNumThreads(threads)
 
     def med(f):
         f()
@@ -89,24 +90,18 @@ def accuracy(binary):
     return out
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "parallax"))
-    ap.add_argument("--sizes", default="320x240,640x480,1241x376")
-    ap.add_argument("--runs", type=int, default=30)
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--pin-cpu", type=int, default=1)
-    ap.add_argument("--json")
-    a = ap.parse_args()
+def measure(a, threads):
+    """One row per size with `threads` threads: one pinned core, or the first `threads`."""
     rows = []
-    os.sched_setaffinity(0, {a.pin_cpu})
+    cpus = {a.pin_cpu} if threads == 1 else set(range(threads))
+    os.sched_setaffinity(0, cpus)
     for size in a.sizes.split(","):
         w, h = map(int, size.split("x"))
         px, cv = [], []
         for _ in range(a.repeats):
-            px.append(bench(a.bin, size, a.runs, 1, a.pin_cpu))
-            cv.append(opencv_times(w, h, a.runs))
-        row = dict(size=size,
+            px.append(bench(a.bin, size, a.runs, threads, cpus))
+            cv.append(opencv_times(w, h, a.runs, threads))
+        row = dict(size=size, threads=threads,
                    rectify_ms=statistics.median(p["rectify"] for p in px),
                    remap_ms=statistics.median(c[0] for c in cv),
                    rectify_ratio=statistics.median(p["rectify"] / c[0] for p, c in zip(px, cv)),
@@ -115,15 +110,29 @@ def main():
                    cloud_ratio=statistics.median(p["point_cloud"] / c[1] for p, c in zip(px, cv)),
                    t_stereo_ms=statistics.median(p["stereo"] for p in px) if "stereo" in px[0] else None)
         rows.append(row)
-        print(f"{size}: rectify {row['rectify_ms']:.3f} ms vs remap x2 {row['remap_ms']:.3f} ms ({row['rectify_ratio']:.2f}x); "
-              f"cloud {row['cloud_ms']:.3f} ms vs reprojectImageTo3D {row['reproject_ms']:.3f} ms ({row['cloud_ratio']:.2f}x)",
-              file=sys.stderr)
+        print(f"{size}, {threads} thread(s): rectify {row['rectify_ms']:.3f} ms vs remap x2 {row['remap_ms']:.3f} ms "
+              f"({row['rectify_ratio']:.2f}x); cloud {row['cloud_ms']:.3f} ms vs reprojectImageTo3D "
+              f"{row['reproject_ms']:.3f} ms ({row['cloud_ratio']:.2f}x)", file=sys.stderr)
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "parallax"))
+    ap.add_argument("--sizes", default="320x240,640x480,1241x376")
+    ap.add_argument("--runs", type=int, default=30)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--pin-cpu", type=int, default=1)
+    ap.add_argument("--threads", default="1", help="thread counts, e.g. 1,2")
+    ap.add_argument("--json")
+    a = ap.parse_args()
+    rows = [row for threads in map(int, a.threads.split(",")) for row in measure(a, threads)]
     acc = accuracy(a.bin)
-    print("| size | rectify both (ms) | cv2.remap x2 (ms) | ratio | point cloud, ground frame (ms) | reprojectImageTo3D (ms) | ratio |")
-    print("|---|---|---|---|---|---|---|")
+    print("| size | threads | rectify both (ms) | cv2.remap x2 (ms) | ratio | point cloud, ground frame (ms) | reprojectImageTo3D (ms) | ratio | T_stereo (ms) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['size']} | {r['rectify_ms']:.3f} | {r['remap_ms']:.3f} | {r['rectify_ratio']:.2f} | "
-              f"{r['cloud_ms']:.3f} | {r['reproject_ms']:.3f} | {r['cloud_ratio']:.2f} |")
+        print(f"| {r['size']} | {r['threads']} | {r['rectify_ms']:.3f} | {r['remap_ms']:.3f} | {r['rectify_ratio']:.2f} | "
+              f"{r['cloud_ms']:.3f} | {r['reproject_ms']:.3f} | {r['cloud_ratio']:.2f} | {r['t_stereo_ms']} |")
     if acc:
         for side, v in acc.items():
             print(f"\n{side}: {v['within_1']:.3f} % of {v['n']} valid pixels within 1 grey level of cv2.remap (CV_16SC2), {v['equal']:.3f} % equal")

@@ -151,7 +151,10 @@ impl StereoEngine {
             .as_ref()
             .is_some_and(|r| r.calibration() == calib);
         if !reuse {
-            self.rectifier = Some(Rectifier::new(calib, self.config.alpha)?);
+            let mut rectifier = Rectifier::new(calib, self.config.alpha)?;
+            // one thread stays one thread; otherwise both images at once
+            rectifier.set_parallel(self.config.matcher.threads != 1);
+            self.rectifier = Some(rectifier);
         }
         self.rectifier
             .as_ref()

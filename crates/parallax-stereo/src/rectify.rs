@@ -240,6 +240,8 @@ pub struct RemapTable {
 }
 
 use crate::remap_simd::{self, NO_TAP};
+/// Smallest rectified image (pixels) whose pair is remapped on two threads.
+const PARALLEL_MIN_PIXELS: usize = 200_000;
 /// Sub-pixel positions of the fixed-point maps: 1/32 px (OpenCV's INTER_TAB_SIZE).
 const TAB: i64 = 32;
 
@@ -378,6 +380,8 @@ pub struct Rectifier {
     maps: Option<[RemapTable; 2]>,
     calibration: StereoCalibration,
     rectified: StereoCalibration,
+    /// Remap the two images at once, on rayon's pool (see [`Rectifier::set_parallel`]).
+    parallel: bool,
 }
 
 impl Rectifier {
@@ -391,6 +395,7 @@ impl Rectifier {
                 .ok_or_else(|| StereoError::NoGeometry(calib.source.clone()))?;
             return Ok(Self {
                 maps: None,
+                parallel: false,
                 calibration: calib.clone(),
                 rectified: StereoCalibration::from_geometry(&geometry, calib.source.clone()),
             });
@@ -447,6 +452,7 @@ impl Rectifier {
         g.height = output.height;
         Ok(Self {
             maps: Some([left, right]),
+            parallel: false,
             calibration: calib.clone(),
             rectified: StereoCalibration::from_geometry(
                 &g,
@@ -485,6 +491,31 @@ impl Rectifier {
         self.maps.as_ref().map(|[l, r]| (l, r))
     }
 
+    /// With `parallel`, the left and right images are remapped at the same time on two of
+    /// rayon's threads (the engine sets it when it runs on more than one thread).
+    pub fn set_parallel(&mut self, parallel: bool) {
+        self.parallel = parallel;
+    }
+
+    /// `(a(), b())`, on two threads when [`Rectifier::set_parallel`] asked for it and the
+    /// images are large enough to pay for handing one to another thread (measured: at
+    /// 320x240 a frame took 0.50 ms on two threads against 0.21 ms on one).
+    fn both<A: Send, B: Send>(
+        &self,
+        a: impl FnOnce() -> A + Send,
+        b: impl FnOnce() -> B + Send,
+    ) -> (A, B) {
+        let pixels = self
+            .maps
+            .as_ref()
+            .map_or(0, |[l, _]| l.map_x.width() * l.map_x.height());
+        if self.parallel && pixels >= PARALLEL_MIN_PIXELS {
+            rayon::join(a, b)
+        } else {
+            (a(), b())
+        }
+    }
+
     /// Rectifies a pair. Sizes must match the calibration.
     pub fn rectify(
         &self,
@@ -503,8 +534,7 @@ impl Rectifier {
                 right_valid: None,
             }),
             Some([ml, mr]) => {
-                let (l, lv) = ml.apply(left);
-                let (r, rv) = mr.apply(right);
+                let ((l, lv), (r, rv)) = self.both(|| ml.apply(left), || mr.apply(right));
                 Ok(RectifiedPair {
                     left: l,
                     right: r,
@@ -535,8 +565,10 @@ impl Rectifier {
                 out.right_valid = None;
             }
             Some([ml, mr]) => {
-                out.left_valid = Some(ml.apply_into(left, &mut out.left));
-                out.right_valid = Some(mr.apply_into(right, &mut out.right));
+                let (ol, or) = (&mut out.left, &mut out.right);
+                let (lv, rv) = self.both(|| ml.apply_into(left, ol), || mr.apply_into(right, or));
+                out.left_valid = Some(lv);
+                out.right_valid = Some(rv);
             }
         }
         Ok(())

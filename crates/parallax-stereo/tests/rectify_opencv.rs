@@ -97,3 +97,23 @@ fn rectified_rays_of_both_maps_meet_on_the_same_row() {
         "{cx} {cy}"
     );
 }
+
+#[test]
+fn two_threads_rectify_as_one() {
+    // the MYNT EYE's 752x480 is above the size that remaps the two images at once
+    let c = load_calibration(&[Path::new(env!("CARGO_MANIFEST_DIR")).join("calib/mynteye_s.yml")])
+        .unwrap();
+    let left = parallax_image::Image::from_fn(752, 480, |x, y| ((x * 7 + y * 3) % 251) as u8);
+    let right = parallax_image::Image::from_fn(752, 480, |x, y| ((x * 5 + y * 11) % 241) as u8);
+    let mut one = Rectifier::new(&c, 0.0).unwrap();
+    one.set_parallel(false);
+    let mut two = Rectifier::new(&c, 0.0).unwrap();
+    two.set_parallel(true);
+    let a = one.rectify(&left, &right).unwrap();
+    let b = two.rectify(&left, &right).unwrap();
+    assert!(a.left == b.left && a.right == b.right);
+    let mut into = parallax_stereo::RectifiedPair::default();
+    two.rectify_into(&left, &right, &mut into).unwrap();
+    assert!(into.left == a.left && into.right == a.right);
+    assert!(into.left_valid.is_some() && into.right_valid == a.right_valid);
+}
