@@ -302,7 +302,7 @@ impl BagSource {
         let same = self
             .calibration
             .as_ref()
-            .is_some_and(|(cl, cr, _)| same_camera(cl, l) && same_camera(cr, r));
+            .is_some_and(|(cl, cr, _)| cl.same_camera(l) && cr.same_camera(r));
         if !same {
             let t = &self.options.topics;
             let calib = stereo_calibration(
@@ -415,20 +415,6 @@ fn empty_frame() -> SourceFrame {
         frame_id: String::new(),
         pose: None,
     }
-}
-
-/// Two CameraInfos describe the same camera (everything but the header).
-fn same_camera(a: &CameraInfo, b: &CameraInfo) -> bool {
-    a.width == b.width
-        && a.height == b.height
-        && a.distortion_model == b.distortion_model
-        && a.d == b.d
-        && a.k == b.k
-        && a.r == b.r
-        && a.p == b.p
-        && a.binning_x == b.binning_x
-        && a.binning_y == b.binning_y
-        && a.roi == b.roi
 }
 
 impl FrameSource for BagSource {

@@ -305,7 +305,7 @@ impl Ros2Source {
             return Err(NO_INFO.into());
         };
         if let Some((cl, cr, calib)) = &self.calibration {
-            if same_camera(cl, l) && same_camera(cr, r) {
+            if cl.same_camera(l) && cr.same_camera(r) {
                 return Ok(calib.clone());
             }
         }
@@ -376,20 +376,6 @@ impl Ros2Source {
         self.waiting.clear();
         Some(newest)
     }
-}
-
-/// Two CameraInfos describe the same camera (everything but the header).
-fn same_camera(a: &CameraInfo, b: &CameraInfo) -> bool {
-    a.width == b.width
-        && a.height == b.height
-        && a.distortion_model == b.distortion_model
-        && a.d == b.d
-        && a.k == b.k
-        && a.r == b.r
-        && a.p == b.p
-        && a.binning_x == b.binning_x
-        && a.binning_y == b.binning_y
-        && a.roi == b.roi
 }
 
 impl FrameSource for Ros2Source {

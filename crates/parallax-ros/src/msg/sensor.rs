@@ -63,6 +63,23 @@ pub struct CameraInfo {
     pub roi: RegionOfInterest,
 }
 
+impl CameraInfo {
+    /// Whether `other` describes the same camera: every field but the header (a stream's
+    /// CameraInfos differ only in their stamps while the calibration holds).
+    pub fn same_camera(&self, other: &CameraInfo) -> bool {
+        self.width == other.width
+            && self.height == other.height
+            && self.distortion_model == other.distortion_model
+            && self.d == other.d
+            && self.k == other.k
+            && self.r == other.r
+            && self.p == other.p
+            && self.binning_x == other.binning_x
+            && self.binning_y == other.binning_y
+            && self.roi == other.roi
+    }
+}
+
 impl RosMessage for CameraInfo {
     const TYPE_NAME: &'static str = "sensor_msgs/msg/CameraInfo";
     fn definition() -> String {
