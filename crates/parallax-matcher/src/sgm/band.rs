@@ -176,7 +176,8 @@ impl SgmBand {
                 &mut self.smooth_columns,
             );
         } else {
-            smooth.clear();
+            // with a constant P2 every intensity step gives the same penalty: the rows only
+            // need to exist, so no fill per frame
             smooth.resize(n * w, 0);
         }
         let image = |k: usize| &smooth[k * w..(k + 1) * w];
