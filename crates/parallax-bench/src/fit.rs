@@ -118,6 +118,64 @@ pub struct FitInput {
     pub clock_period_ns: f64,
 }
 
+/// The matcher's density at one size, averaged over the files that recorded it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DensityFit {
+    pub size: String,
+    /// Mean valid fraction (valid pixels / all pixels) over the files.
+    pub valid_fraction: f64,
+    /// Files that recorded it at this size.
+    pub files: usize,
+}
+
+/// The algorithm the files measured: the one they name (they must agree), `None` when none
+/// names one (files written before it was recorded).
+pub fn common_algorithm(inputs: &[ClockedReport]) -> Result<Option<String>, BenchError> {
+    let mut found: Option<(&str, String)> = None;
+    for input in inputs {
+        let Some(algorithm) = input.report.algorithm.as_deref() else {
+            continue;
+        };
+        match &found {
+            None => found = Some((algorithm, input.name())),
+            Some((first, first_file)) if *first != algorithm => {
+                return Err(BenchError::invalid(
+                    &input.path,
+                    format!(
+                        "it measured algorithm `{algorithm}` but {first_file} measured `{first}`: \
+                         one fit (one profile) must come from one matcher; fit each algorithm's files separately"
+                    ),
+                ))
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(found.map(|(a, _)| a.to_string()))
+}
+
+/// The density per size, averaged over the files; only sizes every file recorded.
+pub fn density_by_size(inputs: &[ClockedReport]) -> Vec<DensityFit> {
+    let Some(first) = inputs.first() else {
+        return Vec::new();
+    };
+    first
+        .report
+        .sizes()
+        .into_iter()
+        .filter_map(|size| {
+            let values: Vec<f64> = inputs
+                .iter()
+                .map(|i| i.report.density_at(size))
+                .collect::<Option<Vec<f64>>>()?;
+            Some(DensityFit {
+                size: size.to_string(),
+                valid_fraction: values.iter().sum::<f64>() / values.len() as f64,
+                files: values.len(),
+            })
+        })
+        .collect()
+}
+
 /// Everything `parallax fit` reports.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FitReport {
@@ -131,6 +189,12 @@ pub struct FitReport {
     pub notes: Vec<String>,
     /// True when β was assumed 0 rather than fitted.
     pub beta_assumed_zero: bool,
+    /// The disparity algorithm the files measured (`bm`, `sgm`), when they record it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub algorithm: Option<String>,
+    /// The matcher's density per size (empty when the files do not record it).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub density: Vec<DensityFit>,
 }
 
 /// Fails, naming the file, when the files do not hold the same sizes and stages.
@@ -409,6 +473,8 @@ pub fn fit_all(
     reference: Option<ImageSize>,
 ) -> Result<FitReport, BenchError> {
     check_consistent(inputs)?;
+    let algorithm = common_algorithm(inputs)?;
+    let density = density_by_size(inputs);
     let mut notes = Vec::new();
     let fits = match mode {
         AlphaBetaMode::LeastSquares => fit_clock(inputs)?,
@@ -450,6 +516,8 @@ pub fn fit_all(
         terrain_factor,
         notes,
         beta_assumed_zero: mode == AlphaBetaMode::AssumeBetaZero,
+        algorithm,
+        density,
     })
 }
 

@@ -19,16 +19,17 @@ pub mod table2;
 
 pub use error::BenchError;
 pub use fit::{
-    check_consistent, choose_reference, distinct_clocks_ns, fit_all, fit_clock,
-    fit_clock_beta_zero, fit_scaling, fitted_stages, terrain_factor, AlphaBetaMode, ClockedReport,
-    FitInput, FitReport, ScalingFit, StageFit, TerrainFactor, EQ8_TOLERANCE, PAPER_REFERENCE_SIZE,
+    check_consistent, choose_reference, common_algorithm, density_by_size, distinct_clocks_ns,
+    fit_all, fit_clock, fit_clock_beta_zero, fit_scaling, fitted_stages, terrain_factor,
+    AlphaBetaMode, ClockedReport, DensityFit, FitInput, FitReport, ScalingFit, StageFit,
+    TerrainFactor, EQ8_TOLERANCE, PAPER_REFERENCE_SIZE,
 };
 pub use harness::{summarize, Harness, StageSample};
 pub use machine::{cpuinfo_field, MachineInfo};
 pub use profile::ComputeProfile;
 pub use result::{
-    BenchReport, StageResult, STAGE_DISPARITY, STAGE_POINT_CLOUD, STAGE_RECTIFY, STAGE_STEREO,
-    STAGE_TERRAIN, STAGE_TOTAL, STEREO_STAGES,
+    BenchReport, DensityResult, StageResult, STAGE_DISPARITY, STAGE_POINT_CLOUD, STAGE_RECTIFY,
+    STAGE_STEREO, STAGE_TERRAIN, STAGE_TOTAL, STEREO_STAGES,
 };
 pub use size::{ImageSize, SizeSpec};
 pub use stats::{least_squares, median, LineFit};

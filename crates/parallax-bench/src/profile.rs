@@ -1,7 +1,9 @@
 //! The `[compute]` profile `parallax design --profile FILE` merges over a robot:
-//! `alpha_ms_per_ns`, `beta_ms`, `reference_columns` and (when terrain was measured) the
-//! measured `terrain_factor`. `[fit]` and `[machine]` record where the numbers came from;
-//! the design tool ignores them.
+//! `alpha_ms_per_ns`, `beta_ms`, `reference_columns`, `reference_rows` and (when terrain was measured) the
+//! measured `terrain_factor`; `[camera] disparity_density` when the results recorded the
+//! matcher's density at the reference size (the acuity model's ρ). `[fit]` and `[machine]`
+//! record where the numbers came from; the design tool reads only `[fit] algorithm`, to
+//! label a profile when profiles are compared.
 
 use crate::{
     choose_reference, BenchError, FitReport, ImageSize, MachineInfo, STAGE_STEREO, STAGE_TOTAL,
@@ -10,6 +12,8 @@ use crate::{
 /// Decimals kept in the profile: far finer than what 100-best timings resolve.
 const COEFFICIENT_DECIMALS: i32 = 4;
 const FACTOR_DECIMALS: i32 = 3;
+/// A density to 0.01 % of the pixels.
+const DENSITY_DECIMALS: i32 = 4;
 
 fn rounded(x: f64, decimals: i32) -> f64 {
     let scale = 10f64.powi(decimals);
@@ -33,6 +37,12 @@ pub struct ComputeProfile {
     pub files: Vec<String>,
     pub scaling: Vec<(String, f64, bool)>,
     pub machine: Option<MachineInfo>,
+    /// The disparity algorithm the results measured (`bm`, `sgm`), when recorded.
+    pub algorithm: Option<String>,
+    /// The matcher's valid fraction at the reference size, when recorded.
+    pub disparity_density: Option<f64>,
+    /// The valid fraction at every size that recorded it (size, fraction).
+    pub density_by_size: Vec<(String, f64)>,
 }
 
 impl ComputeProfile {
@@ -108,6 +118,17 @@ impl ComputeProfile {
                 .map(|s| (s.stage.clone(), s.exponent, s.holds_eq8))
                 .collect(),
             machine,
+            algorithm: fit.algorithm.clone(),
+            disparity_density: fit
+                .density
+                .iter()
+                .find(|d| d.size == reference_size.to_string())
+                .map(|d| d.valid_fraction),
+            density_by_size: fit
+                .density
+                .iter()
+                .map(|d| (d.size.clone(), d.valid_fraction))
+                .collect(),
         })
     }
 
@@ -127,6 +148,10 @@ impl ComputeProfile {
             "reference_columns".into(),
             Value::Integer(i64::try_from(self.reference_size.width).unwrap_or(i64::MAX)),
         );
+        compute.insert(
+            "reference_rows".into(),
+            Value::Integer(i64::try_from(self.reference_size.height).unwrap_or(i64::MAX)),
+        );
         if let Some(t) = self.terrain_factor {
             compute.insert(
                 "terrain_factor".into(),
@@ -134,6 +159,9 @@ impl ComputeProfile {
             );
         }
         let mut fit = Table::new();
+        if let Some(algorithm) = &self.algorithm {
+            fit.insert("algorithm".into(), Value::String(algorithm.clone()));
+        }
         fit.insert("stage".into(), Value::String(self.stage.clone()));
         fit.insert(
             "reference_size".into(),
@@ -170,8 +198,26 @@ impl ComputeProfile {
             fit.insert("scaling_exponent".into(), Value::Table(k));
             fit.insert("holds_eq8".into(), Value::Table(holds));
         }
+        if !self.density_by_size.is_empty() {
+            let mut by_size = Table::new();
+            for (size, fraction) in &self.density_by_size {
+                by_size.insert(
+                    size.clone(),
+                    Value::Float(rounded(*fraction, DENSITY_DECIMALS)),
+                );
+            }
+            fit.insert("valid_fraction".into(), Value::Table(by_size));
+        }
         let mut root = Table::new();
         root.insert("compute".into(), Value::Table(compute));
+        if let Some(density) = self.disparity_density {
+            let mut camera = Table::new();
+            camera.insert(
+                "disparity_density".into(),
+                Value::Float(rounded(density, DENSITY_DECIMALS)),
+            );
+            root.insert("camera".into(), Value::Table(camera));
+        }
         root.insert("fit".into(), Value::Table(fit));
         if let Some(m) = &self.machine {
             let value = Value::try_from(m).map_err(|e| BenchError::Encode {
@@ -189,9 +235,17 @@ impl ComputeProfile {
         } else {
             "terrain was not measured: terrain_factor is left to the robot file"
         };
+        let density_note = match (self.disparity_density, &self.algorithm) {
+            (Some(_), algorithm) => format!(
+                "\n# camera.disparity_density = the {} matcher's valid fraction at {} (the acuity model's rho).",
+                algorithm.as_deref().unwrap_or("measured"),
+                self.reference_size
+            ),
+            (None, _) => String::new(),
+        };
         Ok(format!(
             "# Parallax compute profile, written by `parallax fit` (eq. 5: T_stereo = alpha * T_clk + beta,\n\
-             # at {} columns; eq. 8 scales it to other sizes). {terrain_note}.\n\
+             # at {} columns; eq. 8 scales it to other sizes). {terrain_note}.{density_note}\n\
              # Use it with: parallax design --profile THIS.toml\n\n{body}",
             self.reference_size.width
         ))

@@ -39,6 +39,26 @@ impl StageResult {
     }
 }
 
+/// The matcher's density at one size: the fraction of the left image's pixels that carry a
+/// valid disparity (every pixel counts, borders and occlusions included), measured on the
+/// benchmark's input. It is the ρ the acuity model of `parallax design` needs
+/// (`camera.disparity_density`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DensityResult {
+    /// `COLUMNSxROWS`.
+    pub size: String,
+    pub columns: usize,
+    pub rows: usize,
+    /// Valid pixels / all pixels, in [0, 1].
+    pub valid_fraction: f64,
+}
+
+impl DensityResult {
+    pub fn image_size(&self) -> ImageSize {
+        ImageSize::new(self.columns, self.rows)
+    }
+}
+
 /// A whole benchmark run.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BenchReport {
@@ -51,6 +71,13 @@ pub struct BenchReport {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub input: Option<serde_json::Value>,
     pub results: Vec<StageResult>,
+    /// The disparity algorithm measured (`bm`, `sgm`); absent in files written before it was
+    /// recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub algorithm: Option<String>,
+    /// The matcher's density per size (absent in older files).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub density: Vec<DensityResult>,
 }
 
 impl BenchReport {
@@ -140,7 +167,45 @@ impl BenchReport {
                 return Err(BenchError::invalid(path, format!("{at}: given twice")));
             }
         }
+        let mut seen_density = std::collections::BTreeSet::new();
+        for (i, d) in self.density.iter().enumerate() {
+            let at = format!("density[{i}] ({})", d.size);
+            let parsed = ImageSize::parse(&d.size).map_err(|e| BenchError::Entry {
+                path: path.to_path_buf(),
+                at: at.clone(),
+                source: Box::new(BenchError::Size(e)),
+            })?;
+            if parsed != d.image_size() {
+                return Err(BenchError::invalid(
+                    path,
+                    format!(
+                        "{at}: size says {parsed} but columns x rows is {}x{}",
+                        d.columns, d.rows
+                    ),
+                ));
+            }
+            if !(d.valid_fraction.is_finite() && (0.0..=1.0).contains(&d.valid_fraction)) {
+                return Err(BenchError::invalid(
+                    path,
+                    format!(
+                        "{at}: `valid_fraction` = {} is not a fraction: allowed 0 <= valid_fraction <= 1",
+                        d.valid_fraction
+                    ),
+                ));
+            }
+            if !seen_density.insert(d.image_size()) {
+                return Err(BenchError::invalid(path, format!("{at}: given twice")));
+            }
+        }
         Ok(())
+    }
+
+    /// The measured density (valid fraction) at one size, when recorded.
+    pub fn density_at(&self, size: ImageSize) -> Option<f64> {
+        self.density
+            .iter()
+            .find(|d| d.image_size() == size)
+            .map(|d| d.valid_fraction)
     }
 
     /// The distinct sizes, in the order they first appear.
@@ -229,5 +294,41 @@ mod tests {
         assert_eq!(err.to_string(), "r.json: results[0] (big disparity)");
         let cause = err.source().map(ToString::to_string).unwrap_or_default();
         assert!(cause.starts_with("size \"big\" is not"), "{cause}");
+    }
+
+    const ONE_RESULT: &str = r#""results": [{"size": "320x240", "columns": 320, "rows": 240,
+            "stage": "disparity", "min_ms": 1.0, "median_ms": 1.0, "max_ms": 1.0,
+            "min_cycles": null}]"#;
+
+    #[test]
+    fn density_is_read_when_present_and_optional_in_older_files() {
+        let old = format!(r#"{{"machine": {{}}, "runs": 1, "threads": 1, {ONE_RESULT}}}"#);
+        let report = BenchReport::from_json(&old, Path::new("old.json")).unwrap();
+        assert!(report.density.is_empty() && report.algorithm.is_none());
+        assert_eq!(report.density_at(ImageSize::new(320, 240)), None);
+        let new = format!(
+            r#"{{"machine": {{}}, "runs": 1, "threads": 1, {ONE_RESULT}, "algorithm": "sgm",
+            "density": [{{"size": "320x240", "columns": 320, "rows": 240, "valid_fraction": 0.75}}]}}"#
+        );
+        let report = BenchReport::from_json(&new, Path::new("new.json")).unwrap();
+        assert_eq!(report.algorithm.as_deref(), Some("sgm"));
+        assert_eq!(report.density_at(ImageSize::new(320, 240)), Some(0.75));
+        assert_eq!(report.density_at(ImageSize::new(160, 120)), None);
+    }
+
+    #[test]
+    fn a_density_outside_zero_to_one_is_an_error_naming_the_entry() {
+        for bad in ["1.5", "-0.1"] {
+            let text = format!(
+                r#"{{"machine": {{}}, "runs": 1, "threads": 1, {ONE_RESULT},
+                "density": [{{"size": "320x240", "columns": 320, "rows": 240, "valid_fraction": {bad}}}]}}"#
+            );
+            let err = BenchReport::from_json(&text, Path::new("r.json")).unwrap_err();
+            let msg = err.to_string();
+            assert!(
+                msg.contains("density[0]") && msg.contains("valid_fraction"),
+                "{msg}"
+            );
+        }
     }
 }

@@ -51,6 +51,12 @@ pub fn effective_disparity_step_px(
 /// ρ: effective fraction of pixels that yield a point in a cell (fitted: density × the loss at
 /// occlusions, borders and the matcher's filters).
 pub const FITTED_POINT_DENSITY: f64 = 1.03;
+/// The block matcher's mean density (valid fraction) on the 84 rendered maps ρ was fitted to
+/// (docs/fidelity-results.md, first run: 0.92 / 0.89 / 0.84 at σ 1.5, 0.86 / 0.88 / 0.84 at
+/// σ 6 and 0.55 / 0.86 / 0.83 at σ 12 for 320 / 160 / 80 columns, weighted by scenes: 0.846).
+/// ρ carries that density, so a matcher measured at density p has ρ = FITTED_POINT_DENSITY ·
+/// p / FITTED_MATCHER_DENSITY ([`point_density_from_valid_fraction`]).
+pub const FITTED_MATCHER_DENSITY: f64 = 0.846;
 /// k fitted to the measured detection ranges (replaces the assumed 3 of the first version).
 pub const FITTED_SIGMA_MULTIPLIER: f64 = 0.2;
 /// σ: the block matcher's disparity noise on the rendered scenes (robust σ, px).
@@ -70,6 +76,41 @@ pub fn known_slant_range_with_density_m(
     (point_density * f * f * cell_m * cell_m * camera_height_m / min_points.max(1e-9)).cbrt()
 }
 
+/// ρ for a matcher whose measured density (valid pixels / all pixels) is `valid_fraction`:
+/// the fitted ρ scaled by that density over the density it was fitted at,
+/// ρ = FITTED_POINT_DENSITY · p / FITTED_MATCHER_DENSITY. The rest of ρ (it exceeds 1) is the
+/// geometry the footprint formula leaves out, which does not depend on the matcher.
+pub fn point_density_from_valid_fraction(valid_fraction: f64) -> f64 {
+    FITTED_POINT_DENSITY * valid_fraction / FITTED_MATCHER_DENSITY
+}
+
+/// ρ for a design: from the measured density when there is one (`camera.disparity_density`),
+/// else the fitted [`FITTED_POINT_DENSITY`].
+pub fn point_density(valid_fraction: Option<f64>) -> f64 {
+    valid_fraction.map_or(FITTED_POINT_DENSITY, point_density_from_valid_fraction)
+}
+
+/// Ground range (m) to which a terrain map with cells of `cell_m` is known, with ρ =
+/// `point_density`.
+pub fn known_range_with_density_m(
+    columns: u32,
+    fov_deg: f64,
+    cell_m: f64,
+    camera_height_m: f64,
+    min_points: f64,
+    point_density: f64,
+) -> f64 {
+    let d = known_slant_range_with_density_m(
+        columns,
+        fov_deg,
+        cell_m,
+        camera_height_m,
+        min_points,
+        point_density,
+    );
+    equations::ground_range_m(d, camera_height_m)
+}
+
 /// Ground range (m) to which a terrain map with cells of `cell_m` is known, with the fitted ρ.
 pub fn known_range_m(
     columns: u32,
@@ -78,15 +119,14 @@ pub fn known_range_m(
     camera_height_m: f64,
     min_points: f64,
 ) -> f64 {
-    let d = known_slant_range_with_density_m(
+    known_range_with_density_m(
         columns,
         fov_deg,
         cell_m,
         camera_height_m,
         min_points,
         FITTED_POINT_DENSITY,
-    );
-    equations::ground_range_m(d, camera_height_m)
+    )
 }
 
 /// Slant range (m) at which a height step `height_m` stays resolvable for a camera at
@@ -135,13 +175,42 @@ pub fn acuity_detection_range_m(
     camera_height_m: f64,
     min_points: f64,
 ) -> f64 {
+    acuity_detection_range_with_density_m(
+        height_m,
+        baseline_m,
+        columns,
+        fov_deg,
+        disparity_step_px,
+        disparity_noise_px,
+        cell_m,
+        camera_height_m,
+        min_points,
+        FITTED_POINT_DENSITY,
+    )
+}
+
+/// [`acuity_detection_range_m`] with ρ = `point_density` (e.g. from a measured density,
+/// [`point_density_from_valid_fraction`]).
+#[allow(clippy::too_many_arguments)]
+pub fn acuity_detection_range_with_density_m(
+    height_m: f64,
+    baseline_m: f64,
+    columns: u32,
+    fov_deg: f64,
+    disparity_step_px: f64,
+    disparity_noise_px: f64,
+    cell_m: f64,
+    camera_height_m: f64,
+    min_points: f64,
+    point_density: f64,
+) -> f64 {
     let known = known_slant_range_with_density_m(
         columns,
         fov_deg,
         cell_m,
         camera_height_m,
         min_points,
-        FITTED_POINT_DENSITY,
+        point_density,
     );
     let noise = grazing_slant_range_m(
         height_m,
@@ -177,6 +246,43 @@ mod fitted_model_tests {
         assert!((eq12 - noise).abs() < 1e-12);
         // Noise shortens the range.
         assert!(noise_slant_range_m(0.1, 0.2, 80, 62.6, 0.125, 0.3, 3.0) < eq12);
+    }
+}
+
+#[cfg(test)]
+mod density_tests {
+    use super::*;
+
+    #[test]
+    fn rho_follows_the_measured_density_and_is_the_fitted_one_at_the_fitted_density() {
+        assert_eq!(point_density(None), FITTED_POINT_DENSITY);
+        let at_fit = point_density(Some(FITTED_MATCHER_DENSITY));
+        assert!((at_fit - FITTED_POINT_DENSITY).abs() < 1e-12);
+        let half = point_density(Some(FITTED_MATCHER_DENSITY / 2.0));
+        assert!((half - FITTED_POINT_DENSITY / 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_denser_matcher_knows_farther_as_the_cube_root_of_the_density() {
+        let range = |p: f64| {
+            known_slant_range_with_density_m(320, 62.6, 0.125, 1.44, 3.0, point_density(Some(p)))
+        };
+        let (sparse, dense) = (range(0.48), range(0.96));
+        assert!(dense > sparse, "{dense} <= {sparse}");
+        assert!((dense / sparse - 2f64.cbrt()).abs() < 1e-9);
+        // the ground range grows too, and so does the detection range while points per cell bind
+        let ground = |p: f64| known_range_with_density_m(320, 62.6, 0.125, 1.44, 3.0, p);
+        assert!(ground(0.9) > ground(0.4));
+        let detect = |p: f64| {
+            acuity_detection_range_with_density_m(
+                0.1, 0.2, 320, 62.6, 0.125, 0.15, 0.125, 1.44, 3.0, p,
+            )
+        };
+        assert!(detect(0.9) > detect(0.4));
+        assert_eq!(
+            detect(FITTED_POINT_DENSITY),
+            acuity_detection_range_m(0.1, 0.2, 320, 62.6, 0.125, 0.15, 0.125, 1.44, 3.0)
+        );
     }
 }
 

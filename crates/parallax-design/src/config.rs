@@ -330,3 +330,85 @@ pub fn key_line(text: &str, section: &str, key: &str) -> Option<usize> {
     }
     None
 }
+
+/// The matcher a `parallax fit` profile measured: its `[fit] algorithm` (`bm`, `sgm`), `None`
+/// when the profile does not say (older profiles, hand-written ones).
+pub fn profile_algorithm(path: &Path) -> Result<Option<String>, DesignError> {
+    let text = read(path)?;
+    let table = parse(&text, &path.display().to_string())?;
+    Ok(table
+        .get("fit")
+        .and_then(|fit| fit.get("algorithm"))
+        .and_then(toml::Value::as_str)
+        .map(str::to_string))
+}
+
+/// One configuration to compare: how it is named, the matcher its profile measured, where it
+/// came from, and the robot.
+#[derive(Debug, Clone)]
+pub struct Alternative {
+    /// The profile's algorithm, else the profile's file stem (`robot` for no profile).
+    pub label: String,
+    /// `[fit] algorithm` of the profile, when it names one.
+    pub algorithm: Option<String>,
+    /// The profile file (empty for the robot without a compared profile).
+    pub profile: String,
+    pub robot: Robot,
+}
+
+/// Loads the robot as [`load_robot`] does, and once more per `compare` profile (merged after
+/// the `profiles`, before the `sets`), e.g. one profile per matcher. The first alternative is
+/// the robot itself, labelled by the last of `profiles` that names an algorithm.
+pub fn load_alternatives(
+    robot_file: Option<&Path>,
+    preset: &str,
+    profiles: &[&Path],
+    compare: &[&Path],
+    sets: &[&str],
+) -> Result<(Vec<Alternative>, Vec<String>), DesignError> {
+    let (robot, mut warnings) = load_robot(robot_file, preset, profiles, sets)?;
+    let mut base_algorithm = None;
+    for profile in profiles {
+        if let Some(a) = profile_algorithm(profile)? {
+            base_algorithm = Some(a);
+        }
+    }
+    let base_profile = profiles
+        .last()
+        .map_or(String::new(), |p| p.display().to_string());
+    let mut out = vec![Alternative {
+        label: base_algorithm.clone().unwrap_or_else(|| {
+            profiles
+                .last()
+                .map_or("robot".to_string(), |p| file_stem(p))
+        }),
+        algorithm: base_algorithm,
+        profile: base_profile,
+        robot,
+    }];
+    for extra in compare {
+        let mut layers: Vec<&Path> = profiles.to_vec();
+        layers.push(extra);
+        let (robot, more) = load_robot(robot_file, preset, &layers, sets)?;
+        for w in more {
+            if !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
+        let algorithm = profile_algorithm(extra)?;
+        out.push(Alternative {
+            label: algorithm.clone().unwrap_or_else(|| file_stem(extra)),
+            algorithm,
+            profile: extra.display().to_string(),
+            robot,
+        });
+    }
+    Ok((out, warnings))
+}
+
+fn file_stem(path: &Path) -> String {
+    path.file_stem().map_or_else(
+        || path.display().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    )
+}

@@ -6,9 +6,11 @@
 //! - [`evaluate`] → [`DesignReport`]: all performance parameters of one configuration;
 //! - [`presets::hyperion`]: the paper's robot;
 //! - [`sweep`]: CPU catalog × CPU count × resolution, feasibility and the Pareto front;
-//! - [`acuity`]: detection range under measured disparity noise.
+//! - [`acuity`]: detection range under measured disparity noise and density;
+//! - [`compare`]: configurations side by side (e.g. one profile per matcher).
 
 pub mod acuity;
+pub mod compare;
 pub mod config;
 pub mod equations;
 pub mod error;
@@ -18,7 +20,8 @@ pub mod robot;
 pub mod schema;
 pub mod sweep;
 
-pub use config::{load_robot, RobotLoader};
+pub use compare::{evaluate_alternatives, format_comparison, ComparedReport};
+pub use config::{load_alternatives, load_robot, Alternative, RobotLoader};
 pub use error::DesignError;
 pub use report::{evaluate, format_report, DesignReport};
 pub use robot::{Camera, Compute, Robot, Vehicle};

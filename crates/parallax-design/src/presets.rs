@@ -56,6 +56,7 @@ pub fn hyperion() -> Robot {
             subpixel: 8,
             pointed: true,
             disparity_noise_px: None,
+            disparity_density: None,
         },
         compute: Compute {
             clock_mhz: 500.0,

@@ -109,6 +109,11 @@ pub struct DesignReport {
     pub disparity_noise_px: f64,
     /// Acuity model: Δ_eff = sqrt(Δdisp² + (k σ)²) (px).
     pub disparity_effective_px: f64,
+    /// Acuity model: the matcher's measured density it used (`camera.disparity_density`),
+    /// null when not given.
+    pub disparity_density: Option<f64>,
+    /// Acuity model: ρ, from `disparity_density` when given, else the fitted one.
+    pub point_density: f64,
     /// Acuity model: ground range to which 12.5 cm cells get at least 3 points (m).
     pub known_range_acuity_m: f64,
     /// Acuity model: slant obstacle-detection range (m), the nearer of the points-per-cell and
@@ -216,7 +221,8 @@ pub fn evaluate(robot: &Robot) -> DesignReport {
     let disparity_noise_px = camera
         .disparity_noise_px
         .unwrap_or(acuity::FITTED_DISPARITY_NOISE_PX);
-    let y_max_acuity_m = acuity::acuity_detection_range_m(
+    let point_density = acuity::point_density(camera.disparity_density);
+    let y_max_acuity_m = acuity::acuity_detection_range_with_density_m(
         h_resolve_m,
         camera.baseline_m,
         camera.columns,
@@ -226,13 +232,15 @@ pub fn evaluate(robot: &Robot) -> DesignReport {
         acuity::DESIGN_MAP_CELL_M,
         camera.height_m,
         acuity::DESIGN_MIN_POINTS,
+        point_density,
     );
-    let known_range_acuity_m = acuity::known_range_m(
+    let known_range_acuity_m = acuity::known_range_with_density_m(
         camera.columns,
         fov_deg,
         acuity::DESIGN_MAP_CELL_M,
         camera.height_m,
         acuity::DESIGN_MIN_POINTS,
+        point_density,
     );
     DesignReport {
         fov_min_width_deg,
@@ -276,6 +284,8 @@ pub fn evaluate(robot: &Robot) -> DesignReport {
             disparity_noise_px,
             acuity::FITTED_SIGMA_MULTIPLIER,
         ),
+        disparity_density: camera.disparity_density,
+        point_density,
         known_range_acuity_m,
         d_max_noise_m: camera.height_m.hypot(y_max_acuity_m),
         y_max_noise_m: y_max_acuity_m,
@@ -392,6 +402,20 @@ pub fn format_report(robot: &Robot, r: &DesignReport) -> String {
         "  acuity  y_max with noise         {:>10.2} m   (sigma {:.2} px -> delta_eff {:.3} px; 12.5 cm cells known to {:.2} m)",
         r.y_max_acuity_m, r.disparity_noise_px, r.disparity_effective_px, r.known_range_acuity_m
     ));
+    line(match r.disparity_density {
+        Some(p) => format!(
+            "  acuity  point density rho        {:>10.3}     (measured density {:.1} % -> rho = {} x {:.3} / {})",
+            r.point_density,
+            100.0 * p,
+            acuity::FITTED_POINT_DENSITY,
+            p,
+            acuity::FITTED_MATCHER_DENSITY
+        ),
+        None => format!(
+            "  acuity  point density rho        {:>10.3}     (fitted on rendered rock fields; camera.disparity_density sets a measured one)",
+            r.point_density
+        ),
+    });
     line(String::new());
     line("Power".to_string());
     line(format!(

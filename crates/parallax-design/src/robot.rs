@@ -68,6 +68,12 @@ pub struct Camera {
     /// ([`crate::acuity`], output `d_max_noise_m`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub disparity_noise_px: Option<f64>,
+    /// Measured density of the matcher: the fraction of pixels with a valid disparity
+    /// (`parallax bench stereo` measures it, `parallax fit --profile` writes it); sets the
+    /// acuity model's ρ ([`crate::acuity::point_density`]). When absent, the ρ fitted on
+    /// the rendered rock fields.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disparity_density: Option<f64>,
 }
 
 /// `[compute]`: the stereo computer.

@@ -215,6 +215,15 @@ pub const KEYS: &[KeySpec] = &[
         "px",
     ),
     spec(
+        "camera",
+        "disparity_density",
+        Float,
+        false,
+        Some(Open(0.0)),
+        Some(Closed(1.0)),
+        "(fraction of pixels with a valid disparity)",
+    ),
+    spec(
         "compute",
         "clock_mhz",
         Float,

@@ -6,7 +6,8 @@
 use std::path::Path;
 
 use parallax_bench::{
-    BenchReport, Harness, ImageSize, MachineInfo, SizeSpec, StageSample, STAGE_TERRAIN,
+    BenchReport, DensityResult, Harness, ImageSize, MachineInfo, SizeSpec, StageSample,
+    STAGE_TERRAIN,
 };
 use parallax_geometry::GroundPose;
 use parallax_image::{decimate_gray, decimation_steps};
@@ -152,13 +153,14 @@ pub fn decimate_pair(pair: &StereoPair, factor: usize) -> Result<StereoPair, Lab
 }
 
 /// One frame through the engine and the mapper; records the timings when given a harness.
+/// Returns the frame's density: the fraction of pixels with a valid disparity.
 pub fn run_once(
     engine: &mut StereoEngine,
     mapper: &mut TerrainMapper,
     pair: &StereoPair,
     size: ImageSize,
     harness: Option<&mut Harness>,
-) -> Result<(), LabError> {
+) -> Result<f64, LabError> {
     let frame = engine.process(pair).map_err(|source| LabError::StereoAt {
         what: format!("stereo engine at {size}"),
         source,
@@ -182,7 +184,7 @@ pub fn run_once(
             );
         }
     }
-    Ok(())
+    Ok(parallax_stereo::diagnose::valid_fraction(&frame.disparity))
 }
 
 /// Runs `runs` timed frames (after one untimed warm-up that builds the remap tables and
@@ -208,6 +210,7 @@ pub fn benchmark(
     };
     let machine = MachineInfo::detect();
     let mut harness = Harness::new();
+    let mut density = Vec::with_capacity(sizes.len());
     for &(size, factor) in sizes {
         let pair = decimate_pair(&input.pair, factor).map_err(|e| LabError::Context {
             what: format!("cannot decimate {} to {size}", input.description),
@@ -230,7 +233,14 @@ pub fn benchmark(
                 source,
             })?;
         let mut mapper = TerrainMapper::new(TerrainParams::default())?;
-        run_once(&mut engine, &mut mapper, &pair, size, None)?;
+        // the warm-up frame gives the density: the matcher is deterministic, every frame alike
+        let valid_fraction = run_once(&mut engine, &mut mapper, &pair, size, None)?;
+        density.push(DensityResult {
+            size: size.to_string(),
+            columns: size.width,
+            rows: size.height,
+            valid_fraction,
+        });
         for _ in 0..runs {
             run_once(&mut engine, &mut mapper, &pair, size, Some(&mut harness))?;
             on_run(size);
@@ -249,5 +259,9 @@ pub fn benchmark(
             "decimation": "box average by powers of two from the native size",
         })),
         results: harness.results(),
+        algorithm: serde_json::to_value(matcher.algorithm)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string)),
+        density,
     })
 }

@@ -67,6 +67,8 @@ pub fn report(
         threads: 1,
         input: None,
         results,
+        algorithm: None,
+        density: Vec::new(),
     }
 }
 

@@ -34,7 +34,11 @@ point cloud and no terrain map are computed, so only rectify (a copy) and dispar
 the terrain map (default 1.44 m, Hyperion's camera, and 25 deg; the built-in scene knows its
 own).
 
---json OUT writes machine, runs, threads and results for `parallax fit`.
+After the table: the matcher's density per size (the fraction of pixels with a valid disparity,
+the acuity model's rho), which `parallax fit --profile` carries into the profile as
+camera.disparity_density for `parallax design`.
+
+--json OUT writes machine, runs, threads, results, algorithm and density for `parallax fit`.
 
 Examples:
   parallax bench stereo --runs 100 --json here.json
@@ -142,5 +146,17 @@ fn print_report(report: &BenchReport) -> anyhow::Result<()> {
     }
     outln!();
     out!("{}", table2::render(&[report]));
+    if !report.density.is_empty() {
+        let sizes: Vec<String> = report
+            .density
+            .iter()
+            .map(|d| format!("{} {:.1} %", d.size, 100.0 * d.valid_fraction))
+            .collect();
+        outln!(
+            "density ({} matcher, valid pixels / all pixels): {}",
+            report.algorithm.as_deref().unwrap_or("unknown"),
+            sizes.join(", ")
+        );
+    }
     Ok(())
 }

@@ -5,7 +5,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use parallax_design::sweep::{Catalog, SweepLimits, SweepPoint, SweepSpace};
-use parallax_design::{evaluate, format_report, load_robot, presets, Robot};
+use parallax_design::{
+    evaluate, evaluate_alternatives, format_comparison, format_report, load_alternatives,
+    load_robot, presets, ComparedReport, Robot,
+};
 
 const DESIGN_ABOUT: &str = "\
 Evaluate the paper's configuration equations (eq. 1-18) for one robot and print every
@@ -17,10 +20,20 @@ The robot comes from --robot FILE.toml (sections [robot], [camera], [compute]) o
 (e.g. the [compute] section written by `parallax fit`; unknown sections such as [fit] or
 [machine] are ignored), then each --set section.key=value (`none` removes an optional key).
 
+A profile written by `parallax fit` from `parallax bench stereo` results also carries the
+matcher's measured density ([camera] disparity_density, the fraction of pixels with a valid
+disparity): the acuity model takes its rho from it (rho = 1.03 x density / 0.846, the fitted rho
+scaled by the density it was fitted at), so the known range and the acuity detection range are
+those of that matcher. --compare FILE.toml (repeatable) evaluates the robot once more per file,
+merged after the --profile files, and prints the configurations side by side: with one profile
+per matcher (`bench stereo --algorithm bm` / `--algorithm sgm`, each through `fit --profile`),
+what the denser matcher costs in response distance and buys in known and detection range.
+
 Examples:
   parallax design
   parallax design --set camera.columns=80 --set camera.rows=60 --set compute.clock_mhz=200
-  parallax design --robot my_robot.toml --profile measured.toml --json";
+  parallax design --robot my_robot.toml --profile measured.toml --json
+  parallax design --profile bm.toml --compare sgm.toml";
 
 const SWEEP_ABOUT: &str = "\
 Explore CPU x number of CPUs x image resolution for one robot: every CPU of --catalog, 1..=N
@@ -71,9 +84,14 @@ impl RobotArgs {
 pub struct DesignArgs {
     #[command(flatten)]
     pub robot: RobotArgs,
-    /// Print one JSON object (the keys of the report, plus `robot`: the merged input).
+    /// Print one JSON object (the keys of the report, plus `robot`: the merged input, and
+    /// with --compare `compare`: one report per configuration).
     #[arg(long)]
     pub json: bool,
+    /// Also evaluate the robot with this profile merged after the --profile files (repeatable),
+    /// and print the configurations side by side (e.g. one `parallax fit` profile per matcher).
+    #[arg(long, value_name = "FILE.toml")]
+    pub compare: Vec<PathBuf>,
 }
 
 /// Arguments of `parallax sweep`.
@@ -110,7 +128,24 @@ pub struct SweepArgs {
 
 /// `parallax design`.
 pub fn run_design(args: DesignArgs) -> anyhow::Result<()> {
-    let robot = args.robot.load()?;
+    let (robot, compared) = if args.compare.is_empty() {
+        (args.robot.load()?, None)
+    } else {
+        let r = &args.robot;
+        let profiles: Vec<&Path> = r.profile.iter().map(PathBuf::as_path).collect();
+        let compare: Vec<&Path> = args.compare.iter().map(PathBuf::as_path).collect();
+        let sets: Vec<&str> = r.set.iter().map(String::as_str).collect();
+        let (alternatives, warnings) =
+            load_alternatives(r.robot.as_deref(), &r.preset, &profiles, &compare, &sets)?;
+        for warning in warnings {
+            eprintln!("warning: {warning}");
+        }
+        let compared = evaluate_alternatives(&alternatives);
+        let Some(first) = alternatives.into_iter().next() else {
+            bail!("no configuration to compare");
+        };
+        (first.robot, Some(compared))
+    };
     let report = evaluate(&robot);
     if args.json {
         #[derive(serde::Serialize)]
@@ -118,14 +153,22 @@ pub fn run_design(args: DesignArgs) -> anyhow::Result<()> {
             #[serde(flatten)]
             report: &'a parallax_design::DesignReport,
             robot: &'a Robot,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            compare: Option<&'a [ComparedReport]>,
         }
         let output = Output {
             report: &report,
             robot: &robot,
+            compare: compared.as_deref(),
         };
         emit(&format!("{}\n", serde_json::to_string_pretty(&output)?))
     } else {
-        emit(&format_report(&robot, &report))
+        let mut text = format_report(&robot, &report);
+        if let Some(compared) = &compared {
+            text.push('\n');
+            text.push_str(&format_comparison(compared));
+        }
+        emit(&text)
     }
 }
 

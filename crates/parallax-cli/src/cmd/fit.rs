@@ -24,7 +24,11 @@ k = 1; it holds here when |k - 1| <= 0.15); and measure the terrain factor
 `stereo` (rectify + disparity + point_cloud, the paper's T_stereo) and `total` (all stages).
 
 --profile OUT.toml writes a [compute] section (alpha_ms_per_ns, beta_ms, reference_columns,
-terrain_factor) that `parallax design --profile OUT.toml` merges over a robot.
+terrain_factor) that `parallax design --profile OUT.toml` merges over a robot, and, when the
+results recorded the matcher's density (`parallax bench stereo` does), [camera]
+disparity_density: the valid fraction at the reference size, the acuity model's rho. [fit]
+algorithm names the matcher the results measured; files of two algorithms are not fitted
+together (fit each one's files, then compare with `parallax design --compare`).
 
 With results at one clock speed only, alpha and beta cannot be fitted (an error): use
 --scaling-only for the exponents and the terrain factor, or --assume-beta-zero to fold beta into
@@ -117,14 +121,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             crate::out::write_file(path, profile.to_toml()?.as_bytes())
                 .context("cannot write the profile")?;
             Some(format!(
-                "profile written to {} ([compute] alpha_ms_per_ns = {:.3}, beta_ms = {:.3}, reference_columns = {}{})",
+                "profile written to {} ([compute] alpha_ms_per_ns = {:.3}, beta_ms = {:.3}, reference_columns = {}{}{})",
                 path.display(),
                 profile.alpha_ms_per_ns,
                 profile.beta_ms,
                 profile.reference_size.width,
                 profile
                     .terrain_factor
-                    .map_or(String::new(), |t| format!(", terrain_factor = {t:.3}"))
+                    .map_or(String::new(), |t| format!(", terrain_factor = {t:.3}")),
+                profile
+                    .disparity_density
+                    .map_or(String::new(), |d| format!("; [camera] disparity_density = {d:.4}"))
             ))
         }
         None => None,
@@ -208,6 +215,18 @@ fn print_human(fit: &FitReport, reports: &[&BenchReport]) -> anyhow::Result<()> 
         outln!(
             "Terrain factor at {}: (stereo {:.3} ms + terrain {:.3} ms) / stereo = {:.3} (eq. 18 assumed {PAPER_TERRAIN_FACTOR})",
             t.size, t.stereo_ms, t.terrain_ms, t.factor
+        );
+    }
+    if !fit.density.is_empty() {
+        let sizes: Vec<String> = fit
+            .density
+            .iter()
+            .map(|d| format!("{} {:.1} %", d.size, 100.0 * d.valid_fraction))
+            .collect();
+        outln!(
+            "Density ({} matcher, valid pixels / all pixels, mean over the files): {}",
+            fit.algorithm.as_deref().unwrap_or("unknown"),
+            sizes.join(", ")
         );
     }
     for note in &fit.notes {
