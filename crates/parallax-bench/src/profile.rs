@@ -1,9 +1,10 @@
 //! The `[compute]` profile `parallax design --profile FILE` merges over a robot:
-//! `alpha_ms_per_ns`, `beta_ms`, `reference_columns`, `reference_rows` and (when terrain was measured) the
-//! measured `terrain_factor`; `[camera] disparity_density` when the results recorded the
-//! matcher's density at the reference size (the acuity model's ρ). `[fit]` and `[machine]`
-//! record where the numbers came from; the design tool reads only `[fit] algorithm`, to
-//! label a profile when profiles are compared.
+//! `alpha_ms_per_ns`, `beta_ms`, `reference_columns`, `reference_rows`, the measured
+//! `terrain_factor` (when terrain was measured) and the fitted `scaling_exponent` (with two
+//! or more sizes); `[camera] disparity_density` when the results recorded the matcher's
+//! density at the reference size (the acuity model's ρ). `[fit]` and `[machine]` record
+//! where the numbers came from; the design tool reads only `[fit] algorithm`, to label a
+//! profile when profiles are compared.
 
 use crate::{
     choose_reference, BenchError, FitReport, ImageSize, MachineInfo, STAGE_STEREO, STAGE_TOTAL,
@@ -12,6 +13,8 @@ use crate::{
 /// Decimals kept in the profile: far finer than what 100-best timings resolve.
 const COEFFICIENT_DECIMALS: i32 = 4;
 const FACTOR_DECIMALS: i32 = 3;
+/// The largest exponent `parallax design` accepts (`compute.scaling_exponent`).
+const MAX_SCALING_EXPONENT: f64 = 4.0;
 /// A density to 0.01 % of the pixels.
 const DENSITY_DECIMALS: i32 = 4;
 
@@ -132,6 +135,17 @@ impl ComputeProfile {
         })
     }
 
+    /// The fitted exponent k of T ∝ pixels^k for the profile's stage, when the results had
+    /// two or more sizes and k lies in the design's range (0 < k ≤ 4): `parallax design`
+    /// scales α and β to other map sizes by it instead of eq. 8's k = 1.
+    pub fn scaling_exponent(&self) -> Option<f64> {
+        self.scaling
+            .iter()
+            .find(|(stage, _, _)| *stage == self.stage)
+            .map(|(_, k, _)| rounded(*k, FACTOR_DECIMALS))
+            .filter(|k| k.is_finite() && *k > 0.0 && *k <= MAX_SCALING_EXPONENT)
+    }
+
     /// The profile as TOML text.
     pub fn to_toml(&self) -> Result<String, BenchError> {
         use toml::{Table, Value};
@@ -156,6 +170,12 @@ impl ComputeProfile {
             compute.insert(
                 "terrain_factor".into(),
                 Value::Float(rounded(t, FACTOR_DECIMALS)),
+            );
+        }
+        if let Some(k) = self.scaling_exponent() {
+            compute.insert(
+                "scaling_exponent".into(),
+                Value::Float(rounded(k, FACTOR_DECIMALS)),
             );
         }
         let mut fit = Table::new();

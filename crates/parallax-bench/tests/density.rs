@@ -12,7 +12,7 @@ const LAWS: [Law; 1] = [Law {
     stage: "disparity",
     alpha_ms_per_ns: 10.0,
     beta_ms: 1.0,
-    exponent: 1.0,
+    exponent: 1.2,
 }];
 
 fn with_density(clock_mhz: f64, algorithm: Option<&str>, fraction: f64) -> BenchReport {
@@ -50,6 +50,9 @@ fn the_profile_carries_the_mean_density_at_the_reference_size_and_the_algorithm(
     let density = table["camera"]["disparity_density"].as_float().unwrap();
     assert!((density - expected).abs() < 1e-4, "{density} vs {expected}");
     assert_eq!(table["fit"]["algorithm"].as_str(), Some("sgm"));
+    // the fitted exponent travels, so design scales α, β to other sizes by it (not eq. 8's 1)
+    let k = table["compute"]["scaling_exponent"].as_float().unwrap();
+    assert!((k - 1.2).abs() < 1e-3, "{k}");
     // the reference map's rows travel too, so a non-4:3 reference scales right (eq. 8)
     assert_eq!(table["compute"]["reference_rows"].as_integer(), Some(240));
     assert!(table["fit"]["valid_fraction"]["640x480"]

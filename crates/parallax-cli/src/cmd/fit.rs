@@ -24,7 +24,8 @@ k = 1; it holds here when |k - 1| <= 0.15); and measure the terrain factor
 `stereo` (rectify + disparity + point_cloud, the paper's T_stereo) and `total` (all stages).
 
 --profile OUT.toml writes a [compute] section (alpha_ms_per_ns, beta_ms, reference_columns,
-terrain_factor) that `parallax design --profile OUT.toml` merges over a robot, and, when the
+reference_rows, terrain_factor, and with two or more sizes the fitted scaling_exponent of the
+same stage) that `parallax design --profile OUT.toml` merges over a robot, and, when the
 results recorded the matcher's density (`parallax bench stereo` does), [camera]
 disparity_density: the valid fraction at the reference size, the acuity model's rho. [fit]
 algorithm names the matcher the results measured; files of two algorithms are not fitted
