@@ -263,11 +263,15 @@ impl ComputeProfile {
             ),
             (None, _) => String::new(),
         };
+        let scaling_note = match self.scaling_exponent() {
+            Some(k) => format!("eq. 8 with the fitted exponent k = {k} scales it to other sizes"),
+            None => "eq. 8 scales it to other sizes".to_string(),
+        };
         Ok(format!(
             "# Parallax compute profile, written by `parallax fit` (eq. 5: T_stereo = alpha * T_clk + beta,\n\
-             # at {} columns; eq. 8 scales it to other sizes). {terrain_note}.{density_note}\n\
+             # at {}; {scaling_note}). {terrain_note}.{density_note}\n\
              # Use it with: parallax design --profile THIS.toml\n\n{body}",
-            self.reference_size.width
+            self.reference_size
         ))
     }
 }
