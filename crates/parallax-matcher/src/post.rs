@@ -6,6 +6,9 @@ use crate::geometry::{Geometry, RowCosts, NONE};
 use crate::params::{LrCheck, MatcherParams, Subpixel};
 use crate::simd::Simd;
 
+#[cfg(target_arch = "x86_64")]
+mod x86;
+
 /// Percent base of the uniqueness ratio.
 const PERCENT: u32 = 100;
 
@@ -71,6 +74,15 @@ pub(crate) struct LrScratch {
     /// Best left cost that claimed each right pixel, and its disparity index.
     cost: Vec<u16>,
     index: Vec<u16>,
+    /// The vector path's buffers (`x86::finish_row_avx2`), i32 so that they can be
+    /// gathered: the winner of each column that passes [`pixel`]'s tests (-1 if none),
+    /// the right image's winners, the right pixel each column claims (`width`: none),
+    /// and the claims as `cost`/`index` with one spare slot at `width`.
+    cand: Vec<i32>,
+    right: Vec<i32>,
+    target: Vec<u32>,
+    claim_cost: Vec<u16>,
+    claim_index: Vec<i32>,
 }
 
 impl LrScratch {
@@ -79,10 +91,22 @@ impl LrScratch {
         self.cost.resize(width, NONE);
         self.index.clear();
         self.index.resize(width, NONE);
+        for v in [&mut self.cand, &mut self.right, &mut self.claim_index] {
+            v.clear();
+            v.resize(width + 1, -1);
+        }
+        self.target.clear();
+        self.target.resize(width, width as u32);
+        self.claim_cost.clear();
+        self.claim_cost.resize(width + 1, NONE);
     }
 
     pub fn bytes(&self) -> usize {
-        2 * (self.cost.capacity() + self.index.capacity())
+        2 * (self.cost.capacity() + self.index.capacity() + self.claim_cost.capacity())
+            + 4 * (self.cand.capacity()
+                + self.right.capacity()
+                + self.target.capacity()
+                + self.claim_index.capacity())
     }
 }
 
@@ -95,8 +119,32 @@ impl LrScratch {
 /// With the full check (SVS, [`LrCheck::Full`]) a pixel must first agree with the
 /// right image's own winner at x - d, unless that winner belongs to a left pixel that
 /// is not a confident match itself ([`rival_confident`]); rejected pixels do not claim.
+///
+/// With AVX2 this runs [`x86::finish_row_avx2`], which gives the same codes as
+/// [`finish_row_scalar`] bit for bit (tested).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn finish_row(
+    simd: Simd,
+    g: &Geometry,
+    p: &PostParams,
+    row: &RowCosts,
+    texture: &[u16],
+    lr: &mut LrScratch,
+    out: &mut [i16],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if matches!(simd, Simd::Avx2 | Simd::Avx512) {
+        // SAFETY: AVX2 support was checked when the matcher chose `simd`.
+        unsafe { x86::finish_row_avx2(g, p, row, texture, lr, out) };
+        return;
+    }
+    finish_row_scalar(simd, g, p, row, texture, lr, out);
+}
+
+/// [`finish_row`] one column at a time: the reference of the vector path (`simd` only
+/// picks the instruction set of the accept mask).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn finish_row_scalar(
     simd: Simd,
     g: &Geometry,
     p: &PostParams,
@@ -533,6 +581,88 @@ mod tests {
                 accept_bits(Simd::Scalar, &p, &row, &texture, 0, n),
                 "case {case}: {p:?}"
             );
+        }
+    }
+
+    /// The AVX2 row filter gives the scalar codes on random rows: every geometry
+    /// (border, negative minimum disparity), both left-right checks and none, both
+    /// sub-pixel models, ties between claims, and scratch reused across rows.
+    #[test]
+    fn vector_finish_row_equals_scalar_finish_row() {
+        if !Simd::Avx2.is_supported() {
+            return;
+        }
+        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = |n: u64| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s % n.max(1)
+        };
+        let mut fast_lr = LrScratch::default();
+        for case in 0..3000 {
+            let width = 1 + next(140) as usize;
+            let radius = next(7) as usize;
+            let range = 1 + next(width as u64) as usize;
+            let min_d = next(21) as i32 - 10;
+            let g = Geometry::new(width, radius, min_d, range);
+            let spread = [4u64, 40, 3000, 65535][case % 4];
+            let sometimes_none = |v: u64, every: u64| {
+                if v.is_multiple_of(every) {
+                    NONE
+                } else {
+                    v as u16
+                }
+            };
+            let col = |f: &mut dyn FnMut() -> u16| (0..width).map(|_| f()).collect::<Vec<u16>>();
+            let best = col(&mut || sometimes_none(1 + next(range as u64 * 11), 11) % range as u16);
+            let best = best
+                .iter()
+                .map(|&b| if next(9) == 0 { NONE } else { b })
+                .collect();
+            let row = RowCosts {
+                best,
+                cost: col(&mut || next(spread) as u16),
+                cost_dm1: col(&mut || {
+                    if next(13) == 0 {
+                        NONE
+                    } else {
+                        next(spread) as u16
+                    }
+                }),
+                cost_dp1: col(&mut || {
+                    if next(13) == 0 {
+                        NONE
+                    } else {
+                        next(spread) as u16
+                    }
+                }),
+                second: col(&mut || next(2 * spread) as u16),
+                right: col(&mut || {
+                    if next(6) == 0 {
+                        NONE
+                    } else {
+                        next(range as u64) as u16
+                    }
+                }),
+            };
+            let texture = col(&mut || next(60) as u16);
+            let lr_max_diff = [-1, 0, 1, 3, 40][case / 4 % 5];
+            let p = PostParams {
+                texture_threshold: [0u32, 10, 30, 70000][case / 20 % 4],
+                uniqueness_ratio: [0u32, 15, 60, 1_000_000][case / 80 % 4],
+                lr_max_diff,
+                full_lr: lr_max_diff >= 0 && case % 3 != 0,
+                subpixel: [Subpixel::Equiangular, Subpixel::Parabola][case / 2 % 2],
+                refine_edges: false,
+            };
+            let mut truth = vec![0i16; width];
+            let mut lr = LrScratch::default();
+            lr.prepare(width);
+            finish_row_scalar(Simd::Scalar, &g, &p, &row, &texture, &mut lr, &mut truth);
+            let mut fast = vec![0i16; width];
+            finish_row(Simd::Avx2, &g, &p, &row, &texture, &mut fast_lr, &mut fast);
+            assert_eq!(fast, truth, "case {case}: {g:?} {p:?}");
         }
     }
 

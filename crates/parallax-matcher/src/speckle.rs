@@ -19,8 +19,8 @@ pub struct SpeckleScratch {
     visited: Vec<bool>,
     stack: Vec<u32>,
     region: Vec<u32>,
-    /// Fixed-point band with a one-pixel invalid border (matcher path).
-    framed: Vec<i16>,
+    /// Runs and their union-find (the matcher's band pass).
+    runs: Runs,
     /// Seam pass: 0 unseen, 1 in the current fill, 2 part of a region that stays.
     state: Vec<u8>,
 }
@@ -31,7 +31,7 @@ impl SpeckleScratch {
         self.visited.capacity()
             + self.state.capacity()
             + 4 * (self.stack.capacity() + self.region.capacity())
-            + 2 * self.framed.capacity()
+            + self.runs.bytes()
     }
 }
 
@@ -159,7 +159,9 @@ pub(crate) fn fixed_threshold(max_diff_px: f32) -> i32 {
 
 /// The matcher's band pass on 1/8-px codes (`width` x `rows`, invalid = `invalid`):
 /// every region of at most `max_size` pixels that does not reach an open edge becomes
-/// `invalid`. A one-pixel invalid border replaces the bounds tests and index division.
+/// `invalid`. Regions are labelled as runs (maximal horizontal segments of joined
+/// pixels) merged by a union-find wherever two runs of adjacent rows touch, so the
+/// cost is one comparison or two per pixel and one union per pair of touching runs.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn filter_band_fixed(
     band: &mut [i16],
@@ -174,22 +176,128 @@ pub(crate) fn filter_band_fixed(
     if max_size == 0 || width == 0 || rows == 0 {
         return;
     }
-    let (w, fw) = (width, width + 2);
-    let framed = &mut scratch.framed;
-    framed.clear();
-    framed.resize(fw * (rows + 2), invalid);
-    for y in 0..rows {
-        framed[(y + 1) * fw + 1..][..w].copy_from_slice(&band[y * w..(y + 1) * w]);
+    let band = &mut band[..width * rows];
+    let similar = |a: i16, b: i16| (i32::from(a) - i32::from(b)).abs() <= thr;
+    let Runs {
+        runs,
+        row_start,
+        parent,
+        size,
+    } = &mut scratch.runs;
+    runs.clear();
+    row_start.clear();
+    parent.clear();
+    size.clear();
+    // runs of every row, and unions with the runs of the row above that they touch
+    for (y, line) in band.chunks_exact(width).enumerate() {
+        let first = runs.len();
+        row_start.push(first as u32);
+        let mut x = 0;
+        while x < width {
+            if line[x] == invalid {
+                x += 1;
+                continue;
+            }
+            let x0 = x;
+            x += 1;
+            while x < width && line[x] != invalid && similar(line[x], line[x - 1]) {
+                x += 1;
+            }
+            let id = runs.len() as u32;
+            runs.push((x0 as u32, x as u32));
+            parent.push(id);
+            let edge = (open.top && y == 0) || (open.bottom && y + 1 == rows);
+            size.push((x - x0) as u32 | if edge { OPEN_FLAG } else { 0 });
+        }
+        if y == 0 {
+            continue;
+        }
+        let up_line = &band[(y - 1) * width..y * width];
+        let up_first = row_start[y - 1] as usize;
+        let mut u = up_first;
+        for r in first..runs.len() {
+            let (x0, x1) = runs[r];
+            // runs of the row above overlapping [x0, x1)
+            while u < first && runs[u].1 <= x0 {
+                u += 1;
+            }
+            let mut v = u;
+            while v < first && runs[v].0 < x1 {
+                let (a, b) = (runs[v].0.max(x0) as usize, runs[v].1.min(x1) as usize);
+                let touch = line[a..b]
+                    .iter()
+                    .zip(&up_line[a..b])
+                    .any(|(&p, &q)| similar(p, q));
+                if touch {
+                    union(parent, size, r as u32, v as u32);
+                }
+                if runs[v].1 > x1 {
+                    break;
+                }
+                v += 1;
+            }
+            u = v;
+        }
     }
-    let bufs = (
-        &mut scratch.visited,
-        &mut scratch.stack,
-        &mut scratch.region,
-    );
-    label_framed(framed, fw, rows, invalid, max_size, thr, open, bufs);
-    for y in 0..rows {
-        band[y * w..(y + 1) * w].copy_from_slice(&framed[(y + 1) * fw + 1..][..w]);
+    for (y, line) in band.chunks_exact_mut(width).enumerate() {
+        let start = row_start[y] as usize;
+        let end = row_start.get(y + 1).map_or(runs.len(), |&e| e as usize);
+        for (r, &(x0, x1)) in runs.iter().enumerate().take(end).skip(start) {
+            let s = size[find(parent, r as u32) as usize];
+            if s & OPEN_FLAG == 0 && s as usize <= max_size {
+                line[x0 as usize..x1 as usize].fill(invalid);
+            }
+        }
     }
+}
+
+/// The band pass's runs: (x0, x1) per run in row order, each row's first run, and
+/// the union-find over runs (parent; size in pixels saturating at [`SIZE_MASK`],
+/// [`OPEN_FLAG`] when the region reaches an open edge).
+#[derive(Default)]
+struct Runs {
+    runs: Vec<(u32, u32)>,
+    row_start: Vec<u32>,
+    parent: Vec<u32>,
+    size: Vec<u32>,
+}
+
+impl Runs {
+    fn bytes(&self) -> usize {
+        8 * self.runs.capacity()
+            + 4 * (self.row_start.capacity() + self.parent.capacity() + self.size.capacity())
+    }
+}
+
+/// Set in a root's size when its region reaches an open edge.
+const OPEN_FLAG: u32 = 1 << 31;
+/// Sizes saturate here (a region this large stays for any `max_size` below it).
+const SIZE_MASK: u32 = OPEN_FLAG - 1;
+
+/// Root of run `i`, halving the path on the way.
+#[inline]
+fn find(parent: &mut [u32], mut i: u32) -> u32 {
+    while parent[i as usize] != i {
+        let grand = parent[parent[i as usize] as usize];
+        parent[i as usize] = grand;
+        i = grand;
+    }
+    i
+}
+
+/// Joins the regions of runs `a` and `b` (the smaller root index becomes the root).
+#[inline]
+fn union(parent: &mut [u32], size: &mut [u32], a: u32, b: u32) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    if ra == rb {
+        return;
+    }
+    let (root, child) = (ra.min(rb) as usize, ra.max(rb) as usize);
+    parent[child] = root as u32;
+    let (sr, sc) = (size[root], size[child]);
+    let flag = (sr | sc) & OPEN_FLAG;
+    let total = ((sr & SIZE_MASK) as u64 + (sc & SIZE_MASK) as u64).min(u64::from(SIZE_MASK));
+    size[root] = total as u32 | flag;
 }
 
 /// [`filter_speckles_seams`] on 1/8-px codes of `width` x `rows`, whose own top and
@@ -327,62 +435,6 @@ impl BoundedFill {
             }
         }
         false
-    }
-}
-
-/// Visited flags, flood-fill stack and region list.
-type FillBuffers<'a> = (&'a mut Vec<bool>, &'a mut Vec<u32>, &'a mut Vec<u32>);
-
-/// Flood fill of every region of the framed band (`rows` image rows); small ones that
-/// do not reach an open edge become `invalid`.
-#[allow(clippy::too_many_arguments)]
-fn label_framed(
-    framed: &mut [i16],
-    fw: usize,
-    rows: usize,
-    invalid: i16,
-    max_size: usize,
-    thr: i32,
-    open: OpenEdges,
-    (visited, stack, region): FillBuffers<'_>,
-) {
-    let n = framed.len();
-    // the band's first and last image rows are framed rows 1 and `rows`
-    let top_end = if open.top { 2 * fw } else { 0 };
-    let bottom_start = if open.bottom { rows * fw } else { n };
-    // invalid pixels (the border included) never join a region: mark them visited
-    visited.clear();
-    visited.extend(framed.iter().map(|&v| v == invalid));
-    for start in fw..n - fw {
-        if visited[start] {
-            continue;
-        }
-        stack.clear();
-        region.clear();
-        visited[start] = true;
-        stack.push(start as u32);
-        let mut count = 0usize;
-        let mut reaches_open = false;
-        while let Some(p) = stack.pop() {
-            count += 1;
-            if count <= max_size {
-                region.push(p);
-            }
-            let p = p as usize;
-            reaches_open |= p < top_end || p >= bottom_start;
-            let v = i32::from(framed[p]);
-            for q in [p - 1, p + 1, p - fw, p + fw] {
-                if !visited[q] && (i32::from(framed[q]) - v).abs() <= thr {
-                    visited[q] = true;
-                    stack.push(q as u32);
-                }
-            }
-        }
-        if count <= max_size && !reaches_open {
-            for &p in region.iter() {
-                framed[p as usize] = invalid;
-            }
-        }
     }
 }
 
