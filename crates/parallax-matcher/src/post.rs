@@ -74,15 +74,16 @@ pub(crate) struct LrScratch {
     /// Best left cost that claimed each right pixel, and its disparity index.
     cost: Vec<u16>,
     index: Vec<u16>,
-    /// The vector path's buffers (`x86::finish_row_avx2`), i32 so that they can be
+    /// The vector path's buffers (`x86::finish_row_avx2`), 32-bit so that they can be
     /// gathered: the winner of each column that passes [`pixel`]'s tests (-1 if none),
-    /// the right image's winners, the right pixel each column claims (`width`: none),
-    /// and the claims as `cost`/`index` with one spare slot at `width`.
+    /// the right image's winners, the right pixel each column claims (`width`: none)
+    /// with its claim (cost << 16 | x, u32::MAX: none), and the best claim on each right
+    /// pixel (one spare slot at `width`).
     cand: Vec<i32>,
     right: Vec<i32>,
     target: Vec<u32>,
-    claim_cost: Vec<u16>,
-    claim_index: Vec<i32>,
+    key: Vec<u32>,
+    claims: Vec<u32>,
 }
 
 impl LrScratch {
@@ -91,22 +92,24 @@ impl LrScratch {
         self.cost.resize(width, NONE);
         self.index.clear();
         self.index.resize(width, NONE);
-        for v in [&mut self.cand, &mut self.right, &mut self.claim_index] {
+        for v in [&mut self.cand, &mut self.right] {
             v.clear();
-            v.resize(width + 1, -1);
+            v.resize(width, -1);
         }
-        self.target.clear();
-        self.target.resize(width, width as u32);
-        self.claim_cost.clear();
-        self.claim_cost.resize(width + 1, NONE);
+        for v in [&mut self.target, &mut self.key, &mut self.claims] {
+            v.clear();
+            v.resize(width, u32::MAX);
+        }
+        self.claims.push(u32::MAX);
     }
 
     pub fn bytes(&self) -> usize {
-        2 * (self.cost.capacity() + self.index.capacity() + self.claim_cost.capacity())
+        2 * (self.cost.capacity() + self.index.capacity())
             + 4 * (self.cand.capacity()
                 + self.right.capacity()
                 + self.target.capacity()
-                + self.claim_index.capacity())
+                + self.key.capacity()
+                + self.claims.capacity())
     }
 }
 
@@ -120,8 +123,8 @@ impl LrScratch {
 /// right image's own winner at x - d, unless that winner belongs to a left pixel that
 /// is not a confident match itself ([`rival_confident`]); rejected pixels do not claim.
 ///
-/// With AVX2 this runs [`x86::finish_row_avx2`], which gives the same codes as
-/// [`finish_row_scalar`] bit for bit (tested).
+/// With AVX2 (and rows up to [`x86::MAX_WIDTH`]) this runs [`x86::finish_row_avx2`],
+/// which gives the same codes as [`finish_row_scalar`] bit for bit (tested).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn finish_row(
     simd: Simd,
@@ -133,7 +136,7 @@ pub(crate) fn finish_row(
     out: &mut [i16],
 ) {
     #[cfg(target_arch = "x86_64")]
-    if matches!(simd, Simd::Avx2 | Simd::Avx512) {
+    if matches!(simd, Simd::Avx2 | Simd::Avx512) && g.width <= x86::MAX_WIDTH {
         // SAFETY: AVX2 support was checked when the matcher chose `simd`.
         unsafe { x86::finish_row_avx2(g, p, row, texture, lr, out) };
         return;

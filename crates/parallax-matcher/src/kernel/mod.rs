@@ -113,9 +113,14 @@ mod tests {
             .filter(|s| s.is_supported())
             .collect();
         for case in 0..300 {
-            let width = 16 + rng.below(80) as usize;
+            let mut width = 16 + rng.below(80) as usize;
             let radius = 2 + rng.below(9) as usize;
-            let range = 1 + rng.below(width as u64) as usize;
+            let mut range = 1 + rng.below(width as u64) as usize;
+            if case % 4 == 0 {
+                // a whole number of lane groups: the AVX2 kernel's unrolled interior
+                range = LANE_GROUP * (1 + rng.below(8) as usize);
+                width = range + rng.below(60) as usize;
+            }
             let min_d = rng.below(17) as i32 - 8;
             let g = Geometry::new(width, radius, min_d, range).with_full_right(case % 2 == 0);
             // small value ranges make ties (and equal costs) frequent

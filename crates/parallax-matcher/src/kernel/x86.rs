@@ -100,7 +100,7 @@ struct RowPtrs {
 /// it, and the second smallest value (with multiplicity).
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn pixel_avx2<const INTERIOR: bool>(
+unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
     g: &Geometry,
     p: &RowPtrs,
     x: usize,
@@ -109,7 +109,9 @@ unsafe fn pixel_avx2<const INTERIOR: bool>(
     // group of 16 or 32 lanes read or written lies below `lanes` in buffers whose sizes
     // `match_row` asserted.
     unsafe {
-        let lanes = g.lanes;
+        // LANES > 0: the lane count known at compile time (the loops unroll, the lane
+        // counters fold), and only in interior columns without pad lanes (no mask)
+        let lanes = if LANES > 0 { LANES } else { g.lanes };
         let rad = g.radius as isize;
         let c = x as isize + rad;
         let add = p.hsad.add((c + rad) as usize * lanes);
@@ -135,7 +137,9 @@ unsafe fn pixel_avx2<const INTERIOR: bool>(
                 let o: usize = $o;
                 let h: __m256i = $h;
                 let sv = _mm256_add_epi16(_mm256_loadu_si256(p.sums.add(o) as *const __m256i), h);
-                let mask = if INTERIOR {
+                let mask = if LANES > 0 {
+                    _mm256_setzero_si256()
+                } else if INTERIOR {
                     _mm256_loadu_si256(p.padmask.add(o) as *const __m256i)
                 } else {
                     _mm256_or_si256(_mm256_cmpgt_epi16(vkmin, k), _mm256_cmpgt_epi16(k, vkmax))
@@ -240,10 +244,20 @@ pub(crate) unsafe fn match_row_avx2(g: &Geometry, rows: &RowPair<'_>, s: &mut Ke
             if a >= b {
                 continue;
             }
-            if g.is_interior(a) {
-                segment_avx2::<true>(g, &p, &out, a..b);
-            } else {
-                segment_avx2::<false>(g, &p, &out, a..b);
+            if !g.is_interior(a) {
+                segment_avx2::<false, 0>(g, &p, &out, a..b);
+                continue;
+            }
+            let xs = a..b;
+            match if lanes == g.range { lanes } else { 0 } {
+                16 => segment_avx2::<true, 16>(g, &p, &out, xs),
+                32 => segment_avx2::<true, 32>(g, &p, &out, xs),
+                48 => segment_avx2::<true, 48>(g, &p, &out, xs),
+                64 => segment_avx2::<true, 64>(g, &p, &out, xs),
+                80 => segment_avx2::<true, 80>(g, &p, &out, xs),
+                96 => segment_avx2::<true, 96>(g, &p, &out, xs),
+                128 => segment_avx2::<true, 128>(g, &p, &out, xs),
+                _ => segment_avx2::<true, 0>(g, &p, &out, xs),
             }
         }
         right_winners_avx2(g, &s.cmat, &mut s.row.right);
@@ -328,7 +342,7 @@ struct WinnerPtrs {
 
 /// Columns `xs`, all interior or all not.
 #[target_feature(enable = "avx2")]
-unsafe fn segment_avx2<const INTERIOR: bool>(
+unsafe fn segment_avx2<const INTERIOR: bool, const LANES: usize>(
     g: &Geometry,
     p: &RowPtrs,
     out: &WinnerPtrs,
@@ -338,7 +352,7 @@ unsafe fn segment_avx2<const INTERIOR: bool>(
     // from, as `pixel_avx2` and `winner_avx2` require.
     unsafe {
         for x in xs {
-            let (vmin, vidx, vmin2) = pixel_avx2::<INTERIOR>(g, p, x);
+            let (vmin, vidx, vmin2) = pixel_avx2::<INTERIOR, LANES>(g, p, x);
             winner_avx2(x, out, vmin, vidx, vmin2);
         }
     }

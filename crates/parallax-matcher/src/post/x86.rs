@@ -5,11 +5,13 @@
 //!
 //! 1. `cand[x]`: the winner where [`super::pixel`]'s texture and uniqueness tests pass, else -1
 //!    (the rival test of the full check reads it at other columns, so it comes first);
-//! 2. the border columns (scalar) and the rest (vector, the right image's winners
-//!    gathered): each column's code and the right pixel it claims;
-//! 3. the claims in increasing x (scalar: later claims depend on earlier ones), the
-//!    cheapest first claim winning as in the scalar path;
-//! 4. the claims' left-right test on every valid code (vector, gathered).
+//! 2. the border columns, then the rest (the right image's winners gathered): each
+//!    column's code, the right pixel it claims and its claim `cost << 16 | x`;
+//! 3. the claims in increasing x: the smallest claim on a right pixel wins, which is
+//!    the scalar path's rule (the cheapest, the first on ties); serial, as claims
+//!    collide, but one load, min and store a column;
+//! 4. the claims' test on every valid code (gathered): the claimant of right pixel
+//!    x - d has disparity x_c - (x - d), so it disagrees with d by |x_c - x|.
 //!
 //! Safety contract: the caller checked AVX2 support; every index is checked by the
 //! asserts at the top of [`finish_row_avx2`] and the loop bounds (`x + LANES <= end`).
@@ -53,76 +55,97 @@ pub(super) unsafe fn finish_row_avx2(
     }
     assert!(texture.len() >= w && out.len() >= w);
     assert!(w < i32::MAX as usize / 2);
-    if lr.cand.len() != w + 1 || lr.target.len() != w {
+    if lr.cand.len() != w || lr.claims.len() != w + 1 {
         lr.prepare(w);
     }
     let check_lr = p.lr_max_diff >= 0;
     let x_end = w.saturating_sub(g.radius);
     let x_begin = g.radius.min(x_end);
     let x_mid = g.border_end().clamp(x_begin, x_end);
-    let none = w as u32;
 
     // SAFETY (all blocks below): AVX2 is enabled on this function; the helpers'
-    // indexing contract holds by the asserts above.
+    // indexing contract holds by the asserts above and the loop bounds.
     unsafe { candidates(p, row, texture, &mut lr.cand[..w]) };
-    if p.full_lr {
+    if check_lr {
         unsafe { widen(&row.right[..w], &mut lr.right[..w]) };
     }
-
     out[..x_begin].fill(INVALID_CODE);
     out[x_end..w].fill(INVALID_CODE);
-    let border = out.iter_mut().zip(lr.target.iter_mut()).enumerate();
-    for (x, (o, target)) in border.take(x_mid).skip(x_begin) {
-        (*o, *target) = match u16::try_from(lr.cand[x]) {
-            Ok(t)
-                if !(g.right_window_touches_edge(x, usize::from(t))
-                    || !right_confirms(g, p, row, x, t)
-                    || !unique(row, x, BORDER_UNIQUENESS_FACTOR * p.uniqueness_ratio)) =>
-            {
-                (code_of(g, p, row, x, t), claim_target(g, x, t))
+    for (border, cols) in [(true, x_begin..x_mid), (false, x_mid..x_end)] {
+        let mut x = cols.start;
+        while x + LANES <= cols.end {
+            unsafe {
+                if border {
+                    columns8::<true>(g, p, row, lr, x, out);
+                } else {
+                    columns8::<false>(g, p, row, lr, x, out);
+                }
             }
-            _ => (INVALID_CODE, none),
-        };
-    }
-    let mut x = x_mid;
-    while x + LANES <= x_end {
-        unsafe { interior8(g, p, row, lr, x, out) };
-        x += LANES;
-    }
-    let tail = out.iter_mut().zip(lr.target.iter_mut()).enumerate();
-    for (x, (o, target)) in tail.take(x_end).skip(x) {
-        (*o, *target) = match u16::try_from(lr.cand[x]) {
-            Ok(t) if interior_accepts(g, p, &lr.cand, &lr.right, x, t) => {
-                (code_of(g, p, row, x, t), claim_target(g, x, t))
-            }
-            _ => (INVALID_CODE, none),
-        };
+            x += LANES;
+        }
+        for (x, o) in out.iter_mut().enumerate().take(cols.end).skip(x) {
+            let (code, target, key) = column(g, p, row, lr, x, border);
+            (*o, lr.target[x], lr.key[x]) = (code, target, key);
+        }
     }
     if !check_lr {
         return;
     }
-    lr.claim_cost.fill(NONE);
-    lr.claim_index.fill(i32::from(NONE));
-    let (cost, index) = (&mut lr.claim_cost[..=w], &mut lr.claim_index[..=w]);
+    let claims = &mut lr.claims[..=w];
+    claims.fill(u32::MAX);
     let cols = x_begin..x_end;
-    let claims = lr.target[cols.clone()].iter().zip(&row.cost[cols.clone()]);
-    for ((&j, &c), &t) in claims.zip(&row.best[cols]) {
+    for (&j, &k) in lr.target[cols.clone()].iter().zip(&lr.key[cols]) {
         // j <= w: the spare slot takes the columns that claim nothing
         let j = j as usize;
-        if c < cost[j] {
-            cost[j] = c;
-            index[j] = i32::from(t);
-        }
+        claims[j] = claims[j].min(k);
     }
+    let claims = &lr.claims[..w];
     let mut x = x_begin;
     while x + LANES <= x_end {
-        unsafe { claims_check8(g, p, &lr.claim_index[..w], x, out) };
+        unsafe { claims_check8(p, claims, x, out) };
         x += LANES;
     }
     for (x, o) in out.iter_mut().enumerate().take(x_end).skip(x) {
-        if *o != INVALID_CODE && claims_fail(g, p, &lr.claim_index[..w], x, *o) {
+        if *o != INVALID_CODE && claims_fail(p, claims, x, *o) {
             *o = INVALID_CODE;
         }
+    }
+}
+
+/// Widest row of the vector path: a claim holds its column in 16 bits.
+pub(super) const MAX_WIDTH: usize = 1 << 16;
+
+/// No claim (and no column: the spare slot).
+const NO_CLAIM: u32 = u32::MAX;
+
+/// Code, claimed right pixel and claim of column x (the scalar form of [`columns8`]).
+fn column(
+    g: &Geometry,
+    p: &PostParams,
+    row: &RowCosts,
+    lr: &LrScratch,
+    x: usize,
+    border: bool,
+) -> (i16, u32, u32) {
+    let w = g.width;
+    let rejected = (INVALID_CODE, w as u32, NO_CLAIM);
+    let Ok(t) = u16::try_from(lr.cand[x]) else {
+        return rejected;
+    };
+    let accepted = if border {
+        !(g.right_window_touches_edge(x, usize::from(t))
+            || !right_confirms(g, p, row, x, t)
+            || !unique(row, x, BORDER_UNIQUENESS_FACTOR * p.uniqueness_ratio))
+    } else {
+        interior_accepts(g, p, &lr.cand, &lr.right, x, t)
+    };
+    if !accepted {
+        return rejected;
+    }
+    let code = code_of(g, p, row, x, t);
+    match usize::try_from(right_pixel(g, x, t)) {
+        Ok(j) if j < w => (code, j as u32, u32::from(row.cost[x]) << 16 | x as u32),
+        _ => (code, w as u32, NO_CLAIM),
     }
 }
 
@@ -136,15 +159,6 @@ fn code_of(g: &Geometry, p: &PostParams, row: &RowCosts, x: usize, t: u16) -> i1
         row.cost_dp1[x],
     );
     ((g.min_disparity + i32::from(t)) * SUBPIXEL_SCALE + off) as i16
-}
-
-/// The right pixel an accepted column claims, `width` where it lies outside the image.
-#[inline(always)]
-fn claim_target(g: &Geometry, x: usize, t: u16) -> u32 {
-    match usize::try_from(right_pixel(g, x, t)) {
-        Ok(j) if j < g.width => j as u32,
-        _ => g.width as u32,
-    }
 }
 
 /// The scalar path's interior rule for a column with candidate t, on the buffers of
@@ -178,15 +192,18 @@ fn interior_accepts(
     !(t2 >= 0 && (t2 - tr).abs() <= p.lr_max_diff)
 }
 
-/// Whether the claims' left-right test removes valid code `o` at column x.
-fn claims_fail(g: &Geometry, p: &PostParams, index: &[i32], x: usize, o: i16) -> bool {
+/// Whether the claims' left-right test removes valid code `o` at column x: the claims
+/// on both integer disparities around it exist and disagree by more than `lr_max_diff`.
+fn claims_fail(p: &PostParams, claims: &[u32], x: usize, o: i16) -> bool {
     let d8 = i32::from(o);
     let lo = d8.div_euclid(SUBPIXEL_SCALE);
     let hi = (d8 + SUBPIXEL_SCALE - 1).div_euclid(SUBPIXEL_SCALE);
     let fails = |d: i32| {
         let j = x as i64 - i64::from(d);
-        match usize::try_from(j).ok().and_then(|j| index.get(j)) {
-            Some(&tr) if tr != i32::from(NONE) => (tr + g.min_disparity - d).abs() > p.lr_max_diff,
+        match usize::try_from(j).ok().and_then(|j| claims.get(j)) {
+            Some(&c) if c != NO_CLAIM => {
+                (i64::from(c & 0xFFFF) - x as i64).abs() > i64::from(p.lr_max_diff)
+            }
             _ => false,
         }
     };
@@ -234,10 +251,7 @@ fn within(v: __m256i, lo: __m256i, hi: __m256i) -> __m256i {
 #[target_feature(enable = "avx2")]
 unsafe fn candidates(p: &PostParams, row: &RowCosts, texture: &[u16], cand: &mut [i32]) {
     let w = cand.len();
-    let ratio = _mm256_set1_epi32(p.uniqueness_ratio as i32);
     let thr = _mm256_set1_epi32(p.texture_threshold as i32);
-    // floor(v / 100) = (v * DIV100_MAGIC) >> DIV100_SHIFT for every u32 v
-    let magic = _mm256_set1_epi32(DIV100_MAGIC as i32);
     let none = _mm256_set1_epi32(i32::from(NONE));
     let mut x = 0;
     while x + LANES <= w {
@@ -247,20 +261,9 @@ unsafe fn candidates(p: &PostParams, row: &RowCosts, texture: &[u16], cand: &mut
             let c0 = ld16(row.cost.as_ptr().add(x));
             let s2 = ld16(row.second.as_ptr().add(x));
             let tex = ld16(texture.as_ptr().add(x));
-            let prod = _mm256_mullo_epi32(c0, ratio);
-            let even = _mm256_srli_epi64(_mm256_mul_epu32(prod, magic), DIV100_SHIFT);
-            let odd = _mm256_srli_epi64(
-                _mm256_mul_epu32(_mm256_srli_epi64(prod, 32), magic),
-                DIV100_SHIFT,
-            );
-            let q = _mm256_blend_epi32(even, _mm256_slli_epi64(odd, 32), 0b1010_1010);
-            let lim = _mm256_add_epi32(c0, q);
             let bad = _mm256_or_si256(
                 _mm256_or_si256(_mm256_cmpeq_epi32(t, none), gtu(thr, tex)),
-                _mm256_xor_si256(
-                    _mm256_and_si256(gtu(s2, c0), gtu(s2, lim)),
-                    _mm256_set1_epi32(-1),
-                ),
+                _mm256_xor_si256(unique8(c0, s2, p.uniqueness_ratio), _mm256_set1_epi32(-1)),
             );
             // t where good, -1 where bad
             let c = _mm256_or_si256(t, bad);
@@ -291,10 +294,28 @@ unsafe fn widen(src: &[u16], dst: &mut [i32]) {
     }
 }
 
-/// Columns x..x + 8 of the interior: codes into `out`, claimed right pixels into
-/// `lr.target`.
+/// The uniqueness test of [`super::unique`] with `ratio` on u32 lanes (same wrapping
+/// arithmetic): the runner-up `s2` costs more than c0 + c0 * ratio / 100.
 #[target_feature(enable = "avx2")]
-unsafe fn interior8(
+#[inline]
+fn unique8(c0: __m256i, s2: __m256i, ratio: u32) -> __m256i {
+    // floor(v / 100) = (v * DIV100_MAGIC) >> DIV100_SHIFT for every u32 v
+    let magic = _mm256_set1_epi32(DIV100_MAGIC as i32);
+    let prod = _mm256_mullo_epi32(c0, _mm256_set1_epi32(ratio as i32));
+    let even = _mm256_srli_epi64(_mm256_mul_epu32(prod, magic), DIV100_SHIFT);
+    let odd = _mm256_srli_epi64(
+        _mm256_mul_epu32(_mm256_srli_epi64(prod, 32), magic),
+        DIV100_SHIFT,
+    );
+    let q = _mm256_blend_epi32(even, _mm256_slli_epi64(odd, 32), 0b1010_1010);
+    let lim = _mm256_add_epi32(c0, q);
+    _mm256_and_si256(gtu(s2, c0), gtu(s2, lim))
+}
+
+/// Columns x..x + 8, all in the border (`BORDER`) or all not: codes into `out`,
+/// claimed right pixels and claims into `lr.target` and `lr.key`.
+#[target_feature(enable = "avx2")]
+unsafe fn columns8<const BORDER: bool>(
     g: &Geometry,
     p: &PostParams,
     row: &RowCosts,
@@ -303,11 +324,12 @@ unsafe fn interior8(
     out: &mut [i16],
 ) {
     // SAFETY: x + 8 <= width: every load and store below reads or writes 8 values of a
-    // row buffer of `width` values; the gathers read only lanes whose index was checked
-    // to lie in 0..width (masked) from buffers of `width` values.
+    // buffer of `width` values or more; the gathers read only lanes whose index was
+    // checked to lie in 0..width (masked) from buffers of `width` values.
     unsafe {
         let w = g.width as i32;
         let wv = _mm256_set1_epi32(w);
+        let zero = _mm256_setzero_si256();
         let minus1 = _mm256_set1_epi32(-1);
         let none = _mm256_set1_epi32(i32::from(NONE));
         let min = _mm256_set1_epi32(g.min_disparity);
@@ -318,10 +340,26 @@ unsafe fn interior8(
         );
         let cand = _mm256_loadu_si256(lr.cand.as_ptr().add(x) as *const __m256i);
         let mut accepted = _mm256_cmpgt_epi32(cand, minus1);
+        let cm = ld16(row.cost_dm1.as_ptr().add(x));
+        let c0 = ld16(row.cost.as_ptr().add(x));
+        let cp = ld16(row.cost_dp1.as_ptr().add(x));
         // right pixel j = x - min - t
         let j = _mm256_sub_epi32(_mm256_sub_epi32(xs, min), cand);
-        let j_in = _mm256_and_si256(accepted, within(j, _mm256_setzero_si256(), wv));
-        if p.full_lr {
+        let j_in = _mm256_and_si256(accepted, within(j, zero, wv));
+        if BORDER {
+            // the right window must not touch the left edge (j > radius), the right
+            // image's winner must be t itself, the runner-up clearly worse
+            let clear = _mm256_cmpgt_epi32(j, _mm256_set1_epi32(g.radius as i32));
+            accepted = _mm256_and_si256(accepted, clear);
+            if p.lr_max_diff >= 0 {
+                let tr = _mm256_mask_i32gather_epi32::<4>(none, lr.right.as_ptr(), j, j_in);
+                let confirmed = _mm256_and_si256(j_in, _mm256_cmpeq_epi32(tr, cand));
+                accepted = _mm256_and_si256(accepted, confirmed);
+            }
+            let s2 = ld16(row.second.as_ptr().add(x));
+            let ratio = BORDER_UNIQUENESS_FACTOR.wrapping_mul(p.uniqueness_ratio);
+            accepted = _mm256_and_si256(accepted, unique8(c0, s2, ratio));
+        } else if p.full_lr {
             let tr = _mm256_mask_i32gather_epi32::<4>(none, lr.right.as_ptr(), j, j_in);
             let has = _mm256_andnot_si256(_mm256_cmpeq_epi32(tr, none), j_in);
             let disagree = _mm256_and_si256(
@@ -330,7 +368,7 @@ unsafe fn interior8(
             );
             // the rival r = j + min + tr: confident with winner within lrmax of tr
             let r = _mm256_add_epi32(_mm256_add_epi32(j, min), tr);
-            let r_in = _mm256_and_si256(disagree, within(r, _mm256_setzero_si256(), wv));
+            let r_in = _mm256_and_si256(disagree, within(r, zero, wv));
             // (disagreements are rare: most steps gather nothing)
             let t2 = if _mm256_testz_si256(r_in, r_in) != 0 {
                 minus1
@@ -346,9 +384,6 @@ unsafe fn interior8(
             accepted = _mm256_andnot_si256(_mm256_and_si256(disagree, rival), accepted);
         }
         // sub-pixel offset (`subpixel_branch_free`)
-        let cm = ld16(row.cost_dm1.as_ptr().add(x));
-        let c0 = ld16(row.cost.as_ptr().add(x));
-        let cp = ld16(row.cost_dp1.as_ptr().add(x));
         let missing = _mm256_or_si256(_mm256_cmpeq_epi32(cm, none), _mm256_cmpeq_epi32(cp, none));
         let half_den = if p.subpixel == Subpixel::Parabola {
             _mm256_sub_epi32(_mm256_add_epi32(cm, cp), _mm256_add_epi32(c0, c0))
@@ -356,7 +391,7 @@ unsafe fn interior8(
             _mm256_sub_epi32(_mm256_max_epi32(cm, cp), c0)
         };
         let den = _mm256_add_epi32(half_den, half_den);
-        let ok = _mm256_andnot_si256(missing, _mm256_cmpgt_epi32(den, _mm256_setzero_si256()));
+        let ok = _mm256_andnot_si256(missing, _mm256_cmpgt_epi32(den, zero));
         let num = _mm256_slli_epi32(_mm256_sub_epi32(cm, cp), SHIFT);
         let abs2 = _mm256_abs_epi32(num);
         let big = _mm256_add_epi32(_mm256_add_epi32(abs2, abs2), den);
@@ -376,20 +411,21 @@ unsafe fn interior8(
             out.as_mut_ptr().add(x),
             _mm256_blendv_epi8(invalid, code, accepted),
         );
-        let target = _mm256_blendv_epi8(wv, j, _mm256_and_si256(accepted, j_in));
+        let claims = _mm256_and_si256(accepted, j_in);
+        let target = _mm256_blendv_epi8(wv, j, claims);
+        let key = _mm256_or_si256(_mm256_slli_epi32(c0, 16), xs);
+        let key = _mm256_blendv_epi8(minus1, key, claims);
         _mm256_storeu_si256(lr.target.as_mut_ptr().add(x) as *mut __m256i, target);
+        _mm256_storeu_si256(lr.key.as_mut_ptr().add(x) as *mut __m256i, key);
     }
 }
 
-/// The claims' left-right test ([`claims_fail`]) on columns x..x + 8 of `out`.
+/// The claims' test ([`claims_fail`]) on columns x..x + 8 of `out`.
 #[target_feature(enable = "avx2")]
-unsafe fn claims_check8(g: &Geometry, p: &PostParams, index: &[i32], x: usize, out: &mut [i16]) {
-    // SAFETY: x + 8 <= width = index.len(): the load and store touch 8 values of `out`;
-    // the gathers read only lanes whose index lies in 0..width (masked).
+unsafe fn claims_check8(p: &PostParams, claims: &[u32], x: usize, out: &mut [i16]) {
+    // SAFETY: x + 8 <= width = claims.len(): the load and store touch 8 values of
+    // `out`; the gathers read only lanes whose index lies in 0..width (masked).
     unsafe {
-        let wv = _mm256_set1_epi32(index.len() as i32);
-        let min = _mm256_set1_epi32(g.min_disparity);
-        let lrmax = _mm256_set1_epi32(p.lr_max_diff);
         let invalid = _mm256_set1_epi32(i32::from(INVALID_CODE));
         let xs = _mm256_add_epi32(
             _mm256_set1_epi32(x as i32),
@@ -406,10 +442,9 @@ unsafe fn claims_check8(g: &Geometry, p: &PostParams, index: &[i32], x: usize, o
         let c = ClaimsCheck {
             xs,
             valid,
-            width: wv,
-            min,
-            lrmax,
-            index: index.as_ptr(),
+            width: _mm256_set1_epi32(claims.len() as i32),
+            lrmax: _mm256_set1_epi32(p.lr_max_diff),
+            claims: claims.as_ptr() as *const i32,
         };
         let kill = _mm256_and_si256(c.fails(lo), c.fails(hi));
         st16(o, _mm256_blendv_epi8(code, invalid, kill));
@@ -421,26 +456,23 @@ struct ClaimsCheck {
     xs: __m256i,
     valid: __m256i,
     width: __m256i,
-    min: __m256i,
     lrmax: __m256i,
-    /// The claims' disparity indices, `width` values.
-    index: *const i32,
+    /// The best claim on each right pixel, `width` values.
+    claims: *const i32,
 }
 
 impl ClaimsCheck {
-    /// Lanes whose claimed right pixel x - d exists and disagrees with d.
+    /// Lanes whose right pixel x - d has a claimant x_c with |x_c - x| > lrmax.
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn fails(&self, d: __m256i) -> __m256i {
-        let none = _mm256_set1_epi32(i32::from(NONE));
+        let minus1 = _mm256_set1_epi32(-1);
         let j = _mm256_sub_epi32(self.xs, d);
         let j_in = _mm256_and_si256(self.valid, within(j, _mm256_setzero_si256(), self.width));
         // SAFETY: only lanes with 0 <= j < width are read, from `width` values.
-        let tr = unsafe { _mm256_mask_i32gather_epi32::<4>(none, self.index, j, j_in) };
-        let far = _mm256_cmpgt_epi32(
-            _mm256_abs_epi32(_mm256_sub_epi32(_mm256_add_epi32(tr, self.min), d)),
-            self.lrmax,
-        );
-        _mm256_andnot_si256(_mm256_cmpeq_epi32(tr, none), _mm256_and_si256(j_in, far))
+        let c = unsafe { _mm256_mask_i32gather_epi32::<4>(minus1, self.claims, j, j_in) };
+        let xc = _mm256_and_si256(c, _mm256_set1_epi32(0xFFFF));
+        let far = _mm256_cmpgt_epi32(_mm256_abs_epi32(_mm256_sub_epi32(xc, self.xs)), self.lrmax);
+        _mm256_andnot_si256(_mm256_cmpeq_epi32(c, minus1), far)
     }
 }
