@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use crate::api::DisparityMatcher;
 use crate::band::{run_band, BandScratch, Frame};
-use crate::codes::{code_to_px, INVALID_CODE};
+use crate::codes::{code_to_px, INVALID_CODE, SUBPIXEL_SCALE};
 use crate::error::MatchError;
 use crate::geometry::Geometry;
 use crate::params::{LrCheck, MatcherParams};
@@ -297,9 +297,12 @@ type BandJob<'a> = (
 /// One prefilter work item: band index, left and right row chunks, band scratch.
 type PrefilterJob<'a> = (usize, ((&'a mut [u8], &'a mut [u8]), &'a mut BandScratch));
 
+/// [`code_to_px`] of every code, as a select that vectorises.
 fn fixed_to_float(fixed: &[i16], out: &mut [f32]) {
+    let invalid = code_to_px(INVALID_CODE);
     for (o, &v) in out.iter_mut().zip(fixed) {
-        *o = code_to_px(v);
+        let px = f32::from(v) / SUBPIXEL_SCALE as f32;
+        *o = if v == INVALID_CODE { invalid } else { px };
     }
 }
 

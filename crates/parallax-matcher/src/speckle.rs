@@ -183,6 +183,8 @@ pub(crate) fn filter_band_fixed(
         row_start,
         parent,
         size,
+        valid,
+        join,
     } = &mut scratch.runs;
     runs.clear();
     row_start.clear();
@@ -192,22 +194,18 @@ pub(crate) fn filter_band_fixed(
     for (y, line) in band.chunks_exact(width).enumerate() {
         let first = runs.len();
         row_start.push(first as u32);
-        let mut x = 0;
+        row_masks(line, invalid, thr, valid, join);
+        let edge = (open.top && y == 0) || (open.bottom && y + 1 == rows);
+        // runs start where a valid pixel does not join its left neighbour, and end
+        // at the next pixel that does not join (invalid or the next run's start)
+        let mut x = next_bit(valid, join, true, 0, width);
         while x < width {
-            if line[x] == invalid {
-                x += 1;
-                continue;
-            }
-            let x0 = x;
-            x += 1;
-            while x < width && line[x] != invalid && similar(line[x], line[x - 1]) {
-                x += 1;
-            }
+            let end = next_bit(join, join, false, x + 1, width);
             let id = runs.len() as u32;
-            runs.push((x0 as u32, x as u32));
+            runs.push((x as u32, end as u32));
             parent.push(id);
-            let edge = (open.top && y == 0) || (open.bottom && y + 1 == rows);
-            size.push((x - x0) as u32 | if edge { OPEN_FLAG } else { 0 });
+            size.push((end - x) as u32 | if edge { OPEN_FLAG } else { 0 });
+            x = next_bit(valid, join, true, end, width);
         }
         if y == 0 {
             continue;
@@ -254,18 +252,142 @@ pub(crate) fn filter_band_fixed(
 /// The band pass's runs: (x0, x1) per run in row order, each row's first run, and
 /// the union-find over runs (parent; size in pixels saturating at [`SIZE_MASK`],
 /// [`OPEN_FLAG`] when the region reaches an open edge).
+/// Also the bit masks of one row: valid pixels, and pixels joined to their left
+/// neighbour.
 #[derive(Default)]
 struct Runs {
     runs: Vec<(u32, u32)>,
     row_start: Vec<u32>,
     parent: Vec<u32>,
     size: Vec<u32>,
+    valid: Vec<u64>,
+    join: Vec<u64>,
 }
 
 impl Runs {
     fn bytes(&self) -> usize {
-        8 * self.runs.capacity()
+        8 * (self.runs.capacity() + self.valid.capacity() + self.join.capacity())
             + 4 * (self.row_start.capacity() + self.parent.capacity() + self.size.capacity())
+    }
+}
+
+/// Bit x of `valid`: pixel x is valid; of `join`: it is valid, so is pixel x - 1, and
+/// they are within `thr` (bit 0 never). Bits past the row are 0.
+fn row_masks(line: &[i16], invalid: i16, thr: i32, valid: &mut Vec<u64>, join: &mut Vec<u64>) {
+    let w = line.len();
+    let words = w.div_ceil(64);
+    for m in [&mut *valid, &mut *join] {
+        m.clear();
+        m.resize(words, 0);
+    }
+    let scalar = |x: usize, valid: &mut [u64], join: &mut [u64]| {
+        let v = line[x];
+        let ok = v != invalid;
+        let joined = ok
+            && x > 0
+            && line[x - 1] != invalid
+            && (i32::from(v) - i32::from(line[x - 1])).abs() <= thr;
+        valid[x / 64] |= u64::from(ok) << (x % 64);
+        join[x / 64] |= u64::from(joined) << (x % 64);
+    };
+    // chunks of 32 pixels after the first (which has no left neighbour for x = 0)
+    let mut vector_end = 0;
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was just detected; `row_masks_avx2` reads pixels 31..w - 1 of
+        // `line` and writes the words of the chunks it covers.
+        vector_end = unsafe { row_masks_avx2(line, invalid, thr, valid, join) };
+    }
+    for x in (0..w.min(MASK_CHUNK)).chain(vector_end.max(MASK_CHUNK)..w) {
+        scalar(x, valid, join);
+    }
+}
+
+/// Pixels per vector step of [`row_masks_avx2`].
+const MASK_CHUNK: usize = 32;
+
+/// [`row_masks`] of the chunks [32 c, 32 c + 32) for c = 1, 2, ... that fit in the row;
+/// returns where they end (0 if none).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn row_masks_avx2(
+    line: &[i16],
+    invalid: i16,
+    thr: i32,
+    valid: &mut [u64],
+    join: &mut [u64],
+) -> usize {
+    use std::arch::x86_64::*;
+    let w = line.len();
+    let inv = _mm256_set1_epi16(invalid);
+    let thr16 = _mm256_set1_epi16(thr.clamp(0, i32::from(u16::MAX)) as u16 as i16);
+    let (none_similar, all_similar) = (thr < 0, thr >= i32::from(u16::MAX));
+    let ones = _mm256_set1_epi16(-1);
+    // 16 pixels at p and their left neighbours: (valid, joined) masks
+    let masks = |p: *const i16| {
+        // SAFETY: the caller passes a p with p - 1 .. p + 16 inside `line`.
+        let (a, b) = unsafe {
+            (
+                _mm256_loadu_si256(p as *const __m256i),
+                _mm256_loadu_si256(p.sub(1) as *const __m256i),
+            )
+        };
+        let ok = _mm256_xor_si256(_mm256_cmpeq_epi16(a, inv), ones);
+        let both = _mm256_andnot_si256(_mm256_cmpeq_epi16(b, inv), ok);
+        // |a - b| as u16 (exact: max - min of i16 fits)
+        let diff = _mm256_sub_epi16(_mm256_max_epi16(a, b), _mm256_min_epi16(a, b));
+        let similar = if none_similar {
+            _mm256_setzero_si256()
+        } else if all_similar {
+            ones
+        } else {
+            _mm256_cmpeq_epi16(_mm256_min_epu16(diff, thr16), diff)
+        };
+        (ok, _mm256_and_si256(both, similar))
+    };
+    // 32 lanes of 0 / -1 in pixel order -> 32 bits
+    let bits = |lo: __m256i, hi: __m256i| {
+        let packed = _mm256_permute4x64_epi64(_mm256_packs_epi16(lo, hi), 0b11_01_10_00);
+        _mm256_movemask_epi8(packed) as u32 as u64
+    };
+    let mut x = MASK_CHUNK;
+    while x + MASK_CHUNK <= w {
+        // SAFETY: 1 <= x - 1 and x + 32 <= w.
+        let p = unsafe { line.as_ptr().add(x) };
+        let (v0, j0) = masks(p);
+        // SAFETY: as above, 16 pixels further.
+        let (v1, j1) = masks(unsafe { p.add(16) });
+        let shift = x % 64;
+        valid[x / 64] |= bits(v0, v1) << shift;
+        join[x / 64] |= bits(j0, j1) << shift;
+        x += MASK_CHUNK;
+    }
+    if x == MASK_CHUNK {
+        0
+    } else {
+        x
+    }
+}
+
+/// The first x in [from, width) whose bit is set in `a & !b` (`and_not`) or clear in
+/// `a` (otherwise, with `b` = `a`); `width` if none.
+#[inline]
+fn next_bit(a: &[u64], b: &[u64], and_not: bool, from: usize, width: usize) -> usize {
+    let mut i = from / 64;
+    if i >= a.len() {
+        return width;
+    }
+    let word = |i: usize| if and_not { a[i] & !b[i] } else { !a[i] };
+    let mut m = word(i) & (u64::MAX << (from % 64));
+    loop {
+        if m != 0 {
+            return (i * 64 + m.trailing_zeros() as usize).min(width);
+        }
+        i += 1;
+        if i == a.len() {
+            return width;
+        }
+        m = word(i);
     }
 }
 
@@ -480,13 +602,32 @@ mod tests {
         )
     }
 
-    /// The fixed-point band pass of a whole frame equals the f32 filter.
+    /// The fixed-point band pass of a whole frame equals the f32 filter, also on rows
+    /// long enough for the vector masks (whole and partial 32-pixel chunks) and with
+    /// thresholds that join everything or nothing.
     #[test]
     fn fixed_path_equals_float_filter() {
-        let (w, h) = (37usize, 23usize);
+        for (w, h, extra) in [
+            (37usize, 23usize, 0usize),
+            (64, 5, 1),
+            (203, 17, 2),
+            (97, 31, 3),
+        ] {
+            fixed_path_equals_float_filter_at(w, h, extra);
+        }
+    }
+
+    fn fixed_path_equals_float_filter_at(w: usize, h: usize, extra: usize) {
         for case in 0..CASES {
             let (spread, size, diff) = case_params(case);
-            let mut codes = random_codes(w, h, spread, 0x1234_5678 + case as u64);
+            let diff = match (extra, case % 7) {
+                (0, _) => diff,
+                (_, 0) => -1.0,
+                (_, 1) => 1e9,
+                _ => diff,
+            };
+            let seed = 0x1234_5678 + case as u64 + 1000 * extra as u64;
+            let mut codes = random_codes(w, h, spread, seed);
             let mut float = to_float(&codes, w, h);
             filter_speckles(&mut float, size, diff);
             let mut scratch = SpeckleScratch::default();

@@ -26,11 +26,15 @@ pub(crate) fn texture_row(
             .wrapping_add(texture_value(lnew[i], cap))
             .wrapping_sub(texture_value(lold[i], cap));
     }
-    let mut sum: u16 = htex[..2 * rad].iter().fold(0, |a, &b| a.wrapping_add(b));
-    for (x, t) in tex.iter_mut().enumerate().take(g.width) {
-        sum = sum.wrapping_add(htex[x + 2 * rad]);
-        *t = sum;
-        sum = sum.wrapping_sub(htex[x]);
+    // tex[x] = htex[x] + ... + htex[x + 2r] (wrapping, so in any order): one pass per
+    // window column, which vectorises, instead of a running sum, which cannot
+    let w = g.width;
+    let tex = &mut tex[..w];
+    tex.copy_from_slice(&htex[..w]);
+    for k in 1..=2 * rad {
+        for (t, &h) in tex.iter_mut().zip(&htex[k..k + w]) {
+            *t = t.wrapping_add(h);
+        }
     }
 }
 
