@@ -380,14 +380,9 @@ unsafe fn winner_avx2(x: usize, o: &WinnerPtrs, vmin: __m256i, vidx: __m256i, vm
         // smallest lane index among the lane positions holding the minimum
         let at_min = _mm256_cmpeq_epi16(vmin, _mm256_set1_epi16(best as i16));
         let kb = hmin_avx2(_mm256_or_si256(vidx, _mm256_xor_si256(at_min, ones)));
-        let kv = _mm256_set1_epi16(kb as i16);
-        let near = _mm256_or_si256(
-            _mm256_or_si256(
-                _mm256_cmpeq_epi16(vidx, _mm256_sub_epi16(kv, _mm256_set1_epi16(1))),
-                _mm256_cmpeq_epi16(vidx, kv),
-            ),
-            _mm256_cmpeq_epi16(vidx, _mm256_add_epi16(kv, _mm256_set1_epi16(1))),
-        );
+        // vidx in {kb - 1, kb, kb + 1} (u16, wrapping): vidx - (kb - 1) <= 2
+        let rel = _mm256_sub_epi16(vidx, _mm256_set1_epi16(kb.wrapping_sub(1) as i16));
+        let near = _mm256_cmpeq_epi16(_mm256_min_epu16(rel, _mm256_set1_epi16(2)), rel);
         // vmin2 >= vmin lane by lane, so the max picks vmin2 exactly where `near`
         let second = hmin_avx2(_mm256_max_epu16(vmin, _mm256_and_si256(vmin2, near)));
         let kb = usize::from(kb);
