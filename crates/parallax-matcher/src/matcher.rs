@@ -297,8 +297,25 @@ type BandJob<'a> = (
 /// One prefilter work item: band index, left and right row chunks, band scratch.
 type PrefilterJob<'a> = (usize, ((&'a mut [u8], &'a mut [u8]), &'a mut BandScratch));
 
-/// [`code_to_px`] of every code, as a select that vectorises.
+/// [`code_to_px`] of every code, as a select that vectorises (8 wide with AVX2).
 fn fixed_to_float(fixed: &[i16], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was just detected.
+        unsafe { fixed_to_float_avx2(fixed, out) };
+        return;
+    }
+    fixed_to_float_body(fixed, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fixed_to_float_avx2(fixed: &[i16], out: &mut [f32]) {
+    fixed_to_float_body(fixed, out);
+}
+
+#[inline(always)]
+fn fixed_to_float_body(fixed: &[i16], out: &mut [f32]) {
     let invalid = code_to_px(INVALID_CODE);
     for (o, &v) in out.iter_mut().zip(fixed) {
         let px = f32::from(v) / SUBPIXEL_SCALE as f32;

@@ -19,12 +19,45 @@ pub(crate) fn texture_row(
     htex: &mut [u16],
     tex: &mut [u16],
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was just detected.
+        unsafe { texture_row_avx2(g, cap, lnew, lold, htex, tex) };
+        return;
+    }
+    texture_row_body(g, cap, lnew, lold, htex, tex);
+}
+
+/// [`texture_row`] compiled for AVX2 (the same code, vectorised 16 sums wide).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn texture_row_avx2(
+    g: &Geometry,
+    cap: u8,
+    lnew: &[u8],
+    lold: &[u8],
+    htex: &mut [u16],
+    tex: &mut [u16],
+) {
+    texture_row_body(g, cap, lnew, lold, htex, tex);
+}
+
+#[inline(always)]
+fn texture_row_body(
+    g: &Geometry,
+    cap: u8,
+    lnew: &[u8],
+    lold: &[u8],
+    htex: &mut [u16],
+    tex: &mut [u16],
+) {
     let rad = g.radius;
-    for (c, h) in htex.iter_mut().enumerate() {
-        let i = g.pad - rad + c;
+    let cols = htex.len();
+    let (ln, lo) = (&lnew[g.pad - rad..][..cols], &lold[g.pad - rad..][..cols]);
+    for ((h, &n), &o) in htex.iter_mut().zip(ln).zip(lo) {
         *h = h
-            .wrapping_add(texture_value(lnew[i], cap))
-            .wrapping_sub(texture_value(lold[i], cap));
+            .wrapping_add(texture_value(n, cap))
+            .wrapping_sub(texture_value(o, cap));
     }
     // tex[x] = htex[x] + ... + htex[x + 2r] (wrapping, so in any order): one pass per
     // window column, which vectorises, instead of a running sum, which cannot
