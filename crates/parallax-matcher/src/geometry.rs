@@ -118,10 +118,10 @@ impl Geometry {
         cols.clamp(0, self.width as i64) as usize
     }
 
-    /// Lanes per column of the cost matrix `KernelScratch::cmat` (one NONE group
-    /// past the lanes).
+    /// Lanes per column of the cost matrix `KernelScratch::cmat` (two NONE groups
+    /// past the lanes: the AVX-512 diagonal reads 32 lanes).
     pub fn cost_stride(&self) -> usize {
-        self.lanes + LANE_GROUP
+        self.lanes + 2 * LANE_GROUP
     }
 
     /// True when only the pad lanes are invalid at column x.

@@ -52,9 +52,9 @@ pub(crate) fn match_row(simd: Simd, g: &Geometry, rows: &RowPair<'_>, s: &mut Ke
     match simd {
         #[cfg(target_arch = "x86_64")]
         Simd::Avx2 | Simd::Avx512 => {
-            // SAFETY: AVX2 support was checked when the matcher chose `simd`; buffer
-            // sizes were checked above.
-            unsafe { x86::match_row_avx2(g, rows, s) }
+            // SAFETY: AVX2 (and with Avx512, AVX-512 BW) support was checked when the
+            // matcher chose `simd`; buffer sizes were checked above.
+            unsafe { x86::match_row_avx2(g, rows, s, simd == Simd::Avx512) }
         }
         #[cfg(target_arch = "x86_64")]
         Simd::Sse41 => {
@@ -108,7 +108,7 @@ mod tests {
     #[test]
     fn simd_kernels_equal_scalar_kernel_on_random_rows() {
         let mut rng = Rng(0x2545_F491_4F6C_DD1D);
-        let simds: Vec<Simd> = [Simd::Portable, Simd::Sse41, Simd::Avx2]
+        let simds: Vec<Simd> = [Simd::Portable, Simd::Sse41, Simd::Avx2, Simd::Avx512]
             .into_iter()
             .filter(|s| s.is_supported())
             .collect();

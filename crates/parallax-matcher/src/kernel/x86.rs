@@ -196,7 +196,14 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
 }
 
 #[target_feature(enable = "avx2")]
-pub(crate) unsafe fn match_row_avx2(g: &Geometry, rows: &RowPair<'_>, s: &mut KernelScratch) {
+/// With `avx512` (the caller checked AVX-512 BW) the right-image winners take 32
+/// right pixels per step ([`right_winners_avx512`]); everything else is AVX2.
+pub(crate) unsafe fn match_row_avx2(
+    g: &Geometry,
+    rows: &RowPair<'_>,
+    s: &mut KernelScratch,
+    avx512: bool,
+) {
     // SAFETY: `match_row` asserted the sizes of every buffer these pointers index (column sums,
     // box sums, cost matrix, the row outputs of `width` values), as the helpers require.
     unsafe {
@@ -260,7 +267,11 @@ pub(crate) unsafe fn match_row_avx2(g: &Geometry, rows: &RowPair<'_>, s: &mut Ke
                 _ => segment_avx2::<true, 0>(g, &p, &out, xs),
             }
         }
-        right_winners_avx2(g, &s.cmat, &mut s.row.right);
+        if avx512 {
+            right_winners_avx512(g, &s.cmat, &mut s.row.right);
+        } else {
+            right_winners_avx2(g, &s.cmat, &mut s.row.right);
+        }
     }
 }
 
@@ -313,6 +324,59 @@ unsafe fn right_winners_avx2(g: &Geometry, cmat: &[u16], right: &mut [u16]) {
             let n = (w - jb).min(group) as usize;
             right[jb as usize..jb as usize + n].copy_from_slice(&buf[..n]);
             jb += group;
+        }
+    }
+}
+
+/// [`right_winners_avx2`] 32 right pixels at a time: the diagonal reads 32 lanes of a
+/// row, which the two NONE groups past each row's lanes keep inside the matrix (lanes
+/// below 0 read the previous row's pad). The strict improvement is a mask (`c < m`)
+/// and the winner a masked move, so the result is the same integers.
+#[target_feature(enable = "avx512f,avx512bw,avx2")]
+unsafe fn right_winners_avx512(g: &Geometry, cmat: &[u16], right: &mut [u16]) {
+    const GROUP: i64 = 2 * LANE_GROUP as i64;
+    // SAFETY: as in `right_winners_avx2`: each load reads 32 lanes k0 + l - s of row x + 1
+    // (x < right_columns() <= width), and -32 <= k0 + l - s < lanes + 32 = cost_stride(),
+    // so every read lies in the matrix (rows 0..=width).
+    unsafe {
+        let w = g.width as i64;
+        let lanes = g.lanes as i64;
+        let min = i64::from(g.min_disparity);
+        let cols = g.right_columns() as i64;
+        let stride = g.cost_stride() as i64;
+        let cm = cmat.as_ptr();
+        let none = _mm512_set1_epi16(-1);
+        let one = _mm512_set1_epi16(1);
+        let iota = _mm512_set_epi16(
+            31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17, 16, 15, 14, 13, 12, 11, 10,
+            9, 8, 7, 6, 5, 4, 3, 2, 1, 0,
+        );
+        let mut buf = [NONE; 2 * LANE_GROUP];
+        let mut jb = 0i64;
+        while jb < w {
+            let x_lo = (jb + min).max(0);
+            let x_hi = (jb + GROUP - 1 + min + lanes).min(cols);
+            let mut m = none;
+            let mut idx = _mm512_setzero_si512();
+            if x_lo < x_hi {
+                let k0 = jb - x_lo + min + lanes - 1;
+                let mut t = _mm512_sub_epi16(_mm512_set1_epi16((lanes - 1 - k0) as i16), iota);
+                let mut ptr = cm.offset(((x_lo + 1) * stride + k0) as isize);
+                for _ in x_lo..x_hi {
+                    let c = _mm512_loadu_si512(ptr as *const __m512i);
+                    let better = _mm512_cmplt_epu16_mask(c, m);
+                    m = _mm512_min_epu16(m, c);
+                    idx = _mm512_mask_mov_epi16(idx, better, t);
+                    t = _mm512_add_epi16(t, one);
+                    ptr = ptr.offset(stride as isize - 1);
+                }
+            }
+            // never improved (no finite cost): NONE
+            let idx = _mm512_mask_mov_epi16(idx, _mm512_cmpeq_epi16_mask(m, none), none);
+            _mm512_storeu_si512(buf.as_mut_ptr() as *mut __m512i, idx);
+            let n = (w - jb).min(GROUP) as usize;
+            right[jb as usize..jb as usize + n].copy_from_slice(&buf[..n]);
+            jb += GROUP;
         }
     }
 }
