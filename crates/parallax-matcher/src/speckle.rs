@@ -237,11 +237,16 @@ pub(crate) fn filter_band_fixed(
             u = v;
         }
     }
+    // a root is the smallest run of its region, so parent[r] <= r: in increasing r,
+    // parent[parent[r]] is already a root
+    for r in 0..parent.len() {
+        parent[r] = parent[parent[r] as usize];
+    }
     for (y, line) in band.chunks_exact_mut(width).enumerate() {
         let start = row_start[y] as usize;
         let end = row_start.get(y + 1).map_or(runs.len(), |&e| e as usize);
         for (r, &(x0, x1)) in runs.iter().enumerate().take(end).skip(start) {
-            let s = size[find(parent, r as u32) as usize];
+            let s = size[parent[r] as usize];
             if s & OPEN_FLAG == 0 && s as usize <= max_size {
                 line[x0 as usize..x1 as usize].fill(invalid);
             }
