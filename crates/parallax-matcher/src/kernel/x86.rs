@@ -430,7 +430,7 @@ unsafe fn segment_avx2<const INTERIOR: bool, const LANES: usize>(
 #[inline]
 unsafe fn winner_avx2(x: usize, o: &WinnerPtrs, vmin: __m256i, vidx: __m256i, vmin2: __m256i) {
     // SAFETY: x < width indexes the row outputs (`width` values each) and row x + 1 of the cost
-    // matrix; kb + 1 and kb - 1 are read only inside 0..lanes.
+    // matrix; kb + 1 <= lanes lies in row x + 1's pad, kb - 1 >= -1 in row x's.
     unsafe {
         let lanes = o.lanes;
         let best = hmin_avx2(vmin);
@@ -453,12 +453,10 @@ unsafe fn winner_avx2(x: usize, o: &WinnerPtrs, vmin: __m256i, vidx: __m256i, vm
         let costs = o.costs.add((x + 1) * o.stride);
         *o.best.add(x) = (lanes - 1 - kb) as u16;
         *o.cost.add(x) = best;
-        *o.cost_dm1.add(x) = if kb + 1 < lanes {
-            *costs.add(kb + 1)
-        } else {
-            NONE
-        };
-        *o.cost_dp1.add(x) = if kb > 0 { *costs.add(kb - 1) } else { NONE };
+        // no branches: lane `lanes` is the row's NONE pad, lane -1 the previous row's
+        // (row 0 is all NONE)
+        *o.cost_dm1.add(x) = *costs.add(kb + 1);
+        *o.cost_dp1.add(x) = *costs.offset(kb as isize - 1);
         *o.second.add(x) = second;
     }
 }
