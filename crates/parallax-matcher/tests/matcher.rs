@@ -162,7 +162,7 @@ fn run(simd: Simd, p: &MatcherParams, l: &GrayImage, r: &GrayImage) -> Vec<u32> 
 const RAW_CAP_MIN: u8 = 16;
 
 fn simd_paths() -> Vec<Simd> {
-    [Simd::Portable, Simd::Sse41, Simd::Avx2]
+    [Simd::Portable, Simd::Sse41, Simd::Avx2, Simd::Avx512]
         .into_iter()
         .filter(|s| s.is_supported())
         .collect()
