@@ -279,6 +279,22 @@ impl Runs {
 /// Bit x of `valid`: pixel x is valid; of `join`: it is valid, so is pixel x - 1, and
 /// they are within `thr` (bit 0 never). Bits past the row are 0.
 fn row_masks(line: &[i16], invalid: i16, thr: i32, valid: &mut Vec<u64>, join: &mut Vec<u64>) {
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx2 = false;
+    row_masks_with(line, invalid, thr, valid, join, avx2);
+}
+
+/// [`row_masks`], with the AVX2 chunks only when `avx2` (which the CPU must support).
+fn row_masks_with(
+    line: &[i16],
+    invalid: i16,
+    thr: i32,
+    valid: &mut Vec<u64>,
+    join: &mut Vec<u64>,
+    avx2: bool,
+) {
     let w = line.len();
     let words = w.div_ceil(64);
     for m in [&mut *valid, &mut *join] {
@@ -298,11 +314,13 @@ fn row_masks(line: &[i16], invalid: i16, thr: i32, valid: &mut Vec<u64>, join: &
     // chunks of 32 pixels after the first (which has no left neighbour for x = 0)
     let mut vector_end = 0;
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: AVX2 was just detected; `row_masks_avx2` reads pixels 31..w - 1 of
+    if avx2 {
+        // SAFETY: the caller detected AVX2; `row_masks_avx2` reads pixels 31..w - 1 of
         // `line` and writes the words of the chunks it covers.
         vector_end = unsafe { row_masks_avx2(line, invalid, thr, valid, join) };
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = avx2;
     for x in (0..w.min(MASK_CHUNK)).chain(vector_end.max(MASK_CHUNK)..w) {
         scalar(x, valid, join);
     }
@@ -698,6 +716,34 @@ mod tests {
             let mut float = to_float(&banded, w, h);
             filter_speckles_seams(&mut float, size, diff, &outer, &mut scratch);
             assert!(same(&float, &truth), "f32, case {case}");
+        }
+    }
+
+    /// The AVX2 row masks equal the scalar ones (every row length up to a few chunks,
+    /// thresholds that join nothing, some, or everything).
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn vector_row_masks_equal_scalar_row_masks() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let (mut v0, mut j0, mut v1, mut j1) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        // neighbours at opposite ends of the i16 range: |a - b| near 65535 must not
+        // wrap to a small difference
+        let extremes: Vec<i16> = (0..150)
+            .map(|x| [i16::MAX, i16::MIN + 1, i16::MAX - 3, -7, 0][x % 5])
+            .collect();
+        for w in 1..200usize {
+            let line = if w % 7 == 0 {
+                extremes[..w.min(extremes.len())].to_vec()
+            } else {
+                random_codes(w, 1, [3u64, 40, 70000][w % 3], 77 + w as u64)
+            };
+            for thr in [-1, 0, 5, 40, 70000] {
+                row_masks_with(&line, INV, thr, &mut v0, &mut j0, false);
+                row_masks_with(&line, INV, thr, &mut v1, &mut j1, true);
+                assert_eq!((&v0, &j0), (&v1, &j1), "w {w} thr {thr}");
+            }
         }
     }
 
