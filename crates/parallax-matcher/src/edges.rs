@@ -84,13 +84,10 @@ pub(crate) fn refine_row(g: &Geometry, ev: &RowEvidence<'_>, s: &mut EdgeScratch
     let image_cut_start =
         |b: usize| b <= g.radius || g.right_window_touches_edge(b - 1, disparity_index(g, d[b]));
     let image_cut_end = |a: usize| a + 1 >= x_end;
+    let scan = Scan::detect();
     let mut prev: Option<usize> = None;
-    let mut b = 0;
+    let mut b = scan.next_valid(d, 0);
     while b < w {
-        if d[b] == INVALID_CODE {
-            b += 1;
-            continue;
-        }
         // b follows an invalid pixel or an edge step: the only places with work
         match prev.filter(|&a| b - a - 1 < RUN_GAP) {
             Some(a) if step(d, a, b).abs() >= JUMP_FIXED => {
@@ -107,15 +104,120 @@ pub(crate) fn refine_row(g: &Geometry, ev: &RowEvidence<'_>, s: &mut EdgeScratch
                 }
             }
         }
-        // skip the smooth rest of the run
-        b += 1;
-        while b < w && d[b] != INVALID_CODE && step(d, b - 1, b).abs() < JUMP_FIXED {
-            b += 1;
-        }
-        prev = Some(b - 1);
+        // skip the smooth rest of the run, then the invalid stretch after it
+        let end = scan.run_end(d, b + 1);
+        prev = Some(end - 1);
+        b = scan.next_valid(d, end);
     }
     if let Some(a) = prev.filter(|&a| !image_cut_end(a)) {
         trim_run_end(g, ev, d, a, reach, Direction::Left, out);
+    }
+}
+
+/// The two row scans of [`refine_row`] (most of its time on long smooth runs), with
+/// AVX2 16 pixels per step where the CPU has it.
+#[derive(Clone, Copy)]
+struct Scan {
+    avx2: bool,
+}
+
+impl Scan {
+    fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        let avx2 = std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx2 = false;
+        Self { avx2 }
+    }
+
+    /// The first valid pixel at or after `i` (`d.len()` if none).
+    fn next_valid(self, d: &[i16], i: usize) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is only set where the CPU has AVX2 (`detect`, or a test
+            // that checked); the function reads only inside `d`.
+            return unsafe { x86::next_valid(d, i) };
+        }
+        next_valid_scalar(d, i)
+    }
+
+    /// The first pixel at or after `i` (>= 1) that is invalid or an edge step from its
+    /// left neighbour (`d.len()` if none): where the smooth run through `i - 1` ends.
+    fn run_end(self, d: &[i16], i: usize) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: as in `next_valid`; `i >= 1`, so `d[i - 1]` is inside `d`.
+            return unsafe { x86::run_end(d, i) };
+        }
+        run_end_scalar(d, i)
+    }
+}
+
+fn next_valid_scalar(d: &[i16], i: usize) -> usize {
+    (i..d.len())
+        .find(|&x| d[x] != INVALID_CODE)
+        .unwrap_or(d.len().max(i))
+}
+
+fn run_end_scalar(d: &[i16], i: usize) -> usize {
+    (i..d.len())
+        .find(|&x| d[x] == INVALID_CODE || step(d, x - 1, x).abs() >= JUMP_FIXED)
+        .unwrap_or(d.len().max(i))
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use std::arch::x86_64::*;
+
+    use super::{next_valid_scalar, run_end_scalar, INVALID_CODE, JUMP_FIXED};
+
+    /// [`super::next_valid_scalar`], 16 pixels per step.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn next_valid(d: &[i16], mut i: usize) -> usize {
+        let inv = _mm256_set1_epi16(INVALID_CODE);
+        while i + 16 <= d.len() {
+            // SAFETY: pixels i..i + 16 are inside `d`.
+            let v = unsafe { _mm256_loadu_si256(d.as_ptr().add(i).cast()) };
+            // two mask bits per pixel; a clear pair is a valid pixel
+            let invalid = _mm256_movemask_epi8(_mm256_cmpeq_epi16(v, inv)) as u32;
+            if invalid != u32::MAX {
+                return i + (!invalid).trailing_zeros() as usize / 2;
+            }
+            i += 16;
+        }
+        next_valid_scalar(d, i)
+    }
+
+    /// [`super::run_end_scalar`], 16 pixels per step. The step is a saturating i16
+    /// difference: it saturates only where |step| > 32767, far past the edge jump, so
+    /// the test against the jump is exact.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn run_end(d: &[i16], mut i: usize) -> usize {
+        let inv = _mm256_set1_epi16(INVALID_CODE);
+        // |step| >= jump: step > jump - 1 or step < 1 - jump
+        let below = _mm256_set1_epi16(JUMP_FIXED as i16 - 1);
+        let above = _mm256_set1_epi16(1 - JUMP_FIXED as i16);
+        while i >= 1 && i + 16 <= d.len() {
+            // SAFETY: pixels i - 1..i + 16 are inside `d`.
+            let (cur, left) = unsafe {
+                (
+                    _mm256_loadu_si256(d.as_ptr().add(i).cast()),
+                    _mm256_loadu_si256(d.as_ptr().add(i - 1).cast()),
+                )
+            };
+            let step = _mm256_subs_epi16(cur, left);
+            let jump = _mm256_or_si256(
+                _mm256_cmpgt_epi16(step, below),
+                _mm256_cmpgt_epi16(above, step),
+            );
+            let stop = _mm256_or_si256(_mm256_cmpeq_epi16(cur, inv), jump);
+            let bits = _mm256_movemask_epi8(stop) as u32;
+            if bits != 0 {
+                return i + bits.trailing_zeros() as usize / 2;
+            }
+            i += 16;
+        }
+        run_end_scalar(d, i)
     }
 }
 
@@ -333,6 +435,71 @@ mod tests {
         }
         let d = row(&[(2..12, 4), (12..24, 7)]);
         assert_eq!(r.run(&d), d);
+    }
+
+    /// Random codes: invalid runs, smooth runs, steps just below and at the edge jump,
+    /// and values at both ends of the i16 range.
+    fn random_row(w: usize, seed: u64) -> Vec<i16> {
+        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut v = 100i16;
+        (0..w)
+            .map(|_| {
+                let r = next();
+                v = match r % 16 {
+                    0 | 1 => INVALID_CODE,
+                    2 => i16::MAX,
+                    3 => INVALID_CODE + 1,
+                    4 => v.saturating_add(JUMP_FIXED as i16),
+                    5 => v.saturating_sub(JUMP_FIXED as i16 - 1),
+                    6 => v.saturating_add(JUMP_FIXED as i16 - 1),
+                    7 => v.saturating_sub(JUMP_FIXED as i16),
+                    8 => (r >> 20) as i16,
+                    _ if v == INVALID_CODE => 40,
+                    _ => v.saturating_add((r >> 32) as i16 % 5),
+                };
+                v
+            })
+            .collect()
+    }
+
+    /// The AVX2 scans give the scalar scans' positions on every start of random rows.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn vector_scans_equal_scalar_scans() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let (scalar, vector) = (Scan { avx2: false }, Scan { avx2: true });
+        for w in 0..120usize {
+            for seed in 0..6u64 {
+                let mut d = random_row(w, seed * 1000 + w as u64);
+                if seed == 5 {
+                    // long smooth and long invalid stretches
+                    let half = w / 2;
+                    d[..half].fill(INVALID_CODE);
+                    d[half..]
+                        .iter_mut()
+                        .enumerate()
+                        .for_each(|(k, v)| *v = k as i16);
+                }
+                for i in 0..=w {
+                    let at = format!(
+                        "w {w} seed {seed} i {i} {:?}",
+                        &d[i.saturating_sub(1)..w.min(i + 3)]
+                    );
+                    assert_eq!(scalar.next_valid(&d, i), vector.next_valid(&d, i), "{at}");
+                    if i >= 1 {
+                        assert_eq!(scalar.run_end(&d, i), vector.run_end(&d, i), "{at}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -65,6 +65,37 @@ pub(crate) fn prefilter_row(
     out: &mut [u8],
     scratch: &mut PrefilterScratch,
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was just detected.
+        unsafe { prefilter_row_avx2(spec, src, y, out, scratch) };
+        return;
+    }
+    prefilter_row_body(spec, src, y, out, scratch);
+}
+
+/// [`prefilter_row`] compiled for AVX2 (the same code, vectorised 16 x-Sobel or 8
+/// normalised / LoG pixels wide).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn prefilter_row_avx2(
+    spec: &PrefilterSpec,
+    src: &GrayImage,
+    y: usize,
+    out: &mut [u8],
+    scratch: &mut PrefilterScratch,
+) {
+    prefilter_row_body(spec, src, y, out, scratch);
+}
+
+#[inline(always)]
+fn prefilter_row_body(
+    spec: &PrefilterSpec,
+    src: &GrayImage,
+    y: usize,
+    out: &mut [u8],
+    scratch: &mut PrefilterScratch,
+) {
     let (kind, size, pad) = (spec.kind, spec.size, spec.pad);
     let w = src.width();
     let cap = i32::from(spec.cap);
@@ -80,6 +111,8 @@ pub(crate) fn prefilter_row(
 }
 
 /// OpenCV `prefilterXSobel`: rows reflected (101), first and last column zero response.
+/// In i16 (|response| <= 4 * 255), so it vectorises 16 pixels wide with AVX2.
+#[inline(always)]
 fn xsobel_row(src: &GrayImage, y: usize, cap: i32, out: &mut [u8]) {
     let (w, h) = (src.width(), src.height());
     let r0 = src.row(reflect101(y as isize - 1, h));
@@ -88,15 +121,26 @@ fn xsobel_row(src: &GrayImage, y: usize, cap: i32, out: &mut [u8]) {
     let zero = cap as u8;
     out[0] = zero;
     out[w - 1] = zero;
-    for x in 1..w.saturating_sub(1) {
-        let d0 = i32::from(r0[x + 1]) - i32::from(r0[x - 1]);
-        let d1 = i32::from(r1[x + 1]) - i32::from(r1[x - 1]);
-        let d2 = i32::from(r2[x + 1]) - i32::from(r2[x - 1]);
-        out[x] = cap_value(d0 + 2 * d1 + d2, cap);
+    let n = w.saturating_sub(2);
+    if n == 0 {
+        return;
+    }
+    // interior pixels x = 1..w - 1: right neighbours from 2, left ones from 0
+    let (a0, b0) = (&r0[2..][..n], &r0[..n]);
+    let (a1, b1) = (&r1[2..][..n], &r1[..n]);
+    let (a2, b2) = (&r2[2..][..n], &r2[..n]);
+    let body = &mut out[1..][..n];
+    let cap = cap as i16;
+    for i in 0..n {
+        let d0 = i16::from(a0[i]) - i16::from(b0[i]);
+        let d1 = i16::from(a1[i]) - i16::from(b1[i]);
+        let d2 = i16::from(a2[i]) - i16::from(b2[i]);
+        body[i] = ((d0 + 2 * d1 + d2).clamp(-cap, cap) + cap) as u8;
     }
 }
 
 /// OpenCV `prefilterNorm`: (4c + 4-neighbours) * g - box(size) * s, >> 10, replicate borders.
+#[inline(always)]
 fn normalized_row(
     src: &GrayImage,
     y: usize,
@@ -141,6 +185,7 @@ fn normalized_row(
 }
 
 /// LoG: binomial 5x5 smoothing (x256), 4-neighbour Laplacian, >> LOG_SHIFT, capped.
+#[inline(always)]
 fn log_row(src: &GrayImage, y: usize, cap: i32, out: &mut [u8], scratch: &mut PrefilterScratch) {
     let (w, h) = (src.width(), src.height());
     // smooth[k * w + x] holds the smoothed rows y-1, y, y+1 (k = 0, 1, 2).
@@ -206,6 +251,77 @@ mod tests {
         // (8 * 510 - 81 * 51) * 77 >> 10 = -4 for a 9x9 window.
         let out = run(Prefilter::Normalized, &img, 5);
         assert!(out.iter().all(|&v| v == 27), "{out:?}");
+    }
+
+    /// Random grey image (xorshift), with runs of 0 and 255 for the extreme responses.
+    fn random_image(w: usize, h: usize, seed: u64) -> GrayImage {
+        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        GrayImage::from_fn(w, h, |_, _| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            match state % 8 {
+                0 => 0,
+                1 => 255,
+                _ => (state >> 24) as u8,
+            }
+        })
+    }
+
+    /// OpenCV's x-Sobel per pixel in i32, as the reference.
+    fn xsobel_reference(src: &GrayImage, y: usize, cap: i32) -> Vec<u8> {
+        let (w, h) = (src.width(), src.height());
+        let rows = [y as isize - 1, y as isize, y as isize + 1].map(|r| src.row(reflect101(r, h)));
+        (0..w)
+            .map(|x| {
+                if x == 0 || x + 1 == w {
+                    return cap as u8;
+                }
+                let v: i32 = rows
+                    .iter()
+                    .zip([1, 2, 1])
+                    .map(|(r, k)| k * (i32::from(r[x + 1]) - i32::from(r[x - 1])))
+                    .sum();
+                cap_value(v, cap)
+            })
+            .collect()
+    }
+
+    /// The dispatched prefilters (AVX2 where the CPU has it) equal the baseline-compiled
+    /// code, and the x-Sobel the per-pixel i32 reference, on random images of many
+    /// widths, every row, several caps and windows.
+    #[test]
+    fn prefilters_equal_their_references_on_random_images() {
+        let mut scratch = PrefilterScratch::default();
+        for (i, w) in (1..70).chain([127, 128, 129, 333]).enumerate() {
+            let h = 1 + i % 7;
+            let img = random_image(w, h, i as u64 + 1);
+            for kind in [Prefilter::Xsobel, Prefilter::Normalized, Prefilter::Log] {
+                for (cap, size) in [(1u8, 5usize), (31, 9), (63, 21)] {
+                    let spec = PrefilterSpec {
+                        kind,
+                        size,
+                        cap,
+                        pad: 2,
+                    };
+                    for y in 0..h {
+                        let mut got = vec![0u8; w + 4];
+                        let mut want = vec![0u8; w + 4];
+                        prefilter_row(&spec, &img, y, &mut got, &mut scratch);
+                        prefilter_row_body(&spec, &img, y, &mut want, &mut scratch);
+                        let at = format!("{kind:?} w {w} h {h} y {y} cap {cap}");
+                        assert_eq!(got, want, "{at}");
+                        if kind == Prefilter::Xsobel {
+                            assert_eq!(
+                                got[2..w + 2],
+                                xsobel_reference(&img, y, cap.into()),
+                                "{at}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
