@@ -19,8 +19,8 @@ pub struct SpeckleScratch {
     visited: Vec<bool>,
     stack: Vec<u32>,
     region: Vec<u32>,
-    /// Fixed-point band with a one-pixel invalid border (matcher path).
-    framed: Vec<i16>,
+    /// Runs and their union-find (the matcher's band pass).
+    runs: Runs,
     /// Seam pass: 0 unseen, 1 in the current fill, 2 part of a region that stays.
     state: Vec<u8>,
 }
@@ -31,7 +31,7 @@ impl SpeckleScratch {
         self.visited.capacity()
             + self.state.capacity()
             + 4 * (self.stack.capacity() + self.region.capacity())
-            + 2 * self.framed.capacity()
+            + self.runs.bytes()
     }
 }
 
@@ -159,7 +159,9 @@ pub(crate) fn fixed_threshold(max_diff_px: f32) -> i32 {
 
 /// The matcher's band pass on 1/8-px codes (`width` x `rows`, invalid = `invalid`):
 /// every region of at most `max_size` pixels that does not reach an open edge becomes
-/// `invalid`. A one-pixel invalid border replaces the bounds tests and index division.
+/// `invalid`. Regions are labelled as runs (maximal horizontal segments of joined
+/// pixels) merged by a union-find wherever two runs of adjacent rows touch, so the
+/// cost is one comparison or two per pixel and one union per pair of touching runs.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn filter_band_fixed(
     band: &mut [i16],
@@ -174,22 +176,273 @@ pub(crate) fn filter_band_fixed(
     if max_size == 0 || width == 0 || rows == 0 {
         return;
     }
-    let (w, fw) = (width, width + 2);
-    let framed = &mut scratch.framed;
-    framed.clear();
-    framed.resize(fw * (rows + 2), invalid);
-    for y in 0..rows {
-        framed[(y + 1) * fw + 1..][..w].copy_from_slice(&band[y * w..(y + 1) * w]);
+    let band = &mut band[..width * rows];
+    let similar = |a: i16, b: i16| (i32::from(a) - i32::from(b)).abs() <= thr;
+    let Runs {
+        runs,
+        row_start,
+        parent,
+        size,
+        valid,
+        join,
+    } = &mut scratch.runs;
+    runs.clear();
+    row_start.clear();
+    parent.clear();
+    size.clear();
+    // runs of every row, and unions with the runs of the row above that they touch
+    for (y, line) in band.chunks_exact(width).enumerate() {
+        let first = runs.len();
+        row_start.push(first as u32);
+        row_masks(line, invalid, thr, valid, join);
+        let edge = (open.top && y == 0) || (open.bottom && y + 1 == rows);
+        // runs start where a valid pixel does not join its left neighbour, and end
+        // at the next pixel that does not join (invalid or the next run's start)
+        let mut x = next_bit(valid, join, true, 0, width);
+        while x < width {
+            let end = next_bit(join, join, false, x + 1, width);
+            let id = runs.len() as u32;
+            runs.push((x as u32, end as u32));
+            parent.push(id);
+            size.push((end - x) as u32 | if edge { OPEN_FLAG } else { 0 });
+            x = next_bit(valid, join, true, end, width);
+        }
+        if y == 0 {
+            continue;
+        }
+        let up_line = &band[(y - 1) * width..y * width];
+        let up_first = row_start[y - 1] as usize;
+        let mut u = up_first;
+        for r in first..runs.len() {
+            let (x0, x1) = runs[r];
+            // runs of the row above overlapping [x0, x1)
+            while u < first && runs[u].1 <= x0 {
+                u += 1;
+            }
+            let mut v = u;
+            while v < first && runs[v].0 < x1 {
+                let (a, b) = (runs[v].0.max(x0) as usize, runs[v].1.min(x1) as usize);
+                let touch = line[a..b]
+                    .iter()
+                    .zip(&up_line[a..b])
+                    .any(|(&p, &q)| similar(p, q));
+                if touch {
+                    union(parent, size, r as u32, v as u32);
+                }
+                if runs[v].1 > x1 {
+                    break;
+                }
+                v += 1;
+            }
+            u = v;
+        }
     }
-    let bufs = (
-        &mut scratch.visited,
-        &mut scratch.stack,
-        &mut scratch.region,
-    );
-    label_framed(framed, fw, rows, invalid, max_size, thr, open, bufs);
-    for y in 0..rows {
-        band[y * w..(y + 1) * w].copy_from_slice(&framed[(y + 1) * fw + 1..][..w]);
+    // a root is the smallest run of its region, so parent[r] <= r: in increasing r,
+    // parent[parent[r]] is already a root
+    for r in 0..parent.len() {
+        parent[r] = parent[parent[r] as usize];
     }
+    for (y, line) in band.chunks_exact_mut(width).enumerate() {
+        let start = row_start[y] as usize;
+        let end = row_start.get(y + 1).map_or(runs.len(), |&e| e as usize);
+        for (r, &(x0, x1)) in runs.iter().enumerate().take(end).skip(start) {
+            let s = size[parent[r] as usize];
+            if s & OPEN_FLAG == 0 && s as usize <= max_size {
+                line[x0 as usize..x1 as usize].fill(invalid);
+            }
+        }
+    }
+}
+
+/// The band pass's runs: (x0, x1) per run in row order, each row's first run, and
+/// the union-find over runs (parent; size in pixels saturating at [`SIZE_MASK`],
+/// [`OPEN_FLAG`] when the region reaches an open edge).
+/// Also the bit masks of one row: valid pixels, and pixels joined to their left
+/// neighbour.
+#[derive(Default)]
+struct Runs {
+    runs: Vec<(u32, u32)>,
+    row_start: Vec<u32>,
+    parent: Vec<u32>,
+    size: Vec<u32>,
+    valid: Vec<u64>,
+    join: Vec<u64>,
+}
+
+impl Runs {
+    fn bytes(&self) -> usize {
+        8 * (self.runs.capacity() + self.valid.capacity() + self.join.capacity())
+            + 4 * (self.row_start.capacity() + self.parent.capacity() + self.size.capacity())
+    }
+}
+
+/// Bit x of `valid`: pixel x is valid; of `join`: it is valid, so is pixel x - 1, and
+/// they are within `thr` (bit 0 never). Bits past the row are 0.
+fn row_masks(line: &[i16], invalid: i16, thr: i32, valid: &mut Vec<u64>, join: &mut Vec<u64>) {
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx2 = false;
+    row_masks_with(line, invalid, thr, valid, join, avx2);
+}
+
+/// [`row_masks`], with the AVX2 chunks only when `avx2` (which the CPU must support).
+fn row_masks_with(
+    line: &[i16],
+    invalid: i16,
+    thr: i32,
+    valid: &mut Vec<u64>,
+    join: &mut Vec<u64>,
+    avx2: bool,
+) {
+    let w = line.len();
+    let words = w.div_ceil(64);
+    for m in [&mut *valid, &mut *join] {
+        m.clear();
+        m.resize(words, 0);
+    }
+    let scalar = |x: usize, valid: &mut [u64], join: &mut [u64]| {
+        let v = line[x];
+        let ok = v != invalid;
+        let joined = ok
+            && x > 0
+            && line[x - 1] != invalid
+            && (i32::from(v) - i32::from(line[x - 1])).abs() <= thr;
+        valid[x / 64] |= u64::from(ok) << (x % 64);
+        join[x / 64] |= u64::from(joined) << (x % 64);
+    };
+    // chunks of 32 pixels after the first (which has no left neighbour for x = 0)
+    let mut vector_end = 0;
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: the caller detected AVX2; `row_masks_avx2` reads pixels 31..w - 1 of
+        // `line` and writes the words of the chunks it covers.
+        vector_end = unsafe { row_masks_avx2(line, invalid, thr, valid, join) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = avx2;
+    for x in (0..w.min(MASK_CHUNK)).chain(vector_end.max(MASK_CHUNK)..w) {
+        scalar(x, valid, join);
+    }
+}
+
+/// Pixels per vector step of [`row_masks_avx2`].
+const MASK_CHUNK: usize = 32;
+
+/// [`row_masks`] of the chunks [32 c, 32 c + 32) for c = 1, 2, ... that fit in the row;
+/// returns where they end (0 if none).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn row_masks_avx2(
+    line: &[i16],
+    invalid: i16,
+    thr: i32,
+    valid: &mut [u64],
+    join: &mut [u64],
+) -> usize {
+    use std::arch::x86_64::*;
+    let w = line.len();
+    let inv = _mm256_set1_epi16(invalid);
+    let thr16 = _mm256_set1_epi16(thr.clamp(0, i32::from(u16::MAX)) as u16 as i16);
+    let (none_similar, all_similar) = (thr < 0, thr >= i32::from(u16::MAX));
+    let ones = _mm256_set1_epi16(-1);
+    // 16 pixels at p and their left neighbours: (valid, joined) masks
+    let masks = |p: *const i16| {
+        // SAFETY: the caller passes a p with p - 1 .. p + 16 inside `line`.
+        let (a, b) = unsafe {
+            (
+                _mm256_loadu_si256(p as *const __m256i),
+                _mm256_loadu_si256(p.sub(1) as *const __m256i),
+            )
+        };
+        let ok = _mm256_xor_si256(_mm256_cmpeq_epi16(a, inv), ones);
+        let both = _mm256_andnot_si256(_mm256_cmpeq_epi16(b, inv), ok);
+        // |a - b| as u16 (exact: max - min of i16 fits)
+        let diff = _mm256_sub_epi16(_mm256_max_epi16(a, b), _mm256_min_epi16(a, b));
+        let similar = if none_similar {
+            _mm256_setzero_si256()
+        } else if all_similar {
+            ones
+        } else {
+            _mm256_cmpeq_epi16(_mm256_min_epu16(diff, thr16), diff)
+        };
+        (ok, _mm256_and_si256(both, similar))
+    };
+    // 32 lanes of 0 / -1 in pixel order -> 32 bits
+    let bits = |lo: __m256i, hi: __m256i| {
+        let packed = _mm256_permute4x64_epi64(_mm256_packs_epi16(lo, hi), 0b11_01_10_00);
+        _mm256_movemask_epi8(packed) as u32 as u64
+    };
+    let mut x = MASK_CHUNK;
+    while x + MASK_CHUNK <= w {
+        // SAFETY: 1 <= x - 1 and x + 32 <= w.
+        let p = unsafe { line.as_ptr().add(x) };
+        let (v0, j0) = masks(p);
+        // SAFETY: as above, 16 pixels further.
+        let (v1, j1) = masks(unsafe { p.add(16) });
+        let shift = x % 64;
+        valid[x / 64] |= bits(v0, v1) << shift;
+        join[x / 64] |= bits(j0, j1) << shift;
+        x += MASK_CHUNK;
+    }
+    if x == MASK_CHUNK {
+        0
+    } else {
+        x
+    }
+}
+
+/// The first x in [from, width) whose bit is set in `a & !b` (`and_not`) or clear in
+/// `a` (otherwise, with `b` = `a`); `width` if none.
+#[inline]
+fn next_bit(a: &[u64], b: &[u64], and_not: bool, from: usize, width: usize) -> usize {
+    let mut i = from / 64;
+    if i >= a.len() {
+        return width;
+    }
+    let word = |i: usize| if and_not { a[i] & !b[i] } else { !a[i] };
+    let mut m = word(i) & (u64::MAX << (from % 64));
+    loop {
+        if m != 0 {
+            return (i * 64 + m.trailing_zeros() as usize).min(width);
+        }
+        i += 1;
+        if i == a.len() {
+            return width;
+        }
+        m = word(i);
+    }
+}
+
+/// Set in a root's size when its region reaches an open edge.
+const OPEN_FLAG: u32 = 1 << 31;
+/// Sizes saturate here (a region this large stays for any `max_size` below it).
+const SIZE_MASK: u32 = OPEN_FLAG - 1;
+
+/// Root of run `i`, halving the path on the way.
+#[inline]
+fn find(parent: &mut [u32], mut i: u32) -> u32 {
+    while parent[i as usize] != i {
+        let grand = parent[parent[i as usize] as usize];
+        parent[i as usize] = grand;
+        i = grand;
+    }
+    i
+}
+
+/// Joins the regions of runs `a` and `b` (the smaller root index becomes the root).
+#[inline]
+fn union(parent: &mut [u32], size: &mut [u32], a: u32, b: u32) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    if ra == rb {
+        return;
+    }
+    let (root, child) = (ra.min(rb) as usize, ra.max(rb) as usize);
+    parent[child] = root as u32;
+    let (sr, sc) = (size[root], size[child]);
+    let flag = (sr | sc) & OPEN_FLAG;
+    let total = ((sr & SIZE_MASK) as u64 + (sc & SIZE_MASK) as u64).min(u64::from(SIZE_MASK));
+    size[root] = total as u32 | flag;
 }
 
 /// [`filter_speckles_seams`] on 1/8-px codes of `width` x `rows`, whose own top and
@@ -330,62 +583,6 @@ impl BoundedFill {
     }
 }
 
-/// Visited flags, flood-fill stack and region list.
-type FillBuffers<'a> = (&'a mut Vec<bool>, &'a mut Vec<u32>, &'a mut Vec<u32>);
-
-/// Flood fill of every region of the framed band (`rows` image rows); small ones that
-/// do not reach an open edge become `invalid`.
-#[allow(clippy::too_many_arguments)]
-fn label_framed(
-    framed: &mut [i16],
-    fw: usize,
-    rows: usize,
-    invalid: i16,
-    max_size: usize,
-    thr: i32,
-    open: OpenEdges,
-    (visited, stack, region): FillBuffers<'_>,
-) {
-    let n = framed.len();
-    // the band's first and last image rows are framed rows 1 and `rows`
-    let top_end = if open.top { 2 * fw } else { 0 };
-    let bottom_start = if open.bottom { rows * fw } else { n };
-    // invalid pixels (the border included) never join a region: mark them visited
-    visited.clear();
-    visited.extend(framed.iter().map(|&v| v == invalid));
-    for start in fw..n - fw {
-        if visited[start] {
-            continue;
-        }
-        stack.clear();
-        region.clear();
-        visited[start] = true;
-        stack.push(start as u32);
-        let mut count = 0usize;
-        let mut reaches_open = false;
-        while let Some(p) = stack.pop() {
-            count += 1;
-            if count <= max_size {
-                region.push(p);
-            }
-            let p = p as usize;
-            reaches_open |= p < top_end || p >= bottom_start;
-            let v = i32::from(framed[p]);
-            for q in [p - 1, p + 1, p - fw, p + fw] {
-                if !visited[q] && (i32::from(framed[q]) - v).abs() <= thr {
-                    visited[q] = true;
-                    stack.push(q as u32);
-                }
-            }
-        }
-        if count <= max_size && !reaches_open {
-            for &p in region.iter() {
-                framed[p as usize] = invalid;
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -428,13 +625,32 @@ mod tests {
         )
     }
 
-    /// The fixed-point band pass of a whole frame equals the f32 filter.
+    /// The fixed-point band pass of a whole frame equals the f32 filter, also on rows
+    /// long enough for the vector masks (whole and partial 32-pixel chunks) and with
+    /// thresholds that join everything or nothing.
     #[test]
     fn fixed_path_equals_float_filter() {
-        let (w, h) = (37usize, 23usize);
+        for (w, h, extra) in [
+            (37usize, 23usize, 0usize),
+            (64, 5, 1),
+            (203, 17, 2),
+            (97, 31, 3),
+        ] {
+            fixed_path_equals_float_filter_at(w, h, extra);
+        }
+    }
+
+    fn fixed_path_equals_float_filter_at(w: usize, h: usize, extra: usize) {
         for case in 0..CASES {
             let (spread, size, diff) = case_params(case);
-            let mut codes = random_codes(w, h, spread, 0x1234_5678 + case as u64);
+            let diff = match (extra, case % 7) {
+                (0, _) => diff,
+                (_, 0) => -1.0,
+                (_, 1) => 1e9,
+                _ => diff,
+            };
+            let seed = 0x1234_5678 + case as u64 + 1000 * extra as u64;
+            let mut codes = random_codes(w, h, spread, seed);
             let mut float = to_float(&codes, w, h);
             filter_speckles(&mut float, size, diff);
             let mut scratch = SpeckleScratch::default();
@@ -500,6 +716,34 @@ mod tests {
             let mut float = to_float(&banded, w, h);
             filter_speckles_seams(&mut float, size, diff, &outer, &mut scratch);
             assert!(same(&float, &truth), "f32, case {case}");
+        }
+    }
+
+    /// The AVX2 row masks equal the scalar ones (every row length up to a few chunks,
+    /// thresholds that join nothing, some, or everything).
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn vector_row_masks_equal_scalar_row_masks() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let (mut v0, mut j0, mut v1, mut j1) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        // neighbours at opposite ends of the i16 range: |a - b| near 65535 must not
+        // wrap to a small difference
+        let extremes: Vec<i16> = (0..150)
+            .map(|x| [i16::MAX, i16::MIN + 1, i16::MAX - 3, -7, 0][x % 5])
+            .collect();
+        for w in 1..200usize {
+            let line = if w % 7 == 0 {
+                extremes[..w.min(extremes.len())].to_vec()
+            } else {
+                random_codes(w, 1, [3u64, 40, 70000][w % 3], 77 + w as u64)
+            };
+            for thr in [-1, 0, 5, 40, 70000] {
+                row_masks_with(&line, INV, thr, &mut v0, &mut j0, false);
+                row_masks_with(&line, INV, thr, &mut v1, &mut j1, true);
+                assert_eq!((&v0, &j0), (&v1, &j1), "w {w} thr {thr}");
+            }
         }
     }
 

@@ -52,9 +52,9 @@ pub(crate) fn match_row(simd: Simd, g: &Geometry, rows: &RowPair<'_>, s: &mut Ke
     match simd {
         #[cfg(target_arch = "x86_64")]
         Simd::Avx2 | Simd::Avx512 => {
-            // SAFETY: AVX2 support was checked when the matcher chose `simd`; buffer
-            // sizes were checked above.
-            unsafe { x86::match_row_avx2(g, rows, s) }
+            // SAFETY: AVX2 (and with Avx512, AVX-512 BW) support was checked when the
+            // matcher chose `simd`; buffer sizes were checked above.
+            unsafe { x86::match_row_avx2(g, rows, s, simd == Simd::Avx512) }
         }
         #[cfg(target_arch = "x86_64")]
         Simd::Sse41 => {
@@ -108,14 +108,19 @@ mod tests {
     #[test]
     fn simd_kernels_equal_scalar_kernel_on_random_rows() {
         let mut rng = Rng(0x2545_F491_4F6C_DD1D);
-        let simds: Vec<Simd> = [Simd::Portable, Simd::Sse41, Simd::Avx2]
+        let simds: Vec<Simd> = [Simd::Portable, Simd::Sse41, Simd::Avx2, Simd::Avx512]
             .into_iter()
             .filter(|s| s.is_supported())
             .collect();
         for case in 0..300 {
-            let width = 16 + rng.below(80) as usize;
+            let mut width = 16 + rng.below(80) as usize;
             let radius = 2 + rng.below(9) as usize;
-            let range = 1 + rng.below(width as u64) as usize;
+            let mut range = 1 + rng.below(width as u64) as usize;
+            if case % 4 == 0 {
+                // a whole number of lane groups: the AVX2 kernel's unrolled interior
+                range = LANE_GROUP * (1 + rng.below(8) as usize);
+                width = range + rng.below(60) as usize;
+            }
             let min_d = rng.below(17) as i32 - 8;
             let g = Geometry::new(width, radius, min_d, range).with_full_right(case % 2 == 0);
             // small value ranges make ties (and equal costs) frequent

@@ -100,7 +100,7 @@ struct RowPtrs {
 /// it, and the second smallest value (with multiplicity).
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn pixel_avx2<const INTERIOR: bool>(
+unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
     g: &Geometry,
     p: &RowPtrs,
     x: usize,
@@ -109,7 +109,9 @@ unsafe fn pixel_avx2<const INTERIOR: bool>(
     // group of 16 or 32 lanes read or written lies below `lanes` in buffers whose sizes
     // `match_row` asserted.
     unsafe {
-        let lanes = g.lanes;
+        // LANES > 0: the lane count known at compile time (the loops unroll, the lane
+        // counters fold), and only in interior columns without pad lanes (no mask)
+        let lanes = if LANES > 0 { LANES } else { g.lanes };
         let rad = g.radius as isize;
         let c = x as isize + rad;
         let add = p.hsad.add((c + rad) as usize * lanes);
@@ -135,7 +137,9 @@ unsafe fn pixel_avx2<const INTERIOR: bool>(
                 let o: usize = $o;
                 let h: __m256i = $h;
                 let sv = _mm256_add_epi16(_mm256_loadu_si256(p.sums.add(o) as *const __m256i), h);
-                let mask = if INTERIOR {
+                let mask = if LANES > 0 {
+                    _mm256_setzero_si256()
+                } else if INTERIOR {
                     _mm256_loadu_si256(p.padmask.add(o) as *const __m256i)
                 } else {
                     _mm256_or_si256(_mm256_cmpgt_epi16(vkmin, k), _mm256_cmpgt_epi16(k, vkmax))
@@ -192,7 +196,14 @@ unsafe fn pixel_avx2<const INTERIOR: bool>(
 }
 
 #[target_feature(enable = "avx2")]
-pub(crate) unsafe fn match_row_avx2(g: &Geometry, rows: &RowPair<'_>, s: &mut KernelScratch) {
+/// With `avx512` (the caller checked AVX-512 BW) the right-image winners take 32
+/// right pixels per step ([`right_winners_avx512`]); everything else is AVX2.
+pub(crate) unsafe fn match_row_avx2(
+    g: &Geometry,
+    rows: &RowPair<'_>,
+    s: &mut KernelScratch,
+    avx512: bool,
+) {
     // SAFETY: `match_row` asserted the sizes of every buffer these pointers index (column sums,
     // box sums, cost matrix, the row outputs of `width` values), as the helpers require.
     unsafe {
@@ -240,13 +251,27 @@ pub(crate) unsafe fn match_row_avx2(g: &Geometry, rows: &RowPair<'_>, s: &mut Ke
             if a >= b {
                 continue;
             }
-            if g.is_interior(a) {
-                segment_avx2::<true>(g, &p, &out, a..b);
-            } else {
-                segment_avx2::<false>(g, &p, &out, a..b);
+            if !g.is_interior(a) {
+                segment_avx2::<false, 0>(g, &p, &out, a..b);
+                continue;
+            }
+            let xs = a..b;
+            match if lanes == g.range { lanes } else { 0 } {
+                16 => segment_avx2::<true, 16>(g, &p, &out, xs),
+                32 => segment_avx2::<true, 32>(g, &p, &out, xs),
+                48 => segment_avx2::<true, 48>(g, &p, &out, xs),
+                64 => segment_avx2::<true, 64>(g, &p, &out, xs),
+                80 => segment_avx2::<true, 80>(g, &p, &out, xs),
+                96 => segment_avx2::<true, 96>(g, &p, &out, xs),
+                128 => segment_avx2::<true, 128>(g, &p, &out, xs),
+                _ => segment_avx2::<true, 0>(g, &p, &out, xs),
             }
         }
-        right_winners_avx2(g, &s.cmat, &mut s.row.right);
+        if avx512 {
+            right_winners_avx512(g, &s.cmat, &mut s.row.right);
+        } else {
+            right_winners_avx2(g, &s.cmat, &mut s.row.right);
+        }
     }
 }
 
@@ -303,6 +328,59 @@ unsafe fn right_winners_avx2(g: &Geometry, cmat: &[u16], right: &mut [u16]) {
     }
 }
 
+/// [`right_winners_avx2`] 32 right pixels at a time: the diagonal reads 32 lanes of a
+/// row, which the two NONE groups past each row's lanes keep inside the matrix (lanes
+/// below 0 read the previous row's pad). The strict improvement is a mask (`c < m`)
+/// and the winner a masked move, so the result is the same integers.
+#[target_feature(enable = "avx512f,avx512bw,avx2")]
+unsafe fn right_winners_avx512(g: &Geometry, cmat: &[u16], right: &mut [u16]) {
+    const GROUP: i64 = 2 * LANE_GROUP as i64;
+    // SAFETY: as in `right_winners_avx2`: each load reads 32 lanes k0 + l - s of row x + 1
+    // (x < right_columns() <= width), and -32 <= k0 + l - s < lanes + 32 = cost_stride(),
+    // so every read lies in the matrix (rows 0..=width).
+    unsafe {
+        let w = g.width as i64;
+        let lanes = g.lanes as i64;
+        let min = i64::from(g.min_disparity);
+        let cols = g.right_columns() as i64;
+        let stride = g.cost_stride() as i64;
+        let cm = cmat.as_ptr();
+        let none = _mm512_set1_epi16(-1);
+        let one = _mm512_set1_epi16(1);
+        let iota = _mm512_set_epi16(
+            31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17, 16, 15, 14, 13, 12, 11, 10,
+            9, 8, 7, 6, 5, 4, 3, 2, 1, 0,
+        );
+        let mut buf = [NONE; 2 * LANE_GROUP];
+        let mut jb = 0i64;
+        while jb < w {
+            let x_lo = (jb + min).max(0);
+            let x_hi = (jb + GROUP - 1 + min + lanes).min(cols);
+            let mut m = none;
+            let mut idx = _mm512_setzero_si512();
+            if x_lo < x_hi {
+                let k0 = jb - x_lo + min + lanes - 1;
+                let mut t = _mm512_sub_epi16(_mm512_set1_epi16((lanes - 1 - k0) as i16), iota);
+                let mut ptr = cm.offset(((x_lo + 1) * stride + k0) as isize);
+                for _ in x_lo..x_hi {
+                    let c = _mm512_loadu_si512(ptr as *const __m512i);
+                    let better = _mm512_cmplt_epu16_mask(c, m);
+                    m = _mm512_min_epu16(m, c);
+                    idx = _mm512_mask_mov_epi16(idx, better, t);
+                    t = _mm512_add_epi16(t, one);
+                    ptr = ptr.offset(stride as isize - 1);
+                }
+            }
+            // never improved (no finite cost): NONE
+            let idx = _mm512_mask_mov_epi16(idx, _mm512_cmpeq_epi16_mask(m, none), none);
+            _mm512_storeu_si512(buf.as_mut_ptr() as *mut __m512i, idx);
+            let n = (w - jb).min(GROUP) as usize;
+            right[jb as usize..jb as usize + n].copy_from_slice(&buf[..n]);
+            jb += GROUP;
+        }
+    }
+}
+
 /// Columns [a, b) where only the pad lanes are invalid (`Geometry::is_interior`):
 /// the right centre x - d stays inside the image for every searched d.
 fn interior_columns(g: &Geometry) -> (usize, usize) {
@@ -328,7 +406,7 @@ struct WinnerPtrs {
 
 /// Columns `xs`, all interior or all not.
 #[target_feature(enable = "avx2")]
-unsafe fn segment_avx2<const INTERIOR: bool>(
+unsafe fn segment_avx2<const INTERIOR: bool, const LANES: usize>(
     g: &Geometry,
     p: &RowPtrs,
     out: &WinnerPtrs,
@@ -338,7 +416,7 @@ unsafe fn segment_avx2<const INTERIOR: bool>(
     // from, as `pixel_avx2` and `winner_avx2` require.
     unsafe {
         for x in xs {
-            let (vmin, vidx, vmin2) = pixel_avx2::<INTERIOR>(g, p, x);
+            let (vmin, vidx, vmin2) = pixel_avx2::<INTERIOR, LANES>(g, p, x);
             winner_avx2(x, out, vmin, vidx, vmin2);
         }
     }
@@ -352,7 +430,7 @@ unsafe fn segment_avx2<const INTERIOR: bool>(
 #[inline]
 unsafe fn winner_avx2(x: usize, o: &WinnerPtrs, vmin: __m256i, vidx: __m256i, vmin2: __m256i) {
     // SAFETY: x < width indexes the row outputs (`width` values each) and row x + 1 of the cost
-    // matrix; kb + 1 and kb - 1 are read only inside 0..lanes.
+    // matrix; kb + 1 <= lanes lies in row x + 1's pad, kb - 1 >= -1 in row x's.
     unsafe {
         let lanes = o.lanes;
         let best = hmin_avx2(vmin);
@@ -366,26 +444,19 @@ unsafe fn winner_avx2(x: usize, o: &WinnerPtrs, vmin: __m256i, vidx: __m256i, vm
         // smallest lane index among the lane positions holding the minimum
         let at_min = _mm256_cmpeq_epi16(vmin, _mm256_set1_epi16(best as i16));
         let kb = hmin_avx2(_mm256_or_si256(vidx, _mm256_xor_si256(at_min, ones)));
-        let kv = _mm256_set1_epi16(kb as i16);
-        let near = _mm256_or_si256(
-            _mm256_or_si256(
-                _mm256_cmpeq_epi16(vidx, _mm256_sub_epi16(kv, _mm256_set1_epi16(1))),
-                _mm256_cmpeq_epi16(vidx, kv),
-            ),
-            _mm256_cmpeq_epi16(vidx, _mm256_add_epi16(kv, _mm256_set1_epi16(1))),
-        );
+        // vidx in {kb - 1, kb, kb + 1} (u16, wrapping): vidx - (kb - 1) <= 2
+        let rel = _mm256_sub_epi16(vidx, _mm256_set1_epi16(kb.wrapping_sub(1) as i16));
+        let near = _mm256_cmpeq_epi16(_mm256_min_epu16(rel, _mm256_set1_epi16(2)), rel);
         // vmin2 >= vmin lane by lane, so the max picks vmin2 exactly where `near`
         let second = hmin_avx2(_mm256_max_epu16(vmin, _mm256_and_si256(vmin2, near)));
         let kb = usize::from(kb);
         let costs = o.costs.add((x + 1) * o.stride);
         *o.best.add(x) = (lanes - 1 - kb) as u16;
         *o.cost.add(x) = best;
-        *o.cost_dm1.add(x) = if kb + 1 < lanes {
-            *costs.add(kb + 1)
-        } else {
-            NONE
-        };
-        *o.cost_dp1.add(x) = if kb > 0 { *costs.add(kb - 1) } else { NONE };
+        // no branches: lane `lanes` is the row's NONE pad, lane -1 the previous row's
+        // (row 0 is all NONE)
+        *o.cost_dm1.add(x) = *costs.add(kb + 1);
+        *o.cost_dp1.add(x) = *costs.offset(kb as isize - 1);
         *o.second.add(x) = second;
     }
 }
