@@ -111,8 +111,9 @@ fn slot(row: Option<&PathRow>, x: Option<usize>, zero: &[u8], dp: usize) -> (*co
 /// How a row pass runs its horizontal paths.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Horizontal {
-    /// Left→right fused with the vertical paths (x ascending), then right→left added in
-    /// a loop of its own: the five-path pass.
+    /// Left→right fused with the vertical paths (x ascending), and right→left (x
+    /// descending) in the same loop, each adding to the sum the other started: the
+    /// five-path pass.
     BothDirections,
     /// Left→right fused, x ascending: the eight-path top-down pass.
     LeftToRight,
@@ -126,7 +127,7 @@ pub(crate) enum Horizontal {
 /// (`width * dp`). `prev` is `None` on the pass's first row.
 ///
 /// # Safety
-/// Buffers sized by `PathRow::prepare(width, dp)`, `lr` two slots, `s_in`/`s_out`
+/// Buffers sized by `PathRow::prepare(width, dp)`, `lr` four slots, `s_in`/`s_out`
 /// `width * dp` lanes, `dp` a multiple of `L::N`.
 #[inline(always)]
 pub(crate) unsafe fn row_pass<L: Lanes>(
@@ -152,6 +153,8 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
     let above = |x: Option<usize>| x.filter(|_| has_prev).map(|x| ctx.image_prev[x]);
     let [cs, cl, cr] = cur;
     let mut lr_min = 0u8;
+    let mut rl_min = 0u8;
+    let both = horizontal == Horizontal::BothDirections;
     let s_base = s_in.map_or(std::ptr::null(), <[u16]>::as_ptr);
     let descending = horizontal == Horizontal::RightToLeft;
     for i in 0..w {
@@ -164,13 +167,20 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
         let from_left = slot(pl, x.checked_sub(1), ctx.zero, ps);
         let from_right = slot(pr, (x + 1 < w).then_some(x + 1), ctx.zero, ps);
         let c = ctx.cost[x * dp..].as_ptr();
-        let s_in_x = if s_base.is_null() {
+        let s_out_x = s_out[x * dp..].as_mut_ptr();
+        let s_in_x = if both {
+            // the right→left chain reached x at step w − 1 − x: add to its sum after that
+            if w - 1 - x < i {
+                s_out_x.cast_const()
+            } else {
+                std::ptr::null()
+            }
+        } else if s_base.is_null() {
             s_base
         } else {
             // SAFETY: `s_in` has width * dp lanes.
             unsafe { s_base.add(x * dp) }
         };
-        let s_out_x = s_out[x * dp..].as_mut_ptr();
         let outs = [
             cs.lanes.as_mut_slice()[x * ps..].as_mut_ptr(),
             cl.lanes.as_mut_slice()[x * ps..].as_mut_ptr(),
@@ -210,22 +220,30 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
             )
         };
         (cs.mins[x], cl.mins[x], cr.mins[x], lr_min) = (m[0], m[1], m[2], m[3]);
-    }
-    if horizontal == Horizontal::BothDirections {
-        // right → left, added in place
-        for x in (0..w).rev() {
-            let (prev_rl, rl_pmin) = if x + 1 == w {
+        if both {
+            // right → left from the other end, a second horizontal chain in the same loop
+            // (each chain is serial; together they overlap): pixel xr = w − 1 − i
+            let xr = w - 1 - i;
+            let (prev_rl, rl_pmin) = if i == 0 {
                 (ctx.zero.as_ptr(), 0)
             } else {
-                (lr[((x + 1) & 1) * ps..].as_ptr(), lr_min)
+                (lr[(2 + ((i - 1) & 1)) * ps..].as_ptr(), rl_min)
             };
-            let out_rl = lr[(x & 1) * ps..].as_mut_ptr();
-            let s = s_out[x * dp..].as_mut_ptr();
-            let c = ctx.cost[x * dp..].as_ptr();
+            let out_rl = lr[(2 + (i & 1)) * ps..].as_mut_ptr();
+            let s = s_out[xr * dp..].as_mut_ptr();
+            // the left→right step reached xr at step xr (this one included): add to it
+            let s_in_rl = if xr <= i {
+                s.cast_const()
+            } else {
+                std::ptr::null()
+            };
+            let c = ctx.cost[xr * dp..].as_ptr();
+            let p2 = [p2_to(xr, (xr + 1 < w).then(|| ctx.image[xr + 1]))];
             // SAFETY: as above; `s` is read before it is written at each lane group.
-            let p2 = [p2_to(x, (x + 1 < w).then(|| ctx.image[x + 1]))];
-            let m = unsafe { steps::<L, 1>(c, [prev_rl], [rl_pmin], [out_rl], s, s, dp, (p1, p2)) };
-            lr_min = m[0];
+            let m = unsafe {
+                steps::<L, 1>(c, [prev_rl], [rl_pmin], [out_rl], s_in_rl, s, dp, (p1, p2))
+            };
+            rl_min = m[0];
         }
     }
 }

@@ -8,7 +8,7 @@ use parallax_image::GrayImage;
 
 use super::aggregate::{Horizontal, RowCtx};
 use super::buffers::{Aligned, PathRow};
-use super::cost::CostInputs;
+use super::cost::{CostInputs, CostScratch};
 use super::kernels;
 use super::params::SgmPaths;
 use super::wta::WtaParams;
@@ -55,6 +55,7 @@ pub(crate) struct SgmBand {
     pad: Vec<u8>,
     plane: Vec<u8>,
     cost: Aligned,
+    cost_scratch: CostScratch,
     sums: Vec<u16>,
     volume: Vec<u16>,
     prev: [PathRow; 3],
@@ -79,6 +80,7 @@ impl SgmBand {
             + self.pad.capacity()
             + self.plane.capacity()
             + self.cost.bytes()
+            + self.cost_scratch.bytes()
             + 2 * (self.sums.capacity() + self.volume.capacity())
             + self
                 .prev
@@ -100,7 +102,7 @@ impl SgmBand {
             r.prepare(width, dp);
         }
         self.sums = vec![0; width * dp];
-        self.lr.resize(2 * dp, 0);
+        self.lr.resize(4 * dp, 0);
         self.zero.resize(dp, 0);
         self.shape = Some((width, dp));
     }
@@ -314,7 +316,16 @@ impl SgmBand {
             grad_weight: spec.grad_weight,
         };
         let out = &mut self.cost.as_mut_slice()[at..at + w * dp];
-        kernels::cost_row(spec.simd, &inputs, spec.wta.min_d, spec.wta.range, dp, out);
+        let (min_d, range) = (spec.wta.min_d, spec.wta.range);
+        kernels::cost_row(
+            spec.simd,
+            &inputs,
+            min_d,
+            range,
+            dp,
+            out,
+            &mut self.cost_scratch,
+        );
     }
 }
 

@@ -15,6 +15,20 @@ pub(crate) struct CostInputs<'a> {
     pub grad_weight: u8,
 }
 
+/// Per-row scratch of the vector cost kernels (the right row rearranged so that every
+/// pixel's disparities are plain loads).
+#[derive(Default)]
+pub(crate) struct CostScratch {
+    pub(crate) census: Vec<u64>,
+    pub(crate) grad: Vec<u8>,
+}
+
+impl CostScratch {
+    pub(crate) fn bytes(&self) -> usize {
+        8 * self.census.capacity() + self.grad.capacity()
+    }
+}
+
 impl CostInputs<'_> {
     /// The cost of left pixel x against right pixel xr.
     #[inline(always)]

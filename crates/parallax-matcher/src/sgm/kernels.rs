@@ -10,7 +10,7 @@ use parallax_image::GrayImage;
 use super::aggregate::{self, Horizontal, RowCtx};
 use super::buffers::PathRow;
 use super::census::census_rows;
-use super::cost::{self, CostInputs};
+use super::cost::{self, CostInputs, CostScratch};
 use super::lanes::{Portable, Scalar};
 use super::wta::{decide_row_with, winner_scalar, WtaParams};
 use crate::simd::Simd;
@@ -36,12 +36,15 @@ pub(crate) fn census(
     }
 }
 
-/// Whether this CPU has AVX-512 VPOPCNTDQ (not part of the `Avx512` level: Skylake-X
-/// and Cascade Lake lack it and use the scalar popcount).
+/// Whether this CPU has AVX-512 VPOPCNTDQ and VBMI (not part of the `Avx512` level:
+/// Skylake-X and Cascade Lake lack them and use the scalar popcount).
 #[cfg(target_arch = "x86_64")]
 fn has_vpopcntdq() -> bool {
     static HAS: OnceLock<bool> = OnceLock::new();
-    *HAS.get_or_init(|| std::arch::is_x86_feature_detected!("avx512vpopcntdq"))
+    *HAS.get_or_init(|| {
+        std::arch::is_x86_feature_detected!("avx512vpopcntdq")
+            && std::arch::is_x86_feature_detected!("avx512vbmi")
+    })
 }
 
 pub(crate) fn cost_row(
@@ -51,6 +54,7 @@ pub(crate) fn cost_row(
     range: usize,
     dp: usize,
     cost: &mut [u8],
+    scratch: &mut CostScratch,
 ) {
     let w = inputs.census_l.len();
     assert!(inputs.census_r.len() == w && cost.len() >= w * dp && range <= dp);
@@ -59,14 +63,17 @@ pub(crate) fn cost_row(
         // SAFETY: AVX-512 BW checked by the matcher, VPOPCNTDQ just above.
         #[cfg(target_arch = "x86_64")]
         Simd::Avx512 if has_vpopcntdq() => unsafe {
-            super::x86::cost_row_avx512(inputs, min_d, range, dp, cost)
+            super::x86::cost_row_avx512(inputs, min_d, range, dp, cost, scratch)
         },
         // SAFETY: every x86_64 CPU with SSE4.1 or newer has popcnt.
         #[cfg(target_arch = "x86_64")]
         Simd::Avx512 | Simd::Avx2 | Simd::Sse41 => unsafe {
             super::x86::cost_row_popcnt(inputs, min_d, range, dp, cost)
         },
-        _ => cost::cost_row(inputs, min_d, range, dp, cost),
+        _ => {
+            let _ = scratch;
+            cost::cost_row(inputs, min_d, range, dp, cost)
+        }
     }
 }
 
@@ -84,7 +91,7 @@ pub(crate) fn row_pass(
     let n = ctx.width * ctx.dp;
     assert!(ctx.cost.len() >= n && s_out.len() >= n && s_in.is_none_or(|s| s.len() >= n));
     assert!(ctx.dp.is_multiple_of(32));
-    assert!(ctx.zero.len() == ctx.dp && lr.len() == 2 * ctx.dp);
+    assert!(ctx.zero.len() == ctx.dp && lr.len() == 4 * ctx.dp);
     assert!(cur.iter().all(|r| r.fits(ctx.width, ctx.dp)));
     assert!(prev.is_none_or(|p| p.iter().all(|r| r.fits(ctx.width, ctx.dp))));
     // SAFETY (all arms): sizes asserted above; the vector arms run only when the matcher

@@ -64,15 +64,43 @@ pub(crate) fn decide_row_with(
     right_best: &mut Vec<u32>,
     pixel: impl Fn(&[u16], usize, &mut [u32]) -> Winner,
 ) {
+    start_row(p, out.len(), right_best, 0);
     let w = out.len();
+    decide_pixels(p, s, out, 0..w, right_best, pixel);
+    finish_row(p, out, right_best);
+}
+
+/// Resets the right image's winners of a row of `width` pixels (`right_best`: `width + dp`
+/// entries, then `extra` more for the caller).
+#[inline(always)]
+pub(crate) fn start_row(p: &WtaParams, width: usize, right_best: &mut Vec<u32>, extra: usize) {
     right_best.clear();
-    right_best.resize(w + p.dp, u32::MAX);
-    let scale = SUBPIXEL_SCALE;
-    let keep = 100u32.saturating_sub(p.uniqueness_ratio);
-    for (x, o) in out.iter_mut().enumerate() {
+    right_best.resize(width + p.dp + extra, u32::MAX);
+}
+
+/// The left-right check of a decided row.
+#[inline(always)]
+pub(crate) fn finish_row(p: &WtaParams, out: &mut [i16], right_best: &[u32]) {
+    if p.lr_max_diff >= 0 {
+        lr_check(p, out, right_best);
+    }
+}
+
+/// Pixels `xs` of a row (see [`decide_row_with`]).
+#[inline(always)]
+pub(crate) fn decide_pixels(
+    p: &WtaParams,
+    s: &[u16],
+    out: &mut [i16],
+    xs: std::ops::Range<usize>,
+    right_best: &mut [u32],
+    pixel: impl Fn(&[u16], usize, &mut [u32]) -> Winner,
+) {
+    let w = out.len();
+    for x in xs {
         let (lo, hi) = valid_lanes(x as i64, w as i64, p.min_d, p.range);
         if lo == hi {
-            *o = INVALID_CODE;
+            out[x] = INVALID_CODE;
             continue;
         }
         let sx = &s[x * p.dp..(x + 1) * p.dp];
@@ -81,28 +109,32 @@ pub(crate) fn decide_row_with(
         } else {
             winner_scalar(p, sx, x, (lo, hi), right_best)
         };
-        let Winner { best, min, second } = win;
-        // a cut range whose winner is its last lane, or too short to test uniqueness
-        // lanes past the image edge compared the edge pixel: a winner there, or at the
-        // last lane inside, most likely matches outside the image
-        let cut =
-            p.reject_cut_range && ((hi < p.range && best + 1 >= hi) || (lo > 0 && best <= lo));
-        // `<=`: an exact tie (a flat patch) is rejected, not answered with the first lane
-        if cut || u64::from(second) * u64::from(keep) <= u64::from(min) * 100 {
-            *o = INVALID_CODE;
-            continue;
-        }
-        let mut code = best as i32 * scale;
-        if best > 0 && best + 1 < p.range {
-            let (a, b) = (i32::from(sx[best - 1]), i32::from(sx[best + 1]));
-            let denom = (a + b - 2 * i32::from(min)).max(1);
-            code += ((a - b) * scale + denom) / (2 * denom);
-        }
-        *o = (code + p.min_d * scale) as i16;
+        out[x] = code_of(p, sx, &win, (lo, hi));
     }
-    if p.lr_max_diff >= 0 {
-        lr_check(p, out, right_best);
+}
+
+/// The code of a pixel with winner `win` over its valid lanes `lo..hi`: rejected (cut
+/// range, uniqueness) or the winner with its parabola sub-pixel step.
+#[inline(always)]
+pub(crate) fn code_of(p: &WtaParams, sx: &[u16], win: &Winner, (lo, hi): (usize, usize)) -> i16 {
+    let scale = SUBPIXEL_SCALE;
+    let keep = 100u32.saturating_sub(p.uniqueness_ratio);
+    let &Winner { best, min, second } = win;
+    // a cut range whose winner is its last lane, or too short to test uniqueness
+    // lanes past the image edge compared the edge pixel: a winner there, or at the
+    // last lane inside, most likely matches outside the image
+    let cut = p.reject_cut_range && ((hi < p.range && best + 1 >= hi) || (lo > 0 && best <= lo));
+    // `<=`: an exact tie (a flat patch) is rejected, not answered with the first lane
+    if cut || u64::from(second) * u64::from(keep) <= u64::from(min) * 100 {
+        return INVALID_CODE;
     }
+    let mut code = best as i32 * scale;
+    if best > 0 && best + 1 < p.range {
+        let (a, b) = (i32::from(sx[best - 1]), i32::from(sx[best + 1]));
+        let denom = (a + b - 2 * i32::from(min)).max(1);
+        code += ((a - b) * scale + denom) / (2 * denom);
+    }
+    (code + p.min_d * scale) as i16
 }
 
 /// OpenCV's disp12MaxDiff test: a pixel is invalid when neither the floor nor the ceiling

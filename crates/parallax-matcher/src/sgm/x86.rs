@@ -7,10 +7,14 @@ use std::arch::x86_64::*;
 use super::aggregate::{row_pass, Horizontal, RowCtx};
 use super::buffers::PathRow;
 use super::census::census_rows;
-use super::cost::{cost_row, pixel_cost, valid_lanes, CostInputs};
+use super::cost::valid_lanes;
+use super::cost::{cost_row, CostInputs, CostScratch};
 use super::lanes::{Avx2, Avx512};
 use super::params::COST_INVALID;
-use super::wta::{decide_row_with, winner_scalar, Winner, WtaParams};
+use super::wta::{
+    code_of, decide_row_with, finish_row, start_row, winner_scalar, Winner, WtaParams,
+};
+use crate::codes::INVALID_CODE;
 use parallax_image::GrayImage;
 
 #[target_feature(enable = "popcnt")]
@@ -24,58 +28,124 @@ pub(super) unsafe fn cost_row_popcnt(
     cost_row(inputs, min_d, range, dp, cost)
 }
 
-/// [`cost_row`] with VPOPCNTQ: eight disparities per instruction on pixels whose whole
-/// range is inside the image.
-#[target_feature(enable = "avx512f,avx512bw,avx512vpopcntdq,popcnt")]
+/// [`cost_row`] with VPOPCNTQ, 64 disparities of a pixel per group of eight popcounts.
+///
+/// The right row is rearranged once per row (`scratch`), clamped to the image as the
+/// scalar cost clamps: qword lane i of popcount k holds disparity 8i + k, and the eight
+/// are shifted into byte k of each qword, so the group comes out in lane order with no
+/// permute. The right census sits in eight phase arrays (right pixels ≡ p mod 8, in
+/// decreasing order), where the eight right pixels x − d − 8i (i = 0..8) of one popcount
+/// are consecutive; the right gradients are reversed, so a pixel's 64 are one load.
+#[target_feature(enable = "avx512f,avx512bw,avx512vbmi,avx512vpopcntdq,popcnt")]
 pub(super) unsafe fn cost_row_avx512(
     inputs: &CostInputs<'_>,
     min_d: i32,
     range: usize,
     dp: usize,
     cost: &mut [u8],
+    scratch: &mut CostScratch,
 ) {
     let (l, r) = (inputs.census_l, inputs.census_r);
     let w = l.len();
-    assert!(r.len() == w && cost.len() >= w * dp && range <= dp);
-    assert!(inputs.grad_weight == 0 || (inputs.grad_l.len() >= w && inputs.grad_r.len() >= w));
-    let full8 = range / 8 * 8;
-    let rev = _mm512_set_epi64(0, 1, 2, 3, 4, 5, 6, 7);
-    let gw = _mm512_set1_epi64(i64::from(inputs.grad_weight));
-    for x in 0..w {
-        let (lo, hi) = valid_lanes(x as i64, w as i64, min_d, range);
-        if lo != 0 || hi != range {
-            pixel_cost(inputs, x, min_d, range, &mut cost[x * dp..(x + 1) * dp]);
-            continue;
+    assert!(r.len() == w && cost.len() >= w * dp && range <= dp && dp.is_multiple_of(32));
+    let grad = inputs.grad_weight != 0;
+    assert!(!grad || (inputs.grad_l.len() >= w && inputs.grad_r.len() >= w));
+    // the gradient table below covers differences up to 127 (x-Sobel responses are at
+    // most 2 x PREFILTER_CAP_MAX = 126); anything else takes the scalar cost
+    if w == 0
+        || (grad
+            && inputs.grad_l[..w]
+                .iter()
+                .chain(&inputs.grad_r[..w])
+                .any(|&g| g > 127))
+    {
+        cost_row(inputs, min_d, range, dp, cost);
+        return;
+    }
+    let dpv = dp.div_ceil(64) * 64;
+    let (wi, md) = (w as i64, i64::from(min_d));
+    // v = right pixel − xr0 >= 0 for every lane of every group (xr0 may be negative)
+    let xr0 = -md - (dpv as i64 - 1);
+    let vmax = (w - 1) + (dpv - 1);
+    let m = (vmax >> 3) + 1;
+    let clamp = |xr: i64| xr.clamp(0, wi - 1) as usize;
+    let phases = &mut scratch.census;
+    phases.clear();
+    phases.resize(8 * m, 0);
+    for p in 0..8 {
+        for q in 0..m {
+            phases[p * m + (m - 1 - q)] = r[clamp(xr0 + 8 * q as i64 + p as i64)];
         }
-        let out = &mut cost[x * dp..(x + 1) * dp];
-        let cl = _mm512_set1_epi64(l[x] as i64);
-        let gl = _mm512_set1_epi64(i64::from(inputs.grad_l.get(x).copied().unwrap_or(0)));
-        let top = x as i64 - i64::from(min_d);
-        for j in (0..full8).step_by(8) {
-            // right pixels top - j - 7 ..= top - j, lane order reversed to j ..= j + 7
-            let first = (top - j as i64 - 7) as usize;
-            // SAFETY: first + 7 = top - j <= top < w and first >= top - (range - 1) >= 0
-            // (the whole range is valid at x); `out` has dp >= j + 8 lanes.
-            unsafe {
-                let v = _mm512_loadu_si512(r.as_ptr().add(first) as *const __m512i);
-                let mut c =
-                    _mm512_popcnt_epi64(_mm512_xor_si512(_mm512_permutexvar_epi64(rev, v), cl));
-                if inputs.grad_weight != 0 {
-                    let g8 = _mm_loadl_epi64(inputs.grad_r.as_ptr().add(first) as *const __m128i);
-                    let gr = _mm512_permutexvar_epi64(rev, _mm512_cvtepu8_epi64(g8));
-                    let ad = _mm512_abs_epi64(_mm512_sub_epi64(gl, gr));
-                    c = _mm512_add_epi64(c, _mm512_srli_epi64(_mm512_mul_epu32(ad, gw), 4));
-                }
-                _mm_storel_epi64(
-                    out.as_mut_ptr().add(j) as *mut __m128i,
-                    _mm512_cvtepi64_epi8(c),
+    }
+    let grev = &mut scratch.grad;
+    grev.clear();
+    if grad {
+        // grev[i] = gradient of right pixel (w − 1 − min_d) − i
+        let top = wi - 1 - md;
+        grev.extend((0..w + dpv).map(|i| inputs.grad_r[clamp(top - i as i64)]));
+    }
+    let table: [u8; 128] =
+        std::array::from_fn(|a| (a * usize::from(inputs.grad_weight) / 16).min(255) as u8);
+    let groups = dpv / 64;
+    // SAFETY (whole body): every index is inside the buffers (see each comment); this
+    // function runs with AVX-512 BW, VBMI and VPOPCNTDQ (checked by the caller).
+    unsafe {
+        let t_lo = _mm512_loadu_si512(table.as_ptr() as *const __m512i);
+        let t_hi = _mm512_loadu_si512(table.as_ptr().add(64) as *const __m512i);
+        let invalid = _mm512_set1_epi8(COST_INVALID as i8);
+        let ph = phases.as_ptr();
+        for (x, &lx) in l.iter().enumerate() {
+            let cl = _mm512_set1_epi64(lx as i64);
+            let gl = _mm512_set1_epi8(if grad { inputs.grad_l[x] as i8 } else { 0 });
+            let out = cost.as_mut_ptr().add(x * dp);
+            for g in 0..groups {
+                let pop = |k: usize| {
+                    // v of disparity 64g + k; lane i reads v − 8i: q from v/8 down to
+                    // v/8 − 7 >= 0 (v >= 56: x >= 0, 64g + k <= dpv − 57), p = v mod 8
+                    let v = x + dpv - 1 - 64 * g - k;
+                    let at = (v & 7) * m + (m - 1 - (v >> 3));
+                    let c = _mm512_loadu_si512(ph.add(at) as *const __m512i);
+                    _mm512_popcnt_epi64(_mm512_xor_si512(c, cl))
+                };
+                let t0 = _mm512_ternarylogic_epi64(
+                    pop(0),
+                    _mm512_slli_epi64(pop(1), 8),
+                    _mm512_slli_epi64(pop(2), 16),
+                    0xFE,
                 );
+                let t1 = _mm512_ternarylogic_epi64(
+                    _mm512_slli_epi64(pop(3), 24),
+                    _mm512_slli_epi64(pop(4), 32),
+                    _mm512_slli_epi64(pop(5), 40),
+                    0xFE,
+                );
+                let t2 = _mm512_ternarylogic_epi64(
+                    _mm512_slli_epi64(pop(6), 48),
+                    _mm512_slli_epi64(pop(7), 56),
+                    t0,
+                    0xFE,
+                );
+                let mut c = _mm512_or_si512(t1, t2);
+                if grad {
+                    // lanes 64g.. of pixel x: grev from w − 1 − x + 64g (< w + dpv − 63)
+                    let gr =
+                        _mm512_loadu_si512(grev.as_ptr().add(w - 1 - x + 64 * g) as *const __m512i);
+                    let ad = _mm512_abs_epi8(_mm512_sub_epi8(gl, gr));
+                    c = _mm512_add_epi8(c, _mm512_permutex2var_epi8(t_lo, ad, t_hi));
+                }
+                let lanes = |n: usize| -> u64 {
+                    if n >= 64 {
+                        u64::MAX
+                    } else {
+                        (1u64 << n) - 1
+                    }
+                };
+                let valid = lanes(range.saturating_sub(64 * g));
+                let c = _mm512_mask_mov_epi8(invalid, valid, c);
+                // the last group of a dp that is not a multiple of 64 stores 32 lanes
+                _mm512_mask_storeu_epi8(out.add(64 * g) as *mut i8, lanes(dp - 64 * g), c);
             }
         }
-        for (j, o) in out.iter_mut().enumerate().take(range).skip(full8) {
-            *o = inputs.at(x, (top - j as i64) as usize);
-        }
-        out[range..].fill(COST_INVALID);
     }
 }
 
@@ -146,7 +216,12 @@ pub(super) unsafe fn decide_row_avx2(
     })
 }
 
-/// [`decide_row_with`] with the AVX-512 pixel decision.
+/// [`decide_row_with`] with the AVX-512 pixel decision. The right image's winners are
+/// kept in a rolling window (lane j: right pixel x − min_d − j, shifted one lane per
+/// pixel) rather than read and written back at a one-pixel offset per pixel (which
+/// stalls on store forwarding); the right pixel leaving the window is complete and goes
+/// to `right_best`. A pixel whose range is cut by an image edge has the same winner
+/// (lanes beyond the edge compare the edge pixel) and adds only its valid lanes.
 #[target_feature(enable = "avx512f,avx512bw,avx2")]
 pub(super) unsafe fn decide_row_avx512(
     p: &WtaParams,
@@ -154,24 +229,79 @@ pub(super) unsafe fn decide_row_avx512(
     out: &mut [i16],
     right_best: &mut Vec<u32>,
 ) {
-    assert!(p.dp.is_multiple_of(32) && s.len() >= out.len() * p.dp);
-    // SAFETY: the pixel slices have dp lanes and right_best has width + dp entries
-    // (decide_row_with sizes it); this function runs with AVX-512 BW.
-    decide_row_with(p, s, out, right_best, |sx, x, rb| unsafe {
-        winner_avx512(p, sx, x, rb)
-    })
+    let (w, dp) = (out.len(), p.dp);
+    assert!(dp.is_multiple_of(32) && s.len() >= w * dp && p.range <= dp);
+    // the window lives after the row's own entries
+    start_row(p, w, right_best, dp);
+    let md = i64::from(p.min_d);
+    let (rb, window) = right_best.split_at_mut(w + dp);
+    let entries = (w + dp) as i64;
+    // SAFETY: the pixel slices have dp lanes, the window dp entries, every emitted entry
+    // is checked to lie inside `rb`; this function runs with AVX-512 BW.
+    unsafe {
+        let iota = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+        let none = _mm512_set1_epi32(-1);
+        let groups = dp / 16;
+        let wp = window.as_mut_ptr();
+        for x in 0..w {
+            let (lo, hi) = valid_lanes(x as i64, w as i64, p.min_d, p.range);
+            let sx = &s[x * dp..(x + 1) * dp];
+            // the right pixel leaving the window, (x − 1) − min_d − (dp − 1), is complete:
+            // entry x − min_d
+            let leaving = x as i64 - md;
+            if (0..entries).contains(&leaving) {
+                rb[leaving as usize] = *wp.add(dp - 1);
+            }
+            for g in (0..groups).rev() {
+                let old = _mm512_loadu_si512(wp.add(16 * g) as *const __m512i);
+                let below = if g > 0 {
+                    _mm512_loadu_si512(wp.add(16 * g - 16) as *const __m512i)
+                } else {
+                    none
+                };
+                // lane i: old lane i − 1 (lane 0: the group below's last lane)
+                let shifted = _mm512_alignr_epi32(old, below, 15);
+                let cost = _mm512_cvtepu16_epi32(_mm256_loadu_si256(
+                    sx.as_ptr().add(16 * g) as *const __m256i
+                ));
+                let keys = _mm512_or_si512(
+                    _mm512_slli_epi32(cost, 16),
+                    _mm512_add_epi32(iota, _mm512_set1_epi32(16 * g as i32)),
+                );
+                let bits = |n: usize| -> u32 { (1u32 << n.saturating_sub(16 * g).min(16)) - 1 };
+                let valid = (bits(hi) & !bits(lo)) as __mmask16;
+                let new = _mm512_mask_min_epu32(shifted, valid, shifted, keys);
+                _mm512_storeu_si512(wp.add(16 * g) as *mut __m512i, new);
+            }
+            out[x] = if lo == hi {
+                INVALID_CODE
+            } else {
+                code_of(p, sx, &winner_avx512(sx), (lo, hi))
+            };
+        }
+    }
+    // the window as the last pixel left it: right pixel w − 1 − min_d − j at entry
+    // w − 1 − min_d − j + dp
+    let last = w as i64 - 1 - md + dp as i64;
+    for (j, &v) in window.iter().enumerate() {
+        let at = last - j as i64;
+        if (0..entries).contains(&at) {
+            rb[at as usize] = v;
+        }
+    }
+    finish_row(p, out, right_best);
 }
 
-/// The AVX-512 form of [`winner_scalar`] for a pixel whose lanes `0..range` are all valid:
-/// lanes beyond the range hold costs above any valid one, so only the right-image keys
-/// need masking.
+/// The winner of a pixel whose lanes `0..range` are all valid (the AVX-512 form of
+/// [`winner_scalar`] without the right image's keys): lanes beyond the range hold costs
+/// above any valid one.
 #[inline(always)]
-unsafe fn winner_avx512(p: &WtaParams, sx: &[u16], x: usize, right_best: &mut [u32]) -> Winner {
-    // SAFETY (whole body): sx has dp lanes (a multiple of 32), right_best width + dp
-    // entries and every index below is inside them (see each comment).
+unsafe fn winner_avx512(sx: &[u16]) -> Winner {
+    // SAFETY (whole body): sx has a multiple of 32 lanes; reached from AVX-512 BW entry
+    // points only.
     unsafe {
         let ptr = sx.as_ptr();
-        let nv = p.dp / 32;
+        let nv = sx.len() / 32;
         let load = |k: usize| _mm512_loadu_si512(ptr.add(32 * k) as *const __m512i);
         let all = _mm512_set1_epi16(-1);
         let mut m = all;
@@ -202,25 +332,6 @@ unsafe fn winner_avx512(p: &WtaParams, sx: &[u16], x: usize, right_best: &mut [u
             m2 = _mm512_min_epu16(m2, _mm512_mask_mov_epi16(load(k), near, all));
         }
         let second = hmin_u16(m2);
-        // right keys: lanes j..j+16 go to right pixels base - j - 15 ..= base - j
-        let base = x as i64 - i64::from(p.min_d) + p.dp as i64;
-        let iota32 = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
-        let rev = _mm512_set_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-        let none = _mm512_set1_epi32(-1);
-        for j in (0..p.range).step_by(16) {
-            let cost = _mm512_cvtepu16_epi32(_mm256_loadu_si256(ptr.add(j) as *const __m256i));
-            let keys = _mm512_or_si512(
-                _mm512_slli_epi32(cost, 16),
-                _mm512_add_epi32(iota32, _mm512_set1_epi32(j as i32)),
-            );
-            let n = (p.range - j).min(16);
-            let valid: __mmask16 = if n == 16 { 0xFFFF } else { (1u16 << n) - 1 };
-            let keys = _mm512_permutexvar_epi32(rev, _mm512_mask_mov_epi32(none, valid, keys));
-            // base - j - 15 >= x - min_d + dp - dp + 1 >= 1: j + 15 < dp
-            let at = right_best.as_mut_ptr().add((base - j as i64 - 15) as usize);
-            let old = _mm512_loadu_si512(at as *const __m512i);
-            _mm512_storeu_si512(at as *mut __m512i, _mm512_min_epu32(old, keys));
-        }
         Winner { best, min, second }
     }
 }
