@@ -18,6 +18,8 @@ pub(crate) struct RowCtx<'a> {
     pub p1: u8,
     /// P2 by the intensity step to a path's predecessor ([`super::params::SgmParams::p2_by_step`]).
     pub p2_by_step: &'a [u8; 256],
+    /// Whether `p2_by_step` is one value (the image is then not read).
+    pub p2_constant: bool,
     /// The left image's row and the pass's previous row (the first row of a pass: unused).
     pub image: &'a [u8],
     pub image_prev: &'a [u8],
@@ -38,7 +40,7 @@ pub(crate) struct RowCtx<'a> {
 /// lanes; each `out[i]` has `dp` writable lanes; `dp` is a multiple of `L::N`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn steps<L: Lanes, const NP: usize>(
+unsafe fn steps<L: Lanes, const NP: usize, const SETTLED: usize>(
     c: *const u8,
     prev: [*const u8; NP],
     pmin: [u8; NP],
@@ -69,18 +71,10 @@ unsafe fn steps<L: Lanes, const NP: usize>(
             for i in 0..NP {
                 let p = prev[i].add(k);
                 let same = L::load(p);
-                let lower = if k == 0 {
-                    sentinel
-                } else {
-                    L::load(p.sub(L::N))
-                };
-                let upper = if k + L::N == dp {
-                    sentinel
-                } else {
-                    L::load(p.add(L::N))
-                };
-                let below = L::adds(L::shift_up(same, lower), vp1);
-                let above = L::adds(L::shift_down(same, upper), vp1);
+                // the first SETTLED paths continue a previous row's slots
+                let (lower, upper) = L::neighbours(p, k, dp, same, sentinel, i < SETTLED);
+                let below = L::adds(lower, vp1);
+                let above = L::adds(upper, vp1);
                 let t = L::min(L::min(same, below), L::min(above, pm2[i]));
                 // t >= pmin: every candidate is at least the predecessor's minimum
                 let v = L::adds(cv, L::sub(t, pm[i]));
@@ -144,10 +138,9 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
     let p1 = ctx.p1;
     // P2 towards a predecessor of intensity `q` (a pixel with no predecessor reads the zero
     // slot, where P2 cannot win: any value serves)
-    let p2_to = |x: usize, q: Option<u8>| {
-        q.map_or(ctx.p2_by_step[0], |q| {
-            ctx.p2_by_step[usize::from(ctx.image[x].abs_diff(q))]
-        })
+    let p2_to = |x: usize, q: Option<u8>| match q {
+        Some(q) if !ctx.p2_constant => ctx.p2_by_step[usize::from(ctx.image[x].abs_diff(q))],
+        _ => ctx.p2_by_step[0],
     };
     let has_prev = prev.is_some();
     let above = |x: Option<usize>| x.filter(|_| has_prev).map(|x| ctx.image_prev[x]);
@@ -208,7 +201,7 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
         ];
         // SAFETY: slots and rows sized as the contract says.
         let m = unsafe {
-            steps::<L, 4>(
+            steps::<L, 4, 3>(
                 c,
                 [straight.0, from_left.0, from_right.0, prev_h],
                 [straight.1, from_left.1, from_right.1, h_pmin],
@@ -241,7 +234,7 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
             let p2 = [p2_to(xr, (xr + 1 < w).then(|| ctx.image[xr + 1]))];
             // SAFETY: as above; `s` is read before it is written at each lane group.
             let m = unsafe {
-                steps::<L, 1>(c, [prev_rl], [rl_pmin], [out_rl], s_in_rl, s, dp, (p1, p2))
+                steps::<L, 1, 0>(c, [prev_rl], [rl_pmin], [out_rl], s_in_rl, s, dp, (p1, p2))
             };
             rl_min = m[0];
         }

@@ -235,6 +235,7 @@ impl SgmBand {
             dp,
             p1: spec.p1,
             p2_by_step: &spec.p2_by_step,
+            p2_constant: !spec.p2_adaptive,
             image,
             image_prev,
             cost: &cost.as_slice()[cost_at..cost_at + row_len],

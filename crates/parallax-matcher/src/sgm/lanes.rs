@@ -25,6 +25,38 @@ pub(crate) trait Lanes {
     fn shift_up(a: Self::V, lower: Self::V) -> Self::V;
     /// Lane i of the result is lane i + 1 of `a`; the last lane is lane 0 of `upper`.
     fn shift_down(a: Self::V, upper: Self::V) -> Self::V;
+    /// The `d − 1` and `d + 1` neighbours of the lane group at `p` (lanes `k..k + N` of a
+    /// slot of `dp` lanes, `same` its own lanes), [`super::params::PATH_SENTINEL`]
+    /// beyond the slot's ends. `settled`: the slot was written long before (a previous
+    /// row), so a set with masked loads may read it at a one-lane offset instead of
+    /// shifting (a load straddling a recent store would stall).
+    ///
+    /// # Safety
+    /// `p` points at lane `k` of a slot with `dp` readable lanes; `k` a multiple of `N`.
+    #[inline(always)]
+    unsafe fn neighbours(
+        p: *const u8,
+        k: usize,
+        dp: usize,
+        same: Self::V,
+        sentinel: Self::V,
+        _settled: bool,
+    ) -> (Self::V, Self::V) {
+        // SAFETY: lanes k − N.. and k + N.. are inside the slot when read.
+        unsafe {
+            let lower = if k == 0 {
+                sentinel
+            } else {
+                Self::load(p.sub(Self::N))
+            };
+            let upper = if k + Self::N == dp {
+                sentinel
+            } else {
+                Self::load(p.add(Self::N))
+            };
+            (Self::shift_up(same, lower), Self::shift_down(same, upper))
+        }
+    }
     /// N u16 sums, kept in registers across the paths of a pixel.
     type Acc: Copy;
     /// The N u16 lanes at `p` (zeros for null).

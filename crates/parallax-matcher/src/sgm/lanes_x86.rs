@@ -164,6 +164,38 @@ impl Lanes for Avx512 {
         // for the top lane), then shifts one byte out towards it.
         unsafe { _mm512_alignr_epi8(_mm512_alignr_epi64(upper, a, 2), a, 1) }
     }
+    #[inline(always)]
+    unsafe fn neighbours(
+        p: *const u8,
+        k: usize,
+        dp: usize,
+        same: __m512i,
+        sentinel: __m512i,
+        settled: bool,
+    ) -> (__m512i, __m512i) {
+        // SAFETY: the caller guarantees the slot; the masked loads leave out the lane
+        // before the slot and the lane after it (no access there), and run with AVX-512 BW.
+        unsafe {
+            if settled {
+                let first: u64 = if k == 0 { !1 } else { u64::MAX };
+                let last: u64 = if k + 64 == dp { !(1 << 63) } else { u64::MAX };
+                let lower = _mm512_mask_loadu_epi8(sentinel, first, p.wrapping_sub(1) as *const i8);
+                let upper = _mm512_mask_loadu_epi8(sentinel, last, p.wrapping_add(1) as *const i8);
+                return (lower, upper);
+            }
+            let lower = if k == 0 {
+                sentinel
+            } else {
+                Self::load(p.sub(64))
+            };
+            let upper = if k + 64 == dp {
+                sentinel
+            } else {
+                Self::load(p.add(64))
+            };
+            (Self::shift_up(same, lower), Self::shift_down(same, upper))
+        }
+    }
     type Acc = (__m512i, __m512i);
     #[inline(always)]
     unsafe fn acc_load(p: *const u16) -> Self::Acc {

@@ -19,7 +19,20 @@ pub(crate) fn median_3x3(codes: &mut [i16], width: usize, rows: usize, scratch: 
             &src[yb * width..][..width],
         );
         let out = &mut codes[y * width..][..width];
-        for x in 0..width {
+        // inner columns a block of pixels at a time (the exchange network as lane-wise
+        // min/max, which the compiler vectorises); the rest one at a time
+        let mut x = 1;
+        while x + BLOCK < width {
+            let mut v: [[i16; BLOCK]; 9] = [[0; BLOCK]; 9];
+            for (i, row) in [ra, rb, rc].into_iter().enumerate() {
+                for dx in 0..3 {
+                    v[3 * i + dx].copy_from_slice(&row[x + dx - 1..][..BLOCK]);
+                }
+            }
+            out[x..x + BLOCK].copy_from_slice(&median9_lanes(&mut v));
+            x += BLOCK;
+        }
+        for x in (0..1).chain(x..width) {
             let (xa, xb) = (x.saturating_sub(1), (x + 1).min(width - 1));
             let mut v = [
                 ra[xa], ra[x], ra[xb], rb[xa], rb[x], rb[xb], rc[xa], rc[x], rc[xb],
@@ -27,6 +40,39 @@ pub(crate) fn median_3x3(codes: &mut [i16], width: usize, rows: usize, scratch: 
             out[x] = median9(&mut v);
         }
     }
+}
+
+/// Pixels per block of the vectorised median.
+const BLOCK: usize = 32;
+
+/// [`median9`] of `BLOCK` pixels at once: `p[i][lane]` is neighbour i of pixel `lane`.
+#[inline(always)]
+fn median9_lanes(p: &mut [[i16; BLOCK]; 9]) -> [i16; BLOCK] {
+    let mut s = |a: usize, b: usize| {
+        let (u, v) = (p[a], p[b]);
+        p[a] = std::array::from_fn(|l| u[l].min(v[l]));
+        p[b] = std::array::from_fn(|l| u[l].max(v[l]));
+    };
+    s(1, 2);
+    s(4, 5);
+    s(7, 8);
+    s(0, 1);
+    s(3, 4);
+    s(6, 7);
+    s(1, 2);
+    s(4, 5);
+    s(7, 8);
+    s(0, 3);
+    s(5, 8);
+    s(4, 7);
+    s(3, 6);
+    s(1, 4);
+    s(2, 5);
+    s(4, 7);
+    s(4, 2);
+    s(6, 4);
+    s(4, 2);
+    p[4]
 }
 
 /// Median of nine by a fixed exchange network (Paeth's 19 comparisons).
@@ -75,6 +121,35 @@ mod tests {
             let mut sorted = v;
             sorted.sort();
             assert_eq!(median9(&mut v), sorted[4]);
+        }
+    }
+
+    #[test]
+    fn the_blocked_median_equals_the_per_pixel_one() {
+        let (w, h) = (75, 6);
+        let mut seed = 777u32;
+        let codes: Vec<i16> = (0..w * h)
+            .map(|_| {
+                seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+                (seed >> 22) as i16 - 512
+            })
+            .collect();
+        let mut got = codes.clone();
+        median_3x3(&mut got, w, h, &mut Vec::new());
+        for y in 0..h {
+            for x in 0..w {
+                let at = |dx: i64, dy: i64| {
+                    let xx = (x as i64 + dx).clamp(0, w as i64 - 1) as usize;
+                    let yy = (y as i64 + dy).clamp(0, h as i64 - 1) as usize;
+                    codes[yy * w + xx]
+                };
+                let mut v: Vec<i16> = (-1..=1)
+                    .flat_map(|dy| (-1..=1).map(move |dx| (dx, dy)))
+                    .map(|(dx, dy)| at(dx, dy))
+                    .collect();
+                v.sort();
+                assert_eq!(got[y * w + x], v[4], "pixel {x},{y}");
+            }
         }
     }
 

@@ -20,11 +20,53 @@ pub(crate) struct WtaParams {
     pub reject_cut_range: bool,
 }
 
-/// One pixel's decision: the winning lane, its cost and the best cost beyond ±1 lane.
+/// One pixel's decision: the winning lane, its cost and whether it is unique (no lane
+/// beyond ±1 of it costs at most `min · 100 / (100 − ratio)`).
 pub(crate) struct Winner {
     pub best: usize,
     pub min: u16,
-    pub second: u16,
+    pub unique: bool,
+}
+
+impl WtaParams {
+    /// The uniqueness test of a winner `min` against the best cost beyond ±1 lane.
+    /// `<=`: an exact tie (a flat patch) is rejected, not answered with the first lane.
+    #[inline(always)]
+    pub(crate) fn unique(&self, min: u16, second: u16) -> bool {
+        let keep = 100u32.saturating_sub(self.uniqueness_ratio);
+        u64::from(second) * u64::from(keep) > u64::from(min) * 100
+    }
+
+    /// The largest cost that makes a winner `min` ambiguous (`second <= this` fails
+    /// [`WtaParams::unique`]), capped at `u16::MAX`.
+    #[cfg(test)]
+    pub(crate) fn ambiguous_at_most(&self, min: u16) -> u16 {
+        let keep = 100u32.saturating_sub(self.uniqueness_ratio);
+        if keep == 0 {
+            // second * 0 > min * 100 never holds: every winner is ambiguous
+            return u16::MAX;
+        }
+        (u32::from(min) * 100 / keep).min(u32::from(u16::MAX)) as u16
+    }
+
+    /// [`WtaParams::ambiguous_at_most`] with the division by a multiply: for n = min · 100
+    /// < 2^23 and keep <= 100, (n · ⌈2^32 / keep⌉) >> 32 = ⌊n / keep⌋ (the error
+    /// n / 2^32 stays below 1 / keep).
+    #[inline(always)]
+    pub(crate) fn ambiguous_threshold(&self) -> impl Fn(u16) -> u16 {
+        let keep = u64::from(100u32.saturating_sub(self.uniqueness_ratio));
+        let mul = if keep == 0 {
+            0
+        } else {
+            (1u64 << 32).div_ceil(keep)
+        };
+        move |min: u16| {
+            if keep == 0 {
+                return u16::MAX;
+            }
+            ((u64::from(min) * 100 * mul) >> 32).min(u64::from(u16::MAX)) as u16
+        }
+    }
 }
 
 /// The winner of pixel x over lanes `0..range`, updating the right image's winners
@@ -50,7 +92,11 @@ pub(crate) fn winner_scalar(
         let r = &mut right_best[(xr0 - j as i64) as usize];
         *r = (*r).min((u32::from(v) << 16) | j as u32);
     }
-    Winner { best, min, second }
+    Winner {
+        best,
+        min,
+        unique: p.unique(min, second),
+    }
 }
 
 /// Decides one row: `s` is `width * dp` summed costs; writes 1/8-px codes to `out`.
@@ -118,14 +164,12 @@ pub(crate) fn decide_pixels(
 #[inline(always)]
 pub(crate) fn code_of(p: &WtaParams, sx: &[u16], win: &Winner, (lo, hi): (usize, usize)) -> i16 {
     let scale = SUBPIXEL_SCALE;
-    let keep = 100u32.saturating_sub(p.uniqueness_ratio);
-    let &Winner { best, min, second } = win;
+    let &Winner { best, min, unique } = win;
     // a cut range whose winner is its last lane, or too short to test uniqueness
     // lanes past the image edge compared the edge pixel: a winner there, or at the
     // last lane inside, most likely matches outside the image
     let cut = p.reject_cut_range && ((hi < p.range && best + 1 >= hi) || (lo > 0 && best <= lo));
-    // `<=`: an exact tie (a flat patch) is rejected, not answered with the first lane
-    if cut || u64::from(second) * u64::from(keep) <= u64::from(min) * 100 {
+    if cut || !unique {
         return INVALID_CODE;
     }
     let mut code = best as i32 * scale;
@@ -161,6 +205,41 @@ fn lr_check(p: &WtaParams, out: &mut [i16], right_best: &[u32]) {
         };
         if fails(d_floor) && fails(d_ceil) {
             out[x as usize] = INVALID_CODE;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_multiplied_threshold_is_the_divided_one_and_matches_uniqueness() {
+        for ratio in [0, 1, 5, 10, 15, 33, 50, 90, 99] {
+            let p = WtaParams {
+                min_d: 0,
+                range: 64,
+                dp: 64,
+                uniqueness_ratio: ratio,
+                lr_max_diff: 1,
+                reject_cut_range: true,
+            };
+            let t = p.ambiguous_threshold();
+            for min in (0..=u16::MAX).step_by(7).chain([u16::MAX]) {
+                let at_most = p.ambiguous_at_most(min);
+                assert_eq!(t(min), at_most, "ratio {ratio} min {min}");
+                for second in [
+                    at_most.saturating_sub(1),
+                    at_most,
+                    at_most.saturating_add(1),
+                ] {
+                    assert_eq!(
+                        p.unique(min, second),
+                        second > at_most,
+                        "{ratio} {min} {second}"
+                    );
+                }
+            }
         }
     }
 }

@@ -243,6 +243,16 @@ pub(super) unsafe fn decide_row_avx512(
         let none = _mm512_set1_epi32(-1);
         let groups = dp / 16;
         let wp = window.as_mut_ptr();
+        // lanes lo..hi of group g as a mask; interior pixels (0..range) from a table
+        let mask = |g: usize, lo: usize, hi: usize| -> __mmask16 {
+            let bits = |n: usize| -> u32 { (1u32 << n.saturating_sub(16 * g).min(16)) - 1 };
+            (bits(hi) & !bits(lo)) as __mmask16
+        };
+        let threshold = p.ambiguous_threshold();
+        let mut full = [0 as __mmask16; 64];
+        for (g, f) in full.iter_mut().enumerate().take(groups) {
+            *f = mask(g, 0, p.range);
+        }
         for x in 0..w {
             let (lo, hi) = valid_lanes(x as i64, w as i64, p.min_d, p.range);
             let sx = &s[x * dp..(x + 1) * dp];
@@ -268,15 +278,18 @@ pub(super) unsafe fn decide_row_avx512(
                     _mm512_slli_epi32(cost, 16),
                     _mm512_add_epi32(iota, _mm512_set1_epi32(16 * g as i32)),
                 );
-                let bits = |n: usize| -> u32 { (1u32 << n.saturating_sub(16 * g).min(16)) - 1 };
-                let valid = (bits(hi) & !bits(lo)) as __mmask16;
+                let valid = if lo == 0 && hi == p.range && g < 64 {
+                    full[g]
+                } else {
+                    mask(g, lo, hi)
+                };
                 let new = _mm512_mask_min_epu32(shifted, valid, shifted, keys);
                 _mm512_storeu_si512(wp.add(16 * g) as *mut __m512i, new);
             }
             out[x] = if lo == hi {
                 INVALID_CODE
             } else {
-                code_of(p, sx, &winner_avx512(sx), (lo, hi))
+                code_of(p, sx, &winner_avx512(sx, &threshold), (lo, hi))
             };
         }
     }
@@ -294,45 +307,43 @@ pub(super) unsafe fn decide_row_avx512(
 
 /// The winner of a pixel whose lanes `0..range` are all valid (the AVX-512 form of
 /// [`winner_scalar`] without the right image's keys): lanes beyond the range hold costs
-/// above any valid one.
+/// above any valid one. Uniqueness is one compare against the largest ambiguous cost.
 #[inline(always)]
-unsafe fn winner_avx512(sx: &[u16]) -> Winner {
+unsafe fn winner_avx512(sx: &[u16], threshold: impl Fn(u16) -> u16) -> Winner {
     // SAFETY (whole body): sx has a multiple of 32 lanes; reached from AVX-512 BW entry
     // points only.
     unsafe {
         let ptr = sx.as_ptr();
         let nv = sx.len() / 32;
         let load = |k: usize| _mm512_loadu_si512(ptr.add(32 * k) as *const __m512i);
-        let all = _mm512_set1_epi16(-1);
-        let mut m = all;
-        for k in 0..nv {
+        let mut m = load(0);
+        for k in 1..nv {
             m = _mm512_min_epu16(m, load(k));
         }
         let min = hmin_u16(m);
         let vmin = _mm512_set1_epi16(min as i16);
+        // the first lane at the minimum (no early exit: its branch would mispredict)
         let mut best = 0;
-        for k in 0..nv {
+        for k in (0..nv).rev() {
             let mask = _mm512_cmpeq_epu16_mask(load(k), vmin);
-            if mask != 0 {
-                best = 32 * k + mask.trailing_zeros() as usize;
-                break;
-            }
+            best = if mask != 0 {
+                32 * k + mask.trailing_zeros() as usize
+            } else {
+                best
+            };
         }
-        // lanes best - 1 ..= best + 1 (lane - (best - 1) in 0..=2, wrapping) are excluded
-        let iota = _mm512_set_epi16(
-            31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17, 16, 15, 14, 13, 12, 11, 10,
-            9, 8, 7, 6, 5, 4, 3, 2, 1, 0,
-        );
-        let from = _mm512_set1_epi16((best as i16).wrapping_sub(1));
-        let two = _mm512_set1_epi16(2);
-        let mut m2 = all;
+        let vt = _mm512_set1_epi16(threshold(min) as i16);
+        let mut ambiguous = 0u64;
         for k in 0..nv {
-            let lane = _mm512_add_epi16(iota, _mm512_set1_epi16(32 * k as i16));
-            let near = _mm512_cmple_epu16_mask(_mm512_sub_epi16(lane, from), two);
-            m2 = _mm512_min_epu16(m2, _mm512_mask_mov_epi16(load(k), near, all));
+            let hits = u64::from(_mm512_cmple_epu16_mask(load(k), vt));
+            // lanes best − 1 ..= best + 1 of this vector: bits sh − 1 ..= sh + 1 of
+            // (0b111 << sh) >> 2, sh = best + 1 − 32k (out of 0..64: none)
+            let sh = (best + 1).wrapping_sub(32 * k) as u32;
+            let near = (0b111u64.checked_shl(sh).unwrap_or(0) >> 2) & 0xFFFF_FFFF;
+            ambiguous |= hits & !near;
         }
-        let second = hmin_u16(m2);
-        Winner { best, min, second }
+        let unique = ambiguous == 0;
+        Winner { best, min, unique }
     }
 }
 
