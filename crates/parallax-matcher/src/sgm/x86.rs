@@ -30,12 +30,11 @@ pub(super) unsafe fn cost_row_popcnt(
 
 /// [`cost_row`] with VPOPCNTQ, 64 disparities of a pixel per group of eight popcounts.
 ///
-/// The right row is rearranged once per row (`scratch`), clamped to the image as the
-/// scalar cost clamps: qword lane i of popcount k holds disparity 8i + k, and the eight
-/// are shifted into byte k of each qword, so the group comes out in lane order with no
-/// permute. The right census sits in eight phase arrays (right pixels ≡ p mod 8, in
-/// decreasing order), where the eight right pixels x − d − 8i (i = 0..8) of one popcount
-/// are consecutive; the right gradients are reversed, so a pixel's 64 are one load.
+/// The right row is copied once per row into `scratch` reversed and clamped to the image
+/// (as the scalar cost clamps), so the right pixels of a pixel's disparities d, d + 1, …
+/// are consecutive. Popcount k holds disparities 8k + i in its qword lanes i; the eight
+/// are shifted into byte k of each qword and one byte permute puts the group in lane
+/// order. The right gradients are reversed the same way, so a pixel's 64 are one load.
 #[target_feature(enable = "avx512f,avx512bw,avx512vbmi,avx512vpopcntdq,popcnt")]
 pub(super) unsafe fn cost_row_avx512(
     inputs: &CostInputs<'_>,
@@ -52,59 +51,64 @@ pub(super) unsafe fn cost_row_avx512(
     assert!(!grad || (inputs.grad_l.len() >= w && inputs.grad_r.len() >= w));
     // the gradient table below covers differences up to 127 (x-Sobel responses are at
     // most 2 x PREFILTER_CAP_MAX = 126); anything else takes the scalar cost
-    if w == 0
-        || (grad
-            && inputs.grad_l[..w]
-                .iter()
-                .chain(&inputs.grad_r[..w])
-                .any(|&g| g > 127))
-    {
+    let any_high = |g: &[u8]| g[..w].iter().fold(0u8, |a, &v| a | v) > 127;
+    if w == 0 || (grad && (any_high(inputs.grad_l) || any_high(inputs.grad_r))) {
         cost_row(inputs, min_d, range, dp, cost);
         return;
     }
     let dpv = dp.div_ceil(64) * 64;
-    let (wi, md) = (w as i64, i64::from(min_d));
-    // v = right pixel − xr0 >= 0 for every lane of every group (xr0 may be negative)
-    let xr0 = -md - (dpv as i64 - 1);
-    let vmax = (w - 1) + (dpv - 1);
-    let m = (vmax >> 3) + 1;
-    let clamp = |xr: i64| xr.clamp(0, wi - 1) as usize;
-    let phases = &mut scratch.census;
-    phases.clear();
-    phases.resize(8 * m, 0);
-    for p in 0..8 {
-        for q in 0..m {
-            phases[p * m + (m - 1 - q)] = r[clamp(xr0 + 8 * q as i64 + p as i64)];
+    // entry i: right pixel top − i, clamped; pixel x, lane d reads entry w − 1 − x + d
+    let top = w as i64 - 1 - i64::from(min_d);
+    let n = w + dpv;
+    // entries i with top − i inside 0..w: i in top − (w − 1) ..= top
+    let lo = (top - (w as i64 - 1)).clamp(0, n as i64) as usize;
+    let hi = (top + 1).clamp(0, n as i64) as usize;
+    fn reversed<T: Copy>(out: &mut Vec<T>, src: &[T], n: usize, lo: usize, hi: usize, top: i64) {
+        // entries before lo read right pixels past the last one; after hi, before the first
+        let (first, last) = (src[0], src[src.len() - 1]);
+        out.clear();
+        out.resize(lo, last);
+        let hi = hi.max(lo);
+        if hi > lo {
+            // top − i for i in lo..hi: from top − lo down to top − hi + 1
+            let start = (top - hi as i64 + 1) as usize;
+            out.extend(src[start..start + (hi - lo)].iter().rev());
         }
+        out.resize(n, first);
     }
-    let grev = &mut scratch.grad;
-    grev.clear();
+    reversed(&mut scratch.census, r, n, lo, hi, top);
     if grad {
-        // grev[i] = gradient of right pixel (w − 1 − min_d) − i
-        let top = wi - 1 - md;
-        grev.extend((0..w + dpv).map(|i| inputs.grad_r[clamp(top - i as i64)]));
+        reversed(&mut scratch.grad, inputs.grad_r, n, lo, hi, top);
     }
+    let (rrev, grev) = (&scratch.census[..n], &scratch.grad[..]);
     let table: [u8; 128] =
         std::array::from_fn(|a| (a * usize::from(inputs.grad_weight) / 16).min(255) as u8);
+    // byte j of the group comes from byte 8 (j mod 8) + j / 8 of the shifted popcounts
+    let order: [u8; 64] = std::array::from_fn(|j| (8 * (j % 8) + j / 8) as u8);
     let groups = dpv / 64;
+    let lanes = |n: usize| -> u64 {
+        if n >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << n) - 1
+        }
+    };
     // SAFETY (whole body): every index is inside the buffers (see each comment); this
     // function runs with AVX-512 BW, VBMI and VPOPCNTDQ (checked by the caller).
     unsafe {
         let t_lo = _mm512_loadu_si512(table.as_ptr() as *const __m512i);
         let t_hi = _mm512_loadu_si512(table.as_ptr().add(64) as *const __m512i);
+        let perm = _mm512_loadu_si512(order.as_ptr() as *const __m512i);
         let invalid = _mm512_set1_epi8(COST_INVALID as i8);
-        let ph = phases.as_ptr();
         for (x, &lx) in l.iter().enumerate() {
             let cl = _mm512_set1_epi64(lx as i64);
             let gl = _mm512_set1_epi8(if grad { inputs.grad_l[x] as i8 } else { 0 });
             let out = cost.as_mut_ptr().add(x * dp);
             for g in 0..groups {
+                // entries w − 1 − x + 64g ..+ 64 (< n: x >= 0, 64g + 64 <= dpv)
+                let base = rrev.as_ptr().add(w - 1 - x + 64 * g);
                 let pop = |k: usize| {
-                    // v of disparity 64g + k; lane i reads v − 8i: q from v/8 down to
-                    // v/8 − 7 >= 0 (v >= 56: x >= 0, 64g + k <= dpv − 57), p = v mod 8
-                    let v = x + dpv - 1 - 64 * g - k;
-                    let at = (v & 7) * m + (m - 1 - (v >> 3));
-                    let c = _mm512_loadu_si512(ph.add(at) as *const __m512i);
+                    let c = _mm512_loadu_si512(base.add(8 * k) as *const __m512i);
                     _mm512_popcnt_epi64(_mm512_xor_si512(c, cl))
                 };
                 let t0 = _mm512_ternarylogic_epi64(
@@ -125,21 +129,13 @@ pub(super) unsafe fn cost_row_avx512(
                     t0,
                     0xFE,
                 );
-                let mut c = _mm512_or_si512(t1, t2);
+                let mut c = _mm512_permutexvar_epi8(perm, _mm512_or_si512(t1, t2));
                 if grad {
-                    // lanes 64g.. of pixel x: grev from w − 1 − x + 64g (< w + dpv − 63)
                     let gr =
                         _mm512_loadu_si512(grev.as_ptr().add(w - 1 - x + 64 * g) as *const __m512i);
                     let ad = _mm512_abs_epi8(_mm512_sub_epi8(gl, gr));
                     c = _mm512_add_epi8(c, _mm512_permutex2var_epi8(t_lo, ad, t_hi));
                 }
-                let lanes = |n: usize| -> u64 {
-                    if n >= 64 {
-                        u64::MAX
-                    } else {
-                        (1u64 << n) - 1
-                    }
-                };
                 let valid = lanes(range.saturating_sub(64 * g));
                 let c = _mm512_mask_mov_epi8(invalid, valid, c);
                 // the last group of a dp that is not a multiple of 64 stores 32 lanes
