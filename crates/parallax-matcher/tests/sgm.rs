@@ -69,6 +69,40 @@ fn every_kernel_gives_the_scalar_bits() {
 }
 
 #[test]
+fn every_kernel_gives_the_scalar_bits_with_other_census_windows_and_gradient_weights() {
+    // the AVX-512 census fills one to eight byte planes; the cost's gradient table covers
+    // every weight and cap; the decision sees other uniqueness ratios
+    let cases = [
+        (70, 14, 24, 0, (5, 5), 0, 31, 10),
+        (131, 12, 40, -6, (7, 7), 8, 63, 0),
+        (65, 11, 64, 2, (3, 3), 16, 20, 50),
+        (90, 13, 48, 0, (9, 7), 4, 31, 99),
+    ];
+    for (k, &(w, h, range, min_d, (cw, ch), gw, cap, uniq)) in cases.iter().enumerate() {
+        let (l, r) = pair(w, h, 7, 2, 100 + k as u64);
+        for paths in [SgmPaths::Paths8, SgmPaths::Paths5] {
+            let mut p = params(range, min_d, paths);
+            p.sgm.census_width = cw;
+            p.sgm.census_height = ch;
+            p.sgm.gradient_weight = gw;
+            p.prefilter_cap = cap;
+            p.uniqueness_ratio = uniq;
+            let truth = SemiGlobalMatcher::with_simd(p.clone(), Simd::Scalar)
+                .unwrap()
+                .compute_fixed(&l, &r)
+                .unwrap();
+            for simd in supported() {
+                let got = SemiGlobalMatcher::with_simd(p.clone(), simd)
+                    .unwrap()
+                    .compute_fixed(&l, &r)
+                    .unwrap();
+                assert_eq!(got.data(), truth.data(), "{simd:?} {paths:?} case {k}");
+            }
+        }
+    }
+}
+
+#[test]
 fn a_shifted_texture_is_matched_densely_at_its_disparity() {
     let (l, r) = pair(160, 60, 6, 6, 3);
     let d = Matcher::new(params(32, 0, SgmPaths::Paths8))

@@ -1,6 +1,6 @@
 //! x86_64 entry points: each compiles the shared kernels (`aggregate`, `census`, `wta`)
-//! for one instruction set, and adds the AVX-512 forms of the cost row and of the
-//! per-pixel decision. The callers in `kernels` check the CPU first.
+//! for one instruction set, and adds the AVX-512 forms of the census, the cost row and
+//! the decision. The callers in `kernels` check the CPU first.
 
 use std::arch::x86_64::*;
 
@@ -145,6 +145,124 @@ pub(super) unsafe fn cost_row_avx512(
     }
 }
 
+/// The census rows, auto-vectorised for AVX2.
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn census_avx2(
+    img: &GrayImage,
+    rows: std::ops::Range<usize>,
+    rad: (usize, usize),
+    out: &mut [u64],
+    pad: &mut Vec<u8>,
+    plane: &mut Vec<u8>,
+) {
+    census_rows(img, rows, rad, out, pad, plane)
+}
+
+/// [`census_rows`] on AVX-512 BW: 64 pixels at a time, each neighbour one byte compare
+/// into a mask that sets its bit in one of eight byte planes, then the planes transposed
+/// into the pixels' u64 codes (byte b = plane b).
+#[target_feature(enable = "avx512f,avx512bw,avx2")]
+pub(super) unsafe fn census_avx512(
+    img: &GrayImage,
+    rows: std::ops::Range<usize>,
+    (rx, ry): (usize, usize),
+    out: &mut [u64],
+    pad: &mut Vec<u8>,
+    _plane: &mut Vec<u8>,
+) {
+    let (w, h) = (img.width(), img.height());
+    let (pw, wh, ww) = (w + 2 * rx, 2 * ry + 1, 2 * rx + 1);
+    assert!(out.len() >= rows.len() * w && wh * ww - 1 <= 64 && rows.end <= h);
+    pad.resize(pw * wh, 0);
+    let mut codes = [0u64; 64];
+    for (k, y) in rows.enumerate() {
+        // the window's rows, each padded left and right by replication
+        for (i, dy) in (0..wh).enumerate() {
+            let yy = (y + dy).saturating_sub(ry).min(h - 1);
+            let src = img.row(yy);
+            let dst = &mut pad[i * pw..(i + 1) * pw];
+            dst[..rx].fill(src[0]);
+            dst[rx..rx + w].copy_from_slice(src);
+            dst[rx + w..].fill(src[w - 1]);
+        }
+        let bits = &mut out[k * w..(k + 1) * w];
+        for x0 in (0..w).step_by(64) {
+            let n = (w - x0).min(64);
+            let m: u64 = if n == 64 { u64::MAX } else { (1 << n) - 1 };
+            // SAFETY: every load starts inside `pad` (row i, column dx + x0 < pw) and its
+            // lanes past n are masked off; the stores go to the 64-entry `codes`; this
+            // function runs with AVX-512 BW.
+            unsafe {
+                let at = |i: usize, dx: usize| {
+                    _mm512_maskz_loadu_epi8(m, pad.as_ptr().add(i * pw + dx + x0) as *const i8)
+                };
+                let centre = at(ry, rx);
+                let mut planes = [_mm512_setzero_si512(); 8];
+                let mut bit = 0;
+                for i in 0..wh {
+                    for dx in 0..ww {
+                        if i == ry && dx == rx {
+                            continue;
+                        }
+                        let darker = _mm512_cmplt_epu8_mask(at(i, dx), centre);
+                        let pl = &mut planes[bit / 8];
+                        *pl = _mm512_mask_add_epi8(
+                            *pl,
+                            darker,
+                            *pl,
+                            _mm512_set1_epi8(1 << (bit % 8)),
+                        );
+                        bit += 1;
+                    }
+                }
+                let [p0, p1, p2, p3, p4, p5, p6, p7] = planes;
+                // per 128-bit lane L: pixels 16L + ..., bytes (b0, b1) ... (b0..b7)
+                let (a0, a1) = (_mm512_unpacklo_epi8(p0, p1), _mm512_unpackhi_epi8(p0, p1));
+                let (b0, b1) = (_mm512_unpacklo_epi8(p2, p3), _mm512_unpackhi_epi8(p2, p3));
+                let (c0, c1) = (_mm512_unpacklo_epi8(p4, p5), _mm512_unpackhi_epi8(p4, p5));
+                let (d0, d1) = (_mm512_unpacklo_epi8(p6, p7), _mm512_unpackhi_epi8(p6, p7));
+                let e = [
+                    _mm512_unpacklo_epi16(a0, b0),
+                    _mm512_unpackhi_epi16(a0, b0),
+                    _mm512_unpacklo_epi16(a1, b1),
+                    _mm512_unpackhi_epi16(a1, b1),
+                ];
+                let f = [
+                    _mm512_unpacklo_epi16(c0, d0),
+                    _mm512_unpackhi_epi16(c0, d0),
+                    _mm512_unpacklo_epi16(c1, d1),
+                    _mm512_unpackhi_epi16(c1, d1),
+                ];
+                // g[s]: in lane L the codes of pixels 16L + 2s, 16L + 2s + 1
+                let mut g = [_mm512_setzero_si512(); 8];
+                for q in 0..4 {
+                    g[2 * q] = _mm512_unpacklo_epi32(e[q], f[q]);
+                    g[2 * q + 1] = _mm512_unpackhi_epi32(e[q], f[q]);
+                }
+                // a 4x4 transpose of 128-bit lanes per half: pixels 16L + 8h + 0..8
+                for hh in 0..2 {
+                    let [g0, g1, g2, g3] = [g[4 * hh], g[4 * hh + 1], g[4 * hh + 2], g[4 * hh + 3]];
+                    let u0 = _mm512_shuffle_i64x2(g0, g1, 0x44);
+                    let u1 = _mm512_shuffle_i64x2(g0, g1, 0xEE);
+                    let u2 = _mm512_shuffle_i64x2(g2, g3, 0x44);
+                    let u3 = _mm512_shuffle_i64x2(g2, g3, 0xEE);
+                    let t = [
+                        _mm512_shuffle_i64x2(u0, u2, 0x88),
+                        _mm512_shuffle_i64x2(u0, u2, 0xDD),
+                        _mm512_shuffle_i64x2(u1, u3, 0x88),
+                        _mm512_shuffle_i64x2(u1, u3, 0xDD),
+                    ];
+                    for (lane, v) in t.into_iter().enumerate() {
+                        let dst = codes.as_mut_ptr().add(16 * lane + 8 * hh);
+                        _mm512_storeu_si512(dst as *mut __m512i, v);
+                    }
+                }
+            }
+            bits[x0..x0 + n].copy_from_slice(&codes[..n]);
+        }
+    }
+}
+
 /// Declares one `#[target_feature]` entry point per instruction set (AVX2, AVX-512 BW) around
 /// the same body, so the generic kernels it calls are compiled and inlined with that set's
 /// features; inside the body `$lanes` names the set's [`super::lanes::Lanes`] type.
@@ -172,18 +290,6 @@ macro_rules! per_isa {
 }
 
 per_isa! {
-    /// The census rows, auto-vectorised for the set.
-    fn census_avx2 / census_avx512<L>(
-        img: &GrayImage,
-        rows: std::ops::Range<usize>,
-        rad: (usize, usize),
-        out: &mut [u64],
-        pad: &mut Vec<u8>,
-        plane: &mut Vec<u8>,
-    ) {
-        census_rows(img, rows, rad, out, pad, plane)
-    }
-
     /// One row of the path passes on the set's lanes.
     #[allow(clippy::too_many_arguments)]
     fn row_pass_avx2 / row_pass_avx512<L>(
