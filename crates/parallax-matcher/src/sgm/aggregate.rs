@@ -93,15 +93,6 @@ unsafe fn steps<L: Lanes, const NP: usize, const SETTLED: usize>(
     out_mins
 }
 
-/// Lane 0 of slot `x` of `row` (or of the zero slot), with its minimum.
-#[inline(always)]
-fn slot(row: Option<&PathRow>, x: Option<usize>, zero: &[u8], dp: usize) -> (*const u8, u8) {
-    match (row, x) {
-        (Some(r), Some(x)) => (r.lanes.as_slice()[x * dp..].as_ptr(), r.mins[x]),
-        _ => (zero.as_ptr(), 0),
-    }
-}
-
 /// How a row pass runs its horizontal paths.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Horizontal {
@@ -150,93 +141,136 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
     let both = horizontal == Horizontal::BothDirections;
     let s_base = s_in.map_or(std::ptr::null(), <[u16]>::as_ptr);
     let descending = horizontal == Horizontal::RightToLeft;
+    // raw row pointers, offset by x * dp in the loop (the contract sizes every row); the
+    // loop's bookkeeping stays in a few registers
+    let zero = ctx.zero.as_ptr();
+    let cost = ctx.cost.as_ptr();
+    let s_out_p = s_out.as_mut_ptr();
+    let lr_p = lr.as_mut_ptr();
+    let outs_p = [
+        cs.lanes.as_mut_slice().as_mut_ptr(),
+        cl.lanes.as_mut_slice().as_mut_ptr(),
+        cr.lanes.as_mut_slice().as_mut_ptr(),
+    ];
+    let mins_p = [
+        cs.mins.as_mut_ptr(),
+        cl.mins.as_mut_ptr(),
+        cr.mins.as_mut_ptr(),
+    ];
+    let prev_p = prev.map(|[a, b, c]| {
+        (
+            [a, b, c].map(|r| r.lanes.as_slice().as_ptr()),
+            [a, b, c].map(|r| r.mins.as_ptr()),
+        )
+    });
+    let p2_constant = [ctx.p2_by_step[0]; 4];
     for i in 0..w {
         let x = if descending { w - 1 - i } else { i };
-        let [ps_, pl, pr] = match prev {
-            Some([a, b, c]) => [Some(a), Some(b), Some(c)],
-            None => [None; 3],
-        };
-        let straight = slot(ps_, Some(x), ctx.zero, ps);
-        let from_left = slot(pl, x.checked_sub(1), ctx.zero, ps);
-        let from_right = slot(pr, (x + 1 < w).then_some(x + 1), ctx.zero, ps);
-        let c = ctx.cost[x * dp..].as_ptr();
-        let s_out_x = s_out[x * dp..].as_mut_ptr();
-        let s_in_x = if both {
-            // the right→left chain reached x at step w − 1 − x: add to its sum after that
-            if w - 1 - x < i {
-                s_out_x.cast_const()
+        let off = x * dp;
+        // SAFETY (loop body): x < w, so every slot offset below is inside its row, and the
+        // lr slots inside its four; the pointers are the contract's buffers.
+        unsafe {
+            let (straight, from_left, from_right) = match prev_p {
+                Some((l, m)) => (
+                    (l[0].add(off), *m[0].add(x)),
+                    if x > 0 {
+                        (l[1].add(off - dp), *m[1].add(x - 1))
+                    } else {
+                        (zero, 0)
+                    },
+                    if x + 1 < w {
+                        (l[2].add(off + dp), *m[2].add(x + 1))
+                    } else {
+                        (zero, 0)
+                    },
+                ),
+                None => ((zero, 0), (zero, 0), (zero, 0)),
+            };
+            let c = cost.add(off);
+            let s_out_x = s_out_p.add(off);
+            let s_in_x = if both {
+                // the right→left chain reached x at step w − 1 − x: add to its sum after that
+                if w - 1 - x < i {
+                    s_out_x.cast_const()
+                } else {
+                    std::ptr::null()
+                }
+            } else if s_base.is_null() {
+                s_base
             } else {
-                std::ptr::null()
-            }
-        } else if s_base.is_null() {
-            s_base
-        } else {
-            // SAFETY: `s_in` has width * dp lanes.
-            unsafe { s_base.add(x * dp) }
-        };
-        let outs = [
-            cs.lanes.as_mut_slice()[x * ps..].as_mut_ptr(),
-            cl.lanes.as_mut_slice()[x * ps..].as_mut_ptr(),
-            cr.lanes.as_mut_slice()[x * ps..].as_mut_ptr(),
-        ];
-        // the horizontal predecessor is the pixel visited just before
-        let (prev_h, h_pmin) = if i == 0 {
-            (ctx.zero.as_ptr(), 0)
-        } else {
-            (lr[((i - 1) & 1) * ps..].as_ptr(), lr_min)
-        };
-        let out_h = lr[(i & 1) * ps..].as_mut_ptr();
-        let x_h = if i == 0 {
-            None
-        } else if descending {
-            Some(x + 1)
-        } else {
-            Some(x - 1)
-        };
-        let p2 = [
-            p2_to(x, above(Some(x))),
-            p2_to(x, above(x.checked_sub(1))),
-            p2_to(x, above((x + 1 < w).then_some(x + 1))),
-            p2_to(x, x_h.map(|q| ctx.image[q])),
-        ];
-        // SAFETY: slots and rows sized as the contract says.
-        let m = unsafe {
-            steps::<L, 4, 3>(
+                s_base.add(off)
+            };
+            // the horizontal predecessor is the pixel visited just before
+            let (prev_h, h_pmin) = if i == 0 {
+                (zero, 0)
+            } else {
+                (lr_p.add(((i - 1) & 1) * ps).cast_const(), lr_min)
+            };
+            let out_h = lr_p.add((i & 1) * ps);
+            let p2 = if ctx.p2_constant {
+                p2_constant
+            } else {
+                let x_h = if i == 0 {
+                    None
+                } else if descending {
+                    Some(x + 1)
+                } else {
+                    Some(x - 1)
+                };
+                [
+                    p2_to(x, above(Some(x))),
+                    p2_to(x, above(x.checked_sub(1))),
+                    p2_to(x, above((x + 1 < w).then_some(x + 1))),
+                    p2_to(x, x_h.map(|q| ctx.image[q])),
+                ]
+            };
+            let m = steps::<L, 4, 3>(
                 c,
                 [straight.0, from_left.0, from_right.0, prev_h],
                 [straight.1, from_left.1, from_right.1, h_pmin],
-                [outs[0], outs[1], outs[2], out_h],
+                [
+                    outs_p[0].add(off),
+                    outs_p[1].add(off),
+                    outs_p[2].add(off),
+                    out_h,
+                ],
                 s_in_x,
                 s_out_x,
                 dp,
                 (p1, p2),
-            )
-        };
-        (cs.mins[x], cl.mins[x], cr.mins[x], lr_min) = (m[0], m[1], m[2], m[3]);
-        if both {
-            // right → left from the other end, a second horizontal chain in the same loop
-            // (each chain is serial; together they overlap): pixel xr = w − 1 − i
-            let xr = w - 1 - i;
-            let (prev_rl, rl_pmin) = if i == 0 {
-                (ctx.zero.as_ptr(), 0)
-            } else {
-                (lr[(2 + ((i - 1) & 1)) * ps..].as_ptr(), rl_min)
-            };
-            let out_rl = lr[(2 + (i & 1)) * ps..].as_mut_ptr();
-            let s = s_out[xr * dp..].as_mut_ptr();
-            // the left→right step reached xr at step xr (this one included): add to it
-            let s_in_rl = if xr <= i {
-                s.cast_const()
-            } else {
-                std::ptr::null()
-            };
-            let c = ctx.cost[xr * dp..].as_ptr();
-            let p2 = [p2_to(xr, (xr + 1 < w).then(|| ctx.image[xr + 1]))];
-            // SAFETY: as above; `s` is read before it is written at each lane group.
-            let m = unsafe {
-                steps::<L, 1, 0>(c, [prev_rl], [rl_pmin], [out_rl], s_in_rl, s, dp, (p1, p2))
-            };
-            rl_min = m[0];
+            );
+            *mins_p[0].add(x) = m[0];
+            *mins_p[1].add(x) = m[1];
+            *mins_p[2].add(x) = m[2];
+            lr_min = m[3];
+            if both {
+                // right → left from the other end, a second horizontal chain in the same
+                // loop (each chain is serial; together they overlap): pixel xr = w − 1 − i
+                let xr = w - 1 - i;
+                let (prev_rl, rl_pmin) = if i == 0 {
+                    (zero, 0)
+                } else {
+                    (lr_p.add((2 + ((i - 1) & 1)) * ps).cast_const(), rl_min)
+                };
+                let out_rl = lr_p.add((2 + (i & 1)) * ps);
+                let s = s_out_p.add(xr * dp);
+                // the left→right step reached xr at step xr (this one included): add to it
+                let s_in_rl = if xr <= i {
+                    s.cast_const()
+                } else {
+                    std::ptr::null()
+                };
+                let c = cost.add(xr * dp);
+                let p2 = if ctx.p2_constant {
+                    [p2_constant[0]]
+                } else {
+                    [p2_to(xr, (xr + 1 < w).then(|| ctx.image[xr + 1]))]
+                };
+                // `s` is read before it is written at each lane group
+                let m =
+                    steps::<L, 1, 0>(c, [prev_rl], [rl_pmin], [out_rl], s_in_rl, s, dp, (p1, p2));
+                rl_min = m[0];
+            }
         }
     }
 }

@@ -176,9 +176,28 @@ pub(crate) fn code_of(p: &WtaParams, sx: &[u16], win: &Winner, (lo, hi): (usize,
     if best > 0 && best + 1 < p.range {
         let (a, b) = (i32::from(sx[best - 1]), i32::from(sx[best + 1]));
         let denom = (a + b - 2 * i32::from(min)).max(1);
-        code += ((a - b) * scale + denom) / (2 * denom);
+        code += div_small((a - b) * scale + denom, 2 * denom);
     }
     (code + p.min_d * scale) as i16
+}
+
+/// `num / den` rounded towards zero (as `/`) for `|num / den| <= SUBPIXEL_SCALE / 2 + 1`,
+/// by counting multiples: the parabola step's numerator `(a − b)·scale + denom` over
+/// `2·denom` lies in [−scale/2, scale/2 + 1] because `|a − b| <= a + b − 2·min`; an
+/// integer division on every pixel was a large share of the decision's time.
+#[inline(always)]
+fn div_small(num: i32, den: i32) -> i32 {
+    let n = num.abs();
+    let mut q = 0;
+    for t in 1..=SUBPIXEL_SCALE / 2 + 1 {
+        q += i32::from(n >= t * den);
+    }
+    debug_assert_eq!(if num < 0 { -q } else { q }, num / den);
+    if num < 0 {
+        -q
+    } else {
+        q
+    }
 }
 
 /// OpenCV's disp12MaxDiff test: a pixel is invalid when neither the floor nor the ceiling
@@ -212,6 +231,24 @@ fn lr_check(p: &WtaParams, out: &mut [i16], right_best: &[u32]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_counted_division_is_the_integer_division_of_every_parabola_step() {
+        for min in [0i32, 1, 7, 300, 1200] {
+            for da in 0..200 {
+                for db in 0..200 {
+                    let (a, b) = (min + da, min + db);
+                    let denom = (a + b - 2 * min).max(1);
+                    let num = (a - b) * SUBPIXEL_SCALE + denom;
+                    assert_eq!(
+                        div_small(num, 2 * denom),
+                        num / (2 * denom),
+                        "{a} {b} {min}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_multiplied_threshold_is_the_divided_one_and_matches_uniqueness() {
