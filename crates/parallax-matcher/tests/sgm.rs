@@ -48,6 +48,9 @@ fn every_kernel_gives_the_scalar_bits() {
         (130, 33, 33, -3),
         (80, 20, 64, 0),
         (200, 30, 80, 5),
+        // 128 and 160 lanes: the decision's window in registers, and in memory
+        (230, 12, 100, -4),
+        (260, 10, 150, 3),
     ];
     for (k, &(w, h, range, min_d)) in cases.iter().enumerate() {
         let (l, r) = pair(w, h, 9, 3, k as u64);

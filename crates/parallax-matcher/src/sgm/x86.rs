@@ -331,6 +331,99 @@ pub(super) unsafe fn decide_row_avx512(
     out: &mut [i16],
     right_best: &mut Vec<u32>,
 ) {
+    // the common lane counts with the window in registers and the loops unrolled
+    // SAFETY: this function runs with AVX-512 BW.
+    unsafe {
+        match p.dp {
+            32 => decide_row_avx512_in_registers::<2>(p, s, out, right_best),
+            64 => decide_row_avx512_in_registers::<4>(p, s, out, right_best),
+            96 => decide_row_avx512_in_registers::<6>(p, s, out, right_best),
+            128 => decide_row_avx512_in_registers::<8>(p, s, out, right_best),
+            _ => decide_row_avx512_any(p, s, out, right_best),
+        }
+    }
+}
+
+/// [`decide_row_avx512`] for `dp = 16 G` lanes: the rolling window is G registers.
+#[inline(always)]
+unsafe fn decide_row_avx512_in_registers<const G: usize>(
+    p: &WtaParams,
+    s: &[u16],
+    out: &mut [i16],
+    right_best: &mut Vec<u32>,
+) {
+    let (w, dp) = (out.len(), p.dp);
+    assert!(dp == 16 * G && G.is_multiple_of(2) && s.len() >= w * dp && p.range <= dp);
+    start_row(p, w, right_best, 0);
+    let md = i64::from(p.min_d);
+    let entries = (w + dp) as i64;
+    let threshold = p.ambiguous_threshold();
+    // SAFETY (whole body): the pixel slices have dp lanes, every entry written is checked
+    // to lie inside `right_best`; reached from AVX-512 BW entry points only.
+    unsafe {
+        let iota = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+        let none = _mm512_set1_epi32(-1);
+        let mask = |g: usize, lo: usize, hi: usize| -> __mmask16 {
+            let bits = |n: usize| -> u32 { (1u32 << n.saturating_sub(16 * g).min(16)) - 1 };
+            (bits(hi) & !bits(lo)) as __mmask16
+        };
+        let full: [__mmask16; G] = std::array::from_fn(|g| mask(g, 0, p.range));
+        let lane_of: [__m512i; G] =
+            std::array::from_fn(|g| _mm512_add_epi32(iota, _mm512_set1_epi32(16 * g as i32)));
+        let mut win = [none; G];
+        for x in 0..w {
+            let (lo, hi) = valid_lanes(x as i64, w as i64, p.min_d, p.range);
+            let sx = &s[x * dp..(x + 1) * dp];
+            // the right pixel leaving the window, (x − 1) − min_d − (dp − 1), is complete:
+            // entry x − min_d
+            let leaving = x as i64 - md;
+            if (0..entries).contains(&leaving) {
+                let top = _mm512_extracti32x4_epi32(win[G - 1], 3);
+                right_best[leaving as usize] = _mm_extract_epi32(top, 3) as u32;
+            }
+            let interior = lo == 0 && hi == p.range;
+            for g in (0..G).rev() {
+                let below = if g > 0 { win[g - 1] } else { none };
+                // lane i: old lane i − 1 (lane 0: the group below's last lane)
+                let shifted = _mm512_alignr_epi32(win[g], below, 15);
+                let cost = _mm512_cvtepu16_epi32(_mm256_loadu_si256(
+                    sx.as_ptr().add(16 * g) as *const __m256i
+                ));
+                let keys = _mm512_or_si512(_mm512_slli_epi32(cost, 16), lane_of[g]);
+                let valid = if interior { full[g] } else { mask(g, lo, hi) };
+                win[g] = _mm512_mask_min_epu32(shifted, valid, shifted, keys);
+            }
+            out[x] = if lo == hi {
+                INVALID_CODE
+            } else {
+                code_of(p, sx, &winner_avx512(sx, &threshold), (lo, hi))
+            };
+        }
+        // the window as the last pixel left it: right pixel w − 1 − min_d − j at entry
+        // w − 1 − min_d − j + dp
+        let mut last = [0u32; 128];
+        for (g, v) in win.iter().enumerate() {
+            _mm512_storeu_si512(last.as_mut_ptr().add(16 * g) as *mut __m512i, *v);
+        }
+        let at0 = w as i64 - 1 - md + dp as i64;
+        for (j, &v) in last[..dp].iter().enumerate() {
+            let at = at0 - j as i64;
+            if (0..entries).contains(&at) {
+                right_best[at as usize] = v;
+            }
+        }
+    }
+    finish_row(p, out, right_best);
+}
+
+/// [`decide_row_avx512`] for any multiple of 32 lanes: the window in memory.
+#[inline(always)]
+unsafe fn decide_row_avx512_any(
+    p: &WtaParams,
+    s: &[u16],
+    out: &mut [i16],
+    right_best: &mut Vec<u32>,
+) {
     let (w, dp) = (out.len(), p.dp);
     assert!(dp.is_multiple_of(32) && s.len() >= w * dp && p.range <= dp);
     // the window lives after the row's own entries
