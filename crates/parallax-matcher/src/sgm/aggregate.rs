@@ -57,7 +57,8 @@ unsafe fn steps<L: Lanes, const NP: usize, const SETTLED: usize>(
     let mut pm2 = [vp1; NP];
     for i in 0..NP {
         pm[i] = L::splat(pmin[i]);
-        pm2[i] = L::splat(pmin[i].saturating_add(p2[i]));
+        // a vector add, not a second broadcast (saturating as `u8::saturating_add`)
+        pm2[i] = L::adds(pm[i], L::splat(p2[i]));
     }
     let mut mins = [L::splat(u8::MAX); NP];
     let sentinel = L::splat(PATH_SENTINEL);
