@@ -173,28 +173,31 @@ pub(super) unsafe fn census_avx512(
     let (w, h) = (img.width(), img.height());
     let (pw, wh, ww) = (w + 2 * rx, 2 * ry + 1, 2 * rx + 1);
     assert!(out.len() >= rows.len() * w && wh * ww - 1 <= 64 && rows.end <= h);
-    pad.resize(pw * wh, 0);
+    // every context row once, padded left and right by replication: pad row t is image
+    // row rows.start + t − ry (clamped), so output row k's window is pad rows k..k + wh
+    let n_pad = rows.len() + 2 * ry;
+    pad.resize(pw * n_pad, 0);
+    for t in 0..n_pad {
+        let yy = (rows.start + t).saturating_sub(ry).min(h - 1);
+        let src = img.row(yy);
+        let dst = &mut pad[t * pw..(t + 1) * pw];
+        dst[..rx].fill(src[0]);
+        dst[rx..rx + w].copy_from_slice(src);
+        dst[rx + w..].fill(src[w - 1]);
+    }
     let mut codes = [0u64; 64];
-    for (k, y) in rows.enumerate() {
-        // the window's rows, each padded left and right by replication
-        for (i, dy) in (0..wh).enumerate() {
-            let yy = (y + dy).saturating_sub(ry).min(h - 1);
-            let src = img.row(yy);
-            let dst = &mut pad[i * pw..(i + 1) * pw];
-            dst[..rx].fill(src[0]);
-            dst[rx..rx + w].copy_from_slice(src);
-            dst[rx + w..].fill(src[w - 1]);
-        }
+    for k in 0..rows.len() {
+        let window = &pad[k * pw..(k + wh) * pw];
         let bits = &mut out[k * w..(k + 1) * w];
         for x0 in (0..w).step_by(64) {
             let n = (w - x0).min(64);
             let m: u64 = if n == 64 { u64::MAX } else { (1 << n) - 1 };
-            // SAFETY: every load starts inside `pad` (row i, column dx + x0 < pw) and its
+            // SAFETY: every load starts inside `window` (row i, column dx + x0 < pw) and its
             // lanes past n are masked off; the stores go to the 64-entry `codes`; this
             // function runs with AVX-512 BW.
             unsafe {
                 let at = |i: usize, dx: usize| {
-                    _mm512_maskz_loadu_epi8(m, pad.as_ptr().add(i * pw + dx + x0) as *const i8)
+                    _mm512_maskz_loadu_epi8(m, window.as_ptr().add(i * pw + dx + x0) as *const i8)
                 };
                 let centre = at(ry, rx);
                 let mut planes = [_mm512_setzero_si512(); 8];
