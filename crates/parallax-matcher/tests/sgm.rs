@@ -303,7 +303,11 @@ fn textbook(l: &GrayImage, r: &GrayImage, p: &MatcherParams) -> Vec<i16> {
         (0, -1),
         (1, -1),
         (-1, -1),
-    ] {
+    ]
+    .into_iter()
+    // five paths: the horizontal pair and the three from the row above
+    .take(p.sgm.paths.count())
+    {
         let mut lr = vec![0u8; cost.len()];
         // visit so that (x - dx, y - dy) comes first
         let ys: Vec<i64> = if dy >= 0 {
@@ -417,26 +421,28 @@ fn the_passes_equal_the_textbook_definition() {
         .enumerate()
     {
         let (l, r) = pair(w, h, 5, 2, 40 + k as u64);
-        let mut p = params(range, min_d, SgmPaths::Paths8);
-        // the second shape with the intensity-adapted P2
-        p.sgm.p2_gamma = if k == 1 { 16 } else { 0 };
-        p.sgm.median_filter = false;
-        // census only: the gradient term is checked kernel against kernel above
-        p.sgm.gradient_weight = 0;
-        p.speckle_size = 0;
-        let want = textbook(&l, &r, &p);
-        for simd in supported() {
-            let got = SemiGlobalMatcher::with_simd(p.clone(), simd)
-                .unwrap()
-                .compute_fixed(&l, &r)
-                .unwrap();
-            let differ = got.data().iter().zip(&want).filter(|(a, b)| a != b).count();
-            assert_eq!(
-                differ,
-                0,
-                "{simd:?} case {k}: {differ} of {} codes differ",
-                want.len()
-            );
+        for paths in [SgmPaths::Paths8, SgmPaths::Paths5] {
+            let mut p = params(range, min_d, paths);
+            // the second shape with the intensity-adapted P2
+            p.sgm.p2_gamma = if k == 1 { 16 } else { 0 };
+            p.sgm.median_filter = false;
+            // census only: the gradient term is checked kernel against kernel above
+            p.sgm.gradient_weight = 0;
+            p.speckle_size = 0;
+            let want = textbook(&l, &r, &p);
+            for simd in supported() {
+                let got = SemiGlobalMatcher::with_simd(p.clone(), simd)
+                    .unwrap()
+                    .compute_fixed(&l, &r)
+                    .unwrap();
+                let differ = got.data().iter().zip(&want).filter(|(a, b)| a != b).count();
+                assert_eq!(
+                    differ,
+                    0,
+                    "{simd:?} {paths:?} case {k}: {differ} of {} codes differ",
+                    want.len()
+                );
+            }
         }
     }
 }
