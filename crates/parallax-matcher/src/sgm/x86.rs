@@ -107,9 +107,16 @@ pub(super) unsafe fn cost_row_avx512(
             for g in 0..groups {
                 // entries w − 1 − x + 64g ..+ 64 (< n: x >= 0, 64g + 64 <= dpv)
                 let base = rrev.as_ptr().add(w - 1 - x + 64 * g);
+                // popcount k only where one of its disparities 64g + 8k + i is in the
+                // range (80 disparities: two of the second group's eight)
+                let needed = range.saturating_sub(64 * g).div_ceil(8);
                 let pop = |k: usize| {
-                    let c = _mm512_loadu_si512(base.add(8 * k) as *const __m512i);
-                    _mm512_popcnt_epi64(_mm512_xor_si512(c, cl))
+                    if k < needed {
+                        let c = _mm512_loadu_si512(base.add(8 * k) as *const __m512i);
+                        _mm512_popcnt_epi64(_mm512_xor_si512(c, cl))
+                    } else {
+                        _mm512_setzero_si512()
+                    }
                 };
                 let t0 = _mm512_ternarylogic_epi64(
                     pop(0),
