@@ -48,11 +48,48 @@ fn every_kernel_gives_the_scalar_bits() {
         (130, 33, 33, -3),
         (80, 20, 64, 0),
         (200, 30, 80, 5),
+        // 128 and 160 lanes: the decision's window in registers, and in memory
+        (230, 12, 100, -4),
+        (260, 10, 150, 3),
     ];
     for (k, &(w, h, range, min_d)) in cases.iter().enumerate() {
         let (l, r) = pair(w, h, 9, 3, k as u64);
         for paths in [SgmPaths::Paths8, SgmPaths::Paths5] {
             let p = params(range, min_d, paths);
+            let truth = SemiGlobalMatcher::with_simd(p.clone(), Simd::Scalar)
+                .unwrap()
+                .compute_fixed(&l, &r)
+                .unwrap();
+            for simd in supported() {
+                let got = SemiGlobalMatcher::with_simd(p.clone(), simd)
+                    .unwrap()
+                    .compute_fixed(&l, &r)
+                    .unwrap();
+                assert_eq!(got.data(), truth.data(), "{simd:?} {paths:?} case {k}");
+            }
+        }
+    }
+}
+
+#[test]
+fn every_kernel_gives_the_scalar_bits_with_other_census_windows_and_gradient_weights() {
+    // the AVX-512 census fills one to eight byte planes; the cost's gradient table covers
+    // every weight and cap; the decision sees other uniqueness ratios
+    let cases = [
+        (70, 14, 24, 0, (5, 5), 0, 31, 10),
+        (131, 12, 40, -6, (7, 7), 8, 63, 0),
+        (65, 11, 64, 2, (3, 3), 16, 20, 50),
+        (90, 13, 48, 0, (9, 7), 4, 31, 99),
+    ];
+    for (k, &(w, h, range, min_d, (cw, ch), gw, cap, uniq)) in cases.iter().enumerate() {
+        let (l, r) = pair(w, h, 7, 2, 100 + k as u64);
+        for paths in [SgmPaths::Paths8, SgmPaths::Paths5] {
+            let mut p = params(range, min_d, paths);
+            p.sgm.census_width = cw;
+            p.sgm.census_height = ch;
+            p.sgm.gradient_weight = gw;
+            p.prefilter_cap = cap;
+            p.uniqueness_ratio = uniq;
             let truth = SemiGlobalMatcher::with_simd(p.clone(), Simd::Scalar)
                 .unwrap()
                 .compute_fixed(&l, &r)
@@ -266,7 +303,11 @@ fn textbook(l: &GrayImage, r: &GrayImage, p: &MatcherParams) -> Vec<i16> {
         (0, -1),
         (1, -1),
         (-1, -1),
-    ] {
+    ]
+    .into_iter()
+    // five paths: the horizontal pair and the three from the row above
+    .take(p.sgm.paths.count())
+    {
         let mut lr = vec![0u8; cost.len()];
         // visit so that (x - dx, y - dy) comes first
         let ys: Vec<i64> = if dy >= 0 {
@@ -380,26 +421,28 @@ fn the_passes_equal_the_textbook_definition() {
         .enumerate()
     {
         let (l, r) = pair(w, h, 5, 2, 40 + k as u64);
-        let mut p = params(range, min_d, SgmPaths::Paths8);
-        // the second shape with the intensity-adapted P2
-        p.sgm.p2_gamma = if k == 1 { 16 } else { 0 };
-        p.sgm.median_filter = false;
-        // census only: the gradient term is checked kernel against kernel above
-        p.sgm.gradient_weight = 0;
-        p.speckle_size = 0;
-        let want = textbook(&l, &r, &p);
-        for simd in supported() {
-            let got = SemiGlobalMatcher::with_simd(p.clone(), simd)
-                .unwrap()
-                .compute_fixed(&l, &r)
-                .unwrap();
-            let differ = got.data().iter().zip(&want).filter(|(a, b)| a != b).count();
-            assert_eq!(
-                differ,
-                0,
-                "{simd:?} case {k}: {differ} of {} codes differ",
-                want.len()
-            );
+        for paths in [SgmPaths::Paths8, SgmPaths::Paths5] {
+            let mut p = params(range, min_d, paths);
+            // the second shape with the intensity-adapted P2
+            p.sgm.p2_gamma = if k == 1 { 16 } else { 0 };
+            p.sgm.median_filter = false;
+            // census only: the gradient term is checked kernel against kernel above
+            p.sgm.gradient_weight = 0;
+            p.speckle_size = 0;
+            let want = textbook(&l, &r, &p);
+            for simd in supported() {
+                let got = SemiGlobalMatcher::with_simd(p.clone(), simd)
+                    .unwrap()
+                    .compute_fixed(&l, &r)
+                    .unwrap();
+                let differ = got.data().iter().zip(&want).filter(|(a, b)| a != b).count();
+                assert_eq!(
+                    differ,
+                    0,
+                    "{simd:?} {paths:?} case {k}: {differ} of {} codes differ",
+                    want.len()
+                );
+            }
         }
     }
 }

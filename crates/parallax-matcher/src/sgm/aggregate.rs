@@ -18,6 +18,8 @@ pub(crate) struct RowCtx<'a> {
     pub p1: u8,
     /// P2 by the intensity step to a path's predecessor ([`super::params::SgmParams::p2_by_step`]).
     pub p2_by_step: &'a [u8; 256],
+    /// Whether `p2_by_step` is one value (the image is then not read).
+    pub p2_constant: bool,
     /// The left image's row and the pass's previous row (the first row of a pass: unused).
     pub image: &'a [u8],
     pub image_prev: &'a [u8],
@@ -38,7 +40,7 @@ pub(crate) struct RowCtx<'a> {
 /// lanes; each `out[i]` has `dp` writable lanes; `dp` is a multiple of `L::N`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn steps<L: Lanes, const NP: usize>(
+unsafe fn steps<L: Lanes, const NP: usize, const SETTLED: usize>(
     c: *const u8,
     prev: [*const u8; NP],
     pmin: [u8; NP],
@@ -55,7 +57,8 @@ unsafe fn steps<L: Lanes, const NP: usize>(
     let mut pm2 = [vp1; NP];
     for i in 0..NP {
         pm[i] = L::splat(pmin[i]);
-        pm2[i] = L::splat(pmin[i].saturating_add(p2[i]));
+        // a vector add, not a second broadcast (saturating as `u8::saturating_add`)
+        pm2[i] = L::adds(pm[i], L::splat(p2[i]));
     }
     let mut mins = [L::splat(u8::MAX); NP];
     let sentinel = L::splat(PATH_SENTINEL);
@@ -69,18 +72,10 @@ unsafe fn steps<L: Lanes, const NP: usize>(
             for i in 0..NP {
                 let p = prev[i].add(k);
                 let same = L::load(p);
-                let lower = if k == 0 {
-                    sentinel
-                } else {
-                    L::load(p.sub(L::N))
-                };
-                let upper = if k + L::N == dp {
-                    sentinel
-                } else {
-                    L::load(p.add(L::N))
-                };
-                let below = L::adds(L::shift_up(same, lower), vp1);
-                let above = L::adds(L::shift_down(same, upper), vp1);
+                // the first SETTLED paths continue a previous row's slots
+                let (lower, upper) = L::neighbours(p, k, dp, same, sentinel, i < SETTLED);
+                let below = L::adds(lower, vp1);
+                let above = L::adds(upper, vp1);
                 let t = L::min(L::min(same, below), L::min(above, pm2[i]));
                 // t >= pmin: every candidate is at least the predecessor's minimum
                 let v = L::adds(cv, L::sub(t, pm[i]));
@@ -99,20 +94,12 @@ unsafe fn steps<L: Lanes, const NP: usize>(
     out_mins
 }
 
-/// Lane 0 of slot `x` of `row` (or of the zero slot), with its minimum.
-#[inline(always)]
-fn slot(row: Option<&PathRow>, x: Option<usize>, zero: &[u8], dp: usize) -> (*const u8, u8) {
-    match (row, x) {
-        (Some(r), Some(x)) => (r.lanes.as_slice()[x * dp..].as_ptr(), r.mins[x]),
-        _ => (zero.as_ptr(), 0),
-    }
-}
-
 /// How a row pass runs its horizontal paths.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Horizontal {
-    /// Left→right fused with the vertical paths (x ascending), then right→left added in
-    /// a loop of its own: the five-path pass.
+    /// Left→right fused with the vertical paths (x ascending), and right→left (x
+    /// descending) in the same loop, each adding to the sum the other started: the
+    /// five-path pass.
     BothDirections,
     /// Left→right fused, x ascending: the eight-path top-down pass.
     LeftToRight,
@@ -126,7 +113,7 @@ pub(crate) enum Horizontal {
 /// (`width * dp`). `prev` is `None` on the pass's first row.
 ///
 /// # Safety
-/// Buffers sized by `PathRow::prepare(width, dp)`, `lr` two slots, `s_in`/`s_out`
+/// Buffers sized by `PathRow::prepare(width, dp)`, `lr` four slots, `s_in`/`s_out`
 /// `width * dp` lanes, `dp` a multiple of `L::N`.
 #[inline(always)]
 pub(crate) unsafe fn row_pass<L: Lanes>(
@@ -143,89 +130,148 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
     let p1 = ctx.p1;
     // P2 towards a predecessor of intensity `q` (a pixel with no predecessor reads the zero
     // slot, where P2 cannot win: any value serves)
-    let p2_to = |x: usize, q: Option<u8>| {
-        q.map_or(ctx.p2_by_step[0], |q| {
-            ctx.p2_by_step[usize::from(ctx.image[x].abs_diff(q))]
-        })
+    let p2_to = |x: usize, q: Option<u8>| match q {
+        Some(q) if !ctx.p2_constant => ctx.p2_by_step[usize::from(ctx.image[x].abs_diff(q))],
+        _ => ctx.p2_by_step[0],
     };
     let has_prev = prev.is_some();
     let above = |x: Option<usize>| x.filter(|_| has_prev).map(|x| ctx.image_prev[x]);
     let [cs, cl, cr] = cur;
     let mut lr_min = 0u8;
+    let mut rl_min = 0u8;
+    let both = horizontal == Horizontal::BothDirections;
     let s_base = s_in.map_or(std::ptr::null(), <[u16]>::as_ptr);
     let descending = horizontal == Horizontal::RightToLeft;
+    // raw row pointers, offset by x * dp in the loop (the contract sizes every row); the
+    // loop's bookkeeping stays in a few registers
+    let zero = ctx.zero.as_ptr();
+    let cost = ctx.cost.as_ptr();
+    let s_out_p = s_out.as_mut_ptr();
+    let lr_p = lr.as_mut_ptr();
+    let outs_p = [
+        cs.lanes.as_mut_slice().as_mut_ptr(),
+        cl.lanes.as_mut_slice().as_mut_ptr(),
+        cr.lanes.as_mut_slice().as_mut_ptr(),
+    ];
+    let mins_p = [
+        cs.mins.as_mut_ptr(),
+        cl.mins.as_mut_ptr(),
+        cr.mins.as_mut_ptr(),
+    ];
+    let prev_p = prev.map(|[a, b, c]| {
+        (
+            [a, b, c].map(|r| r.lanes.as_slice().as_ptr()),
+            [a, b, c].map(|r| r.mins.as_ptr()),
+        )
+    });
+    let p2_constant = [ctx.p2_by_step[0]; 4];
     for i in 0..w {
         let x = if descending { w - 1 - i } else { i };
-        let [ps_, pl, pr] = match prev {
-            Some([a, b, c]) => [Some(a), Some(b), Some(c)],
-            None => [None; 3],
-        };
-        let straight = slot(ps_, Some(x), ctx.zero, ps);
-        let from_left = slot(pl, x.checked_sub(1), ctx.zero, ps);
-        let from_right = slot(pr, (x + 1 < w).then_some(x + 1), ctx.zero, ps);
-        let c = ctx.cost[x * dp..].as_ptr();
-        let s_in_x = if s_base.is_null() {
-            s_base
-        } else {
-            // SAFETY: `s_in` has width * dp lanes.
-            unsafe { s_base.add(x * dp) }
-        };
-        let s_out_x = s_out[x * dp..].as_mut_ptr();
-        let outs = [
-            cs.lanes.as_mut_slice()[x * ps..].as_mut_ptr(),
-            cl.lanes.as_mut_slice()[x * ps..].as_mut_ptr(),
-            cr.lanes.as_mut_slice()[x * ps..].as_mut_ptr(),
-        ];
-        // the horizontal predecessor is the pixel visited just before
-        let (prev_h, h_pmin) = if i == 0 {
-            (ctx.zero.as_ptr(), 0)
-        } else {
-            (lr[((i - 1) & 1) * ps..].as_ptr(), lr_min)
-        };
-        let out_h = lr[(i & 1) * ps..].as_mut_ptr();
-        let x_h = if i == 0 {
-            None
-        } else if descending {
-            Some(x + 1)
-        } else {
-            Some(x - 1)
-        };
-        let p2 = [
-            p2_to(x, above(Some(x))),
-            p2_to(x, above(x.checked_sub(1))),
-            p2_to(x, above((x + 1 < w).then_some(x + 1))),
-            p2_to(x, x_h.map(|q| ctx.image[q])),
-        ];
-        // SAFETY: slots and rows sized as the contract says.
-        let m = unsafe {
-            steps::<L, 4>(
+        let off = x * dp;
+        // SAFETY (loop body): x < w, so every slot offset below is inside its row, and the
+        // lr slots inside its four; the pointers are the contract's buffers.
+        unsafe {
+            let (straight, from_left, from_right) = match prev_p {
+                Some((l, m)) => (
+                    (l[0].add(off), *m[0].add(x)),
+                    if x > 0 {
+                        (l[1].add(off - dp), *m[1].add(x - 1))
+                    } else {
+                        (zero, 0)
+                    },
+                    if x + 1 < w {
+                        (l[2].add(off + dp), *m[2].add(x + 1))
+                    } else {
+                        (zero, 0)
+                    },
+                ),
+                None => ((zero, 0), (zero, 0), (zero, 0)),
+            };
+            let c = cost.add(off);
+            let s_out_x = s_out_p.add(off);
+            let s_in_x = if both {
+                // the right→left chain reached x at step w − 1 − x: add to its sum after that
+                if w - 1 - x < i {
+                    s_out_x.cast_const()
+                } else {
+                    std::ptr::null()
+                }
+            } else if s_base.is_null() {
+                s_base
+            } else {
+                s_base.add(off)
+            };
+            // the horizontal predecessor is the pixel visited just before
+            let (prev_h, h_pmin) = if i == 0 {
+                (zero, 0)
+            } else {
+                (lr_p.add(((i - 1) & 1) * ps).cast_const(), lr_min)
+            };
+            let out_h = lr_p.add((i & 1) * ps);
+            let p2 = if ctx.p2_constant {
+                p2_constant
+            } else {
+                let x_h = if i == 0 {
+                    None
+                } else if descending {
+                    Some(x + 1)
+                } else {
+                    Some(x - 1)
+                };
+                [
+                    p2_to(x, above(Some(x))),
+                    p2_to(x, above(x.checked_sub(1))),
+                    p2_to(x, above((x + 1 < w).then_some(x + 1))),
+                    p2_to(x, x_h.map(|q| ctx.image[q])),
+                ]
+            };
+            let m = steps::<L, 4, 3>(
                 c,
                 [straight.0, from_left.0, from_right.0, prev_h],
                 [straight.1, from_left.1, from_right.1, h_pmin],
-                [outs[0], outs[1], outs[2], out_h],
+                [
+                    outs_p[0].add(off),
+                    outs_p[1].add(off),
+                    outs_p[2].add(off),
+                    out_h,
+                ],
                 s_in_x,
                 s_out_x,
                 dp,
                 (p1, p2),
-            )
-        };
-        (cs.mins[x], cl.mins[x], cr.mins[x], lr_min) = (m[0], m[1], m[2], m[3]);
-    }
-    if horizontal == Horizontal::BothDirections {
-        // right → left, added in place
-        for x in (0..w).rev() {
-            let (prev_rl, rl_pmin) = if x + 1 == w {
-                (ctx.zero.as_ptr(), 0)
-            } else {
-                (lr[((x + 1) & 1) * ps..].as_ptr(), lr_min)
-            };
-            let out_rl = lr[(x & 1) * ps..].as_mut_ptr();
-            let s = s_out[x * dp..].as_mut_ptr();
-            let c = ctx.cost[x * dp..].as_ptr();
-            // SAFETY: as above; `s` is read before it is written at each lane group.
-            let p2 = [p2_to(x, (x + 1 < w).then(|| ctx.image[x + 1]))];
-            let m = unsafe { steps::<L, 1>(c, [prev_rl], [rl_pmin], [out_rl], s, s, dp, (p1, p2)) };
-            lr_min = m[0];
+            );
+            *mins_p[0].add(x) = m[0];
+            *mins_p[1].add(x) = m[1];
+            *mins_p[2].add(x) = m[2];
+            lr_min = m[3];
+            if both {
+                // right → left from the other end, a second horizontal chain in the same
+                // loop (each chain is serial; together they overlap): pixel xr = w − 1 − i
+                let xr = w - 1 - i;
+                let (prev_rl, rl_pmin) = if i == 0 {
+                    (zero, 0)
+                } else {
+                    (lr_p.add((2 + ((i - 1) & 1)) * ps).cast_const(), rl_min)
+                };
+                let out_rl = lr_p.add((2 + (i & 1)) * ps);
+                let s = s_out_p.add(xr * dp);
+                // the left→right step reached xr at step xr (this one included): add to it
+                let s_in_rl = if xr <= i {
+                    s.cast_const()
+                } else {
+                    std::ptr::null()
+                };
+                let c = cost.add(xr * dp);
+                let p2 = if ctx.p2_constant {
+                    [p2_constant[0]]
+                } else {
+                    [p2_to(xr, (xr + 1 < w).then(|| ctx.image[xr + 1]))]
+                };
+                // `s` is read before it is written at each lane group
+                let m =
+                    steps::<L, 1, 0>(c, [prev_rl], [rl_pmin], [out_rl], s_in_rl, s, dp, (p1, p2));
+                rl_min = m[0];
+            }
         }
     }
 }
