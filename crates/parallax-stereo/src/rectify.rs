@@ -510,7 +510,19 @@ impl Rectifier {
             .as_ref()
             .map_or(0, |[l, _]| l.map_x.width() * l.map_x.height());
         if self.parallel && pixels >= PARALLEL_MIN_PIXELS {
-            rayon::join(a, b)
+            // `a` stays on the calling thread (often not one of rayon's): only `b` is handed
+            // over, one wake-up instead of the two of `rayon::join` from outside the pool.
+            let mut b_out = None;
+            let a_out = rayon::in_place_scope(|scope| {
+                scope.spawn(|_| b_out = Some(b()));
+                a()
+            });
+            match b_out {
+                Some(b_out) => (a_out, b_out),
+                // The scope waits for its spawn, which either set `b_out` or panicked (and
+                // the panic then resumed here), so this arm is never taken.
+                None => unreachable!("in_place_scope returned before its spawned job"),
+            }
         } else {
             (a(), b())
         }
