@@ -28,8 +28,8 @@ pub use harness::{summarize, Harness, StageSample};
 pub use machine::{cpuinfo_field, MachineInfo};
 pub use profile::ComputeProfile;
 pub use result::{
-    BenchReport, DensityResult, StageResult, STAGE_DISPARITY, STAGE_POINT_CLOUD, STAGE_RECTIFY,
-    STAGE_STEREO, STAGE_TERRAIN, STAGE_TOTAL, STEREO_STAGES,
+    density_line, BenchReport, DensityResult, StageResult, STAGE_DISPARITY, STAGE_POINT_CLOUD,
+    STAGE_RECTIFY, STAGE_STEREO, STAGE_TERRAIN, STAGE_TOTAL, STEREO_STAGES,
 };
 pub use size::{ImageSize, SizeSpec};
 pub use stats::{least_squares, median, LineFit};

@@ -126,7 +126,10 @@ impl ComputeProfile {
                 .density
                 .iter()
                 .find(|d| d.size == reference_size.to_string())
-                .map(|d| d.valid_fraction),
+                .map(|d| d.valid_fraction)
+                // A matcher that found nothing (or < 0.005 %) gives no rho: `design` needs
+                // a density above 0, so the key is left out rather than written as 0.
+                .filter(|&v| rounded(v, DENSITY_DECIMALS) > 0.0),
             density_by_size: fit
                 .density
                 .iter()

@@ -59,6 +59,16 @@ impl DensityResult {
     }
 }
 
+/// `640x480 90.0 %, 320x240 90.2 %` from `(size, valid fraction)` pairs: the densities of a
+/// report or of a fit, on one line.
+pub fn density_line<'a>(sizes: impl IntoIterator<Item = (&'a str, f64)>) -> String {
+    sizes
+        .into_iter()
+        .map(|(size, fraction)| format!("{size} {:.1} %", 100.0 * fraction))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// A whole benchmark run.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BenchReport {

@@ -111,3 +111,22 @@ fn a_size_one_file_lacks_gets_no_density() {
         .unwrap();
     assert!(!table.contains_key("camera"));
 }
+
+#[test]
+fn a_matcher_that_found_nothing_leaves_the_density_out_of_the_profile() {
+    // `design` refuses a density of 0 (no rho); the profile must stay loadable.
+    let mut empty = with_density(1000.0, Some("bm"), 0.9);
+    for d in &mut empty.density {
+        d.valid_fraction = 0.000_01;
+    }
+    let mut also_empty = with_density(2000.0, Some("bm"), 0.9);
+    also_empty.density.clone_from(&empty.density);
+    let inputs = vec![clocked("a.json", empty), clocked("b.json", also_empty)];
+    let fit = fit_all(&inputs, AlphaBetaMode::LeastSquares, None).unwrap();
+    let text = ComputeProfile::from_fit(&fit, None, None)
+        .unwrap()
+        .to_toml()
+        .unwrap();
+    let table: toml::Table = text.parse().unwrap();
+    assert!(!table.contains_key("camera"), "{text}");
+}

@@ -41,7 +41,9 @@ pub fn format_comparison(reports: &[ComparedReport]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "Compared (acuity model: 12.5 cm cells need 3 points; rho from each profile's camera.disparity_density):"
+        "Compared (acuity model: {:.1} cm cells need {} points; rho from each profile's camera.disparity_density):",
+        crate::acuity::DESIGN_MAP_CELL_M * 100.0,
+        crate::acuity::DESIGN_MIN_POINTS
     );
     let _ = writeln!(
         out,

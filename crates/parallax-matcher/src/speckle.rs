@@ -283,11 +283,15 @@ fn row_masks(line: &[i16], invalid: i16, thr: i32, valid: &mut Vec<u64>, join: &
     let avx2 = std::arch::is_x86_feature_detected!("avx2");
     #[cfg(not(target_arch = "x86_64"))]
     let avx2 = false;
-    row_masks_with(line, invalid, thr, valid, join, avx2);
+    // SAFETY: `avx2` is true only when the CPU was found to support AVX2.
+    unsafe { row_masks_with(line, invalid, thr, valid, join, avx2) };
 }
 
-/// [`row_masks`], with the AVX2 chunks only when `avx2` (which the CPU must support).
-fn row_masks_with(
+/// [`row_masks`], with the AVX2 chunks only when `avx2`.
+///
+/// # Safety
+/// With `avx2` true, the CPU must support AVX2.
+unsafe fn row_masks_with(
     line: &[i16],
     invalid: i16,
     thr: i32,
@@ -740,8 +744,11 @@ mod tests {
                 random_codes(w, 1, [3u64, 40, 70000][w % 3], 77 + w as u64)
             };
             for thr in [-1, 0, 5, 40, 70000] {
-                row_masks_with(&line, INV, thr, &mut v0, &mut j0, false);
-                row_masks_with(&line, INV, thr, &mut v1, &mut j1, true);
+                // SAFETY: this test returns early on a CPU without AVX2.
+                unsafe {
+                    row_masks_with(&line, INV, thr, &mut v0, &mut j0, false);
+                    row_masks_with(&line, INV, thr, &mut v1, &mut j1, true);
+                }
                 assert_eq!((&v0, &j0), (&v1, &j1), "w {w} thr {thr}");
             }
         }

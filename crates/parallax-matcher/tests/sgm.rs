@@ -446,3 +446,16 @@ fn the_passes_equal_the_textbook_definition() {
         }
     }
 }
+
+#[test]
+fn an_image_without_rows_or_columns_is_an_error_on_every_kernel() {
+    for simd in supported() {
+        for (w, h) in [(64, 0), (0, 8)] {
+            let img = Image::new(w, h, 0u8);
+            let mut m = SemiGlobalMatcher::with_simd(params(16, 0, SgmPaths::Paths8), simd)
+                .expect("valid parameters");
+            let e = m.compute(&img, &img);
+            assert!(e.is_err(), "{simd:?} {w}x{h}: no error");
+        }
+    }
+}

@@ -147,15 +147,15 @@ fn print_report(report: &BenchReport) -> anyhow::Result<()> {
     outln!();
     out!("{}", table2::render(&[report]));
     if !report.density.is_empty() {
-        let sizes: Vec<String> = report
-            .density
-            .iter()
-            .map(|d| format!("{} {:.1} %", d.size, 100.0 * d.valid_fraction))
-            .collect();
         outln!(
             "density ({} matcher, valid pixels / all pixels): {}",
             report.algorithm.as_deref().unwrap_or("unknown"),
-            sizes.join(", ")
+            parallax_bench::density_line(
+                report
+                    .density
+                    .iter()
+                    .map(|d| (d.size.as_str(), d.valid_fraction))
+            )
         );
     }
     Ok(())

@@ -219,15 +219,14 @@ fn print_human(fit: &FitReport, reports: &[&BenchReport]) -> anyhow::Result<()> 
         );
     }
     if !fit.density.is_empty() {
-        let sizes: Vec<String> = fit
-            .density
-            .iter()
-            .map(|d| format!("{} {:.1} %", d.size, 100.0 * d.valid_fraction))
-            .collect();
         outln!(
             "Density ({} matcher, valid pixels / all pixels, mean over the files): {}",
             fit.algorithm.as_deref().unwrap_or("unknown"),
-            sizes.join(", ")
+            parallax_bench::density_line(
+                fit.density
+                    .iter()
+                    .map(|d| (d.size.as_str(), d.valid_fraction))
+            )
         );
     }
     for note in &fit.notes {

@@ -114,7 +114,8 @@ pub(crate) enum Horizontal {
 ///
 /// # Safety
 /// Buffers sized by `PathRow::prepare(width, dp)`, `lr` four slots, `s_in`/`s_out`
-/// `width * dp` lanes, `dp` a multiple of `L::N`.
+/// `width * dp` lanes, `dp` a multiple of `L::N`; with [`Horizontal::BothDirections`] no
+/// `s_in` (the two chains make the sum).
 #[inline(always)]
 pub(crate) unsafe fn row_pass<L: Lanes>(
     ctx: &RowCtx<'_>,
@@ -140,6 +141,8 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
     let mut lr_min = 0u8;
     let mut rl_min = 0u8;
     let both = horizontal == Horizontal::BothDirections;
+    // both chains write the sum themselves: there is no earlier sum to add to
+    debug_assert!(!both || s_in.is_none(), "BothDirections takes no s_in");
     let s_base = s_in.map_or(std::ptr::null(), <[u16]>::as_ptr);
     let descending = horizontal == Horizontal::RightToLeft;
     // raw row pointers, offset by x * dp in the loop (the contract sizes every row); the

@@ -43,6 +43,13 @@ impl SemiGlobalMatcher {
         crate::matcher::check_pair(left, right, &rows)?;
         let (w, h) = (left.width(), left.height());
         let p = &self.params;
+        if w == 0 || h == 0 {
+            return Err(MatchError::ImageTooSmall {
+                width: w,
+                height: h,
+                reason: "the images have no pixels".into(),
+            });
+        }
         if p.disparity_range > w {
             return Err(MatchError::ImageTooSmall {
                 width: w,
