@@ -45,6 +45,30 @@ pub(crate) fn median_3x3(codes: &mut [i16], width: usize, rows: usize, scratch: 
 /// Pixels per block of the vectorised median.
 const BLOCK: usize = 32;
 
+/// Paeth's exchange network for the median of nine: after these 19 compare-exchanges
+/// (`a` gets the smaller), element 4 is the median.
+const PAETH9: [(usize, usize); 19] = [
+    (1, 2),
+    (4, 5),
+    (7, 8),
+    (0, 1),
+    (3, 4),
+    (6, 7),
+    (1, 2),
+    (4, 5),
+    (7, 8),
+    (0, 3),
+    (5, 8),
+    (4, 7),
+    (3, 6),
+    (1, 4),
+    (2, 5),
+    (4, 7),
+    (4, 2),
+    (6, 4),
+    (4, 2),
+];
+
 /// [`median9`] of `BLOCK` pixels at once: `p[i][lane]` is neighbour i of pixel `lane`.
 #[inline(always)]
 fn median9_lanes(p: &mut [[i16; BLOCK]; 9]) -> [i16; BLOCK] {
@@ -53,25 +77,9 @@ fn median9_lanes(p: &mut [[i16; BLOCK]; 9]) -> [i16; BLOCK] {
         p[a] = std::array::from_fn(|l| u[l].min(v[l]));
         p[b] = std::array::from_fn(|l| u[l].max(v[l]));
     };
-    s(1, 2);
-    s(4, 5);
-    s(7, 8);
-    s(0, 1);
-    s(3, 4);
-    s(6, 7);
-    s(1, 2);
-    s(4, 5);
-    s(7, 8);
-    s(0, 3);
-    s(5, 8);
-    s(4, 7);
-    s(3, 6);
-    s(1, 4);
-    s(2, 5);
-    s(4, 7);
-    s(4, 2);
-    s(6, 4);
-    s(4, 2);
+    for &(a, b) in &PAETH9 {
+        s(a, b);
+    }
     p[4]
 }
 
@@ -83,25 +91,9 @@ fn median9(p: &mut [i16; 9]) -> i16 {
             p.swap(a, b);
         }
     };
-    s(1, 2);
-    s(4, 5);
-    s(7, 8);
-    s(0, 1);
-    s(3, 4);
-    s(6, 7);
-    s(1, 2);
-    s(4, 5);
-    s(7, 8);
-    s(0, 3);
-    s(5, 8);
-    s(4, 7);
-    s(3, 6);
-    s(1, 4);
-    s(2, 5);
-    s(4, 7);
-    s(4, 2);
-    s(6, 4);
-    s(4, 2);
+    for &(a, b) in &PAETH9 {
+        s(a, b);
+    }
     p[4]
 }
 
