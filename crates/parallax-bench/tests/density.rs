@@ -33,6 +33,16 @@ fn with_density(clock_mhz: f64, algorithm: Option<&str>, fraction: f64) -> Bench
     r
 }
 
+/// The profile a fit writes, as text and parsed.
+fn profile_of(fit: &parallax_bench::FitReport) -> (String, toml::Table) {
+    let text = ComputeProfile::from_fit(fit, None, None)
+        .unwrap()
+        .to_toml()
+        .unwrap();
+    let table = text.parse().unwrap();
+    (text, table)
+}
+
 #[test]
 fn the_profile_carries_the_mean_density_at_the_reference_size_and_the_algorithm() {
     let inputs = vec![
@@ -69,11 +79,7 @@ fn results_without_density_give_todays_profile_without_a_camera_section() {
     ];
     let fit = fit_all(&inputs, AlphaBetaMode::LeastSquares, None).unwrap();
     assert!(fit.density.is_empty() && fit.algorithm.is_none());
-    let text = ComputeProfile::from_fit(&fit, None, None)
-        .unwrap()
-        .to_toml()
-        .unwrap();
-    let table: toml::Table = text.parse().unwrap();
+    let (text, table) = profile_of(&fit);
     assert!(!table.contains_key("camera"), "{text}");
     assert!(!table["fit"].as_table().unwrap().contains_key("algorithm"));
 }
@@ -123,10 +129,6 @@ fn a_matcher_that_found_nothing_leaves_the_density_out_of_the_profile() {
     also_empty.density.clone_from(&empty.density);
     let inputs = vec![clocked("a.json", empty), clocked("b.json", also_empty)];
     let fit = fit_all(&inputs, AlphaBetaMode::LeastSquares, None).unwrap();
-    let text = ComputeProfile::from_fit(&fit, None, None)
-        .unwrap()
-        .to_toml()
-        .unwrap();
-    let table: toml::Table = text.parse().unwrap();
+    let (text, table) = profile_of(&fit);
     assert!(!table.contains_key("camera"), "{text}");
 }

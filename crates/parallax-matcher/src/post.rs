@@ -277,6 +277,12 @@ fn accept(
             }
         }
     }
+    code_of(g, p, row, x, t)
+}
+
+/// The 1/8-px code of an accepted column with winner t (sub-pixel offset included).
+#[inline(always)]
+pub(super) fn code_of(g: &Geometry, p: &PostParams, row: &RowCosts, x: usize, t: u16) -> i16 {
     let off = subpixel_branch_free(
         p.subpixel == Subpixel::Parabola,
         row.cost_dm1[x],

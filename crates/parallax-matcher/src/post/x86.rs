@@ -19,7 +19,7 @@
 use std::arch::x86_64::*;
 
 use super::{
-    pixel, right_confirms, right_pixel, subpixel_branch_free, unique, LrScratch, PostParams,
+    code_of, pixel, right_confirms, right_pixel, unique, LrScratch, PostParams,
     BORDER_UNIQUENESS_FACTOR, DIV100_MAGIC, DIV100_SHIFT,
 };
 use crate::codes::{INVALID_CODE, SUBPIXEL_SCALE};
@@ -147,18 +147,6 @@ fn column(
         Ok(j) if j < w => (code, j as u32, u32::from(row.cost[x]) << 16 | x as u32),
         _ => (code, w as u32, NO_CLAIM),
     }
-}
-
-/// The code of an accepted column with winner t (the scalar `accept` without its claim).
-#[inline(always)]
-fn code_of(g: &Geometry, p: &PostParams, row: &RowCosts, x: usize, t: u16) -> i16 {
-    let off = subpixel_branch_free(
-        p.subpixel == Subpixel::Parabola,
-        row.cost_dm1[x],
-        row.cost[x],
-        row.cost_dp1[x],
-    );
-    ((g.min_disparity + i32::from(t)) * SUBPIXEL_SCALE + off) as i16
 }
 
 /// The scalar path's interior rule for a column with candidate t, on the buffers of
