@@ -16,15 +16,23 @@
 //! step m, undecided fraction, and optionally `ray` or `vertical`: with or without the slope
 //! range error, default the library's) and optionally k_pos, the position margin
 //! (`TerrainParams::position_sigmas`, default the library's) and `scatter` (with the
-//! cell's own scatter, `TerrainParams::cell_scatter`); `PARALLAX_SWEEP_CALIBRATE=1` also prints how the
+//! cell's own scatter, `TerrainParams::cell_scatter`) and a 9th the sparse-cell fraction
+//! (`TerrainParams::min_count_fraction`); `PARALLAX_SWEEP_CALIBRATE=1` also prints how the
 //! first candidate's cell σ compares with their real error; `PARALLAX_SWEEP_FA_DETAIL=1`
 //! where the false alarms lie (distance to the truth's hazards, range, which statistic);
 //! `PARALLAX_SWEEP_DUMP=s23_n6` every false alarm of the scenes whose path contains it;
 //! `PARALLAX_SWEEP_MIN_POINTS=N` sets every candidate's `min_points`;
 //! `PARALLAX_SWEEP_SUPPORT_PX=W` gives the noise model the matcher's support window (px)
-//! for the position margin (`StereoHeightNoise::with_support_window`).
+//! for the position margin (`StereoHeightNoise::with_support_window`);
+//! `PARALLAX_SWEEP_EDGE=S,TAU` drops every pixel whose disparity falls by more than TAU px
+//! over ±S rows beyond level ground's b·cos θ/H px a row (a silhouette ramp) before
+//! mapping; `PARALLAX_SWEEP_ROCKS=1` prints each eligible rock's highest cell and the
+//! lowest cell of its patch (mean, highest point, count, σ, truth) and, for both, where
+//! their pixels truly are (the same pixels through `disp0GT`), as `PARALLAX_SWEEP_DUMP`
+//! does for each false alarm's highest cell.
 //! The scenes of the README: `parallax render --seed S --tilt-deg 15 --noise-sigma N --out
-//! scenes/sS_nN` (choosing seeds 11-18, validation seeds 21-25 and 41-45).
+//! scenes/sS_nN` (choosing seeds 11-18, validation seeds 21-25 and 41-45; round 5's fresh
+//! sets 101-105 and 111-115).
 
 use parallax_lab::fidelity::{
     camera_points, disparity_noise, ground_points, ground_pose, height_noise, height_points,
@@ -55,7 +63,7 @@ fn candidates() -> Vec<Candidate> {
         ..TerrainParams::default()
     };
     #[allow(clippy::type_complexity)]
-    let grid: Vec<(&str, StepFrom, f32, f64, f32, f32, bool, f32, bool)> =
+    let grid: Vec<(&str, StepFrom, f32, f64, f32, f32, bool, f32, bool, f32)> =
         std::env::var("PARALLAX_SWEEP_GRID")
             .ok()
             .map(|g| {
@@ -84,6 +92,9 @@ fn candidates() -> Vec<Candidate> {
                                 .and_then(|v| v.parse().ok())
                                 .unwrap_or(base.position_sigmas),
                             f.get(7).map_or(base.cell_scatter, |v| *v == "scatter"),
+                            f.get(8)
+                                .and_then(|v| v.parse().ok())
+                                .unwrap_or(base.min_count_fraction),
                         ))
                     })
                     .collect()
@@ -100,6 +111,7 @@ fn candidates() -> Vec<Candidate> {
                         false,
                         0.0,
                         false,
+                        0.0,
                     ),
                     (
                         "extremes",
@@ -111,6 +123,7 @@ fn candidates() -> Vec<Candidate> {
                         false,
                         0.0,
                         false,
+                        0.0,
                     ),
                     (
                         "means",
@@ -122,6 +135,7 @@ fn candidates() -> Vec<Candidate> {
                         false,
                         0.0,
                         false,
+                        0.0,
                     ),
                     (
                         "means",
@@ -133,6 +147,7 @@ fn candidates() -> Vec<Candidate> {
                         false,
                         0.0,
                         false,
+                        0.0,
                     ),
                     (
                         "means",
@@ -144,6 +159,7 @@ fn candidates() -> Vec<Candidate> {
                         false,
                         0.0,
                         false,
+                        0.0,
                     ),
                     (
                         "means",
@@ -155,6 +171,7 @@ fn candidates() -> Vec<Candidate> {
                         false,
                         0.0,
                         false,
+                        0.0,
                     ),
                     (
                         "means",
@@ -166,6 +183,7 @@ fn candidates() -> Vec<Candidate> {
                         false,
                         0.0,
                         false,
+                        0.0,
                     ),
                     (
                         "means",
@@ -177,15 +195,23 @@ fn candidates() -> Vec<Candidate> {
                         false,
                         0.0,
                         false,
+                        0.0,
                     ),
                 ]
             });
-    for (step_name, step_from, k, sigma_px, max_step_m, undecided, ray, k_pos, scatter) in grid {
+    for (step_name, step_from, k, sigma_px, max_step_m, undecided, ray, k_pos, scatter, sparse) in
+        grid
+    {
         let error = if ray { "ray" } else { "vertical" };
         let scatter_name = if scatter { " scatter" } else { "" };
+        let sparse_name = if sparse > 0.0 {
+            format!(" f{sparse}")
+        } else {
+            String::new()
+        };
         out.push(Candidate {
             name: format!(
-                "{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided} {error} p{k_pos}{scatter_name}"
+                "{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided} {error} p{k_pos}{scatter_name}{sparse_name}"
             ),
             params: TerrainParams {
                 step_from,
@@ -195,6 +221,7 @@ fn candidates() -> Vec<Candidate> {
                 slope_range_error: ray,
                 position_sigmas: k_pos,
                 cell_scatter: scatter,
+                min_count_fraction: sparse,
                 ..base.clone()
             },
             sigma_px,
@@ -267,8 +294,34 @@ fn sweep_terrain_defaults() -> anyhow::Result<()> {
             &sweep_matcher(),
         )?;
         let (sigma_d, _) = disparity_noise(&m.disparity, &gt);
-        let points = ground_points(&camera_points(&m.disparity, &scene.calib)?, &pose);
-        let gt_ground = ground_points(&camera_points(&gt, &scene.calib)?, &pose);
+        let mut disparity = m.disparity.clone();
+        if let Some((s, tau)) = std::env::var("PARALLAX_SWEEP_EDGE").ok().and_then(|v| {
+            let (a, b) = v.split_once(',')?;
+            Some((a.parse::<usize>().ok()?, b.parse::<f32>().ok()?))
+        }) {
+            let (h, t) = (
+                scene.calib.camera_height_m.unwrap_or(1.44),
+                scene.calib.tilt_deg.unwrap_or(15.0),
+            );
+            let g = (scene.calib.baseline_m * t.to_radians().cos() / h) as f32;
+            let (w, hh) = (disparity.width(), disparity.height());
+            let src = m.disparity.data().to_vec();
+            let mut cut = 0usize;
+            for v in s..hh.saturating_sub(s) {
+                for u in 0..w {
+                    let (a, b) = (src[(v + s) * w + u], src[(v - s) * w + u]);
+                    if a.is_finite() && b.is_finite() && a - b - 2.0 * s as f32 * g > tau {
+                        disparity.data_mut()[v * w + u] = f32::NAN;
+                        cut += 1;
+                    }
+                }
+            }
+            println!("  edge mask s {s} tau {tau}: {cut} pixels cut");
+        }
+        let cam_m = camera_points(&disparity, &scene.calib)?;
+        let cam_gt = camera_points(&gt, &scene.calib)?;
+        let points = ground_points(&cam_m, &pose);
+        let gt_ground = ground_points(&cam_gt, &pose);
         let truth_pts = scene
             .height_gt
             .as_ref()
@@ -336,10 +389,23 @@ fn sweep_terrain_defaults() -> anyhow::Result<()> {
                     &c.params,
                     c.sigma_px,
                     s.known_range_m,
+                    (&cam_m, &cam_gt),
                 )?;
             }
             if std::env::var("PARALLAX_SWEEP_FA_DETAIL").is_ok() {
                 fa_detail(&map, &truth, s.known_range_m);
+            }
+            if std::env::var("PARALLAX_SWEEP_ROCKS").is_ok() {
+                rock_detail(
+                    &scene,
+                    &pose,
+                    &points,
+                    &truth,
+                    &visible,
+                    &c.params,
+                    c.sigma_px,
+                    (&cam_m, &cam_gt),
+                )?;
             }
             for r in near.iter().filter(|r| !r.detected) {
                 println!(
@@ -421,6 +487,7 @@ fn fa_detail(map: &parallax_terrain::TerrainMap, truth: &parallax_terrain::Terra
     println!("    FA cells by distance to truth-unsafe 0..3,4+ {by_dist:?}, by range 0..9 m {by_y:?}, hazard nearer/level/farther {side:?}, worst raw step/slope/roughness {worst:?}");
 }
 
+#[allow(clippy::too_many_arguments)]
 /// Every false alarm of one map: the patch's highest and lowest cell means (offset, measured,
 /// true, σ).
 fn dump_fa(
@@ -431,6 +498,7 @@ fn dump_fa(
     params: &TerrainParams,
     sigma_px: f64,
     range: f64,
+    (cam_m, cam_gt): (&[[f32; 3]], &[[f32; 3]]),
 ) -> anyhow::Result<()> {
     use parallax_terrain::{CellClass, HeightVariance, TerrainMapper};
     let noise =
@@ -490,6 +558,11 @@ fn dump_fa(
                 truth.value(Layer::Step, col, row),
                 at(hi),
                 at(lo)
+            );
+            let hi_cell = ((col as i32 + hi.0) as usize, (row as i32 + hi.1) as usize);
+            println!(
+                "      hi pixels {}",
+                pixels_in(pose, g, cam_m, cam_gt, hi_cell)
             );
         }
     }
@@ -555,4 +628,206 @@ fn calibrate(
         beyond as f64 / n
     );
     Ok(())
+}
+
+/// Every eligible rock of one map (`PARALLAX_SWEEP_ROCKS=1`): the true height, the truth
+/// map's highest cell mean on its footprint (what the cell mean loses to the flanks), the
+/// measured highest cell (mean, highest point, count, σ, its true mean), the lowest cell
+/// mean of the patch around it (the step's lower end) and the step the margins leave.
+#[allow(clippy::too_many_arguments)]
+fn rock_detail(
+    scene: &parallax_scene::Scene,
+    pose: &parallax_geometry::GroundFromCamera,
+    points: &[[f32; 3]],
+    truth: &parallax_terrain::TerrainMap,
+    visible: &[bool],
+    params: &TerrainParams,
+    sigma_px: f64,
+    (cam_m, cam_gt): (&[[f32; 3]], &[[f32; 3]]),
+) -> anyhow::Result<()> {
+    use parallax_terrain::{CellClass, HeightVariance, TerrainMapper};
+    let noise =
+        height_noise(&scene.calib, pose, sigma_px)?.ok_or_else(|| anyhow::anyhow!("no noise"))?;
+    let mut mapper = TerrainMapper::new(TerrainParams {
+        cell_m: CELL_M as f32,
+        ..params.clone()
+    })?;
+    let map = mapper
+        .map_with_variance(points, HeightVariance::Stereo(&noise))?
+        .clone();
+    let sigma = mapper.height_sigma_m().unwrap_or(&[]).to_vec();
+    let g = map.geometry();
+    let k = params.uncertainty_sigmas;
+    let c = f64::from(g.cell_m);
+    let (x0, y0) = (f64::from(g.x_min_m), f64::from(g.y_min_m));
+    for r in scene.rocks.as_deref().unwrap_or(&[]) {
+        if r.height_m < OBSTACLE_HEIGHT_M || r.y_m > RECALL_RANGE_M {
+            continue;
+        }
+        let mut cells = Vec::new();
+        let rad = r.radius_m;
+        let i0 = ((r.x_m - rad - x0) / c).floor().max(0.0) as usize;
+        let i1 = (((r.x_m + rad - x0) / c).floor().max(0.0) as usize).min(g.cols - 1);
+        let j0 = ((r.y_m - rad - y0) / c).floor().max(0.0) as usize;
+        let j1 = (((r.y_m + rad - y0) / c).floor().max(0.0) as usize).min(g.rows - 1);
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let (xa, ya) = (x0 + i as f64 * c, y0 + j as f64 * c);
+                let (dx, dy) = (
+                    r.x_m - r.x_m.clamp(xa, xa + c),
+                    r.y_m - r.y_m.clamp(ya, ya + c),
+                );
+                if dx * dx + dy * dy <= rad * rad {
+                    cells.push((i, g.rows - 1 - j));
+                }
+            }
+        }
+        if !cells.iter().any(|&(i, j)| visible[j * g.cols + i]) {
+            continue;
+        }
+        let found = cells
+            .iter()
+            .any(|&(i, j)| map.class(i, j) == CellClass::Unsafe);
+        let val = |l: Layer, (i, j): (usize, usize)| map.value(l, i, j);
+        let best = |m: &parallax_terrain::TerrainMap| {
+            cells
+                .iter()
+                .copied()
+                .filter(|&(i, j)| m.value(Layer::MeanHeight, i, j).is_finite())
+                .max_by(|&a, &b| {
+                    m.value(Layer::MeanHeight, a.0, a.1).total_cmp(&m.value(
+                        Layer::MeanHeight,
+                        b.0,
+                        b.1,
+                    ))
+                })
+        };
+        let t_top = best(truth).map_or(f32::NAN, |a| truth.value(Layer::MeanHeight, a.0, a.1));
+        let Some(top) = cells
+            .iter()
+            .copied()
+            .filter(|&(i, j)| map.value(Layer::Count, i, j) >= params.min_points as f32)
+            .max_by(|&a, &b| val(Layer::MeanHeight, a).total_cmp(&val(Layer::MeanHeight, b)))
+        else {
+            println!(
+                "    rock {} y {:.2} h {:.3}: no known cell",
+                r.id, r.y_m, r.height_m
+            );
+            continue;
+        };
+        let mut lo = (top, f32::INFINITY);
+        for rr in top.1.saturating_sub(2)..=(top.1 + 2).min(g.rows - 1) {
+            for cc in top.0.saturating_sub(2)..=(top.0 + 2).min(g.cols - 1) {
+                if map.value(Layer::Count, cc, rr) < params.min_points as f32 {
+                    continue;
+                }
+                let m = map.value(Layer::MeanHeight, cc, rr);
+                if m < lo.1 {
+                    lo = ((cc, rr), m);
+                }
+            }
+        }
+        let si = |(i, j): (usize, usize)| sigma[j * g.cols + i];
+        let (mt, mb) = (val(Layer::MeanHeight, top), lo.1);
+        let ground_t = truth.value(Layer::MeanHeight, lo.0 .0, lo.0 .1);
+        let good_min = cells
+            .iter()
+            .map(|&(i, j)| map.value(Layer::Goodness, i, j))
+            .filter(|g| g.is_finite())
+            .fold(f32::INFINITY, f32::min);
+        println!(
+            "    rock {} {} y {:.2} h {:.3} r {:.2} | truth top mean {:.3} | top m {:.3} (t {:.3}) max {:.3} n {} s {:.3} | low m {:.3} (t {:.3}) s {:.3} n {} | step {:.3} step_lo {:.3} | min good {:.2} classes {}",
+            r.id,
+            if found { "found" } else { "MISSED" },
+            r.y_m,
+            r.height_m,
+            r.radius_m,
+            t_top,
+            mt,
+            truth.value(Layer::MeanHeight, top.0, top.1),
+            val(Layer::MaxHeight, top),
+            val(Layer::Count, top),
+            si(top),
+            mb,
+            ground_t,
+            si(lo.0),
+            val(Layer::Count, lo.0),
+            mt - mb,
+            (mt - k * si(top)) - (mb + k * si(lo.0)),
+            good_min,
+            cells
+                .iter()
+                .map(|&(i, j)| match map.class(i, j) {
+                    CellClass::Unsafe => 'U',
+                    CellClass::Unknown => '?',
+                    CellClass::Safe => 's',
+                    CellClass::SomewhatSafe => 'm',
+                })
+                .collect::<String>()
+        );
+        println!(
+            "      top pixels {}",
+            pixels_in(pose, g, cam_m, cam_gt, top)
+        );
+        println!(
+            "      low pixels {}",
+            pixels_in(pose, g, cam_m, cam_gt, lo.0)
+        );
+    }
+    Ok(())
+}
+
+/// The pixels whose measured point lands in `cell` (col, row): deciles of the measured
+/// heights, the mean true height of the same pixels, how far (m, along y) their true point
+/// lies from the measured one, and the fraction whose true point is in the same cell.
+fn pixels_in(
+    pose: &parallax_geometry::GroundFromCamera,
+    g: &parallax_terrain::GridGeometry,
+    cam_m: &[[f32; 3]],
+    cam_gt: &[[f32; 3]],
+    cell: (usize, usize),
+) -> String {
+    let cell_of = |p: [f32; 3]| -> Option<(usize, usize)> {
+        let fx = (p[0] - g.x_min_m) / g.cell_m;
+        let fy = (g.y_max_m() - p[1]) / g.cell_m;
+        (fx >= 0.0 && fy >= 0.0 && (fx as usize) < g.cols && (fy as usize) < g.rows)
+            .then_some((fx as usize, fy as usize))
+    };
+    let mut zs = Vec::new();
+    let (mut tz, mut dy, mut same, mut nt) = (0.0f64, 0.0f64, 0usize, 0usize);
+    for (pm, pt) in cam_m.iter().zip(cam_gt) {
+        if !pm.iter().all(|v| v.is_finite()) {
+            continue;
+        }
+        let q = pose.apply_f32(*pm);
+        if cell_of(q) != Some(cell) {
+            continue;
+        }
+        zs.push(q[2]);
+        if pt.iter().all(|v| v.is_finite()) {
+            let t = pose.apply_f32(*pt);
+            tz += f64::from(t[2]);
+            dy += f64::from(t[1] - q[1]);
+            nt += 1;
+            same += usize::from(cell_of(t) == Some(cell));
+        }
+    }
+    zs.sort_by(f32::total_cmp);
+    let q = |f: f64| {
+        zs.get(((zs.len() as f64 - 1.0) * f).round() as usize)
+            .copied()
+            .unwrap_or(f32::NAN)
+    };
+    let nt1 = nt.max(1) as f64;
+    format!(
+        "[q10 {:.3} q25 {:.3} q50 {:.3} q75 {:.3} q90 {:.3}] true z {:.3} true-dy {:+.3} same cell {:.2}",
+        q(0.1),
+        q(0.25),
+        q(0.5),
+        q(0.75),
+        q(0.9),
+        tz / nt1,
+        dy / nt1,
+        same as f64 / nt1
+    )
 }

@@ -28,6 +28,8 @@ pub(crate) struct Evaluator {
     uncertain: bool,
     /// The patch median reference, filled for `StepFrom::MedianReference`.
     reference: PatchReference,
+    /// Cells left unknown whatever their count (`TerrainParams::min_count_fraction`).
+    excluded: Vec<bool>,
     sliding: SlidingBuffers,
     pub map: TerrainMap,
 }
@@ -49,6 +51,7 @@ impl Evaluator {
             margins: PatchMargins::default(),
             uncertain: false,
             reference: PatchReference::default(),
+            excluded: vec![false; n],
             sliding: SlidingBuffers::default(),
             map: TerrainMap::new(geometry),
         }
@@ -65,12 +68,20 @@ impl Evaluator {
     /// `TerrainParams::position_sigmas` k_pos > 0, a cell found unsafe is unknown instead
     /// unless it is also unsafe over its patch shrunk by k_pos·σ_pos along the ray (see
     /// [`Self::unsafe_when_shrunk`]).
+    ///
+    /// `excluded`, when given, marks cells that are unknown whatever their count (too
+    /// sparse for what the camera sees there, `TerrainParams::min_count_fraction`).
     pub fn evaluate(
         &mut self,
         cells: &[CellAccum],
         sigma_m: Option<&[f32]>,
         position_m: Option<&[f32]>,
+        excluded: Option<&[bool]>,
     ) -> &TerrainMap {
+        match excluded {
+            Some(e) if e.len() == self.excluded.len() => self.excluded.copy_from_slice(e),
+            _ => self.excluded.fill(false),
+        }
         self.cell_layers(cells);
         self.uncertain = false;
         if let (true, Some(sigma)) = (self.params.uncertainty_sigmas > 0.0, sigma_m) {
@@ -146,7 +157,7 @@ impl Evaluator {
                     layers[Layer::MeanHeight.slot()][i] = mean as f32;
                     layers[Layer::Variance.slot()][i] = var as f32;
                 }
-                if n >= min_points {
+                if n >= min_points && !self.excluded[i] {
                     self.moments[i] = cell_moments(cell, col, row_from_near);
                     if means {
                         let mean = (cell.sums[2] / f64::from(n)) as f32;
@@ -179,7 +190,7 @@ impl Evaluator {
                 let i = row * cols + col;
                 let (mut slope, mut rough, mut step, mut good) =
                     (f32::NAN, f32::NAN, f32::NAN, f32::NAN);
-                if cells[i].n >= min_points {
+                if cells[i].n >= min_points && !self.excluded[i] {
                     let (c0, c1) = (col.saturating_sub(r), (col + r).min(cols - 1));
                     let fit = fit_plane(&self.sat.rect(c0, r0, c1, r1), cell_m);
                     step = self.patch_max[i] - self.patch_min[i];

@@ -196,7 +196,8 @@ impl FusedTerrainMap {
             *sigma = cell.variance_m2.sqrt() as f32;
         }
         self.eval.map.points_binned = self.totals.points_binned;
-        self.eval.evaluate(&self.cells, Some(&self.sigma), None)
+        self.eval
+            .evaluate(&self.cells, Some(&self.sigma), None, None)
     }
 
     /// The map of the last [`evaluate`](Self::evaluate).

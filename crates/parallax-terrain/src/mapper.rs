@@ -30,6 +30,10 @@ pub struct TerrainMapper {
     /// last frame had it (stereo error model only).
     position: Vec<f32>,
     with_position: bool,
+    /// Cells holding too few points for what the camera sees there
+    /// (`TerrainParams::min_count_fraction`), and whether the last frame had them.
+    sparse: Vec<bool>,
+    with_sparse: bool,
     /// Whether the binned points came with variances.
     with_variance: bool,
     /// Observed / modelled spread ratios of the known cells (scratch) and the last scale.
@@ -59,6 +63,8 @@ impl TerrainMapper {
             sigma: vec![0.0; geometry.len()],
             position: vec![f32::NAN; geometry.len()],
             with_position: false,
+            sparse: vec![false; geometry.len()],
+            with_sparse: false,
             with_variance: false,
             ratios: Vec::new(),
             noise_scale: 1.0,
@@ -108,6 +114,11 @@ impl TerrainMapper {
     /// [`StereoHeightNoise::with_support_window`](crate::StereoHeightNoise::with_support_window)): an
     /// unsafe cell that is not unsafe over its patch shrunk by k_pos of that σ along the
     /// ray is unknown (a rock's surface shifted into the ground in front of it).
+    /// With the stereo model and `TerrainParams::min_count_fraction` > 0, a cell holding
+    /// fewer points than that fraction of what the camera sees of level ground there
+    /// ([`StereoHeightNoise::ground_pixels_per_m2`](crate::StereoHeightNoise::ground_pixels_per_m2)
+    /// × the cell's area) is unknown and left out of every patch (mostly occluded; its
+    /// points strays of a depth edge).
     /// Errors only when per-point variances do not match the points in number.
     pub fn map_with_variance(
         &mut self,
@@ -187,6 +198,22 @@ impl TerrainMapper {
             }
             self.with_position = true;
         }
+        let fraction = self.eval.params.min_count_fraction;
+        if let (HeightVariance::Stereo(noise), true) = (variance, fraction > 0.0) {
+            // Fewer points than a fraction of what the camera sees of level ground
+            // there: mostly occluded, its points strays of a depth edge.
+            let area = g.cell_m * g.cell_m;
+            for (i, s) in self.sparse.iter_mut().enumerate() {
+                let c = &self.cells[i];
+                *s = c.n > 0 && {
+                    let (x, y) = g.cell_centre(i % g.cols, i / g.cols);
+                    let z = (c.sums[2] / f64::from(c.n)) as f32;
+                    let expect = area * noise.ground_pixels_per_m2([x, y, z]);
+                    (c.n as f32) < fraction * expect
+                };
+            }
+            self.with_sparse = true;
+        }
         if let (HeightVariance::Stereo(noise), true) =
             (variance, self.eval.params.slope_range_error)
         {
@@ -209,6 +236,7 @@ impl TerrainMapper {
         self.cells.fill(CellAccum::EMPTY);
         self.with_variance = false;
         self.with_position = false;
+        self.with_sparse = false;
         self.eval.map.points_binned = 0;
         self.bin_more(points)
     }
@@ -230,7 +258,8 @@ impl TerrainMapper {
     pub fn evaluate(&mut self) -> &TerrainMap {
         let sigma = self.with_variance.then_some(self.sigma.as_slice());
         let position = self.with_position.then_some(self.position.as_slice());
-        self.eval.evaluate(&self.cells, sigma, position)
+        let sparse = self.with_sparse.then_some(self.sparse.as_slice());
+        self.eval.evaluate(&self.cells, sigma, position, sparse)
     }
 
     /// √s² of the last [`map_with_variance`](Self::map_with_variance): how much noisier

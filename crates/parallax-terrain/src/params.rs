@@ -30,6 +30,8 @@ pub const DEFAULT_UNCERTAINTY_SIGMAS: f32 = 2.0;
 pub const DEFAULT_UNDECIDED_FRACTION: f32 = 0.75;
 /// Default k_pos of the position margin (0: off): see [`TerrainParams::position_sigmas`].
 pub const DEFAULT_POSITION_SIGMAS: f32 = 0.0;
+/// Default of [`TerrainParams::min_count_fraction`] (0: off).
+pub const DEFAULT_MIN_COUNT_FRACTION: f32 = 0.0;
 
 /// Which per-cell heights the step (largest height difference in the patch) is taken over.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -106,6 +108,16 @@ pub struct TerrainParams {
     /// points) to its σ², on top of the sensor part (taken as correlated within the cell).
     #[serde(default)]
     pub cell_scatter: bool,
+    /// Single frame, stereo error model: a cell holding fewer points than this fraction
+    /// of what the camera sees of level ground there (f²·(H − z̄)/Z³ pixels per m², Z
+    /// the depth of the cell centre at its mean height z̄, H the camera height) is
+    /// **unknown** and takes no part in its neighbours' patches. Such a cell lies mostly
+    /// in a rock's occlusion shadow: its own surface is hidden and the few points it
+    /// holds are strays of a depth edge (rock pixels given the background's disparity,
+    /// or background pixels the rock's), 0.2-1 m from their true place (terrain README,
+    /// *Robust defaults*, round 5). 0 is off.
+    #[serde(default)]
+    pub min_count_fraction: f32,
 }
 
 impl Default for TerrainParams {
@@ -128,6 +140,7 @@ impl Default for TerrainParams {
             slope_range_error: false,
             position_sigmas: DEFAULT_POSITION_SIGMAS,
             cell_scatter: false,
+            min_count_fraction: DEFAULT_MIN_COUNT_FRACTION,
         }
     }
 }
@@ -196,6 +209,14 @@ impl TerrainParams {
                 name: "position_sigmas",
                 value: f64::from(self.position_sigmas),
                 expected: "a finite k >= 0 (0: no position margin)",
+            });
+        }
+        if !(self.min_count_fraction.is_finite() && (0.0..=1.0).contains(&self.min_count_fraction))
+        {
+            return Err(TerrainError::InvalidParam {
+                name: "min_count_fraction",
+                value: f64::from(self.min_count_fraction),
+                expected: "a fraction in [0, 1] (0: off)",
             });
         }
         if self.min_points == 0 {

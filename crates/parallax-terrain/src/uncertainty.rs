@@ -162,6 +162,20 @@ impl StereoHeightNoise {
         s * s
     }
 
+    /// Pixels per m² the camera sees of level ground at ground point `p` (its height
+    /// p_z taken as the ground's): f²·(H − p_z)/Z³, Z the depth of `p` along the optical
+    /// axis (a pixel's solid angle is cos³φ/f², a level patch at range R subtends
+    /// (H − p_z)/R of its area over R²). 0 at or above the camera, or behind it.
+    #[inline]
+    pub fn ground_pixels_per_m2(&self, p: [f32; 3]) -> f32 {
+        let dz = p[2] - self.camera_height_m;
+        let depth_m = self.axis[0] * p[0] + self.axis[1] * p[1] + self.axis[2] * dz;
+        if !(depth_m > 0.0 && dz < 0.0) {
+            return 0.0;
+        }
+        self.focal_px * self.focal_px * -dz / (depth_m * depth_m * depth_m)
+    }
+
     /// σ_h² of every point into `out` (cleared first; NaN for non-finite points).
     pub fn height_variances_m2(&self, points: &[[f32; 3]], out: &mut Vec<f32>) {
         out.clear();

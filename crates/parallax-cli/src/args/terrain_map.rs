@@ -78,6 +78,11 @@ pub struct TerrainMapArgs {
     /// Stereo input only; off by default.
     #[arg(long)]
     pub cell_scatter: bool,
+    /// A cell holding fewer points than this fraction of what the camera sees of level
+    /// ground there (f²·(H − z)/Z³ pixels per m²) is unknown: mostly occluded, its few
+    /// points strays of a depth edge. Stereo input only; 0 is off.
+    #[arg(long, default_value_t = parallax_terrain::DEFAULT_MIN_COUNT_FRACTION)]
+    pub min_count_fraction: f32,
     /// σ_d of the stereo error model, px: the matcher's sub-pixel disparity noise
     /// [default: 0.21, SGM's, measured on rendered rock fields; see the README]. Stereo
     /// input only: a PLY cloud carries no calibration, and a given --disparity map (e.g.
@@ -140,6 +145,7 @@ impl TerrainMapArgs {
             slope_range_error: self.slope_range_error,
             position_sigmas: self.position_sigmas,
             cell_scatter: self.cell_scatter,
+            min_count_fraction: self.min_count_fraction,
         }
     }
 
@@ -188,6 +194,7 @@ fn flag_of(field: &str) -> &'static str {
         "uncertainty_sigmas" => "--uncertainty-sigmas",
         "undecided_fraction" => "--undecided-fraction",
         "position_sigmas" => "--position-sigmas",
+        "min_count_fraction" => "--min-count-fraction",
         "disparity_sigma_px" => "--disparity-sigma-px",
         _ => "terrain options",
     }

@@ -1,0 +1,172 @@
+//! Sparse cells (`TerrainParams::min_count_fraction`) on a single stereo frame: the
+//! camera's pixel density on level ground is f²·(H − z)/Z³ per m², and a cell holding far
+//! fewer points than that (mostly in a rock's occlusion shadow, its few points strays of
+//! the depth edge) is unknown instead of making its neighbours unsafe, while a rock seen
+//! densely stays an obstacle.
+
+use parallax_geometry::GroundFromCamera;
+use parallax_terrain::{
+    CellClass, HeightVariance, StereoErrorModel, StereoHeightNoise, TerrainMap, TerrainMapper,
+    TerrainParams,
+};
+
+const F_PX: f64 = 500.0;
+const H_M: f64 = 1.44;
+const TILT_DEG: f64 = 15.0;
+
+fn pose() -> GroundFromCamera {
+    GroundFromCamera::from_height_tilt(H_M, TILT_DEG).unwrap()
+}
+
+fn noise() -> StereoHeightNoise {
+    let model = StereoErrorModel {
+        focal_px: F_PX,
+        baseline_m: 0.2,
+        disparity_sigma_px: 0.21,
+    };
+    StereoHeightNoise::new(&model, &pose()).unwrap()
+}
+
+/// One ground point per pixel of a 640x480 camera (principal point at the centre) over
+/// level ground, ray-cast exactly (camera frame: x right, y down, z forward).
+fn floor_pixels() -> Vec<[f32; 3]> {
+    let t = pose();
+    let (c, s) = (TILT_DEG.to_radians().cos(), TILT_DEG.to_radians().sin());
+    let mut pts = Vec::new();
+    for v in 0..480 {
+        for u in 0..640 {
+            let d = [(u as f64 - 319.5) / F_PX, (v as f64 - 239.5) / F_PX, 1.0];
+            // Ground height H − y_c cos θ − z_c sin θ = 0 along the ray s·d.
+            let down = d[1] * c + d[2] * s;
+            if down <= 0.0 {
+                continue;
+            }
+            let k = H_M / down;
+            pts.push(t.apply_f32([(k * d[0]) as f32, (k * d[1]) as f32, (k * d[2]) as f32]));
+        }
+    }
+    pts
+}
+
+fn mapped(pts: &[[f32; 3]], min_count_fraction: f32) -> TerrainMap {
+    let params = TerrainParams {
+        min_count_fraction,
+        ..TerrainParams::default()
+    };
+    let n = noise();
+    let mut mapper = TerrainMapper::new(params).unwrap();
+    mapper
+        .map_with_variance(pts, HeightVariance::Stereo(&n))
+        .unwrap()
+        .clone()
+}
+
+fn in_box(p: &[f32; 3], x: (f32, f32), y: (f32, f32)) -> bool {
+    (x.0..x.1).contains(&p[0]) && (y.0..y.1).contains(&p[1])
+}
+
+/// (unsafe, unknown) cells with centres in the box.
+fn classes_in(map: &TerrainMap, x: (f32, f32), y: (f32, f32)) -> (usize, usize) {
+    let g = map.geometry();
+    let (mut bad, mut unknown) = (0, 0);
+    for row in 0..g.rows {
+        for col in 0..g.cols {
+            let (cx, cy) = g.cell_centre(col, row);
+            if !in_box(&[cx, cy, 0.0], x, y) {
+                continue;
+            }
+            match map.class(col, row) {
+                CellClass::Unsafe => bad += 1,
+                CellClass::Unknown => unknown += 1,
+                _ => {}
+            }
+        }
+    }
+    (bad, unknown)
+}
+
+#[test]
+fn the_ground_pixel_density_counts_the_pixels_of_level_ground() {
+    let (pts, n) = (floor_pixels(), noise());
+    // Boxes of 0.5 m across by 1 m along (a cell would count whole pixel rows: 2 or 3
+    // at 6 m), the density integrated over 20 x 20 samples of the box.
+    let (w, d) = (0.5f32, 1.0f32);
+    for &(x, y) in &[
+        (0.0f32, 3.0f32),
+        (0.5, 4.0),
+        (-1.0, 5.0),
+        (0.0, 6.0),
+        (1.0, 7.5),
+    ] {
+        let (x0, y0) = (x - w / 2.0, y - d / 2.0);
+        let count = pts
+            .iter()
+            .filter(|p| in_box(p, (x0, x0 + w), (y0, y0 + d)))
+            .count() as f32;
+        let mut expect = 0.0;
+        for i in 0..20 {
+            for j in 0..20 {
+                let (sx, sy) = (
+                    x0 + (i as f32 + 0.5) * w / 20.0,
+                    y0 + (j as f32 + 0.5) * d / 20.0,
+                );
+                expect += n.ground_pixels_per_m2([sx, sy, 0.0]) * w * d / 400.0;
+            }
+        }
+        assert!(
+            (count - expect).abs() <= 0.06 * expect,
+            "({x}, {y}): {count} pixels, density says {expect}"
+        );
+    }
+    // Nothing at or above the camera, nothing behind it.
+    assert_eq!(n.ground_pixels_per_m2([0.0, 3.0, 1.44]), 0.0);
+    assert_eq!(n.ground_pixels_per_m2([0.0, -30.0, 0.0]), 0.0);
+}
+
+#[test]
+fn a_sparse_cell_of_strays_is_unknown_and_a_dense_rock_stays_unsafe() {
+    // The cell at x ∈ [0, 0.125), y ∈ [5, 5.125) is hidden (its floor pixels gone) and
+    // holds 4 stray points at 0.3 m, where level ground there shows ≈ 40 pixels.
+    let stray = ((0.0f32, 0.125f32), (5.0f32, 5.125f32));
+    let mut pts: Vec<[f32; 3]> = floor_pixels()
+        .into_iter()
+        .filter(|p| !in_box(p, stray.0, stray.1))
+        .collect();
+    pts.extend((0..4).map(|i| [0.03 + 0.02 * i as f32, 5.06, 0.3]));
+    let around = ((-0.5, 0.6), (4.5, 5.6));
+    let (bad_off, _) = classes_in(&mapped(&pts, 0.0), around.0, around.1);
+    assert!(
+        bad_off >= 9,
+        "without the fraction the strays make {bad_off} unsafe cells"
+    );
+    let with = mapped(&pts, 0.25);
+    assert_eq!(classes_in(&with, around.0, around.1).0, 0);
+    assert_eq!(classes_in(&with, stray.0, stray.1), (0, 1));
+    // A 0.3 m block seen with its full pixel count (every floor pixel over it raised)
+    // stays an obstacle with the fraction on, and the flat floor elsewhere stays clear.
+    let rock = ((-1.25, -0.75), (3.5, 4.0));
+    let raised: Vec<[f32; 3]> = floor_pixels()
+        .into_iter()
+        .map(|p| {
+            if in_box(&p, rock.0, rock.1) {
+                [p[0], p[1], 0.3]
+            } else {
+                p
+            }
+        })
+        .collect();
+    let map = mapped(&raised, 0.25);
+    assert!(classes_in(&map, rock.0, rock.1).0 >= 9);
+    assert_eq!(classes_in(&map, (1.0, 3.0), (2.0, 7.0)).0, 0);
+}
+
+#[test]
+fn a_fraction_outside_zero_to_one_is_refused() {
+    for bad in [-0.1, 1.5, f32::NAN] {
+        assert!(TerrainMapper::new(TerrainParams {
+            min_count_fraction: bad,
+            ..TerrainParams::default()
+        })
+        .is_err());
+    }
+}
