@@ -104,6 +104,7 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
     g: &Geometry,
     p: &RowPtrs,
     x: usize,
+    regs: &mut SumRegs,
 ) -> (__m256i, __m256i, __m256i) {
     // SAFETY: x < width, so column x + 2r of `hsad` and row x + 1 of the cost matrix exist; every
     // group of 16 or 32 lanes read or written lies below `lanes` in buffers whose sizes
@@ -136,7 +137,13 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
             ($o:expr, $h:expr) => {{
                 let o: usize = $o;
                 let h: __m256i = $h;
-                let sv = _mm256_add_epi16(_mm256_loadu_si256(p.sums.add(o) as *const __m256i), h);
+                // LANES > 0: the running sums live in registers across the segment
+                let old = if LANES > 0 {
+                    regs[o / LANE_GROUP]
+                } else {
+                    _mm256_loadu_si256(p.sums.add(o) as *const __m256i)
+                };
+                let sv = _mm256_add_epi16(old, h);
                 let mask = if LANES > 0 {
                     _mm256_setzero_si256()
                 } else if INTERIOR {
@@ -147,7 +154,11 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
                 let cv = _mm256_or_si256(sv, mask);
                 _mm256_storeu_si256(costs.add(o) as *mut __m256i, cv);
                 let next = _mm256_sub_epi16(sv, _mm256_loadu_si256(sub.add(o) as *const __m256i));
-                _mm256_storeu_si256(p.sums.add(o) as *mut __m256i, next);
+                if LANES > 0 {
+                    regs[o / LANE_GROUP] = next;
+                } else {
+                    _mm256_storeu_si256(p.sums.add(o) as *mut __m256i, next);
+                }
                 let mn = _mm256_min_epu16(vmin, cv);
                 vmin2 = _mm256_min_epu16(vmin2, _mm256_max_epu16(vmin, cv));
                 // lanes grow along the loop: a strict improvement takes the (larger) new
@@ -391,6 +402,13 @@ fn interior_columns(g: &Geometry) -> (usize, usize) {
     (a as usize, b as usize)
 }
 
+/// Most lane groups of a constant-lane segment (128 lanes), whose running sums are held
+/// in registers.
+const MAX_REG_GROUPS: usize = 8;
+
+/// The running sums of a constant-lane segment, one register per lane group.
+type SumRegs = [__m256i; MAX_REG_GROUPS];
+
 /// Per-pixel outputs of the kernel (raw pointers into `KernelScratch`).
 struct WinnerPtrs {
     lanes: usize,
@@ -415,9 +433,31 @@ unsafe fn segment_avx2<const INTERIOR: bool, const LANES: usize>(
     // SAFETY: xs lies in 0..width and `p`, `out` point into the buffers `match_row_avx2` took them
     // from, as `pixel_avx2` and `winner_avx2` require.
     unsafe {
+        // with LANES > 0 the sums stay in registers from the first column to the last
+        let mut regs = [_mm256_setzero_si256(); MAX_REG_GROUPS];
+        if LANES > 0 {
+            for (i, r) in regs.iter_mut().enumerate().take(LANES / LANE_GROUP) {
+                *r = _mm256_loadu_si256(p.sums.add(i * LANE_GROUP) as *const __m256i);
+            }
+        }
+        // the winner of column x - 1 is extracted after the lane pass of column x: its
+        // chain of horizontal minima then starts with its inputs ready and overlaps
+        // column x + 1's lane pass (the columns are independent but for the sums)
+        let mut prev: Option<(usize, (__m256i, __m256i, __m256i))> = None;
         for x in xs {
-            let (vmin, vidx, vmin2) = pixel_avx2::<INTERIOR, LANES>(g, p, x);
-            winner_avx2(x, out, vmin, vidx, vmin2);
+            let cur = pixel_avx2::<INTERIOR, LANES>(g, p, x, &mut regs);
+            if let Some((xp, (vmin, vidx, vmin2))) = prev {
+                winner_avx2(xp, out, vmin, vidx, vmin2);
+            }
+            prev = Some((x, cur));
+        }
+        if let Some((xp, (vmin, vidx, vmin2))) = prev {
+            winner_avx2(xp, out, vmin, vidx, vmin2);
+        }
+        if LANES > 0 {
+            for (i, r) in regs.iter().enumerate().take(LANES / LANE_GROUP) {
+                _mm256_storeu_si256(p.sums.add(i * LANE_GROUP) as *mut __m256i, *r);
+            }
         }
     }
 }
