@@ -85,7 +85,15 @@ pub(crate) fn run_band(f: &Frame<'_>, rows: Range<usize>, s: &mut BandScratch, o
             rold: f.row(f.rpf, yo),
         };
         kernel::match_row(f.simd, g, &pair, &mut s.kernel);
-        texture::texture_row(g, f.cap, pair.lnew, pair.lold, &mut s.htex, &mut s.tex);
+        texture::texture_row(
+            f.simd,
+            g,
+            f.cap,
+            pair.lnew,
+            pair.lold,
+            &mut s.htex,
+            &mut s.tex,
+        );
         post::finish_row(
             f.simd,
             g,
@@ -107,6 +115,7 @@ pub(crate) fn run_band(f: &Frame<'_>, rows: Range<usize>, s: &mut BandScratch, o
                 cap: f.cap,
             };
             edges::refine_row(
+                f.simd,
                 g,
                 &evidence,
                 &mut s.edges,

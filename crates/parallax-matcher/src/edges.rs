@@ -24,6 +24,7 @@
 
 use crate::codes::{INVALID_CODE, SUBPIXEL_SCALE};
 use crate::geometry::Geometry;
+use crate::simd::{Simd, StagePath};
 use crate::texture::texture_value;
 
 /// Disparity step (pixels) between neighbours that counts as a depth edge.
@@ -68,7 +69,13 @@ pub(crate) struct RowEvidence<'a> {
 }
 
 /// Refines one row of 1/8-px fixed-point disparities in place.
-pub(crate) fn refine_row(g: &Geometry, ev: &RowEvidence<'_>, s: &mut EdgeScratch, out: &mut [i16]) {
+pub(crate) fn refine_row(
+    simd: Simd,
+    g: &Geometry,
+    ev: &RowEvidence<'_>,
+    s: &mut EdgeScratch,
+    out: &mut [i16],
+) {
     let w = g.width.min(out.len());
     s.orig.clear();
     s.orig.extend_from_slice(&out[..w]);
@@ -84,7 +91,7 @@ pub(crate) fn refine_row(g: &Geometry, ev: &RowEvidence<'_>, s: &mut EdgeScratch
     let image_cut_start =
         |b: usize| b <= g.radius || g.right_window_touches_edge(b - 1, disparity_index(g, d[b]));
     let image_cut_end = |a: usize| a + 1 >= x_end;
-    let scan = Scan::detect();
+    let scan = Scan::of(simd);
     let mut prev: Option<usize> = None;
     let mut b = scan.next_valid(d, 0);
     while b < w {
@@ -122,12 +129,11 @@ struct Scan {
 }
 
 impl Scan {
-    fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        let avx2 = std::arch::is_x86_feature_detected!("avx2");
-        #[cfg(not(target_arch = "x86_64"))]
-        let avx2 = false;
-        Self { avx2 }
+    /// The scans of the matcher's choice ([`Simd::stage_path`]).
+    fn of(simd: Simd) -> Self {
+        Self {
+            avx2: simd.stage_path() == StagePath::Avx2,
+        }
     }
 
     /// The first valid pixel at or after `i` (`d.len()` if none).
@@ -373,9 +379,17 @@ mod tests {
                 left: [&self.left, &self.left, &self.left],
                 cap: 31,
             };
-            let mut out = d.to_vec();
-            refine_row(&self.g, &ev, &mut EdgeScratch::default(), &mut out);
-            out
+            // the matcher's best choice (AVX2 scans here) and the portable scans agree
+            let outs: Vec<Vec<i16>> = [Simd::detect(), Simd::Scalar]
+                .into_iter()
+                .map(|simd| {
+                    let mut out = d.to_vec();
+                    refine_row(simd, &self.g, &ev, &mut EdgeScratch::default(), &mut out);
+                    out
+                })
+                .collect();
+            assert_eq!(outs[0], outs[1], "AVX2 and portable scans differ");
+            outs[0].clone()
         }
     }
 

@@ -15,7 +15,7 @@ use crate::geometry::Geometry;
 use crate::params::{LrCheck, MatcherParams};
 use crate::post::PostParams;
 use crate::prefilter;
-use crate::simd::Simd;
+use crate::simd::{Simd, StagePath};
 use crate::speckle::{self, OpenEdges, SpeckleScratch};
 use crate::split::{band_chunks_mut, par_band_chunks_mut, row_band};
 
@@ -149,6 +149,7 @@ impl BlockMatcher {
             size,
             cap,
             pad: g.pad,
+            simd,
         };
         let pf_job = |(i, ((lc, rc), band)): PrefilterJob<'_>| {
             let y0 = ylo + row_band(n_pf, workers, i).start;
@@ -194,7 +195,7 @@ impl BlockMatcher {
                 bottom: y1 < h,
             };
             let (inv, thr) = (INVALID_CODE, speckle_thr);
-            speckle::filter_band_fixed(out, w, y1 - y0, inv, speckle_size, thr, open, sp);
+            speckle::filter_band_fixed(simd, out, w, y1 - y0, inv, speckle_size, thr, open, sp);
         };
         let out = &mut fixed[..rows.len() * w];
         match pool {
@@ -281,9 +282,9 @@ impl DisparityMatcher for BlockMatcher {
             Some(pool) => pool.install(|| {
                 out.par_chunks_mut(chunk)
                     .zip(fixed.par_chunks(chunk))
-                    .for_each(|(o, f)| fixed_to_float(f, o))
+                    .for_each(|(o, f)| fixed_to_float(self.simd, f, o))
             }),
-            None => fixed_to_float(fixed, out),
+            None => fixed_to_float(self.simd, fixed, out),
         }
     }
 }
@@ -298,10 +299,10 @@ type BandJob<'a> = (
 type PrefilterJob<'a> = (usize, ((&'a mut [u8], &'a mut [u8]), &'a mut BandScratch));
 
 /// [`code_to_px`] of every code, as a select that vectorises (8 wide with AVX2).
-fn fixed_to_float(fixed: &[i16], out: &mut [f32]) {
+fn fixed_to_float(simd: Simd, fixed: &[i16], out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: AVX2 was just detected.
+    if simd.stage_path() == StagePath::Avx2 {
+        // SAFETY: `stage_path` gives Avx2 only where the CPU has AVX2.
         unsafe { fixed_to_float_avx2(fixed, out) };
         return;
     }

@@ -4,7 +4,7 @@
 use crate::codes::{INVALID_CODE, SUBPIXEL_SCALE};
 use crate::geometry::{Geometry, RowCosts, NONE};
 use crate::params::{LrCheck, MatcherParams, Subpixel};
-use crate::simd::Simd;
+use crate::simd::{Simd, StagePath};
 
 #[cfg(target_arch = "x86_64")]
 mod x86;
@@ -136,8 +136,8 @@ pub(crate) fn finish_row(
     out: &mut [i16],
 ) {
     #[cfg(target_arch = "x86_64")]
-    if matches!(simd, Simd::Avx2 | Simd::Avx512) && g.width <= x86::MAX_WIDTH {
-        // SAFETY: AVX2 support was checked when the matcher chose `simd`.
+    if simd.stage_path() == StagePath::Avx2 && g.width <= x86::MAX_WIDTH {
+        // SAFETY: `stage_path` gives Avx2 only where the CPU has AVX2.
         unsafe { x86::finish_row_avx2(g, p, row, texture, lr, out) };
         return;
     }
@@ -302,7 +302,7 @@ fn accept_bits(
     n: usize,
 ) -> u32 {
     #[cfg(target_arch = "x86_64")]
-    if matches!(simd, Simd::Avx2 | Simd::Avx512) && n == ACCEPT_BLOCK {
+    if simd.stage_path() == StagePath::Avx2 && n == ACCEPT_BLOCK {
         let (b, c, s2, t) = (
             &row.best[x0..],
             &row.cost[x0..],
@@ -310,8 +310,8 @@ fn accept_bits(
             &texture[x0..],
         );
         assert!(b.len() >= n && c.len() >= n && s2.len() >= n && t.len() >= n);
-        // SAFETY: AVX2 was checked when the matcher chose `simd`; every slice holds
-        // the 16 values read.
+        // SAFETY: `stage_path` gives Avx2 only where the CPU has AVX2; every slice
+        // holds the 16 values read.
         return unsafe { accept_bits_avx2(p, b, c, s2, t) };
     }
     let _ = simd;

@@ -8,6 +8,7 @@
 use parallax_image::GrayImage;
 
 use crate::params::Prefilter;
+use crate::simd::{Simd, StagePath};
 
 /// Log2 of the LoG output gain: response (in 1/256 grey levels) >> this.
 const LOG_SHIFT: u32 = 5;
@@ -55,6 +56,8 @@ pub(crate) struct PrefilterSpec {
     pub size: usize,
     pub cap: u8,
     pub pad: usize,
+    /// The matcher's instruction-set choice ([`Simd::stage_path`]).
+    pub simd: Simd,
 }
 
 /// Writes prefiltered row `y` of `src` into `out` (`pad + width + pad` bytes).
@@ -66,8 +69,8 @@ pub(crate) fn prefilter_row(
     scratch: &mut PrefilterScratch,
 ) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: AVX2 was just detected.
+    if spec.simd.stage_path() == StagePath::Avx2 {
+        // SAFETY: `stage_path` gives Avx2 only where the CPU has AVX2.
         unsafe { prefilter_row_avx2(spec, src, y, out, scratch) };
         return;
     }
@@ -235,6 +238,7 @@ mod tests {
             size: 9,
             cap: 31,
             pad,
+            simd: Simd::detect(),
         };
         prefilter_row(&spec, img, y, &mut out, &mut s);
         out
@@ -298,19 +302,23 @@ mod tests {
             let img = random_image(w, h, i as u64 + 1);
             for kind in [Prefilter::Xsobel, Prefilter::Normalized, Prefilter::Log] {
                 for (cap, size) in [(1u8, 5usize), (31, 9), (63, 21)] {
-                    let spec = PrefilterSpec {
+                    let spec = |simd| PrefilterSpec {
                         kind,
                         size,
                         cap,
                         pad: 2,
+                        simd,
                     };
                     for y in 0..h {
                         let mut got = vec![0u8; w + 4];
+                        let mut scalar = vec![0u8; w + 4];
                         let mut want = vec![0u8; w + 4];
-                        prefilter_row(&spec, &img, y, &mut got, &mut scratch);
-                        prefilter_row_body(&spec, &img, y, &mut want, &mut scratch);
+                        prefilter_row(&spec(Simd::detect()), &img, y, &mut got, &mut scratch);
+                        prefilter_row(&spec(Simd::Scalar), &img, y, &mut scalar, &mut scratch);
+                        prefilter_row_body(&spec(Simd::Scalar), &img, y, &mut want, &mut scratch);
                         let at = format!("{kind:?} w {w} h {h} y {y} cap {cap}");
                         assert_eq!(got, want, "{at}");
+                        assert_eq!(scalar, want, "{at} (scalar choice)");
                         if kind == Prefilter::Xsobel {
                             assert_eq!(
                                 got[2..w + 2],

@@ -47,9 +47,57 @@ impl Simd {
     }
 }
 
+/// The code path of the stages around the kernel (prefilter, texture sums, post-filters,
+/// speckle run masks, edge scans, code conversion) for a matcher's [`Simd`] choice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum StagePath {
+    /// The portable code (compiled for the target's baseline).
+    Scalar,
+    /// The AVX2 copies (x86_64).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    Avx2,
+}
+
+impl Simd {
+    /// The path those stages take for this choice: AVX2 for [`Simd::Avx2`] and
+    /// [`Simd::Avx512`] where the CPU has AVX2, the portable code for every other choice,
+    /// so a matcher forced to [`Simd::Scalar`] runs no vector stage of its own.
+    pub(crate) fn stage_path(self) -> StagePath {
+        #[cfg(target_arch = "x86_64")]
+        if matches!(self, Simd::Avx2 | Simd::Avx512) && std::arch::is_x86_feature_detected!("avx2")
+        {
+            return StagePath::Avx2;
+        }
+        StagePath::Scalar
+    }
+}
+
 fn probe() -> Simd {
     [Simd::Avx512, Simd::Avx2, Simd::Sse41]
         .into_iter()
         .find(|s| s.is_supported())
         .unwrap_or(Simd::Portable)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Only the AVX2 and AVX-512 choices take the stages' AVX2 path, and only on a CPU
+    /// with AVX2: a matcher forced to the scalar (or portable, or SSE4.1) kernel runs
+    /// the portable stages too.
+    #[test]
+    fn stages_follow_the_matchers_choice() {
+        for simd in [Simd::Scalar, Simd::Portable, Simd::Sse41] {
+            assert_eq!(simd.stage_path(), StagePath::Scalar, "{simd:?}");
+        }
+        for simd in [Simd::Avx2, Simd::Avx512] {
+            let want = if cfg!(target_arch = "x86_64") && Simd::Avx2.is_supported() {
+                StagePath::Avx2
+            } else {
+                StagePath::Scalar
+            };
+            assert_eq!(simd.stage_path(), want, "{simd:?}");
+        }
+    }
 }

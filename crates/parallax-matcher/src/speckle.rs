@@ -12,6 +12,7 @@
 use parallax_image::{Image, INVALID_DISPARITY};
 
 use crate::codes::SUBPIXEL_SCALE;
+use crate::simd::{Simd, StagePath};
 
 /// Buffers of the speckle filter, kept between frames.
 #[derive(Default)]
@@ -164,6 +165,7 @@ pub(crate) fn fixed_threshold(max_diff_px: f32) -> i32 {
 /// cost is one comparison or two per pixel and one union per pair of touching runs.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn filter_band_fixed(
+    simd: Simd,
     band: &mut [i16],
     width: usize,
     rows: usize,
@@ -194,7 +196,7 @@ pub(crate) fn filter_band_fixed(
     for (y, line) in band.chunks_exact(width).enumerate() {
         let first = runs.len();
         row_start.push(first as u32);
-        row_masks(line, invalid, thr, valid, join);
+        row_masks(simd, line, invalid, thr, valid, join);
         let edge = (open.top && y == 0) || (open.bottom && y + 1 == rows);
         // runs start where a valid pixel does not join its left neighbour, and end
         // at the next pixel that does not join (invalid or the next run's start)
@@ -278,12 +280,16 @@ impl Runs {
 
 /// Bit x of `valid`: pixel x is valid; of `join`: it is valid, so is pixel x - 1, and
 /// they are within `thr` (bit 0 never). Bits past the row are 0.
-fn row_masks(line: &[i16], invalid: i16, thr: i32, valid: &mut Vec<u64>, join: &mut Vec<u64>) {
-    #[cfg(target_arch = "x86_64")]
-    let avx2 = std::arch::is_x86_feature_detected!("avx2");
-    #[cfg(not(target_arch = "x86_64"))]
-    let avx2 = false;
-    // SAFETY: `avx2` is true only when the CPU was found to support AVX2.
+fn row_masks(
+    simd: Simd,
+    line: &[i16],
+    invalid: i16,
+    thr: i32,
+    valid: &mut Vec<u64>,
+    join: &mut Vec<u64>,
+) {
+    let avx2 = simd.stage_path() == StagePath::Avx2;
+    // SAFETY: `stage_path` gives Avx2 only where the CPU has AVX2.
     unsafe { row_masks_with(line, invalid, thr, valid, join, avx2) };
 }
 
@@ -654,14 +660,17 @@ mod tests {
                 _ => diff,
             };
             let seed = 0x1234_5678 + case as u64 + 1000 * extra as u64;
-            let mut codes = random_codes(w, h, spread, seed);
+            let codes = random_codes(w, h, spread, seed);
             let mut float = to_float(&codes, w, h);
             filter_speckles(&mut float, size, diff);
             let mut scratch = SpeckleScratch::default();
             let thr = fixed_threshold(diff);
             let closed = OpenEdges::default();
-            filter_band_fixed(&mut codes, w, h, INV, size, thr, closed, &mut scratch);
-            assert!(same(&to_float(&codes, w, h), &float), "case {case}");
+            for simd in [Simd::detect(), Simd::Scalar] {
+                let mut c = codes.clone();
+                filter_band_fixed(simd, &mut c, w, h, INV, size, thr, closed, &mut scratch);
+                assert!(same(&to_float(&c, w, h), &float), "case {case} {simd:?}");
+            }
         }
     }
 
@@ -691,7 +700,9 @@ mod tests {
                         bottom: y1 < h,
                     };
                     let rows = &mut banded[y0 * w..y1 * w];
-                    filter_band_fixed(rows, w, y1 - y0, INV, size, thr, open, &mut scratch);
+                    let simd = [Simd::detect(), Simd::Scalar][case % 2];
+                    let n = y1 - y0;
+                    filter_band_fixed(simd, rows, w, n, INV, size, thr, open, &mut scratch);
                 }
                 let open = OpenEdges {
                     top: a > 0,

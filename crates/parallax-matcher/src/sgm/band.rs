@@ -284,6 +284,7 @@ impl SgmBand {
             size: 9,
             cap: spec.grad_cap,
             pad: 0,
+            simd: spec.simd,
         };
         for (img, out) in [(left, &mut self.grad_l), (right, &mut self.grad_r)] {
             out.resize(rows.len() * w, 0);

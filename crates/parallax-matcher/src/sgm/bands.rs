@@ -126,6 +126,7 @@ impl SemiGlobalMatcher {
                 bottom: own.end < h,
             };
             speckle::filter_band_fixed(
+                spec.simd,
                 chunk,
                 w,
                 own.len(),
