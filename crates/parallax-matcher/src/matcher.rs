@@ -5,7 +5,6 @@
 use std::ops::Range;
 
 use parallax_image::GrayImage;
-use rayon::prelude::*;
 
 use crate::api::DisparityMatcher;
 use crate::band::{run_band, BandScratch, Frame};
@@ -17,7 +16,7 @@ use crate::post::PostParams;
 use crate::prefilter;
 use crate::simd::{Simd, StagePath};
 use crate::speckle::{self, OpenEdges, SpeckleScratch};
-use crate::split::{band_chunks_mut, par_band_chunks_mut, row_band};
+use crate::split::{band_chunks_mut, row_band};
 
 /// A reusable matcher: the pool and all buffers are kept between frames, so after
 /// the first frame of a given size no memory is allocated (except the returned
@@ -26,6 +25,8 @@ pub struct BlockMatcher {
     params: MatcherParams,
     simd: Simd,
     workers: usize,
+    /// `workers - 1` threads (none for one worker): the calling thread runs the first
+    /// band of every stage itself, the pool the others.
     pool: Option<rayon::ThreadPool>,
     frame: Option<(Geometry, usize)>,
     left_pf: Vec<u8>,
@@ -47,7 +48,7 @@ impl BlockMatcher {
     pub fn with_simd(params: MatcherParams, simd: Simd) -> Result<Self, MatchError> {
         params.validate_shared()?;
         params.validate_block()?;
-        let (workers, pool) = build_pool(params.threads, simd)?;
+        let (workers, pool) = build_pool_beside_caller(params.threads, simd)?;
         Ok(Self {
             params,
             simd,
@@ -161,20 +162,11 @@ impl BlockMatcher {
         };
         let lpf = &mut left_pf[ylo * stride..(yhi + 1) * stride];
         let rpf = &mut right_pf[ylo * stride..(yhi + 1) * stride];
-        match pool {
-            Some(pool) => pool.install(|| {
-                par_band_chunks_mut(lpf, stride, workers)
-                    .zip(par_band_chunks_mut(rpf, stride, workers))
-                    .zip(bands.par_iter_mut())
-                    .enumerate()
-                    .for_each(pf_job)
-            }),
-            None => band_chunks_mut(lpf, stride, workers)
-                .zip(band_chunks_mut(rpf, stride, workers))
-                .zip(bands.iter_mut())
-                .enumerate()
-                .for_each(pf_job),
-        }
+        let pf_items = band_chunks_mut(lpf, stride, workers)
+            .zip(band_chunks_mut(rpf, stride, workers))
+            .zip(bands.iter_mut())
+            .enumerate();
+        run_beside_caller(pool.as_ref(), pf_items, pf_job);
 
         let (lpf, rpf) = (&left_pf[..], &right_pf[..]);
         let band_job = |(i, (out, (band, sp))): BandJob<'_>| {
@@ -198,18 +190,10 @@ impl BlockMatcher {
             speckle::filter_band_fixed(simd, out, w, y1 - y0, inv, speckle_size, thr, open, sp);
         };
         let out = &mut fixed[..rows.len() * w];
-        match pool {
-            Some(pool) => pool.install(|| {
-                par_band_chunks_mut(out, w, workers)
-                    .zip(bands.par_iter_mut().zip(band_speckle.par_iter_mut()))
-                    .enumerate()
-                    .for_each(band_job)
-            }),
-            None => band_chunks_mut(out, w, workers)
-                .zip(bands.iter_mut().zip(band_speckle.iter_mut()))
-                .enumerate()
-                .for_each(band_job),
-        }
+        let band_items = band_chunks_mut(out, w, workers)
+            .zip(bands.iter_mut().zip(band_speckle.iter_mut()))
+            .enumerate();
+        run_beside_caller(pool.as_ref(), band_items, band_job);
         if speckle_size > 0 {
             // the bands' first rows; empty bands (fewer rows than workers) start at the
             // end and are no seam
@@ -278,14 +262,11 @@ impl DisparityMatcher for BlockMatcher {
     fn codes_to_px(&self, out: &mut [f32]) {
         let fixed = &self.fixed[..out.len()];
         let chunk = out.len().div_ceil(self.workers).max(1);
-        match &self.pool {
-            Some(pool) => pool.install(|| {
-                out.par_chunks_mut(chunk)
-                    .zip(fixed.par_chunks(chunk))
-                    .for_each(|(o, f)| fixed_to_float(self.simd, f, o))
-            }),
-            None => fixed_to_float(self.simd, fixed, out),
-        }
+        let simd = self.simd;
+        let items = out.chunks_mut(chunk).zip(fixed.chunks(chunk));
+        run_beside_caller(self.pool.as_ref(), items, |(o, f)| {
+            fixed_to_float(simd, f, o)
+        });
     }
 }
 
@@ -330,6 +311,28 @@ pub(crate) fn build_pool(
     threads: usize,
     simd: Simd,
 ) -> Result<(usize, Option<rayon::ThreadPool>), MatchError> {
+    let workers = worker_count(threads, simd)?;
+    let pool = (workers > 1)
+        .then(|| pool_of(workers, workers))
+        .transpose()?;
+    Ok((workers, pool))
+}
+
+/// [`build_pool`] for a caller that works beside its pool: `threads` workers of which
+/// the calling thread is one, so the pool has one thread fewer (none for one worker).
+fn build_pool_beside_caller(
+    threads: usize,
+    simd: Simd,
+) -> Result<(usize, Option<rayon::ThreadPool>), MatchError> {
+    let workers = worker_count(threads, simd)?;
+    let pool = (workers > 1)
+        .then(|| pool_of(workers - 1, workers))
+        .transpose()?;
+    Ok((workers, pool))
+}
+
+/// The workers of `threads` (0 = one per core); errors when `simd` does not run here.
+fn worker_count(threads: usize, simd: Simd) -> Result<usize, MatchError> {
     if !simd.is_supported() {
         return Err(MatchError::Param {
             name: "simd",
@@ -337,22 +340,48 @@ pub(crate) fn build_pool(
             allowed: "an instruction set this CPU supports".into(),
         });
     }
-    let workers = if threads == 0 {
+    Ok(if threads == 0 {
         rayon::current_num_threads().max(1)
     } else {
         threads
-    };
-    if workers == 1 {
-        return Ok((1, None));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(workers)
+    })
+}
+
+/// A pool of `n` threads for a matcher of `workers` workers (named in the error).
+fn pool_of(n: usize, workers: usize) -> Result<rayon::ThreadPool, MatchError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
         .build()
         .map_err(|e| MatchError::ThreadPool {
             threads: workers,
             message: e.to_string(),
-        })?;
-    Ok((workers, Some(pool)))
+        })
+}
+
+/// Runs `job` on every item: the first on the calling thread, the others handed to
+/// `pool` (all on the calling thread without one). From outside the pool this is one
+/// hand-off per extra item and no wait for a pool thread to pick up the first one
+/// (`install` would hand the whole loop over and put the caller to sleep).
+fn run_beside_caller<T: Send>(
+    pool: Option<&rayon::ThreadPool>,
+    items: impl Iterator<Item = T>,
+    job: impl Fn(T) + Sync,
+) {
+    let Some(pool) = pool else {
+        items.for_each(job);
+        return;
+    };
+    let job = &job;
+    pool.in_place_scope(|scope| {
+        let mut items = items;
+        let first = items.next();
+        for item in items {
+            scope.spawn(move |_| job(item));
+        }
+        if let Some(item) = first {
+            job(item);
+        }
+    });
 }
 
 /// Both images the same size and `rows` inside them.
