@@ -14,8 +14,8 @@ pub enum Simd {
     Sse41,
     /// x86_64 AVX2 (16 disparities per register).
     Avx2,
-    /// x86_64 AVX-512 BW (32 disparities per register; the block matcher runs its AVX2
-    /// kernel on it).
+    /// x86_64 AVX-512 BW and VL (32 disparities per register; the block matcher runs its
+    /// AVX2 kernel on it, with 32 registers and mask compares).
     Avx512,
 }
 
@@ -38,6 +38,7 @@ impl Simd {
             Simd::Avx512 => {
                 std::arch::is_x86_feature_detected!("avx512f")
                     && std::arch::is_x86_feature_detected!("avx512bw")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
                     && std::arch::is_x86_feature_detected!("avx2")
                     && std::arch::is_x86_feature_detected!("popcnt")
             }

@@ -74,11 +74,15 @@ unsafe fn update_column_avx2(g: &Geometry, rows: &RowPair<'_>, c: isize, col: *m
     }
 }
 
-#[target_feature(enable = "avx2")]
-#[inline]
+/// Smallest of 16 u16 lanes. Like [`pixel_avx2`], [`segment_body`] and [`winner_avx2`],
+/// inlined into its caller, which enables AVX2 (and, for [`segment_avx512`], AVX-512).
+#[inline(always)]
 unsafe fn hmin_avx2(v: __m256i) -> u16 {
-    let m = _mm_min_epu16(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
-    _mm_extract_epi16(_mm_minpos_epu16(m), 0) as u16
+    // SAFETY: the caller enables AVX2 (this group's contract).
+    unsafe {
+        let m = _mm_min_epu16(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
+        _mm_extract_epi16(_mm_minpos_epu16(m), 0) as u16
+    }
 }
 
 /// Pointers and constants of one row for [`pixel_avx2`].
@@ -97,10 +101,10 @@ struct RowPtrs {
 /// x + 2r, costs (stored in row x of the cost matrix), sums advanced and
 /// winner-take-all (minimum, its first lane and the runner-up per lane position).
 /// Returns, per lane position (lane mod 16): the minimum, the first lane reaching
-/// it, and the second smallest value (with multiplicity).
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
+/// it, and the second smallest value (with multiplicity). With `MASKED` (AVX-512 BW and
+/// VL enabled by the caller) the first lane is kept by a compare mask and a masked move.
+#[inline(always)]
+unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize, const MASKED: bool>(
     g: &Geometry,
     p: &RowPtrs,
     x: usize,
@@ -163,8 +167,13 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
                 vmin2 = _mm256_min_epu16(vmin2, _mm256_max_epu16(vmin, cv));
                 // lanes grow along the loop: a strict improvement takes the (larger) new
                 // lane, a tie keeps the earlier one (first lane on ties)
-                let improved = _mm256_subs_epu16(k, _mm256_cmpeq_epi16(mn, vmin));
-                vidx = _mm256_max_epu16(vidx, improved);
+                if MASKED {
+                    let better = _mm256_cmplt_epu16_mask(cv, vmin);
+                    vidx = _mm256_mask_mov_epi16(vidx, better, k);
+                } else {
+                    let improved = _mm256_subs_epu16(k, _mm256_cmpeq_epi16(mn, vmin));
+                    vidx = _mm256_max_epu16(vidx, improved);
+                }
                 vmin = mn;
                 k = _mm256_add_epi16(k, step);
             }};
@@ -177,8 +186,9 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
         while o + 2 * LANE_GROUP <= lanes {
             let vn = _mm256_loadu_si256(rn.add(o) as *const __m256i);
             let vo = _mm256_loadu_si256(ro.add(o) as *const __m256i);
-            let an = _mm256_or_si256(_mm256_subs_epu8(ln32, vn), _mm256_subs_epu8(vn, ln32));
-            let ao = _mm256_or_si256(_mm256_subs_epu8(lo32, vo), _mm256_subs_epu8(vo, lo32));
+            // both values <= 126: L - R is exact in i8, and so is its absolute value
+            let an = _mm256_abs_epi8(_mm256_sub_epi8(ln32, vn));
+            let ao = _mm256_abs_epi8(_mm256_sub_epi8(lo32, vo));
             let d = _mm256_sub_epi8(an, ao);
             let dlo = _mm256_cvtepi8_epi16(_mm256_castsi256_si128(d));
             let dhi = _mm256_cvtepi8_epi16(_mm256_extracti128_si256(d, 1));
@@ -263,19 +273,19 @@ pub(crate) unsafe fn match_row_avx2(
                 continue;
             }
             if !g.is_interior(a) {
-                segment_avx2::<false, 0>(g, &p, &out, a..b);
+                segment::<false, 0>(g, &p, &out, a..b, avx512);
                 continue;
             }
             let xs = a..b;
             match if lanes == g.range { lanes } else { 0 } {
-                16 => segment_avx2::<true, 16>(g, &p, &out, xs),
-                32 => segment_avx2::<true, 32>(g, &p, &out, xs),
-                48 => segment_avx2::<true, 48>(g, &p, &out, xs),
-                64 => segment_avx2::<true, 64>(g, &p, &out, xs),
-                80 => segment_avx2::<true, 80>(g, &p, &out, xs),
-                96 => segment_avx2::<true, 96>(g, &p, &out, xs),
-                128 => segment_avx2::<true, 128>(g, &p, &out, xs),
-                _ => segment_avx2::<true, 0>(g, &p, &out, xs),
+                16 => segment::<true, 16>(g, &p, &out, xs, avx512),
+                32 => segment::<true, 32>(g, &p, &out, xs, avx512),
+                48 => segment::<true, 48>(g, &p, &out, xs, avx512),
+                64 => segment::<true, 64>(g, &p, &out, xs, avx512),
+                80 => segment::<true, 80>(g, &p, &out, xs, avx512),
+                96 => segment::<true, 96>(g, &p, &out, xs, avx512),
+                128 => segment::<true, 128>(g, &p, &out, xs, avx512),
+                _ => segment::<true, 0>(g, &p, &out, xs, avx512),
             }
         }
         if avx512 {
@@ -422,9 +432,54 @@ struct WinnerPtrs {
     second: *mut u16,
 }
 
-/// Columns `xs`, all interior or all not.
+/// Columns `xs` with [`segment_avx512`] when `avx512` (the caller checked AVX-512 BW and
+/// VL), else [`segment_avx2`].
+#[inline(always)]
+unsafe fn segment<const INTERIOR: bool, const LANES: usize>(
+    g: &Geometry,
+    p: &RowPtrs,
+    out: &WinnerPtrs,
+    xs: std::ops::Range<usize>,
+    avx512: bool,
+) {
+    // SAFETY: the caller's contract, and its check of the instruction sets.
+    unsafe {
+        if avx512 {
+            segment_avx512::<INTERIOR, LANES>(g, p, out, xs);
+        } else {
+            segment_avx2::<INTERIOR, LANES>(g, p, out, xs);
+        }
+    }
+}
+
+/// [`segment_body`] with AVX2.
 #[target_feature(enable = "avx2")]
 unsafe fn segment_avx2<const INTERIOR: bool, const LANES: usize>(
+    g: &Geometry,
+    p: &RowPtrs,
+    out: &WinnerPtrs,
+    xs: std::ops::Range<usize>,
+) {
+    // SAFETY: as `segment_body` requires; AVX2 is enabled here.
+    unsafe { segment_body::<INTERIOR, LANES, false>(g, p, out, xs) }
+}
+
+/// [`segment_body`] with AVX-512 BW and VL enabled: the same 256-bit code with 32
+/// registers and the masked first-lane update (the same integers).
+#[target_feature(enable = "avx2,avx512f,avx512bw,avx512vl")]
+unsafe fn segment_avx512<const INTERIOR: bool, const LANES: usize>(
+    g: &Geometry,
+    p: &RowPtrs,
+    out: &WinnerPtrs,
+    xs: std::ops::Range<usize>,
+) {
+    // SAFETY: as `segment_body` requires; the caller checked AVX-512 BW and VL.
+    unsafe { segment_body::<INTERIOR, LANES, true>(g, p, out, xs) }
+}
+
+/// Columns `xs`, all interior or all not.
+#[inline(always)]
+unsafe fn segment_body<const INTERIOR: bool, const LANES: usize, const MASKED: bool>(
     g: &Geometry,
     p: &RowPtrs,
     out: &WinnerPtrs,
@@ -445,7 +500,7 @@ unsafe fn segment_avx2<const INTERIOR: bool, const LANES: usize>(
         // column x + 1's lane pass (the columns are independent but for the sums)
         let mut prev: Option<(usize, (__m256i, __m256i, __m256i))> = None;
         for x in xs {
-            let cur = pixel_avx2::<INTERIOR, LANES>(g, p, x, &mut regs);
+            let cur = pixel_avx2::<INTERIOR, LANES, MASKED>(g, p, x, &mut regs);
             if let Some((xp, (vmin, vidx, vmin2))) = prev {
                 winner_avx2(xp, out, vmin, vidx, vmin2);
             }
@@ -466,8 +521,7 @@ unsafe fn segment_avx2<const INTERIOR: bool, const LANES: usize>(
 /// [`pixel_avx2`], without another pass over the costs: at each lane position at
 /// most one lane is within one of the winner kb, so the runner-up there is the
 /// position's second value when its first minimum is that lane, else its minimum.
-#[target_feature(enable = "avx2")]
-#[inline]
+#[inline(always)]
 unsafe fn winner_avx2(x: usize, o: &WinnerPtrs, vmin: __m256i, vidx: __m256i, vmin2: __m256i) {
     // SAFETY: x < width indexes the row outputs (`width` values each) and row x + 1 of the cost
     // matrix; kb + 1 <= lanes lies in row x + 1's pad, kb - 1 >= -1 in row x's.
