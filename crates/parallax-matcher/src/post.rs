@@ -8,6 +8,11 @@ use crate::simd::{Simd, StagePath};
 
 #[cfg(target_arch = "x86_64")]
 mod x86;
+#[cfg(target_arch = "x86_64")]
+use x86::SPARE_CLAIMS;
+/// Spare claim slots (only the x86 path reads them).
+#[cfg(not(target_arch = "x86_64"))]
+const SPARE_CLAIMS: usize = 1;
 
 /// Percent base of the uniqueness ratio.
 const PERCENT: u32 = 100;
@@ -78,7 +83,7 @@ pub(crate) struct LrScratch {
     /// gathered: the winner of each column that passes [`pixel`]'s tests (-1 if none),
     /// the right image's winners, the right pixel each column claims (`width`: none)
     /// with its claim (cost << 16 | x, u32::MAX: none), and the best claim on each right
-    /// pixel (one spare slot at `width`).
+    /// pixel (spare slots from `width` on, for the columns that claim none).
     cand: Vec<i32>,
     right: Vec<i32>,
     target: Vec<u32>,
@@ -100,7 +105,8 @@ impl LrScratch {
             v.clear();
             v.resize(width, u32::MAX);
         }
-        self.claims.push(u32::MAX);
+        self.claims
+            .extend(std::iter::repeat_n(u32::MAX, SPARE_CLAIMS));
     }
 
     pub fn bytes(&self) -> usize {

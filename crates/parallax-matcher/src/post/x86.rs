@@ -55,7 +55,7 @@ pub(super) unsafe fn finish_row_avx2(
     }
     assert!(texture.len() >= w && out.len() >= w);
     assert!(w < i32::MAX as usize / 2);
-    if lr.cand.len() != w || lr.claims.len() != w + 1 {
+    if lr.cand.len() != w || lr.claims.len() != w + SPARE_CLAIMS {
         lr.prepare(w);
     }
     let check_lr = p.lr_max_diff >= 0;
@@ -91,12 +91,18 @@ pub(super) unsafe fn finish_row_avx2(
     if !check_lr {
         return;
     }
-    let claims = &mut lr.claims[..=w];
+    let claims = &mut lr.claims[..w + SPARE_CLAIMS];
     claims.fill(u32::MAX);
     let cols = x_begin..x_end;
-    for (&j, &k) in lr.target[cols.clone()].iter().zip(&lr.key[cols]) {
-        // j <= w: the spare slot takes the columns that claim nothing
+    for (x, (&j, &k)) in cols
+        .clone()
+        .zip(lr.target[cols.clone()].iter().zip(&lr.key[cols]))
+    {
+        // j <= w: the columns that claim nothing go to spare slots, a different one for
+        // each of SPARE_CLAIMS neighbours, so that they do not wait on each other's
+        // store (one slot made a chain of store-to-load forwards)
         let j = j as usize;
+        let j = if j < w { j } else { w + x % SPARE_CLAIMS };
         claims[j] = claims[j].min(k);
     }
     let claims = &lr.claims[..w];
@@ -114,6 +120,9 @@ pub(super) unsafe fn finish_row_avx2(
 
 /// Widest row of the vector path: a claim holds its column in 16 bits.
 pub(super) const MAX_WIDTH: usize = 1 << 16;
+
+/// Spare slots past the row's `width` claims (see [`LrScratch`]).
+pub(super) const SPARE_CLAIMS: usize = 8;
 
 /// No claim (and no column: the spare slot).
 const NO_CLAIM: u32 = u32::MAX;
