@@ -204,9 +204,13 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize, const MASKED: boo
             o += 2 * LANE_GROUP;
         }
         if o < lanes {
-            let h = _mm256_loadu_si256(add.add(o) as *const __m256i);
-            let h = _mm256_sub_epi16(h, absdiff16_avx2(lo, ro.add(o)));
-            let h = _mm256_add_epi16(h, absdiff16_avx2(ln, rn.add(o)));
+            // the last 16 lanes, the same way in 128-bit registers
+            let vn = _mm_loadu_si128(rn.add(o) as *const __m128i);
+            let vo = _mm_loadu_si128(ro.add(o) as *const __m128i);
+            let an = _mm_abs_epi8(_mm_sub_epi8(ln, vn));
+            let ao = _mm_abs_epi8(_mm_sub_epi8(lo, vo));
+            let d = _mm256_cvtepi8_epi16(_mm_sub_epi8(an, ao));
+            let h = _mm256_add_epi16(_mm256_loadu_si256(add.add(o) as *const __m256i), d);
             _mm256_storeu_si256(add.add(o) as *mut __m256i, h);
             group!(o, h);
         }
