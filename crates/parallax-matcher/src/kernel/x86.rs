@@ -115,7 +115,8 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize, const MASKED: boo
     // `match_row` asserted.
     unsafe {
         // LANES > 0: the lane count known at compile time (the loops unroll, the lane
-        // counters fold), and only in interior columns without pad lanes (no mask)
+        // counters fold, the sums stay in registers); interior columns take it only
+        // without pad lanes (no mask), border columns with any lane count
         let lanes = if LANES > 0 { LANES } else { g.lanes };
         let rad = g.radius as isize;
         let c = x as isize + rad;
@@ -148,7 +149,7 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize, const MASKED: boo
                     _mm256_loadu_si256(p.sums.add(o) as *const __m256i)
                 };
                 let sv = _mm256_add_epi16(old, h);
-                let mask = if LANES > 0 {
+                let mask = if INTERIOR && LANES > 0 {
                     _mm256_setzero_si256()
                 } else if INTERIOR {
                     _mm256_loadu_si256(p.padmask.add(o) as *const __m256i)
@@ -276,11 +277,20 @@ pub(crate) unsafe fn match_row_avx2(
             if a >= b {
                 continue;
             }
+            let xs = a..b;
             if !g.is_interior(a) {
-                segment::<false, 0>(g, &p, &out, a..b, avx512);
+                match lanes {
+                    16 => segment::<false, 16>(g, &p, &out, xs, avx512),
+                    32 => segment::<false, 32>(g, &p, &out, xs, avx512),
+                    48 => segment::<false, 48>(g, &p, &out, xs, avx512),
+                    64 => segment::<false, 64>(g, &p, &out, xs, avx512),
+                    80 => segment::<false, 80>(g, &p, &out, xs, avx512),
+                    96 => segment::<false, 96>(g, &p, &out, xs, avx512),
+                    128 => segment::<false, 128>(g, &p, &out, xs, avx512),
+                    _ => segment::<false, 0>(g, &p, &out, xs, avx512),
+                }
                 continue;
             }
-            let xs = a..b;
             match if lanes == g.range { lanes } else { 0 } {
                 16 => segment::<true, 16>(g, &p, &out, xs, avx512),
                 32 => segment::<true, 32>(g, &p, &out, xs, avx512),
