@@ -52,7 +52,7 @@ pub(crate) fn match_row(simd: Simd, g: &Geometry, rows: &RowPair<'_>, s: &mut Ke
     match simd {
         #[cfg(target_arch = "x86_64")]
         Simd::Avx2 | Simd::Avx512 => {
-            // SAFETY: AVX2 (and with Avx512, AVX-512 BW) support was checked when the
+            // SAFETY: AVX2 (and with Avx512, AVX-512 BW and VL) support was checked when the
             // matcher chose `simd`; buffer sizes were checked above.
             unsafe { x86::match_row_avx2(g, rows, s, simd == Simd::Avx512) }
         }

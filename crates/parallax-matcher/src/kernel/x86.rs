@@ -222,8 +222,9 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize, const MASKED: boo
 }
 
 #[target_feature(enable = "avx2")]
-/// With `avx512` (the caller checked AVX-512 BW) the right-image winners take 32
-/// right pixels per step ([`right_winners_avx512`]); everything else is AVX2.
+/// With `avx512` (the caller checked AVX-512 BW and VL) the right-image winners take 32
+/// right pixels per step ([`right_winners_avx512`]) and the column segments run the AVX2
+/// code built with AVX-512 ([`segment_avx512`]); everything else is AVX2.
 pub(crate) unsafe fn match_row_avx2(
     g: &Geometry,
     rows: &RowPair<'_>,
