@@ -74,11 +74,15 @@ unsafe fn update_column_avx2(g: &Geometry, rows: &RowPair<'_>, c: isize, col: *m
     }
 }
 
-#[target_feature(enable = "avx2")]
-#[inline]
+/// Smallest of 16 u16 lanes. Like [`pixel_avx2`], [`segment_body`] and [`winner_avx2`],
+/// inlined into its caller, which enables AVX2 (and, for [`segment_avx512`], AVX-512).
+#[inline(always)]
 unsafe fn hmin_avx2(v: __m256i) -> u16 {
-    let m = _mm_min_epu16(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
-    _mm_extract_epi16(_mm_minpos_epu16(m), 0) as u16
+    // SAFETY: the caller enables AVX2 (this group's contract).
+    unsafe {
+        let m = _mm_min_epu16(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
+        _mm_extract_epi16(_mm_minpos_epu16(m), 0) as u16
+    }
 }
 
 /// Pointers and constants of one row for [`pixel_avx2`].
@@ -97,20 +101,22 @@ struct RowPtrs {
 /// x + 2r, costs (stored in row x of the cost matrix), sums advanced and
 /// winner-take-all (minimum, its first lane and the runner-up per lane position).
 /// Returns, per lane position (lane mod 16): the minimum, the first lane reaching
-/// it, and the second smallest value (with multiplicity).
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
+/// it, and the second smallest value (with multiplicity). With `MASKED` (AVX-512 BW and
+/// VL enabled by the caller) the first lane is kept by a compare mask and a masked move.
+#[inline(always)]
+unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize, const MASKED: bool>(
     g: &Geometry,
     p: &RowPtrs,
     x: usize,
+    regs: &mut SumRegs,
 ) -> (__m256i, __m256i, __m256i) {
     // SAFETY: x < width, so column x + 2r of `hsad` and row x + 1 of the cost matrix exist; every
     // group of 16 or 32 lanes read or written lies below `lanes` in buffers whose sizes
     // `match_row` asserted.
     unsafe {
         // LANES > 0: the lane count known at compile time (the loops unroll, the lane
-        // counters fold), and only in interior columns without pad lanes (no mask)
+        // counters fold, the sums stay in registers); interior columns take it only
+        // without pad lanes (no mask), border columns with any lane count
         let lanes = if LANES > 0 { LANES } else { g.lanes };
         let rad = g.radius as isize;
         let c = x as isize + rad;
@@ -136,8 +142,14 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
             ($o:expr, $h:expr) => {{
                 let o: usize = $o;
                 let h: __m256i = $h;
-                let sv = _mm256_add_epi16(_mm256_loadu_si256(p.sums.add(o) as *const __m256i), h);
-                let mask = if LANES > 0 {
+                // LANES > 0: the running sums live in registers across the segment
+                let old = if LANES > 0 {
+                    regs[o / LANE_GROUP]
+                } else {
+                    _mm256_loadu_si256(p.sums.add(o) as *const __m256i)
+                };
+                let sv = _mm256_add_epi16(old, h);
+                let mask = if INTERIOR && LANES > 0 {
                     _mm256_setzero_si256()
                 } else if INTERIOR {
                     _mm256_loadu_si256(p.padmask.add(o) as *const __m256i)
@@ -147,13 +159,22 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
                 let cv = _mm256_or_si256(sv, mask);
                 _mm256_storeu_si256(costs.add(o) as *mut __m256i, cv);
                 let next = _mm256_sub_epi16(sv, _mm256_loadu_si256(sub.add(o) as *const __m256i));
-                _mm256_storeu_si256(p.sums.add(o) as *mut __m256i, next);
+                if LANES > 0 {
+                    regs[o / LANE_GROUP] = next;
+                } else {
+                    _mm256_storeu_si256(p.sums.add(o) as *mut __m256i, next);
+                }
                 let mn = _mm256_min_epu16(vmin, cv);
                 vmin2 = _mm256_min_epu16(vmin2, _mm256_max_epu16(vmin, cv));
                 // lanes grow along the loop: a strict improvement takes the (larger) new
                 // lane, a tie keeps the earlier one (first lane on ties)
-                let improved = _mm256_subs_epu16(k, _mm256_cmpeq_epi16(mn, vmin));
-                vidx = _mm256_max_epu16(vidx, improved);
+                if MASKED {
+                    let better = _mm256_cmplt_epu16_mask(cv, vmin);
+                    vidx = _mm256_mask_mov_epi16(vidx, better, k);
+                } else {
+                    let improved = _mm256_subs_epu16(k, _mm256_cmpeq_epi16(mn, vmin));
+                    vidx = _mm256_max_epu16(vidx, improved);
+                }
                 vmin = mn;
                 k = _mm256_add_epi16(k, step);
             }};
@@ -166,8 +187,9 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
         while o + 2 * LANE_GROUP <= lanes {
             let vn = _mm256_loadu_si256(rn.add(o) as *const __m256i);
             let vo = _mm256_loadu_si256(ro.add(o) as *const __m256i);
-            let an = _mm256_or_si256(_mm256_subs_epu8(ln32, vn), _mm256_subs_epu8(vn, ln32));
-            let ao = _mm256_or_si256(_mm256_subs_epu8(lo32, vo), _mm256_subs_epu8(vo, lo32));
+            // both values <= 126: L - R is exact in i8, and so is its absolute value
+            let an = _mm256_abs_epi8(_mm256_sub_epi8(ln32, vn));
+            let ao = _mm256_abs_epi8(_mm256_sub_epi8(lo32, vo));
             let d = _mm256_sub_epi8(an, ao);
             let dlo = _mm256_cvtepi8_epi16(_mm256_castsi256_si128(d));
             let dhi = _mm256_cvtepi8_epi16(_mm256_extracti128_si256(d, 1));
@@ -183,9 +205,13 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
             o += 2 * LANE_GROUP;
         }
         if o < lanes {
-            let h = _mm256_loadu_si256(add.add(o) as *const __m256i);
-            let h = _mm256_sub_epi16(h, absdiff16_avx2(lo, ro.add(o)));
-            let h = _mm256_add_epi16(h, absdiff16_avx2(ln, rn.add(o)));
+            // the last 16 lanes, the same way in 128-bit registers
+            let vn = _mm_loadu_si128(rn.add(o) as *const __m128i);
+            let vo = _mm_loadu_si128(ro.add(o) as *const __m128i);
+            let an = _mm_abs_epi8(_mm_sub_epi8(ln, vn));
+            let ao = _mm_abs_epi8(_mm_sub_epi8(lo, vo));
+            let d = _mm256_cvtepi8_epi16(_mm_sub_epi8(an, ao));
+            let h = _mm256_add_epi16(_mm256_loadu_si256(add.add(o) as *const __m256i), d);
             _mm256_storeu_si256(add.add(o) as *mut __m256i, h);
             group!(o, h);
         }
@@ -196,8 +222,9 @@ unsafe fn pixel_avx2<const INTERIOR: bool, const LANES: usize>(
 }
 
 #[target_feature(enable = "avx2")]
-/// With `avx512` (the caller checked AVX-512 BW) the right-image winners take 32
-/// right pixels per step ([`right_winners_avx512`]); everything else is AVX2.
+/// With `avx512` (the caller checked AVX-512 BW and VL) the right-image winners take 32
+/// right pixels per step ([`right_winners_avx512`]) and the column segments run the AVX2
+/// code built with AVX-512 ([`segment_avx512`]); everything else is AVX2.
 pub(crate) unsafe fn match_row_avx2(
     g: &Geometry,
     rows: &RowPair<'_>,
@@ -251,20 +278,29 @@ pub(crate) unsafe fn match_row_avx2(
             if a >= b {
                 continue;
             }
+            let xs = a..b;
             if !g.is_interior(a) {
-                segment_avx2::<false, 0>(g, &p, &out, a..b);
+                match lanes {
+                    16 => segment::<false, 16>(g, &p, &out, xs, avx512),
+                    32 => segment::<false, 32>(g, &p, &out, xs, avx512),
+                    48 => segment::<false, 48>(g, &p, &out, xs, avx512),
+                    64 => segment::<false, 64>(g, &p, &out, xs, avx512),
+                    80 => segment::<false, 80>(g, &p, &out, xs, avx512),
+                    96 => segment::<false, 96>(g, &p, &out, xs, avx512),
+                    128 => segment::<false, 128>(g, &p, &out, xs, avx512),
+                    _ => segment::<false, 0>(g, &p, &out, xs, avx512),
+                }
                 continue;
             }
-            let xs = a..b;
             match if lanes == g.range { lanes } else { 0 } {
-                16 => segment_avx2::<true, 16>(g, &p, &out, xs),
-                32 => segment_avx2::<true, 32>(g, &p, &out, xs),
-                48 => segment_avx2::<true, 48>(g, &p, &out, xs),
-                64 => segment_avx2::<true, 64>(g, &p, &out, xs),
-                80 => segment_avx2::<true, 80>(g, &p, &out, xs),
-                96 => segment_avx2::<true, 96>(g, &p, &out, xs),
-                128 => segment_avx2::<true, 128>(g, &p, &out, xs),
-                _ => segment_avx2::<true, 0>(g, &p, &out, xs),
+                16 => segment::<true, 16>(g, &p, &out, xs, avx512),
+                32 => segment::<true, 32>(g, &p, &out, xs, avx512),
+                48 => segment::<true, 48>(g, &p, &out, xs, avx512),
+                64 => segment::<true, 64>(g, &p, &out, xs, avx512),
+                80 => segment::<true, 80>(g, &p, &out, xs, avx512),
+                96 => segment::<true, 96>(g, &p, &out, xs, avx512),
+                128 => segment::<true, 128>(g, &p, &out, xs, avx512),
+                _ => segment::<true, 0>(g, &p, &out, xs, avx512),
             }
         }
         if avx512 {
@@ -391,6 +427,13 @@ fn interior_columns(g: &Geometry) -> (usize, usize) {
     (a as usize, b as usize)
 }
 
+/// Most lane groups of a constant-lane segment (128 lanes), whose running sums are held
+/// in registers.
+const MAX_REG_GROUPS: usize = 8;
+
+/// The running sums of a constant-lane segment, one register per lane group.
+type SumRegs = [__m256i; MAX_REG_GROUPS];
+
 /// Per-pixel outputs of the kernel (raw pointers into `KernelScratch`).
 struct WinnerPtrs {
     lanes: usize,
@@ -404,9 +447,54 @@ struct WinnerPtrs {
     second: *mut u16,
 }
 
-/// Columns `xs`, all interior or all not.
+/// Columns `xs` with [`segment_avx512`] when `avx512` (the caller checked AVX-512 BW and
+/// VL), else [`segment_avx2`].
+#[inline(always)]
+unsafe fn segment<const INTERIOR: bool, const LANES: usize>(
+    g: &Geometry,
+    p: &RowPtrs,
+    out: &WinnerPtrs,
+    xs: std::ops::Range<usize>,
+    avx512: bool,
+) {
+    // SAFETY: the caller's contract, and its check of the instruction sets.
+    unsafe {
+        if avx512 {
+            segment_avx512::<INTERIOR, LANES>(g, p, out, xs);
+        } else {
+            segment_avx2::<INTERIOR, LANES>(g, p, out, xs);
+        }
+    }
+}
+
+/// [`segment_body`] with AVX2.
 #[target_feature(enable = "avx2")]
 unsafe fn segment_avx2<const INTERIOR: bool, const LANES: usize>(
+    g: &Geometry,
+    p: &RowPtrs,
+    out: &WinnerPtrs,
+    xs: std::ops::Range<usize>,
+) {
+    // SAFETY: as `segment_body` requires; AVX2 is enabled here.
+    unsafe { segment_body::<INTERIOR, LANES, false>(g, p, out, xs) }
+}
+
+/// [`segment_body`] with AVX-512 BW and VL enabled: the same 256-bit code with 32
+/// registers and the masked first-lane update (the same integers).
+#[target_feature(enable = "avx2,avx512f,avx512bw,avx512vl")]
+unsafe fn segment_avx512<const INTERIOR: bool, const LANES: usize>(
+    g: &Geometry,
+    p: &RowPtrs,
+    out: &WinnerPtrs,
+    xs: std::ops::Range<usize>,
+) {
+    // SAFETY: as `segment_body` requires; the caller checked AVX-512 BW and VL.
+    unsafe { segment_body::<INTERIOR, LANES, true>(g, p, out, xs) }
+}
+
+/// Columns `xs`, all interior or all not.
+#[inline(always)]
+unsafe fn segment_body<const INTERIOR: bool, const LANES: usize, const MASKED: bool>(
     g: &Geometry,
     p: &RowPtrs,
     out: &WinnerPtrs,
@@ -415,9 +503,31 @@ unsafe fn segment_avx2<const INTERIOR: bool, const LANES: usize>(
     // SAFETY: xs lies in 0..width and `p`, `out` point into the buffers `match_row_avx2` took them
     // from, as `pixel_avx2` and `winner_avx2` require.
     unsafe {
+        // with LANES > 0 the sums stay in registers from the first column to the last
+        let mut regs = [_mm256_setzero_si256(); MAX_REG_GROUPS];
+        if LANES > 0 {
+            for (i, r) in regs.iter_mut().enumerate().take(LANES / LANE_GROUP) {
+                *r = _mm256_loadu_si256(p.sums.add(i * LANE_GROUP) as *const __m256i);
+            }
+        }
+        // the winner of column x - 1 is extracted after the lane pass of column x: its
+        // chain of horizontal minima then starts with its inputs ready and overlaps
+        // column x + 1's lane pass (the columns are independent but for the sums)
+        let mut prev: Option<(usize, (__m256i, __m256i, __m256i))> = None;
         for x in xs {
-            let (vmin, vidx, vmin2) = pixel_avx2::<INTERIOR, LANES>(g, p, x);
-            winner_avx2(x, out, vmin, vidx, vmin2);
+            let cur = pixel_avx2::<INTERIOR, LANES, MASKED>(g, p, x, &mut regs);
+            if let Some((xp, (vmin, vidx, vmin2))) = prev {
+                winner_avx2(xp, out, vmin, vidx, vmin2);
+            }
+            prev = Some((x, cur));
+        }
+        if let Some((xp, (vmin, vidx, vmin2))) = prev {
+            winner_avx2(xp, out, vmin, vidx, vmin2);
+        }
+        if LANES > 0 {
+            for (i, r) in regs.iter().enumerate().take(LANES / LANE_GROUP) {
+                _mm256_storeu_si256(p.sums.add(i * LANE_GROUP) as *mut __m256i, *r);
+            }
         }
     }
 }
@@ -426,8 +536,7 @@ unsafe fn segment_avx2<const INTERIOR: bool, const LANES: usize>(
 /// [`pixel_avx2`], without another pass over the costs: at each lane position at
 /// most one lane is within one of the winner kb, so the runner-up there is the
 /// position's second value when its first minimum is that lane, else its minimum.
-#[target_feature(enable = "avx2")]
-#[inline]
+#[inline(always)]
 unsafe fn winner_avx2(x: usize, o: &WinnerPtrs, vmin: __m256i, vidx: __m256i, vmin2: __m256i) {
     // SAFETY: x < width indexes the row outputs (`width` values each) and row x + 1 of the cost
     // matrix; kb + 1 <= lanes lies in row x + 1's pad, kb - 1 >= -1 in row x's.
