@@ -51,6 +51,8 @@ unsafe fn remap_avx2(taps: &[u32], fracs: &[u16], src: &[u8], sw: usize, out: &m
         let lo_byte = _mm256_set1_epi32(0xFF);
         let c32 = _mm256_set1_epi32(32);
         let none = _mm256_set1_epi32(NO_TAP as i32);
+        // taps are u32, so a limit past u32::MAX lets every tap through
+        let limit = _mm256_set1_epi32(safe_limit.min(u32::MAX as usize) as u32 as i32);
         let pick = _mm256_setr_epi8(
             0, 4, 8, 12, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 0, 4, 8, 12, -1, -1, -1,
             -1, -1, -1, -1, -1, -1, -1, -1, -1,
@@ -59,10 +61,10 @@ unsafe fn remap_avx2(taps: &[u32], fracs: &[u16], src: &[u8], sw: usize, out: &m
             let t = _mm256_loadu_si256(taps.as_ptr().add(k) as *const __m256i);
             let missing = _mm256_cmpeq_epi32(t, none);
             let t_safe = _mm256_andnot_si256(missing, t);
-            // scalar for a group that holds a tap too close to the end
-            let mut lanes = [0u32; 8];
-            _mm256_storeu_si256(lanes.as_mut_ptr() as *mut __m256i, t_safe);
-            if lanes.iter().any(|&v| v as usize >= safe_limit) {
+            // scalar for a group that holds a tap too close to the end (t >= limit, unsigned:
+            // max(t, limit) == t)
+            let over = _mm256_cmpeq_epi32(_mm256_max_epu32(t_safe, limit), t_safe);
+            if _mm256_movemask_epi8(over) != 0 {
                 remap_scalar(
                     &taps[k..k + 8],
                     &fracs[k..k + 8],
@@ -103,15 +105,16 @@ unsafe fn remap_avx2(taps: &[u32], fracs: &[u16], src: &[u8], sw: usize, out: &m
             let lo = _mm256_castsi256_si128(packed);
             let hi = _mm256_extracti128_si256(packed, 1);
             let eight = _mm_unpacklo_epi32(lo, hi);
-            // keep the output of pixels without a tap as it was (0 from the caller)
-            let mut bytes = [0u8; 8];
-            _mm_storel_epi64(bytes.as_mut_ptr() as *mut __m128i, eight);
-            let o = &mut out[k..k + 8];
-            for (j, b) in bytes.iter().enumerate() {
-                if taps[k + j] != NO_TAP {
-                    o[j] = *b;
-                }
-            }
+            // pixels without a tap keep the output they had: their bytes of `eight` are 0,
+            // and the old bytes are kept under the missing lanes' mask, packed as `v` was
+            let packed_missing = _mm256_shuffle_epi8(missing, pick);
+            let keep = _mm_unpacklo_epi32(
+                _mm256_castsi256_si128(packed_missing),
+                _mm256_extracti128_si256(packed_missing, 1),
+            );
+            let at = out.as_mut_ptr().add(k) as *mut __m128i;
+            let old = _mm_loadl_epi64(at as *const __m128i);
+            _mm_storel_epi64(at, _mm_or_si128(eight, _mm_and_si128(old, keep)));
             k += 8;
         }
     }
@@ -146,11 +149,17 @@ mod tests {
         let fracs: Vec<u16> = (0..n)
             .map(|_| ((next() % 33) | (next() % 33) << 8) as u16)
             .collect();
-        let mut a = vec![0u8; n];
-        let mut b = vec![0u8; n];
+        // pixels without a tap keep what the output held
+        let mut a = vec![0x5Au8; n];
+        let mut b = vec![0x5Au8; n];
         remap_scalar(&taps, &fracs, &src, sw, &mut a);
         remap(&taps, &fracs, &src, sw, &mut b);
         assert_eq!(a, b);
-        assert!(a.iter().any(|&v| v != 0));
+        assert!(a.iter().any(|&v| v != 0x5A));
+        for (&t, &v) in taps.iter().zip(&b) {
+            if t == NO_TAP {
+                assert_eq!(v, 0x5A);
+            }
+        }
     }
 }
