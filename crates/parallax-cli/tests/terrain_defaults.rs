@@ -17,7 +17,9 @@
 //! range error, default the library's) and optionally k_pos, the position margin
 //! (`TerrainParams::position_sigmas`, default the library's) and `scatter` (with the
 //! cell's own scatter, `TerrainParams::cell_scatter`) and a 9th the sparse-cell fraction
-//! (`TerrainParams::min_count_fraction`); `PARALLAX_SWEEP_CALIBRATE=1` also prints how the
+//! (`TerrainParams::min_count_fraction`) and a 10th `planemeans` the plane over cell means
+//! (`TerrainParams::plane_from`, `PlaneFrom::CellMeans`; `planepoints` the points), an 11th the edge smear in image rows
+//! (`TerrainParams::edge_smear_px`); `PARALLAX_SWEEP_CALIBRATE=1` also prints how the
 //! first candidate's cell σ compares with their real error; `PARALLAX_SWEEP_FA_DETAIL=1`
 //! where the false alarms lie (distance to the truth's hazards, range, which statistic);
 //! `PARALLAX_SWEEP_DUMP=s23_n6` every false alarm of the scenes whose path contains it;
@@ -40,7 +42,7 @@ use parallax_lab::fidelity::{
 };
 use parallax_matcher::MatcherParams;
 use parallax_scene::load_scene;
-use parallax_terrain::{Layer, StepFrom, TerrainParams};
+use parallax_terrain::{Layer, PlaneFrom, StepFrom, TerrainParams};
 
 /// Rocks at least this high, within this range, are the ones that must be found.
 const OBSTACLE_HEIGHT_M: f64 = 0.2;
@@ -63,147 +65,205 @@ fn candidates() -> Vec<Candidate> {
         ..TerrainParams::default()
     };
     #[allow(clippy::type_complexity)]
-    let grid: Vec<(&str, StepFrom, f32, f64, f32, f32, bool, f32, bool, f32)> =
-        std::env::var("PARALLAX_SWEEP_GRID")
-            .ok()
-            .map(|g| {
-                g.split_whitespace()
-                    .filter_map(|c| {
-                        let f: Vec<&str> = c.split(',').collect();
-                        let step = match *f.first()? {
-                            "extremes" => ("extremes", StepFrom::PointExtremes),
-                            "median" => ("median", StepFrom::MedianReference),
-                            _ => ("means", StepFrom::CellMeans),
-                        };
-                        let ray = match f.get(5).copied() {
-                            Some("vertical") => false,
-                            Some("ray") => true,
-                            _ => base.slope_range_error,
-                        };
-                        Some((
-                            step.0,
-                            step.1,
-                            f.get(1)?.parse().ok()?,
-                            f.get(2)?.parse().ok()?,
-                            f.get(3)?.parse().ok()?,
-                            f.get(4)?.parse().ok()?,
-                            ray,
-                            f.get(6)
-                                .and_then(|v| v.parse().ok())
-                                .unwrap_or(base.position_sigmas),
-                            f.get(7).map_or(base.cell_scatter, |v| *v == "scatter"),
-                            f.get(8)
-                                .and_then(|v| v.parse().ok())
-                                .unwrap_or(base.min_count_fraction),
-                        ))
-                    })
-                    .collect()
-            })
-            .unwrap_or_else(|| {
-                vec![
-                    (
-                        "extremes",
-                        StepFrom::PointExtremes,
-                        0.0,
-                        0.0,
-                        0.2,
-                        0.5,
-                        false,
-                        0.0,
-                        false,
-                        0.0,
-                    ),
-                    (
-                        "extremes",
-                        StepFrom::PointExtremes,
-                        2.0,
-                        0.21,
-                        0.2,
-                        0.5,
-                        false,
-                        0.0,
-                        false,
-                        0.0,
-                    ),
-                    (
-                        "means",
-                        StepFrom::CellMeans,
-                        0.0,
-                        0.0,
-                        0.2,
-                        0.5,
-                        false,
-                        0.0,
-                        false,
-                        0.0,
-                    ),
-                    (
-                        "means",
-                        StepFrom::CellMeans,
-                        1.0,
-                        0.21,
-                        0.2,
-                        0.5,
-                        false,
-                        0.0,
-                        false,
-                        0.0,
-                    ),
-                    (
-                        "means",
-                        StepFrom::CellMeans,
-                        2.0,
-                        0.21,
-                        0.2,
-                        0.5,
-                        false,
-                        0.0,
-                        false,
-                        0.0,
-                    ),
-                    (
-                        "means",
-                        StepFrom::CellMeans,
-                        3.0,
-                        0.21,
-                        0.2,
-                        0.5,
-                        false,
-                        0.0,
-                        false,
-                        0.0,
-                    ),
-                    (
-                        "means",
-                        StepFrom::CellMeans,
-                        2.0,
-                        0.21,
-                        0.18,
-                        0.5,
-                        false,
-                        0.0,
-                        false,
-                        0.0,
-                    ),
-                    (
-                        "means",
-                        StepFrom::CellMeans,
-                        3.0,
-                        0.21,
-                        0.18,
-                        0.5,
-                        false,
-                        0.0,
-                        false,
-                        0.0,
-                    ),
-                ]
-            });
-    for (step_name, step_from, k, sigma_px, max_step_m, undecided, ray, k_pos, scatter, sparse) in
-        grid
+    let grid: Vec<(
+        &str,
+        StepFrom,
+        f32,
+        f64,
+        f32,
+        f32,
+        bool,
+        f32,
+        bool,
+        f32,
+        PlaneFrom,
+        f32,
+    )> = std::env::var("PARALLAX_SWEEP_GRID")
+        .ok()
+        .map(|g| {
+            g.split_whitespace()
+                .filter_map(|c| {
+                    let f: Vec<&str> = c.split(',').collect();
+                    let step = match *f.first()? {
+                        "extremes" => ("extremes", StepFrom::PointExtremes),
+                        "median" => ("median", StepFrom::MedianReference),
+                        _ => ("means", StepFrom::CellMeans),
+                    };
+                    let ray = match f.get(5).copied() {
+                        Some("vertical") => false,
+                        Some("ray") => true,
+                        _ => base.slope_range_error,
+                    };
+                    Some((
+                        step.0,
+                        step.1,
+                        f.get(1)?.parse().ok()?,
+                        f.get(2)?.parse().ok()?,
+                        f.get(3)?.parse().ok()?,
+                        f.get(4)?.parse().ok()?,
+                        ray,
+                        f.get(6)
+                            .and_then(|v| v.parse().ok())
+                            .unwrap_or(base.position_sigmas),
+                        f.get(7).map_or(base.cell_scatter, |v| *v == "scatter"),
+                        f.get(8)
+                            .and_then(|v| v.parse().ok())
+                            .unwrap_or(base.min_count_fraction),
+                        match f.get(9).copied() {
+                            Some("planemeans") => PlaneFrom::CellMeans,
+                            Some("planepoints") => PlaneFrom::Points,
+                            _ => base.plane_from,
+                        },
+                        f.get(10)
+                            .and_then(|v| v.parse().ok())
+                            .unwrap_or(base.edge_smear_px),
+                    ))
+                })
+                .collect()
+        })
+        .unwrap_or_else(|| {
+            vec![
+                (
+                    "extremes",
+                    StepFrom::PointExtremes,
+                    0.0,
+                    0.0,
+                    0.2,
+                    0.5,
+                    false,
+                    0.0,
+                    false,
+                    0.0,
+                    PlaneFrom::Points,
+                    0.0,
+                ),
+                (
+                    "extremes",
+                    StepFrom::PointExtremes,
+                    2.0,
+                    0.21,
+                    0.2,
+                    0.5,
+                    false,
+                    0.0,
+                    false,
+                    0.0,
+                    PlaneFrom::Points,
+                    0.0,
+                ),
+                (
+                    "means",
+                    StepFrom::CellMeans,
+                    0.0,
+                    0.0,
+                    0.2,
+                    0.5,
+                    false,
+                    0.0,
+                    false,
+                    0.0,
+                    PlaneFrom::Points,
+                    0.0,
+                ),
+                (
+                    "means",
+                    StepFrom::CellMeans,
+                    1.0,
+                    0.21,
+                    0.2,
+                    0.5,
+                    false,
+                    0.0,
+                    false,
+                    0.0,
+                    PlaneFrom::Points,
+                    0.0,
+                ),
+                (
+                    "means",
+                    StepFrom::CellMeans,
+                    2.0,
+                    0.21,
+                    0.2,
+                    0.5,
+                    false,
+                    0.0,
+                    false,
+                    0.0,
+                    PlaneFrom::Points,
+                    0.0,
+                ),
+                (
+                    "means",
+                    StepFrom::CellMeans,
+                    3.0,
+                    0.21,
+                    0.2,
+                    0.5,
+                    false,
+                    0.0,
+                    false,
+                    0.0,
+                    PlaneFrom::Points,
+                    0.0,
+                ),
+                (
+                    "means",
+                    StepFrom::CellMeans,
+                    2.0,
+                    0.21,
+                    0.18,
+                    0.5,
+                    false,
+                    0.0,
+                    false,
+                    0.0,
+                    PlaneFrom::Points,
+                    0.0,
+                ),
+                (
+                    "means",
+                    StepFrom::CellMeans,
+                    3.0,
+                    0.21,
+                    0.18,
+                    0.5,
+                    false,
+                    0.0,
+                    false,
+                    0.0,
+                    PlaneFrom::Points,
+                    0.0,
+                ),
+            ]
+        });
+    for (
+        step_name,
+        step_from,
+        k,
+        sigma_px,
+        max_step_m,
+        undecided,
+        ray,
+        k_pos,
+        scatter,
+        sparse,
+        plane_from,
+        smear,
+    ) in grid
     {
         let error = if ray { "ray" } else { "vertical" };
         let scatter_name = if scatter { " scatter" } else { "" };
+        let plane_name = if plane_from == PlaneFrom::CellMeans {
+            " planemeans"
+        } else {
+            ""
+        };
+        let smear_name = if smear > 0.0 {
+            format!(" e{smear}")
+        } else {
+            String::new()
+        };
         let sparse_name = if sparse > 0.0 {
             format!(" f{sparse}")
         } else {
@@ -211,7 +271,7 @@ fn candidates() -> Vec<Candidate> {
         };
         out.push(Candidate {
             name: format!(
-                "{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided} {error} p{k_pos}{scatter_name}{sparse_name}"
+                "{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided} {error} p{k_pos}{scatter_name}{sparse_name}{plane_name}{smear_name}"
             ),
             params: TerrainParams {
                 step_from,
@@ -222,6 +282,8 @@ fn candidates() -> Vec<Candidate> {
                 position_sigmas: k_pos,
                 cell_scatter: scatter,
                 min_count_fraction: sparse,
+                plane_from,
+                edge_smear_px: smear,
                 ..base.clone()
             },
             sigma_px,

@@ -3,13 +3,13 @@
 //! summed-area tables, sliding max/min, plane fits, goodness and classes.
 
 use crate::binning::CellAccum;
-use crate::goodness::{fit_plane, goodness_with_margins, Margins};
-use crate::integral::{cell_moments, Moments, SummedAreaTable, CHANNELS};
+use crate::goodness::{fit_plane, goodness_with_margins, gradient_sigma_per_height, Margins};
+use crate::integral::{cell_moments, mean_moments, Moments, SummedAreaTable, CHANNELS};
 use crate::map::{CellClass, ClassCounts, Layer, TerrainMap};
 use crate::margins::PatchMargins;
 use crate::reference::PatchReference;
 use crate::sliding::{sliding_2d, SlidingBuffers};
-use crate::{GridGeometry, StepFrom, TerrainParams};
+use crate::{GridGeometry, PlaneFrom, StepFrom, TerrainParams};
 
 /// The buffers of the evaluation, allocated once per grid.
 #[derive(Clone, Debug)]
@@ -30,6 +30,10 @@ pub(crate) struct Evaluator {
     reference: PatchReference,
     /// Cells left unknown whatever their count (`TerrainParams::min_count_fraction`).
     excluded: Vec<bool>,
+    /// Per cell, how far (m, along the ray) a nearer surface's disparity may spread
+    /// towards the camera (`TerrainParams::edge_smear_px`); filled by the mapper for
+    /// single stereo frames, empty otherwise.
+    pub smear_m: Vec<f32>,
     sliding: SlidingBuffers,
     pub map: TerrainMap,
 }
@@ -52,6 +56,7 @@ impl Evaluator {
             uncertain: false,
             reference: PatchReference::default(),
             excluded: vec![false; n],
+            smear_m: Vec::new(),
             sliding: SlidingBuffers::default(),
             map: TerrainMap::new(geometry),
         }
@@ -122,7 +127,8 @@ impl Evaluator {
             &mut self.sliding,
             &mut self.patch_min,
         );
-        let position = position_m.filter(|_| self.params.position_sigmas > 0.0);
+        let position = position_m
+            .filter(|_| self.params.position_sigmas > 0.0 || self.params.edge_smear_px > 0.0);
         self.patch_layers(cells, position);
         &self.map
     }
@@ -131,6 +137,7 @@ impl Evaluator {
         let (cols, rows) = (self.geometry.cols, self.geometry.rows);
         let min_points = self.params.min_points;
         let means = self.params.step_from != StepFrom::PointExtremes;
+        let plane_means = self.params.plane_from == PlaneFrom::CellMeans;
         let layers = &mut self.map.layers;
         for row in 0..rows {
             let row_from_near = rows - 1 - row;
@@ -158,7 +165,11 @@ impl Evaluator {
                     layers[Layer::Variance.slot()][i] = var as f32;
                 }
                 if n >= min_points && !self.excluded[i] {
-                    self.moments[i] = cell_moments(cell, col, row_from_near);
+                    self.moments[i] = if plane_means {
+                        mean_moments(cell.sums[2] / f64::from(n), col, row_from_near)
+                    } else {
+                        cell_moments(cell, col, row_from_near)
+                    };
                     if means {
                         let mean = (cell.sums[2] / f64::from(n)) as f32;
                         self.z_max_in[i] = mean;
@@ -183,6 +194,7 @@ impl Evaluator {
         let (safe_above, unsafe_below) = (self.params.safe_above, self.params.unsafe_below);
         let (side, k) = (2 * r + 1, self.params.uncertainty_sigmas);
         let median_ref = self.params.step_from == StepFrom::MedianReference;
+        let plane_means = self.params.plane_from == PlaneFrom::CellMeans;
         let mut counts = ClassCounts::default();
         for row in 0..rows {
             let (r0, r1) = (row.saturating_sub(r), (row + r).min(rows - 1));
@@ -192,7 +204,8 @@ impl Evaluator {
                     (f32::NAN, f32::NAN, f32::NAN, f32::NAN);
                 if cells[i].n >= min_points && !self.excluded[i] {
                     let (c0, c1) = (col.saturating_sub(r), (col + r).min(cols - 1));
-                    let fit = fit_plane(&self.sat.rect(c0, r0, c1, r1), cell_m);
+                    let patch = self.sat.rect(c0, r0, c1, r1);
+                    let fit = fit_plane(&patch, cell_m);
                     step = self.patch_max[i] - self.patch_min[i];
                     let reference = median_ref.then(|| {
                         let (m, s) = (self.reference.median[i], self.reference.sigma[i]);
@@ -212,7 +225,7 @@ impl Evaluator {
                             step_lo = ((top_lo - (m + km)).max((m - km) - bottom_lo)).max(0.0);
                             step_hi = (top_hi - (m - km)).max((m + km) - bottom_hi);
                         }
-                        Margins {
+                        let m = Margins {
                             step_m: step - step_lo,
                             step_up_m: step_hi - step,
                             ..Margins::from_height_sigma(
@@ -222,6 +235,12 @@ impl Evaluator {
                                 slope,
                                 k,
                             )
+                        };
+                        if plane_means {
+                            let g = gradient_sigma_per_height(&patch);
+                            m.with_fitted_slope(sigma, g, self.geometry.cell_m, slope, k)
+                        } else {
+                            m
                         }
                     } else {
                         Margins::default()
@@ -264,13 +283,31 @@ impl Evaluator {
             return true;
         }
         let reach = self.params.position_sigmas * position_m / (d * g.cell_m);
-        let cells_of = |v: f32| (v.abs() * reach).round().min(r as f32) as usize;
-        let (rr, rc) = (r - cells_of(y), r - cells_of(x));
-        if rr == r && rc == r {
+        let cells_of = |v: f32, reach: f32| (v.abs() * reach).round().min(r as f32) as usize;
+        let (rr, rc) = (r - cells_of(y, reach), r - cells_of(x, reach));
+        // The far side (away from the camera) also loses the edge smear's reach: a
+        // nearer surface's disparity spread towards the camera puts a farther rock's
+        // content into the far cells of a ground patch in front of it.
+        let smear = self.smear_m.get(i).copied().unwrap_or(0.0);
+        let far_reach = if smear.is_finite() && smear > 0.0 {
+            smear / (d * g.cell_m)
+        } else {
+            0.0
+        };
+        let (fr, fc) = (
+            rr.saturating_sub(cells_of(y, far_reach)),
+            rc.saturating_sub(cells_of(x, far_reach)),
+        );
+        if rr == r && rc == r && fr == r && fc == r {
             return true;
         }
-        let (r0, r1) = (row.saturating_sub(rr), (row + rr).min(rows - 1));
-        let (c0, c1) = (col.saturating_sub(rc), (col + rc).min(cols - 1));
+        // Rows grow towards the camera (row 0 is the far edge); columns grow with x.
+        let (r0, r1) = (row.saturating_sub(fr), (row + rr).min(rows - 1));
+        let (c0, c1) = if x >= 0.0 {
+            (col.saturating_sub(rc), (col + fc).min(cols - 1))
+        } else {
+            (col.saturating_sub(fc), (col + rc).min(cols - 1))
+        };
         let (mut top, mut bottom) = (f32::NEG_INFINITY, f32::INFINITY);
         let mut ext = [
             f32::NEG_INFINITY,
@@ -301,7 +338,8 @@ impl Evaluator {
             Some((m, _)) => (top - m).max(m - bottom),
             None => top - bottom,
         };
-        let fit = fit_plane(&self.sat.rect(c0, r0, c1, r1), f64::from(g.cell_m));
+        let patch = self.sat.rect(c0, r0, c1, r1);
+        let fit = fit_plane(&patch, f64::from(g.cell_m));
         let margins = if self.uncertain {
             let [top_lo, bottom_lo, top_hi, bottom_hi] = ext;
             let (step_lo, step_hi) = match median {
@@ -312,16 +350,17 @@ impl Evaluator {
                 None => ((top_lo - bottom_lo).max(0.0), top_hi - bottom_hi),
             };
             let slope = fit.map_or(f32::NAN, |f| f.slope_deg);
-            Margins {
+            let sigma = if sigma.is_finite() { sigma } else { 0.0 };
+            let m = Margins {
                 step_m: step - step_lo,
                 step_up_m: step_hi - step,
-                ..Margins::from_height_sigma(
-                    if sigma.is_finite() { sigma } else { 0.0 },
-                    2 * rr.min(rc) + 1,
-                    g.cell_m,
-                    slope,
-                    k,
-                )
+                ..Margins::from_height_sigma(sigma, rr.min(rc) + fr.min(fc) + 1, g.cell_m, slope, k)
+            };
+            if self.params.plane_from == PlaneFrom::CellMeans {
+                let per_height = gradient_sigma_per_height(&patch);
+                m.with_fitted_slope(sigma, per_height, g.cell_m, slope, k)
+            } else {
+                m
             }
         } else {
             Margins::default()

@@ -53,6 +53,28 @@ pub(crate) fn fit_plane(m: &Moments, cell_m: f64) -> Option<PlaneFit> {
     })
 }
 
+/// The standard deviation of a least-squares gradient over the patch per unit σ of the
+/// heights, in 1/cell: with N equally weighted samples whose positions (cell units) have
+/// covariance C, each gradient component has variance σ²·(C⁻¹)ᵢᵢ/N; this is the RMS of
+/// the two, √(tr(C⁻¹)/(2N)). A full 5 × 5 patch of cell centres gives 1/√50; fewer or
+/// more clustered samples give more. `None` when no plane fits (see [`fit_plane`]).
+pub(crate) fn gradient_sigma_per_height(m: &Moments) -> Option<f64> {
+    let n = m[0];
+    if n < MIN_PLANE_POINTS {
+        return None;
+    }
+    let (mx, my) = (m[1] / n, m[2] / n);
+    let cxx = m[4] / n - mx * mx;
+    let cxy = m[5] / n - mx * my;
+    let cyy = m[6] / n - my * my;
+    let det = cxx * cyy - cxy * cxy;
+    let half_trace = 0.5 * (cxx + cyy);
+    if det.is_nan() || det <= 0.0 || det <= PLANE_DEGENERACY * half_trace * half_trace {
+        return None;
+    }
+    Some((half_trace / det / n).sqrt())
+}
+
 /// A hazard in [0, 1]: `clamp(value / critical, 0, 1)` (so `1 − hazard` is `grid_map`'s
 /// `1 − x/critical`). NaN stays NaN.
 pub fn hazard(value: f32, critical: f32) -> f32 {
@@ -112,6 +134,34 @@ impl Margins {
             step_up_m: 0.0,
             slope_deg: k * (sigma_gradient * cos * cos).to_degrees(),
             roughness_m: k * sigma_m,
+        }
+    }
+}
+
+impl Margins {
+    /// These margins with the slope's taken from the fit's own design: k·σ_g·cos²(slope)
+    /// with σ_g = σ·`per_height`/cell_m (see [`gradient_sigma_per_height`]).
+    pub(crate) fn with_fitted_slope(
+        self,
+        sigma_m: f32,
+        per_height: Option<f64>,
+        cell_m: f32,
+        slope_deg: f32,
+        k: f32,
+    ) -> Self {
+        let Some(g) = per_height else { return self };
+        if !(sigma_m > 0.0 && k > 0.0) {
+            return self;
+        }
+        let cos = if slope_deg.is_finite() {
+            slope_deg.to_radians().cos()
+        } else {
+            1.0
+        };
+        let sigma_gradient = f64::from(sigma_m) * g / f64::from(cell_m);
+        Self {
+            slope_deg: k * (sigma_gradient as f32 * cos * cos).to_degrees(),
+            ..self
         }
     }
 }
@@ -191,6 +241,24 @@ mod tests {
         let fit = fit_plane(&moments(&pts), cell).unwrap();
         assert!((fit.slope_deg - 26.565).abs() < 1e-3, "{fit:?}");
         assert!(fit.roughness_m < 1e-5, "{fit:?}");
+    }
+
+    #[test]
+    fn gradient_sigma_grows_as_the_known_cells_get_fewer() {
+        let full: Vec<[f64; 3]> = (0..25)
+            .map(|i| [(i % 5) as f64 + 10.0, (i / 5) as f64 + 20.0, 0.0])
+            .collect();
+        let g = gradient_sigma_per_height(&moments(&full)).unwrap();
+        assert!((g - 1.0 / 50f64.sqrt()).abs() < 1e-9, "{g}");
+        // Three cells in an L: C = diag-ish with spread 2/9, N = 3.
+        let three = [[10.0, 20.0, 0.0], [11.0, 20.0, 0.0], [10.0, 21.0, 0.0]];
+        let g3 = gradient_sigma_per_height(&moments(&three)).unwrap();
+        assert!(g3 > 5.0 * g, "{g3} vs {g}");
+        let line: Vec<[f64; 3]> = (0..5).map(|i| [i as f64, 3.0, 0.0]).collect();
+        assert_eq!(gradient_sigma_per_height(&moments(&line)), None);
+        let m = Margins::from_height_sigma(0.02, 5, 0.125, 0.0, 2.0);
+        let fitted = m.with_fitted_slope(0.02, Some(g3), 0.125, 0.0, 2.0);
+        assert!(fitted.slope_deg > 5.0 * m.slope_deg && fitted.step_m == m.step_m);
     }
 
     #[test]

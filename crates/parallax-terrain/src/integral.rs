@@ -35,6 +35,24 @@ pub(crate) fn cell_moments(cell: &CellAccum, col: usize, row_from_near: usize) -
     ]
 }
 
+/// The moments of one cell as a single sample of its mean height `z` at its centre
+/// (`PlaneFrom::CellMeans`: the plane is fitted to the cell means, equally weighted).
+pub(crate) fn mean_moments(z: f64, col: usize, row_from_near: usize) -> Moments {
+    let (xc, yc) = (col as f64, row_from_near as f64);
+    [
+        1.0,
+        xc,
+        yc,
+        z,
+        xc * xc,
+        xc * yc,
+        yc * yc,
+        xc * z,
+        yc * z,
+        z * z,
+    ]
+}
+
 /// A summed-area table over a `cols × rows` grid: `(rows + 1) × (cols + 1)` entries,
 /// entry (r, c) the sum of all cells above-left of it.
 #[derive(Clone, Debug, Default)]

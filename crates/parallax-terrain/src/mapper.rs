@@ -197,6 +197,22 @@ impl TerrainMapper {
                 };
             }
             self.with_position = true;
+            let rows = self.eval.params.edge_smear_px;
+            self.eval.smear_m.clear();
+            if rows > 0.0 {
+                for (i, c) in self.cells.iter().enumerate() {
+                    let (x, y) = g.cell_centre(i % g.cols, i / g.cols);
+                    let lever = if c.n > 0 {
+                        (h - c.sums[2] / f64::from(c.n)) as f32
+                    } else {
+                        h as f32
+                    };
+                    let d = x.hypot(y);
+                    self.eval
+                        .smear_m
+                        .push(noise.ground_length_of_rows_m(rows, d, lever));
+                }
+            }
         }
         let fraction = self.eval.params.min_count_fraction;
         if let (HeightVariance::Stereo(noise), true) = (variance, fraction > 0.0) {
@@ -236,6 +252,7 @@ impl TerrainMapper {
         self.cells.fill(CellAccum::EMPTY);
         self.with_variance = false;
         self.with_position = false;
+        self.eval.smear_m.clear();
         self.with_sparse = false;
         self.eval.map.points_binned = 0;
         self.bin_more(points)

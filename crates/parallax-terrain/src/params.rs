@@ -53,6 +53,24 @@ pub enum StepFrom {
     MedianReference,
 }
 
+/// What the patch plane (slope and roughness) is fitted to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlaneFrom {
+    /// Every point of the patch (the classic definition): the roughness is the points'
+    /// RMS residual, so it counts each cell's own height scatter, point noise and a
+    /// cell's mix of two surfaces (a rock's edge pixels placed on the ground in front of
+    /// it) as much as the relief between cells (the default).
+    #[default]
+    Points,
+    /// One sample per known cell, its mean height at its centre, equally weighted (each
+    /// cell mean is one measurement with the same correlated sensor σ): the roughness is
+    /// the RMS residual of the cell means about the patch plane, as the step is taken over
+    /// cell means, and the slope's margin comes from the fit's own design (the number and
+    /// spread of the known cells, σ_g² = σ²·tr(C⁻¹)/(2N)) instead of a full patch's.
+    CellMeans,
+}
+
 /// Options of the Stereo Mapper. Lengths in metres, angles in degrees.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TerrainParams {
@@ -118,6 +136,20 @@ pub struct TerrainParams {
     /// *Robust defaults*, round 5). 0 is off.
     #[serde(default)]
     pub min_count_fraction: f32,
+    /// Single frame, stereo error model: the **edge smear** of the matcher, in image
+    /// rows. A window (or smoothness-regularised) matcher spreads a nearer surface's
+    /// disparity over up to this many rows past its silhouette, which puts a rock's
+    /// surface on the ground up to E·ρ²/(f·(H − z̄)) m nearer than it is (ρ the slant
+    /// range, f the focal length px; [`StereoHeightNoise::ground_length_of_rows_m`](crate::StereoHeightNoise::ground_length_of_rows_m)).
+    /// An unsafe cell stays unsafe only if it is also unsafe over its patch with the
+    /// **far** side (away from the camera) shrunk by that length (rounded to cells, per
+    /// axis), on top of the position margin's symmetric shrink; otherwise it is unknown
+    /// (terrain README, *Robust defaults*, round 6). 0 is off.
+    #[serde(default)]
+    pub edge_smear_px: f32,
+    /// What the patch plane (slope, roughness) is fitted to (see [`PlaneFrom`]).
+    #[serde(default)]
+    pub plane_from: PlaneFrom,
 }
 
 impl Default for TerrainParams {
@@ -141,6 +173,8 @@ impl Default for TerrainParams {
             position_sigmas: DEFAULT_POSITION_SIGMAS,
             cell_scatter: false,
             min_count_fraction: DEFAULT_MIN_COUNT_FRACTION,
+            plane_from: PlaneFrom::Points,
+            edge_smear_px: 0.0,
         }
     }
 }
@@ -209,6 +243,13 @@ impl TerrainParams {
                 name: "position_sigmas",
                 value: f64::from(self.position_sigmas),
                 expected: "a finite k >= 0 (0: no position margin)",
+            });
+        }
+        if !(self.edge_smear_px.is_finite() && self.edge_smear_px >= 0.0) {
+            return Err(TerrainError::InvalidParam {
+                name: "edge_smear_px",
+                value: f64::from(self.edge_smear_px),
+                expected: "a finite number of image rows >= 0 (0: off)",
             });
         }
         if !(self.min_count_fraction.is_finite() && (0.0..=1.0).contains(&self.min_count_fraction))

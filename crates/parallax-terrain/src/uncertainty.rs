@@ -142,6 +142,17 @@ impl StereoHeightNoise {
         self.support_window_px / 12f32.sqrt() * rho2 / (self.focal_px * lever_m)
     }
 
+    /// The ground length of `rows` image rows, m, at horizontal distance `d_m` from the
+    /// camera's foot and `lever_m` = H − z below the camera: rows·ρ²/(f·(H − z)) (ρ the
+    /// slant range; one row subtends 1/f rad, and a ray at depression H/ρ meets level
+    /// ground over ρ²/(H − z) per radian). 0 when `lever_m` ≤ 0.
+    pub fn ground_length_of_rows_m(&self, rows: f32, d_m: f32, lever_m: f32) -> f32 {
+        if lever_m <= 0.0 || rows.is_nan() || rows <= 0.0 {
+            return 0.0;
+        }
+        rows * (d_m * d_m + lever_m * lever_m) / (self.focal_px * lever_m)
+    }
+
     /// The camera's height above the ground origin, m.
     pub fn camera_height_m(&self) -> f32 {
         self.camera_height_m

@@ -2,7 +2,9 @@
 //! options, mapped onto `parallax_terrain::TerrainParams` and `RenderOptions`.
 
 use anyhow::bail;
-use parallax_terrain::{RenderOptions, StepFrom, TerrainError, TerrainMapper, TerrainParams};
+use parallax_terrain::{
+    PlaneFrom, RenderOptions, StepFrom, TerrainError, TerrainMapper, TerrainParams,
+};
 
 /// Grid, hazard and class options of the terrain map.
 #[derive(clap::Args, Clone, Debug)]
@@ -83,6 +85,20 @@ pub struct TerrainMapArgs {
     /// points strays of a depth edge. Stereo input only; 0 is off.
     #[arg(long, default_value_t = parallax_terrain::DEFAULT_MIN_COUNT_FRACTION)]
     pub min_count_fraction: f32,
+    /// Edge smear of the matcher, image rows: a nearer surface's disparity spreads over up
+    /// to this many rows past its silhouette, putting a rock's surface on the ground in
+    /// front of it (rows·ρ²/(f·(H − z)) m nearer). An unsafe cell stays unsafe only if it
+    /// is also unsafe over its patch with the far side shrunk by that length; otherwise
+    /// it is unknown. Stereo input only; 0 is off.
+    #[arg(long, default_value_t = 0.0)]
+    pub edge_smear_px: f32,
+    /// What the patch plane (slope and roughness) is fitted to: `points` (every point:
+    /// the roughness counts each cell's own scatter, e.g. a rock's edge pixels placed on
+    /// the ground in front of it; the default) or `means` (one sample per known cell,
+    /// its mean height, as the step; the slope's margin from the known cells' number
+    /// and spread).
+    #[arg(long, value_enum, default_value_t = PlaneFromArg::Points)]
+    pub plane_from: PlaneFromArg,
     /// σ_d of the stereo error model, px: the matcher's sub-pixel disparity noise
     /// [default: 0.21, SGM's, measured on rendered rock fields; see the README]. Stereo
     /// input only: a PLY cloud carries no calibration, and a given --disparity map (e.g.
@@ -104,6 +120,15 @@ pub enum StepFromArg {
     Means,
     /// From the patch's median cell mean to its highest or lowest cell mean.
     Median,
+}
+
+/// `--plane-from` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlaneFromArg {
+    /// Every point of the patch.
+    Points,
+    /// One sample per known cell: its mean height at its centre.
+    Means,
 }
 
 /// Parses `WIDTHxDEPTH` (metres), e.g. `8x10`.
@@ -146,6 +171,11 @@ impl TerrainMapArgs {
             position_sigmas: self.position_sigmas,
             cell_scatter: self.cell_scatter,
             min_count_fraction: self.min_count_fraction,
+            plane_from: match self.plane_from {
+                PlaneFromArg::Points => PlaneFrom::Points,
+                PlaneFromArg::Means => PlaneFrom::CellMeans,
+            },
+            edge_smear_px: self.edge_smear_px,
         }
     }
 
@@ -195,6 +225,7 @@ fn flag_of(field: &str) -> &'static str {
         "undecided_fraction" => "--undecided-fraction",
         "position_sigmas" => "--position-sigmas",
         "min_count_fraction" => "--min-count-fraction",
+        "edge_smear_px" => "--edge-smear-px",
         "disparity_sigma_px" => "--disparity-sigma-px",
         _ => "terrain options",
     }
