@@ -159,6 +159,11 @@ fn camera_frame_cloud_needs_a_pose_and_bad_options_fail_clearly() {
         "WIDTHxDEPTH",
     );
     assert_fails_mentioning(&cloud_args(&ply, x, &["--cell-m", "0"]), "cell_m");
+    assert_fails_mentioning(
+        &cloud_args(&ply, x, &["--edge-smear-px=-1"]),
+        "--edge-smear-px",
+    );
+    assert_fails_mentioning(&cloud_args(&ply, x, &["--plane-from", "cells"]), "means");
     let missing = Path::new("/nonexistent/c.ply");
     assert_fails_mentioning(&cloud_args(missing, x, &[]), "/nonexistent/c.ply");
 }

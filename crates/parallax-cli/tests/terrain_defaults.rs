@@ -34,7 +34,8 @@
 //! does for each false alarm's highest cell.
 //! The scenes of the README: `parallax render --seed S --tilt-deg 15 --noise-sigma N --out
 //! scenes/sS_nN` (choosing seeds 11-18, validation seeds 21-25 and 41-45; round 5's fresh
-//! sets 101-105 and 111-115).
+//! sets 101-105 and 111-115; round 6 chose on all of those and evaluated on 121-125 and
+//! 131-135).
 
 use parallax_lab::fidelity::{
     camera_points, disparity_noise, ground_points, ground_pose, height_noise, height_points,
