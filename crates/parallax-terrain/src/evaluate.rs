@@ -72,7 +72,8 @@ impl Evaluator {
     /// position σ along the ray from the camera at the origin (m, NaN = none): with
     /// `TerrainParams::position_sigmas` k_pos > 0, a cell found unsafe is unknown instead
     /// unless it is also unsafe over its patch shrunk by k_pos·σ_pos along the ray (see
-    /// [`Self::unsafe_when_shrunk`]).
+    /// [`Self::unsafe_when_shrunk`]; with `TerrainParams::edge_smear_px` > 0 the far side
+    /// also shrinks by `smear_m`).
     ///
     /// `excluded`, when given, marks cells that are unknown whatever their count (too
     /// sparse for what the camera sees there, `TerrainParams::min_count_fraction`).

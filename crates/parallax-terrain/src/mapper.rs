@@ -114,6 +114,10 @@ impl TerrainMapper {
     /// [`StereoHeightNoise::with_support_window`](crate::StereoHeightNoise::with_support_window)): an
     /// unsafe cell that is not unsafe over its patch shrunk by k_pos of that σ along the
     /// ray is unknown (a rock's surface shifted into the ground in front of it).
+    /// With `TerrainParams::edge_smear_px` E > 0 the far side of that patch also shrinks
+    /// by the ground length of E image rows,
+    /// [`StereoHeightNoise::ground_length_of_rows_m`](crate::StereoHeightNoise::ground_length_of_rows_m)
+    /// (a nearer surface's disparity spread towards the camera by the matcher's window).
     /// With the stereo model and `TerrainParams::min_count_fraction` > 0, a cell holding
     /// fewer points than that fraction of what the camera sees of level ground there
     /// ([`StereoHeightNoise::ground_pixels_per_m2`](crate::StereoHeightNoise::ground_pixels_per_m2)
