@@ -114,6 +114,10 @@ impl TerrainMapper {
     /// [`StereoHeightNoise::with_support_window`](crate::StereoHeightNoise::with_support_window)): an
     /// unsafe cell that is not unsafe over its patch shrunk by k_pos of that σ along the
     /// ray is unknown (a rock's surface shifted into the ground in front of it).
+    /// With `TerrainParams::edge_smear_px` E > 0 the far side of that patch also shrinks
+    /// by the ground length of E image rows,
+    /// [`StereoHeightNoise::ground_length_of_rows_m`](crate::StereoHeightNoise::ground_length_of_rows_m)
+    /// (a nearer surface's disparity spread towards the camera by the matcher's window).
     /// With the stereo model and `TerrainParams::min_count_fraction` > 0, a cell holding
     /// fewer points than that fraction of what the camera sees of level ground there
     /// ([`StereoHeightNoise::ground_pixels_per_m2`](crate::StereoHeightNoise::ground_pixels_per_m2)
@@ -197,6 +201,22 @@ impl TerrainMapper {
                 };
             }
             self.with_position = true;
+            let rows = self.eval.params.edge_smear_px;
+            self.eval.smear_m.clear();
+            if rows > 0.0 {
+                for (i, c) in self.cells.iter().enumerate() {
+                    let (x, y) = g.cell_centre(i % g.cols, i / g.cols);
+                    let lever = if c.n > 0 {
+                        (h - c.sums[2] / f64::from(c.n)) as f32
+                    } else {
+                        h as f32
+                    };
+                    let d = x.hypot(y);
+                    self.eval
+                        .smear_m
+                        .push(noise.ground_length_of_rows_m(rows, d, lever));
+                }
+            }
         }
         let fraction = self.eval.params.min_count_fraction;
         if let (HeightVariance::Stereo(noise), true) = (variance, fraction > 0.0) {
@@ -236,6 +256,7 @@ impl TerrainMapper {
         self.cells.fill(CellAccum::EMPTY);
         self.with_variance = false;
         self.with_position = false;
+        self.eval.smear_m.clear();
         self.with_sparse = false;
         self.eval.map.points_binned = 0;
         self.bin_more(points)
