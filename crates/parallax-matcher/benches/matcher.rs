@@ -33,7 +33,13 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.measurement_time(MEASURE);
     g.warm_up_time(WARM_UP);
-    for simd in [Simd::Scalar, Simd::Portable, Simd::Sse41, Simd::Avx2] {
+    for simd in [
+        Simd::Scalar,
+        Simd::Portable,
+        Simd::Sse41,
+        Simd::Avx2,
+        Simd::Avx512,
+    ] {
         if !simd.is_supported() {
             continue;
         }
