@@ -4,11 +4,11 @@
 //! of those patches shrinks, so the cells that see the strip only at their far edge are
 //! unknown, while the strip itself and the cells right next to it stay unsafe.
 
+mod common;
+use common::{stereo_map, stereo_noise};
+
 use parallax_geometry::GroundFromCamera;
-use parallax_terrain::{
-    CellClass, HeightVariance, StereoErrorModel, StereoHeightNoise, TerrainMap, TerrainMapper,
-    TerrainParams,
-};
+use parallax_terrain::{CellClass, StereoHeightNoise, TerrainMap, TerrainMapper, TerrainParams};
 
 const F_PX: f64 = 500.0;
 const H_M: f64 = 1.44;
@@ -21,12 +21,7 @@ fn pose() -> GroundFromCamera {
 }
 
 fn noise() -> StereoHeightNoise {
-    let model = StereoErrorModel {
-        focal_px: F_PX,
-        baseline_m: 0.2,
-        disparity_sigma_px: 0.21,
-    };
-    StereoHeightNoise::new(&model, &pose()).unwrap()
+    stereo_noise(F_PX, 0.2, 0.21)
 }
 
 /// Level ground ray-cast from a 640x480 camera, every other point of the strip lifted.
@@ -57,12 +52,7 @@ fn mapped(edge_smear_px: f32) -> TerrainMap {
         edge_smear_px,
         ..TerrainParams::default()
     };
-    let n = noise();
-    let mut mapper = TerrainMapper::new(params).unwrap();
-    mapper
-        .map_with_variance(&field(), HeightVariance::Stereo(&n))
-        .unwrap()
-        .clone()
+    stereo_map(&field(), params, &noise())
 }
 
 /// Classes of the cells with |x| < 0.25 m whose centre lies `rows_in_front` rows in

@@ -3,23 +3,15 @@
 //! range error moves it along its ray) does not make the ground one patch further in
 //! front unsafe, while the rock itself stays an obstacle and flat ground stays clear.
 
-use parallax_geometry::GroundFromCamera;
+mod common;
+use common::{classes_in, stereo_map, stereo_noise};
+
 use parallax_terrain::{
-    CellClass, HeightVariance, StereoErrorModel, StereoHeightNoise, TerrainMap, TerrainMapper,
-    TerrainParams,
+    CellClass, HeightVariance, StereoHeightNoise, TerrainMap, TerrainMapper, TerrainParams,
 };
 
 fn noise() -> StereoHeightNoise {
-    let model = StereoErrorModel {
-        focal_px: 500.0,
-        baseline_m: 0.3,
-        disparity_sigma_px: 0.5,
-    };
-    StereoHeightNoise::new(
-        &model,
-        &GroundFromCamera::from_height_tilt(1.44, 15.0).unwrap(),
-    )
-    .unwrap()
+    stereo_noise(500.0, 0.3, 0.5)
 }
 
 /// Points every 3 cm over x ∈ [−2, 2], y ∈ [2, 6] on the surface `h` (no noise: the
@@ -40,32 +32,7 @@ fn mapped(pts: &[[f32; 3]], position_sigmas: f32) -> TerrainMap {
         position_sigmas,
         ..TerrainParams::default()
     };
-    let n = noise();
-    let mut mapper = TerrainMapper::new(params).unwrap();
-    mapper
-        .map_with_variance(pts, HeightVariance::Stereo(&n))
-        .unwrap()
-        .clone()
-}
-
-/// (unsafe, unknown) cells with centres in the box.
-fn classes_in(map: &TerrainMap, x: (f32, f32), y: (f32, f32)) -> (usize, usize) {
-    let g = map.geometry();
-    let (mut bad, mut unknown) = (0, 0);
-    for row in 0..g.rows {
-        for col in 0..g.cols {
-            let (cx, cy) = g.cell_centre(col, row);
-            if cx < x.0 || cx > x.1 || cy < y.0 || cy > y.1 {
-                continue;
-            }
-            match map.class(col, row) {
-                CellClass::Unsafe => bad += 1,
-                CellClass::Unknown => unknown += 1,
-                _ => {}
-            }
-        }
-    }
-    (bad, unknown)
+    stereo_map(pts, params, &noise())
 }
 
 /// A 0.3 m block over x ∈ [−0.2, 0.2], y ∈ [4.5, 4.75]; with `leak`, its surface also

@@ -3,10 +3,11 @@
 //! front the sensor saw one cell nearer than it is (a range error on its flank) is not
 //! turned into an obstacle in front of it.
 
-use parallax_geometry::GroundFromCamera;
+mod common;
+use common::{stereo_map, stereo_noise};
+
 use parallax_terrain::{
-    CellClass, HeightVariance, StereoErrorModel, StereoHeightNoise, TerrainMap, TerrainMapper,
-    TerrainParams,
+    CellClass, HeightVariance, StereoHeightNoise, TerrainMap, TerrainMapper, TerrainParams,
 };
 
 /// A deterministic standard normal (Box-Muller on an LCG).
@@ -26,16 +27,7 @@ impl Normal {
 }
 
 fn noise() -> StereoHeightNoise {
-    let model = StereoErrorModel {
-        focal_px: 500.0,
-        baseline_m: 0.3,
-        disparity_sigma_px: 0.5,
-    };
-    StereoHeightNoise::new(
-        &model,
-        &GroundFromCamera::from_height_tilt(1.44, 15.0).unwrap(),
-    )
-    .unwrap()
+    stereo_noise(500.0, 0.3, 0.5)
 }
 
 /// Points every 3 cm over x ∈ [−2, 2], y ∈ [2, 6] on the surface `h`, each cell's points
@@ -65,12 +57,7 @@ fn mapped(pts: &[[f32; 3]]) -> TerrainMap {
         undecided_fraction: 0.4,
         ..TerrainParams::default()
     };
-    let n = noise();
-    let mut mapper = TerrainMapper::new(params).unwrap();
-    mapper
-        .map_with_variance(pts, HeightVariance::Stereo(&n))
-        .unwrap()
-        .clone()
+    stereo_map(pts, params, &noise())
 }
 
 fn unsafe_in(map: &TerrainMap, x: (f32, f32), y: (f32, f32)) -> (usize, usize) {

@@ -4,11 +4,11 @@
 //! the depth edge) is unknown instead of making its neighbours unsafe, while a rock seen
 //! densely stays an obstacle.
 
+mod common;
+use common::{classes_in, stereo_map, stereo_noise};
+
 use parallax_geometry::GroundFromCamera;
-use parallax_terrain::{
-    CellClass, HeightVariance, StereoErrorModel, StereoHeightNoise, TerrainMap, TerrainMapper,
-    TerrainParams,
-};
+use parallax_terrain::{StereoHeightNoise, TerrainMap, TerrainMapper, TerrainParams};
 
 const F_PX: f64 = 500.0;
 const H_M: f64 = 1.44;
@@ -19,12 +19,7 @@ fn pose() -> GroundFromCamera {
 }
 
 fn noise() -> StereoHeightNoise {
-    let model = StereoErrorModel {
-        focal_px: F_PX,
-        baseline_m: 0.2,
-        disparity_sigma_px: 0.21,
-    };
-    StereoHeightNoise::new(&model, &pose()).unwrap()
+    stereo_noise(F_PX, 0.2, 0.21)
 }
 
 /// One ground point per pixel of a 640x480 camera (principal point at the centre) over
@@ -53,36 +48,11 @@ fn mapped(pts: &[[f32; 3]], min_count_fraction: f32) -> TerrainMap {
         min_count_fraction,
         ..TerrainParams::default()
     };
-    let n = noise();
-    let mut mapper = TerrainMapper::new(params).unwrap();
-    mapper
-        .map_with_variance(pts, HeightVariance::Stereo(&n))
-        .unwrap()
-        .clone()
+    stereo_map(pts, params, &noise())
 }
 
 fn in_box(p: &[f32; 3], x: (f32, f32), y: (f32, f32)) -> bool {
     (x.0..x.1).contains(&p[0]) && (y.0..y.1).contains(&p[1])
-}
-
-/// (unsafe, unknown) cells with centres in the box.
-fn classes_in(map: &TerrainMap, x: (f32, f32), y: (f32, f32)) -> (usize, usize) {
-    let g = map.geometry();
-    let (mut bad, mut unknown) = (0, 0);
-    for row in 0..g.rows {
-        for col in 0..g.cols {
-            let (cx, cy) = g.cell_centre(col, row);
-            if !in_box(&[cx, cy, 0.0], x, y) {
-                continue;
-            }
-            match map.class(col, row) {
-                CellClass::Unsafe => bad += 1,
-                CellClass::Unknown => unknown += 1,
-                _ => {}
-            }
-        }
-    }
-    (bad, unknown)
 }
 
 #[test]

@@ -67,3 +67,58 @@ pub fn patch(z: f32) -> Vec<[f32; 3]> {
         })
         .collect()
 }
+
+/// The height noise of a stereo pair (`focal_px`, `baseline_m`, sub-pixel noise `sigma_px`)
+/// mounted as Hyperion's camera: 1.44 m up, 15° down.
+pub fn stereo_noise(
+    focal_px: f64,
+    baseline_m: f64,
+    sigma_px: f64,
+) -> parallax_terrain::StereoHeightNoise {
+    let model = parallax_terrain::StereoErrorModel {
+        focal_px,
+        baseline_m,
+        disparity_sigma_px: sigma_px,
+    };
+    // CAMERA_HEIGHT_M and TILT_DEG, in f64 as given
+    let pose = GroundFromCamera::from_height_tilt(1.44, 15.0).unwrap();
+    parallax_terrain::StereoHeightNoise::new(&model, &pose).unwrap()
+}
+
+/// One stereo frame's points mapped with `params`, their heights' variance from `noise`.
+pub fn stereo_map(
+    points: &[[f32; 3]],
+    params: TerrainParams,
+    noise: &parallax_terrain::StereoHeightNoise,
+) -> parallax_terrain::TerrainMap {
+    let mut mapper = parallax_terrain::TerrainMapper::new(params).unwrap();
+    mapper
+        .map_with_variance(points, parallax_terrain::HeightVariance::Stereo(noise))
+        .unwrap()
+        .clone()
+}
+
+/// The unsafe and the unknown cells whose centres lie in x ∈ [x.0, x.1), y ∈ [y.0, y.1).
+pub fn classes_in(
+    map: &parallax_terrain::TerrainMap,
+    x: (f32, f32),
+    y: (f32, f32),
+) -> (usize, usize) {
+    use parallax_terrain::CellClass;
+    let g = map.geometry();
+    let (mut unsafe_cells, mut unknown) = (0, 0);
+    for row in 0..g.rows {
+        for col in 0..g.cols {
+            let (cx, cy) = g.cell_centre(col, row);
+            if !(x.0..x.1).contains(&cx) || !(y.0..y.1).contains(&cy) {
+                continue;
+            }
+            match map.class(col, row) {
+                CellClass::Unsafe => unsafe_cells += 1,
+                CellClass::Unknown => unknown += 1,
+                _ => {}
+            }
+        }
+    }
+    (unsafe_cells, unknown)
+}
