@@ -8,12 +8,14 @@ prints per transport:
 - CPU time per one-way message by thread (Zenoh's tx-*, rx-* runtimes, the app thread,
   the rest), and by what it did (AES-GCM, user-space copies, kernel copies, malloc/free,
   the rest), from perf samples: samples / frequency / messages (every round trip is two
-  messages, warm-up and connection set-up included, so this slightly overstates);
-- the receiving thread's CPU per message against plain's latency: one TLS stream is
-  decrypted in order by one rx task, so that thread's serial CPU bounds the latency below.
+  messages; warm-up round trips are counted, connection set-up is not, so this slightly
+  overstates);
+- the receiving thread's CPU per message beside plain's latency: one TLS stream is
+  decrypted in order by one rx task, so that thread's serial CPU is a floor under TLS's
+  latency.
 
   scripts/tls_profile.py [--bin target/release/parallax] [--tls DIR] [--runs 200]
-        [--rounds 2] [--freq 4000] [--size 1000000] [--json OUT]
+        [--warmup 2] [--rounds 2] [--freq 4000] [--size 1000000] [--json OUT]
 
 --tls defaults to a fresh `parallax keys` folder in a temporary directory. Needs `perf`.
 """
@@ -21,6 +23,7 @@ import argparse
 import collections
 import json
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -28,11 +31,12 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
+# (name, pattern over perf's symbol names), first match wins
 CATEGORIES = (
-    ("AES-GCM (ring)", ("aes_gcm", "gcm_ghash", "aes_hw", "aesni", "ghash")),
-    ("user copies (memmove)", ("memmove", "memcpy")),
-    ("kernel copies", ("_copy_to_iter", "_copy_from_iter", "copy_user", "copy_mc")),
-    ("malloc / free", ("malloc", "free", "realloc", "cfree", "__rust_dealloc", "__rust_alloc")),
+    ("AES-GCM (ring)", re.compile(r"aes_gcm|gcm_ghash|aes_hw_|aesni")),
+    ("user copies (memmove)", re.compile(r"^__mem(move|cpy)")),
+    ("kernel copies", re.compile(r"^_?copy_(to|from)_iter$|^copy_(user|mc)_")),
+    ("malloc / free", re.compile(r"^(_int_|c|__libc_)?(malloc|free|realloc)(@.*)?$|^__rust_(alloc|dealloc|realloc)$")),
 )
 
 
@@ -44,8 +48,8 @@ def thread_class(comm):
 
 
 def category(sym):
-    for name, keys in CATEGORIES:
-        if any(k in sym for k in keys):
+    for name, pattern in CATEGORIES:
+        if pattern.search(sym):
             return name
     return "rest"
 
@@ -54,7 +58,7 @@ def profile(a, transport, tmp, tag):
     data = os.path.join(tmp, f"{tag}.perf")
     out = os.path.join(tmp, f"{tag}.json")
     cmd = ["perf", "record", "-q", "-F", str(a.freq), "-o", data, "--", a.bin, "bench", "net",
-           "--sizes", str(a.size), "--runs", str(a.runs), "--json", out]
+           "--sizes", str(a.size), "--runs", str(a.runs), "--warmup", str(a.warmup), "--json", out]
     cmd += ["--tls", a.tls, "--transport", "zenoh-tls"] if transport == "tls" else ["--transport", "zenoh"]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
@@ -74,7 +78,7 @@ def profile(a, transport, tmp, tag):
         by_cat[c] += 1
         if t == "rx":
             rx_cat[c] += 1
-    messages = 2 * (a.runs + 2)  # bench net's 2 warm-up round trips
+    messages = 2 * (a.runs + a.warmup)
     us = 1e6 / a.freq / messages
     return latency, {k: v * us for k, v in by_thread.items()}, {k: v * us for k, v in by_cat.items()}, \
         {k: v * us for k, v in rx_cat.items()}
@@ -85,6 +89,7 @@ def main():
     ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "parallax"))
     ap.add_argument("--tls")
     ap.add_argument("--runs", type=int, default=200)
+    ap.add_argument("--warmup", type=int, default=2, help="round trips bench net discards first (counted in the CPU per message)")
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--freq", type=int, default=4000)
     ap.add_argument("--size", type=int, default=1000000)
@@ -121,8 +126,9 @@ def main():
         print(f"| rx threads: {name} (µs) | " + " | ".join(f"{mean_of(t, 3, name):.0f}" for t in ("plain", "tls")) + " |")
     rx_tls = mean_of("tls", 1, "rx")
     plain_lat = statistics.median(lat["plain"])
-    print(f"\nTLS rx-thread CPU per message {rx_tls:.0f} µs = {rx_tls / plain_lat:.2f}x plain's median latency "
-          f"{plain_lat:.0f} µs (the bound below for TLS / plain on this link; the target is 1.3x).")
+    print(f"\nTLS rx-thread CPU per message {rx_tls:.0f} µs: a floor under TLS's one-way latency (one thread "
+          f"decrypts the stream in order); plain's median latency {plain_lat:.0f} µs, 1.3x of it "
+          f"{1.3 * plain_lat:.0f} µs.")
     if a.json:
         tmp_path = a.json + ".tmp"
         with open(tmp_path, "w") as f:

@@ -48,7 +48,7 @@ impl BlockMatcher {
     pub fn with_simd(params: MatcherParams, simd: Simd) -> Result<Self, MatchError> {
         params.validate_shared()?;
         params.validate_block()?;
-        let (workers, pool) = build_pool_beside_caller(params.threads, simd)?;
+        let (workers, pool) = build_pool(params.threads, simd, PoolFor::BesideCaller)?;
         Ok(Self {
             params,
             simd,
@@ -305,29 +305,28 @@ fn fixed_to_float_body(fixed: &[i16], out: &mut [f32]) {
     }
 }
 
-/// The worker count of `threads` (0 = one per core) and its pool (none for one worker);
-/// errors when `simd` does not run on this CPU.
+/// Whose threads a matcher's pool serves: all its workers, or all but the calling thread,
+/// which runs the first band of every stage itself ([`run_beside_caller`]).
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum PoolFor {
+    AllWorkers,
+    BesideCaller,
+}
+
+/// The worker count of `threads` (0 = one per core) and its pool (none for one worker):
+/// `workers` threads, or one fewer beside the caller; errors when `simd` does not run on
+/// this CPU.
 pub(crate) fn build_pool(
     threads: usize,
     simd: Simd,
+    pool_for: PoolFor,
 ) -> Result<(usize, Option<rayon::ThreadPool>), MatchError> {
     let workers = worker_count(threads, simd)?;
-    let pool = (workers > 1)
-        .then(|| pool_of(workers, workers))
-        .transpose()?;
-    Ok((workers, pool))
-}
-
-/// [`build_pool`] for a caller that works beside its pool: `threads` workers of which
-/// the calling thread is one, so the pool has one thread fewer (none for one worker).
-fn build_pool_beside_caller(
-    threads: usize,
-    simd: Simd,
-) -> Result<(usize, Option<rayon::ThreadPool>), MatchError> {
-    let workers = worker_count(threads, simd)?;
-    let pool = (workers > 1)
-        .then(|| pool_of(workers - 1, workers))
-        .transpose()?;
+    let size = match pool_for {
+        PoolFor::AllWorkers => workers,
+        PoolFor::BesideCaller => workers - 1,
+    };
+    let pool = (workers > 1).then(|| pool_of(size, workers)).transpose()?;
     Ok((workers, pool))
 }
 

@@ -51,8 +51,9 @@ unsafe fn remap_avx2(taps: &[u32], fracs: &[u16], src: &[u8], sw: usize, out: &m
         let lo_byte = _mm256_set1_epi32(0xFF);
         let c32 = _mm256_set1_epi32(32);
         let none = _mm256_set1_epi32(NO_TAP as i32);
-        // taps are u32, so a limit past u32::MAX lets every tap through
-        let limit = _mm256_set1_epi32(safe_limit.min(u32::MAX as usize) as u32 as i32);
+        // the gathers take their indices as i32: a tap at 2^31 or beyond goes to the scalar
+        // loop too, so the limit is at most i32::MAX
+        let limit = _mm256_set1_epi32(safe_limit.min(i32::MAX as usize) as i32);
         let pick = _mm256_setr_epi8(
             0, 4, 8, 12, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 0, 4, 8, 12, -1, -1, -1,
             -1, -1, -1, -1, -1, -1, -1, -1, -1,

@@ -280,10 +280,16 @@ impl Evaluator {
         let (row, col) = (i / cols, i % cols);
         let (x, y) = g.cell_centre(col, row);
         let d = x.hypot(y);
-        if !(position_m.is_finite() && position_m > 0.0 && d > 0.0) {
+        if d <= 0.0 {
             return true;
         }
-        let reach = self.params.position_sigmas * position_m / (d * g.cell_m);
+        // a cell without a position σ (no lever: its mean at or above the camera) keeps
+        // its near side; the edge smear below still applies
+        let reach = if position_m.is_finite() && position_m > 0.0 {
+            self.params.position_sigmas * position_m / (d * g.cell_m)
+        } else {
+            0.0
+        };
         let cells_of = |v: f32, reach: f32| (v.abs() * reach).round().min(r as f32) as usize;
         let (rr, rc) = (r - cells_of(y, reach), r - cells_of(x, reach));
         // The far side (away from the camera) also loses the edge smear's reach: a
@@ -302,8 +308,13 @@ impl Evaluator {
         if rr == r && rc == r && fr == r && fc == r {
             return true;
         }
-        // Rows grow towards the camera (row 0 is the far edge); columns grow with x.
-        let (r0, r1) = (row.saturating_sub(fr), (row + rr).min(rows - 1));
+        // Rows grow towards the camera for y > 0 (row 0 is the far edge) and away from it
+        // behind the camera's foot; columns grow with x.
+        let (r0, r1) = if y >= 0.0 {
+            (row.saturating_sub(fr), (row + rr).min(rows - 1))
+        } else {
+            (row.saturating_sub(rr), (row + fr).min(rows - 1))
+        };
         let (c0, c1) = if x >= 0.0 {
             (col.saturating_sub(rc), (col + fc).min(cols - 1))
         } else {

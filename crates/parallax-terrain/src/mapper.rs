@@ -254,16 +254,19 @@ impl TerrainMapper {
     /// inside the map.
     pub fn bin(&mut self, points: &[[f32; 3]]) -> usize {
         self.cells.fill(CellAccum::EMPTY);
-        self.with_variance = false;
-        self.with_position = false;
-        self.eval.smear_m.clear();
-        self.with_sparse = false;
         self.eval.map.points_binned = 0;
         self.bin_more(points)
     }
 
-    /// Step 1 for several clouds (e.g. bands of one frame): adds without clearing.
+    /// Step 1 for several clouds (e.g. bands of one frame): adds without clearing. What the
+    /// last [`map_with_variance`](Self::map_with_variance) derived from its points (their σ,
+    /// position margins, edge smear, sparse cells) no longer describes the cells, so the
+    /// next [`evaluate`](Self::evaluate) goes without it.
     pub fn bin_more(&mut self, points: &[[f32; 3]]) -> usize {
+        self.with_variance = false;
+        self.with_position = false;
+        self.eval.smear_m.clear();
+        self.with_sparse = false;
         let n = bin_points(
             &self.eval.geometry,
             points,

@@ -8,7 +8,9 @@ mod common;
 use common::{classes_in, stereo_map, stereo_noise};
 
 use parallax_geometry::GroundFromCamera;
-use parallax_terrain::{StereoHeightNoise, TerrainMap, TerrainMapper, TerrainParams};
+use parallax_terrain::{
+    HeightVariance, StereoHeightNoise, TerrainMap, TerrainMapper, TerrainParams,
+};
 
 const F_PX: f64 = 500.0;
 const H_M: f64 = 1.44;
@@ -138,5 +140,49 @@ fn a_fraction_outside_zero_to_one_is_refused() {
             ..TerrainParams::default()
         })
         .is_err());
+    }
+}
+
+#[test]
+fn points_binned_after_a_stereo_map_drop_its_sparse_cells() {
+    // the stray scene above: with the fraction the strays' cell is unknown, without the
+    // stereo model (a plain `map`) its neighbours are unsafe
+    let stray = ((0.0f32, 0.125f32), (5.0f32, 5.125f32));
+    let mut pts: Vec<[f32; 3]> = floor_pixels()
+        .into_iter()
+        .filter(|p| !in_box(p, stray.0, stray.1))
+        .collect();
+    pts.extend((0..4).map(|i| [0.03 + 0.02 * i as f32, 5.06, 0.3]));
+    let params = TerrainParams {
+        min_count_fraction: 0.25,
+        ..TerrainParams::default()
+    };
+    let plain = TerrainMapper::new(params.clone())
+        .unwrap()
+        .map(&pts)
+        .clone();
+    let mut mapper = TerrainMapper::new(params).unwrap();
+    let stereo = mapper
+        .map_with_variance(&pts, HeightVariance::Stereo(&noise()))
+        .unwrap()
+        .clone();
+    let around = ((-0.5, 0.6), (4.5, 5.6));
+    assert_ne!(
+        classes_in(&stereo, around.0, around.1),
+        classes_in(&plain, around.0, around.1)
+    );
+    // more points (none here) binned on top: the cells are no longer the ones the stereo
+    // model described, so the next evaluation is the plain one
+    mapper.bin_more(&[]);
+    let again = mapper.evaluate().clone();
+    let g = plain.geometry();
+    for row in 0..g.rows {
+        for col in 0..g.cols {
+            assert_eq!(
+                again.class(col, row),
+                plain.class(col, row),
+                "cell ({col}, {row})"
+            );
+        }
     }
 }

@@ -79,7 +79,8 @@ impl SemiGlobalMatcher {
                 allowed: format!("largest cost {cost_max} + p2 <= 254: lower p2, gradient_weight or prefilter_cap"),
             });
         }
-        let (workers, pool) = crate::matcher::build_pool(params.threads, simd)?;
+        let (workers, pool) =
+            crate::matcher::build_pool(params.threads, simd, crate::matcher::PoolFor::AllWorkers)?;
         Ok(Self {
             params,
             simd,
