@@ -11,10 +11,8 @@ use super::cost::valid_lanes;
 use super::cost::{cost_row, CostInputs, CostScratch};
 use super::lanes::{Avx2, Avx512};
 use super::params::COST_INVALID;
-use super::wta::{
-    code_of, decide_row_with, finish_row, start_row, winner_scalar, Winner, WtaParams,
-};
-use crate::codes::INVALID_CODE;
+use super::wta::{code_of, decide_row_with, start_row, winner_scalar, Winner, WtaParams};
+use crate::codes::{INVALID_CODE, SUBPIXEL_SCALE};
 use parallax_image::GrayImage;
 
 #[target_feature(enable = "popcnt")]
@@ -423,7 +421,8 @@ unsafe fn decide_row_avx512_in_registers<const G: usize>(
             }
         }
     }
-    finish_row(p, out, right_best);
+    // SAFETY: this function runs with AVX-512 BW.
+    unsafe { lr_check_avx512(p, out, right_best) }
 }
 
 /// [`decide_row_avx512`] for any multiple of 32 lanes: the window in memory.
@@ -507,7 +506,8 @@ unsafe fn decide_row_avx512_any(
             rb[at as usize] = v;
         }
     }
-    finish_row(p, out, right_best);
+    // SAFETY: this function runs with AVX-512 BW.
+    unsafe { lr_check_avx512(p, out, right_best) }
 }
 
 /// The winner of a pixel whose lanes `0..range` are all valid (the AVX-512 form of
@@ -560,5 +560,65 @@ unsafe fn hmin_u16(v: __m512i) -> u16 {
         let a = _mm256_min_epu16(_mm512_castsi512_si256(v), _mm512_extracti64x4_epi64(v, 1));
         let m = _mm_min_epu16(_mm256_castsi256_si128(a), _mm256_extracti128_si256(a, 1));
         _mm_extract_epi16(_mm_minpos_epu16(m), 0) as u16
+    }
+}
+
+/// [`super::wta::finish_row`]'s left-right check, 16 pixels at a time: the right
+/// winners of a pixel's floor and ceiling disparity are two gathers (lanes whose right
+/// pixel is outside the image gather nothing and do not reject, as the scalar check).
+#[target_feature(enable = "avx512f,avx512bw,avx2")]
+unsafe fn lr_check_avx512(p: &WtaParams, out: &mut [i16], right_best: &[u32]) {
+    if p.lr_max_diff < 0 {
+        return;
+    }
+    let w = out.len();
+    // the codes' floor and ceiling by shifts
+    const SHIFT: u32 = SUBPIXEL_SCALE.trailing_zeros();
+    const _: () = assert!(1 << SHIFT == SUBPIXEL_SCALE);
+    assert!(right_best.len() >= w + p.dp && w + p.dp < i32::MAX as usize);
+    // SAFETY (whole body): loads and stores are masked to 0..w; a gathered entry is
+    // xr + dp with 0 <= xr < w, inside `right_best`; runs with AVX-512 BW.
+    unsafe {
+        let iota = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+        let (vw, vdp) = (_mm512_set1_epi32(w as i32), _mm512_set1_epi32(p.dp as i32));
+        let none = _mm512_set1_epi32(-1);
+        let invalid = _mm512_set1_epi32(i32::from(INVALID_CODE));
+        let (min_d, max_diff) = (_mm512_set1_epi32(p.min_d), _mm512_set1_epi32(p.lr_max_diff));
+        let low = _mm512_set1_epi32(0xFFFF);
+        let rb = right_best.as_ptr();
+        let fails = |xv: __m512i, d: __m512i, m: __mmask16| -> __mmask16 {
+            let xr = _mm512_sub_epi32(xv, d);
+            // 0 <= xr < w as one unsigned compare
+            let inside = _mm512_mask_cmplt_epu32_mask(m, xr, vw);
+            let key = _mm512_mask_i32gather_epi32::<4>(
+                none,
+                inside,
+                _mm512_add_epi32(xr, vdp),
+                rb as *const _,
+            );
+            let has = _mm512_mask_cmpneq_epi32_mask(inside, key, none);
+            let dr = _mm512_add_epi32(_mm512_and_si512(key, low), min_d);
+            let diff = _mm512_abs_epi32(_mm512_sub_epi32(dr, d));
+            _mm512_mask_cmpgt_epi32_mask(has, diff, max_diff)
+        };
+        for x0 in (0..w).step_by(16) {
+            let n = (w - x0).min(16);
+            let m: __mmask16 = if n == 16 { 0xFFFF } else { (1 << n) - 1 };
+            let at = out.as_mut_ptr().add(x0);
+            let codes = _mm512_cvtepi16_epi32(_mm256_maskz_loadu_epi16(m, at as *const _));
+            let valid = _mm512_mask_cmpneq_epi32_mask(m, codes, invalid);
+            let d_floor = _mm512_srai_epi32::<SHIFT>(codes);
+            let d_ceil = _mm512_srai_epi32::<SHIFT>(_mm512_add_epi32(
+                codes,
+                _mm512_set1_epi32(SUBPIXEL_SCALE - 1),
+            ));
+            let xv = _mm512_add_epi32(iota, _mm512_set1_epi32(x0 as i32));
+            let f = fails(xv, d_floor, valid);
+            let reject = fails(xv, d_ceil, f);
+            if reject != 0 {
+                let v = _mm512_mask_mov_epi32(codes, reject, invalid);
+                _mm512_mask_cvtepi32_storeu_epi16(at as *mut _, m, v);
+            }
+        }
     }
 }
