@@ -5,20 +5,13 @@
 //! unknown, while the strip itself and the cells right next to it stay unsafe.
 
 mod common;
-use common::{stereo_map, stereo_noise};
+use common::{level_ground_pixels, stereo_map, stereo_noise};
 
-use parallax_geometry::GroundFromCamera;
 use parallax_terrain::{CellClass, StereoHeightNoise, TerrainMap, TerrainMapper, TerrainParams};
 
 const F_PX: f64 = 500.0;
-const H_M: f64 = 1.44;
-const TILT_DEG: f64 = 15.0;
 /// The strip: y ∈ [4, 4.125) m, |x| < 0.5 m.
 const STRIP_Y: (f32, f32) = (4.0, 4.125);
-
-fn pose() -> GroundFromCamera {
-    GroundFromCamera::from_height_tilt(H_M, TILT_DEG).unwrap()
-}
 
 fn noise() -> StereoHeightNoise {
     stereo_noise(F_PX, 0.2, 0.21)
@@ -26,25 +19,15 @@ fn noise() -> StereoHeightNoise {
 
 /// Level ground ray-cast from a 640x480 camera, every other point of the strip lifted.
 fn field() -> Vec<[f32; 3]> {
-    let t = pose();
-    let (c, s) = (TILT_DEG.to_radians().cos(), TILT_DEG.to_radians().sin());
-    let mut pts = Vec::new();
-    for v in 0..480 {
-        for u in 0..640 {
-            let d = [(u as f64 - 319.5) / F_PX, (v as f64 - 239.5) / F_PX, 1.0];
-            let down = d[1] * c + d[2] * s;
-            if down <= 0.0 {
-                continue;
-            }
-            let k = H_M / down;
-            let mut p = t.apply_f32([(k * d[0]) as f32, (k * d[1]) as f32, (k * d[2]) as f32]);
+    level_ground_pixels(F_PX)
+        .into_iter()
+        .map(|((u, v), mut p)| {
             if (STRIP_Y.0..STRIP_Y.1).contains(&p[1]) && p[0].abs() < 0.5 && (u + v) % 2 == 0 {
                 p[2] = 0.5;
             }
-            pts.push(p);
-        }
-    }
-    pts
+            p
+        })
+        .collect()
 }
 
 fn mapped(edge_smear_px: f32) -> TerrainMap {

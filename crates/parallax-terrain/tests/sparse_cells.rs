@@ -5,20 +5,13 @@
 //! densely stays an obstacle.
 
 mod common;
-use common::{classes_in, stereo_map, stereo_noise};
+use common::{classes_in, level_ground_pixels, stereo_map, stereo_noise};
 
-use parallax_geometry::GroundFromCamera;
 use parallax_terrain::{
     HeightVariance, StereoHeightNoise, TerrainMap, TerrainMapper, TerrainParams,
 };
 
 const F_PX: f64 = 500.0;
-const H_M: f64 = 1.44;
-const TILT_DEG: f64 = 15.0;
-
-fn pose() -> GroundFromCamera {
-    GroundFromCamera::from_height_tilt(H_M, TILT_DEG).unwrap()
-}
 
 fn noise() -> StereoHeightNoise {
     stereo_noise(F_PX, 0.2, 0.21)
@@ -27,22 +20,10 @@ fn noise() -> StereoHeightNoise {
 /// One ground point per pixel of a 640x480 camera (principal point at the centre) over
 /// level ground, ray-cast exactly (camera frame: x right, y down, z forward).
 fn floor_pixels() -> Vec<[f32; 3]> {
-    let t = pose();
-    let (c, s) = (TILT_DEG.to_radians().cos(), TILT_DEG.to_radians().sin());
-    let mut pts = Vec::new();
-    for v in 0..480 {
-        for u in 0..640 {
-            let d = [(u as f64 - 319.5) / F_PX, (v as f64 - 239.5) / F_PX, 1.0];
-            // Ground height H − y_c cos θ − z_c sin θ = 0 along the ray s·d.
-            let down = d[1] * c + d[2] * s;
-            if down <= 0.0 {
-                continue;
-            }
-            let k = H_M / down;
-            pts.push(t.apply_f32([(k * d[0]) as f32, (k * d[1]) as f32, (k * d[2]) as f32]));
-        }
-    }
-    pts
+    level_ground_pixels(F_PX)
+        .into_iter()
+        .map(|(_, p)| p)
+        .collect()
 }
 
 fn mapped(pts: &[[f32; 3]], min_count_fraction: f32) -> TerrainMap {
@@ -95,16 +76,23 @@ fn the_ground_pixel_density_counts_the_pixels_of_level_ground() {
     assert_eq!(n.ground_pixels_per_m2([0.0, -30.0, 0.0]), 0.0);
 }
 
-#[test]
-fn a_sparse_cell_of_strays_is_unknown_and_a_dense_rock_stays_unsafe() {
-    // The cell at x ∈ [0, 0.125), y ∈ [5, 5.125) is hidden (its floor pixels gone) and
-    // holds 4 stray points at 0.3 m, where level ground there shows ≈ 40 pixels.
+/// The floor with the cell x ∈ [0, 0.125), y ∈ [5, 5.125) hidden (its floor pixels gone)
+/// and holding 4 stray points at 0.3 m, where level ground there shows ≈ 40 pixels; and
+/// that cell's box.
+#[allow(clippy::type_complexity)]
+fn stray_scene() -> (Vec<[f32; 3]>, ((f32, f32), (f32, f32))) {
     let stray = ((0.0f32, 0.125f32), (5.0f32, 5.125f32));
     let mut pts: Vec<[f32; 3]> = floor_pixels()
         .into_iter()
         .filter(|p| !in_box(p, stray.0, stray.1))
         .collect();
     pts.extend((0..4).map(|i| [0.03 + 0.02 * i as f32, 5.06, 0.3]));
+    (pts, stray)
+}
+
+#[test]
+fn a_sparse_cell_of_strays_is_unknown_and_a_dense_rock_stays_unsafe() {
+    let (pts, stray) = stray_scene();
     let around = ((-0.5, 0.6), (4.5, 5.6));
     let (bad_off, _) = classes_in(&mapped(&pts, 0.0), around.0, around.1);
     assert!(
@@ -145,14 +133,9 @@ fn a_fraction_outside_zero_to_one_is_refused() {
 
 #[test]
 fn points_binned_after_a_stereo_map_drop_its_sparse_cells() {
-    // the stray scene above: with the fraction the strays' cell is unknown, without the
-    // stereo model (a plain `map`) its neighbours are unsafe
-    let stray = ((0.0f32, 0.125f32), (5.0f32, 5.125f32));
-    let mut pts: Vec<[f32; 3]> = floor_pixels()
-        .into_iter()
-        .filter(|p| !in_box(p, stray.0, stray.1))
-        .collect();
-    pts.extend((0..4).map(|i| [0.03 + 0.02 * i as f32, 5.06, 0.3]));
+    // with the fraction the strays' cell is unknown, without the stereo model (a plain
+    // `map`) its neighbours are unsafe
+    let (pts, _) = stray_scene();
     let params = TerrainParams {
         min_count_fraction: 0.25,
         ..TerrainParams::default()

@@ -122,3 +122,31 @@ pub fn classes_in(
     }
     (unsafe_cells, unknown)
 }
+
+/// Every pixel (u, v) of a 640x480 camera of focal `focal_px` (principal point at the
+/// centre), mounted as Hyperion's (1.44 m, 15° down), that sees level ground, with its
+/// ground point ray-cast exactly (camera frame: x right, y down, z forward).
+pub fn level_ground_pixels(focal_px: f64) -> Vec<((usize, usize), [f32; 3])> {
+    let (h_m, tilt_deg) = (1.44f64, 15.0f64); // CAMERA_HEIGHT_M, TILT_DEG in f64
+    let t = GroundFromCamera::from_height_tilt(h_m, tilt_deg).unwrap();
+    let (c, s) = (tilt_deg.to_radians().cos(), tilt_deg.to_radians().sin());
+    let mut pts = Vec::new();
+    for v in 0..480 {
+        for u in 0..640 {
+            let d = [
+                (u as f64 - 319.5) / focal_px,
+                (v as f64 - 239.5) / focal_px,
+                1.0,
+            ];
+            // Ground height H − y_c cos θ − z_c sin θ = 0 along the ray s·d.
+            let down = d[1] * c + d[2] * s;
+            if down <= 0.0 {
+                continue;
+            }
+            let k = h_m / down;
+            let p = t.apply_f32([(k * d[0]) as f32, (k * d[1]) as f32, (k * d[2]) as f32]);
+            pts.push(((u, v), p));
+        }
+    }
+    pts
+}
