@@ -195,7 +195,6 @@ impl Evaluator {
         let (safe_above, unsafe_below) = (self.params.safe_above, self.params.unsafe_below);
         let (side, k) = (2 * r + 1, self.params.uncertainty_sigmas);
         let median_ref = self.params.step_from == StepFrom::MedianReference;
-        let plane_means = self.params.plane_from == PlaneFrom::CellMeans;
         let mut counts = ClassCounts::default();
         for row in 0..rows {
             let (r0, r1) = (row.saturating_sub(r), (row + r).min(rows - 1));
@@ -226,23 +225,7 @@ impl Evaluator {
                             step_lo = ((top_lo - (m + km)).max((m - km) - bottom_lo)).max(0.0);
                             step_hi = (top_hi - (m - km)).max((m + km) - bottom_hi);
                         }
-                        let m = Margins {
-                            step_m: step - step_lo,
-                            step_up_m: step_hi - step,
-                            ..Margins::from_height_sigma(
-                                sigma,
-                                side,
-                                self.geometry.cell_m,
-                                slope,
-                                k,
-                            )
-                        };
-                        if plane_means {
-                            let g = gradient_sigma_per_height(&patch);
-                            m.with_fitted_slope(sigma, g, self.geometry.cell_m, slope, k)
-                        } else {
-                            m
-                        }
+                        self.patch_margins(&patch, sigma, side, slope, step, (step_lo, step_hi))
                     } else {
                         Margins::default()
                     };
@@ -264,6 +247,33 @@ impl Evaluator {
             }
         }
         self.map.counts = counts;
+    }
+
+    /// The uncertainty margins of a patch (moments `patch`, `side` cells a side, cell
+    /// height σ `sigma`, slope `slope_deg`): the step's own margins from its range
+    /// `step_lo..step_hi` around `step`, the height σ's slope and roughness margins, and
+    /// with cell-mean planes the fitted slope's margin.
+    fn patch_margins(
+        &self,
+        patch: &Moments,
+        sigma: f32,
+        side: usize,
+        slope_deg: f32,
+        step: f32,
+        (step_lo, step_hi): (f32, f32),
+    ) -> Margins {
+        let (cell_m, k) = (self.geometry.cell_m, self.params.uncertainty_sigmas);
+        let m = Margins {
+            step_m: step - step_lo,
+            step_up_m: step_hi - step,
+            ..Margins::from_height_sigma(sigma, side, cell_m, slope_deg, k)
+        };
+        if self.params.plane_from == PlaneFrom::CellMeans {
+            let per_height = gradient_sigma_per_height(patch);
+            m.with_fitted_slope(sigma, per_height, cell_m, slope_deg, k)
+        } else {
+            m
+        }
     }
 
     /// Whether cell `i` (already found unsafe over its patch) is unsafe over its patch
@@ -363,17 +373,8 @@ impl Evaluator {
             };
             let slope = fit.map_or(f32::NAN, |f| f.slope_deg);
             let sigma = if sigma.is_finite() { sigma } else { 0.0 };
-            let m = Margins {
-                step_m: step - step_lo,
-                step_up_m: step_hi - step,
-                ..Margins::from_height_sigma(sigma, rr.min(rc) + fr.min(fc) + 1, g.cell_m, slope, k)
-            };
-            if self.params.plane_from == PlaneFrom::CellMeans {
-                let per_height = gradient_sigma_per_height(&patch);
-                m.with_fitted_slope(sigma, per_height, g.cell_m, slope, k)
-            } else {
-                m
-            }
+            let side = rr.min(rc) + fr.min(fc) + 1;
+            self.patch_margins(&patch, sigma, side, slope, step, (step_lo, step_hi))
         } else {
             Margins::default()
         };
