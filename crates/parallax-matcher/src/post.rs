@@ -546,6 +546,17 @@ mod tests {
         }
     }
 
+    /// A xorshift64 stream from `seed`: each call a draw in `0..n` (`0` for `n` = 0).
+    fn below(seed: u64) -> impl FnMut(u64) -> u64 {
+        let mut s = seed;
+        move |n| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s % n.max(1)
+        }
+    }
+
     /// The AVX2 accept mask equals [`pixel`] column by column, also where the
     /// uniqueness arithmetic wraps (huge ratios) and for huge texture thresholds.
     #[test]
@@ -553,13 +564,7 @@ mod tests {
         if !Simd::Avx2.is_supported() {
             return;
         }
-        let mut s = 0x9E37_79B9_7F4A_7C15u64;
-        let mut next = |n: u64| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s % n
-        };
+        let mut next = below(0x9E37_79B9_7F4A_7C15);
         let n = ACCEPT_BLOCK;
         for case in 0..400 {
             let spread = [8u64, 300, 65536][case % 3];
@@ -607,13 +612,7 @@ mod tests {
         if !Simd::Avx2.is_supported() {
             return;
         }
-        let mut s = 0x2545_F491_4F6C_DD1Du64;
-        let mut next = |n: u64| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s % n.max(1)
-        };
+        let mut next = below(0x2545_F491_4F6C_DD1D);
         let mut fast_lr = LrScratch::default();
         for case in 0..3000 {
             let width = 1 + next(140) as usize;
