@@ -19,7 +19,9 @@
 //! cell's own scatter, `TerrainParams::cell_scatter`) and a 9th the sparse-cell fraction
 //! (`TerrainParams::min_count_fraction`) and a 10th `planemeans` the plane over cell means
 //! (`TerrainParams::plane_from`, `PlaneFrom::CellMeans`; `planepoints` the points), an 11th the edge smear in image rows
-//! (`TerrainParams::edge_smear_px`); `PARALLAX_SWEEP_CALIBRATE=1` also prints how the
+//! (`TerrainParams::edge_smear_px`) and a 12th `scaled` that smear times the frame's
+//! noise scale (`TerrainParams::edge_smear_scaled`; `rows` without);
+//! `PARALLAX_SWEEP_CALIBRATE=1` also prints how the
 //! first candidate's cell σ compares with their real error; `PARALLAX_SWEEP_FA_DETAIL=1`
 //! where the false alarms lie (distance to the truth's hazards, range, which statistic);
 //! `PARALLAX_SWEEP_DUMP=s23_n6` every false alarm of the scenes whose path contains it;
@@ -79,6 +81,7 @@ fn candidates() -> Vec<Candidate> {
         f32,
         PlaneFrom,
         f32,
+        bool,
     )> = std::env::var("PARALLAX_SWEEP_GRID")
         .ok()
         .map(|g| {
@@ -118,6 +121,11 @@ fn candidates() -> Vec<Candidate> {
                         f.get(10)
                             .and_then(|v| v.parse().ok())
                             .unwrap_or(base.edge_smear_px),
+                        match f.get(11).copied() {
+                            Some("scaled") => true,
+                            Some("rows") => false,
+                            _ => base.edge_smear_scaled,
+                        },
                     ))
                 })
                 .collect()
@@ -137,6 +145,7 @@ fn candidates() -> Vec<Candidate> {
                     0.0,
                     PlaneFrom::Points,
                     0.0,
+                    false,
                 ),
                 (
                     "extremes",
@@ -151,6 +160,7 @@ fn candidates() -> Vec<Candidate> {
                     0.0,
                     PlaneFrom::Points,
                     0.0,
+                    false,
                 ),
                 (
                     "means",
@@ -165,6 +175,7 @@ fn candidates() -> Vec<Candidate> {
                     0.0,
                     PlaneFrom::Points,
                     0.0,
+                    false,
                 ),
                 (
                     "means",
@@ -179,6 +190,7 @@ fn candidates() -> Vec<Candidate> {
                     0.0,
                     PlaneFrom::Points,
                     0.0,
+                    false,
                 ),
                 (
                     "means",
@@ -193,6 +205,7 @@ fn candidates() -> Vec<Candidate> {
                     0.0,
                     PlaneFrom::Points,
                     0.0,
+                    false,
                 ),
                 (
                     "means",
@@ -207,6 +220,7 @@ fn candidates() -> Vec<Candidate> {
                     0.0,
                     PlaneFrom::Points,
                     0.0,
+                    false,
                 ),
                 (
                     "means",
@@ -221,6 +235,7 @@ fn candidates() -> Vec<Candidate> {
                     0.0,
                     PlaneFrom::Points,
                     0.0,
+                    false,
                 ),
                 (
                     "means",
@@ -235,6 +250,7 @@ fn candidates() -> Vec<Candidate> {
                     0.0,
                     PlaneFrom::Points,
                     0.0,
+                    false,
                 ),
             ]
         });
@@ -251,6 +267,7 @@ fn candidates() -> Vec<Candidate> {
         sparse,
         plane_from,
         smear,
+        scaled,
     ) in grid
     {
         let error = if ray { "ray" } else { "vertical" };
@@ -261,7 +278,7 @@ fn candidates() -> Vec<Candidate> {
             ""
         };
         let smear_name = if smear > 0.0 {
-            format!(" e{smear}")
+            format!(" e{smear}{}", if scaled { "s" } else { "" })
         } else {
             String::new()
         };
@@ -285,6 +302,7 @@ fn candidates() -> Vec<Candidate> {
                 min_count_fraction: sparse,
                 plane_from,
                 edge_smear_px: smear,
+                edge_smear_scaled: scaled,
                 ..base.clone()
             },
             sigma_px,

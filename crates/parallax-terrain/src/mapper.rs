@@ -117,7 +117,8 @@ impl TerrainMapper {
     /// With `TerrainParams::edge_smear_px` E > 0 the far side of that patch also shrinks
     /// by the ground length of E image rows,
     /// [`StereoHeightNoise::ground_length_of_rows_m`](crate::StereoHeightNoise::ground_length_of_rows_m)
-    /// (a nearer surface's disparity spread towards the camera by the matcher's window).
+    /// (a nearer surface's disparity spread towards the camera by the matcher's window);
+    /// with `TerrainParams::edge_smear_scaled`, E·s rows, s the frame's noise scale.
     /// With the stereo model and `TerrainParams::min_count_fraction` > 0, a cell holding
     /// fewer points than that fraction of what the camera sees of level ground there
     /// ([`StereoHeightNoise::ground_pixels_per_m2`](crate::StereoHeightNoise::ground_pixels_per_m2)
@@ -201,7 +202,12 @@ impl TerrainMapper {
                 };
             }
             self.with_position = true;
-            let rows = self.eval.params.edge_smear_px;
+            let rows = if self.eval.params.edge_smear_scaled {
+                // the matcher's smear grows with the frame's noise (round 7)
+                self.eval.params.edge_smear_px * self.noise_scale as f32
+            } else {
+                self.eval.params.edge_smear_px
+            };
             self.eval.smear_m.clear();
             if rows > 0.0 {
                 for (i, c) in self.cells.iter().enumerate() {

@@ -147,6 +147,16 @@ pub struct TerrainParams {
     /// (terrain README, *Robust defaults*, round 6). 0 is off.
     #[serde(default)]
     pub edge_smear_px: f32,
+    /// With [`Self::edge_smear_px`] E > 0: the smear is E·s rows, s the frame's measured
+    /// **noise scale** ([`TerrainMapper::noise_scale`](crate::TerrainMapper::noise_scale),
+    /// ≥ 1: how much more the cells scatter than the stereo model's σ_d predicts). A
+    /// noisier image gives the matcher's data term less contrast against its smoothness
+    /// term, so a nearer surface's disparity spreads farther past its silhouette: at σ 12
+    /// grey levels (s ≈ 3) the two-surface cells lie a cell or more in front of a rock
+    /// even at 2-4 m, where E rows alone round to no shrink (terrain README, *Robust
+    /// defaults*, round 7). Off: E rows whatever the noise.
+    #[serde(default)]
+    pub edge_smear_scaled: bool,
     /// What the patch plane (slope, roughness) is fitted to (see [`PlaneFrom`]).
     #[serde(default)]
     pub plane_from: PlaneFrom,
@@ -175,6 +185,7 @@ impl Default for TerrainParams {
             min_count_fraction: DEFAULT_MIN_COUNT_FRACTION,
             plane_from: PlaneFrom::Points,
             edge_smear_px: 0.0,
+            edge_smear_scaled: false,
         }
     }
 }

@@ -104,3 +104,58 @@ fn a_negative_or_nan_smear_is_refused() {
         assert!(TerrainMapper::new(p).is_err(), "{bad}");
     }
 }
+
+/// The strip field (lifted 1 m, every other point) with every point's height perturbed
+/// by `times` the stereo model's own σ_h there (uniform, unit variance): a frame `times`
+/// noisier than its model, so its measured noise scale is about `times`.
+fn noisy_field(times: f32) -> Vec<[f32; 3]> {
+    let (n, mut draw) = (noise(), common::uniform(7));
+    level_ground_pixels(F_PX)
+        .into_iter()
+        .map(|((u, v), mut p)| {
+            let e = (draw() - 0.5) * 12f32.sqrt() * times * n.height_sigma_m(p);
+            if (STRIP_Y.0..STRIP_Y.1).contains(&p[1]) && p[0].abs() < 0.5 && (u + v) % 2 == 0 {
+                p[2] = 1.0;
+            }
+            p[2] += e;
+            p
+        })
+        .collect()
+}
+
+#[test]
+fn a_noisier_frame_smears_farther() {
+    let pts = noisy_field(3.0);
+    let map_of = |edge_smear_scaled: bool| {
+        let params = TerrainParams {
+            edge_smear_px: 1.0,
+            edge_smear_scaled,
+            // the smear alone: no symmetric position shrink, no sparse cells
+            position_sigmas: 0.0,
+            min_count_fraction: 0.0,
+            cell_scatter: false,
+            ..TerrainParams::default()
+        };
+        let mut mapper = TerrainMapper::new(params).unwrap();
+        let map = mapper
+            .map_with_variance(&pts, parallax_terrain::HeightVariance::Stereo(&noise()))
+            .unwrap()
+            .clone();
+        (map, mapper.noise_scale())
+    };
+    let (rows, s) = map_of(false);
+    let (scaled, s2) = map_of(true);
+    assert!((2.5..3.5).contains(&s) && s == s2, "noise scale {s}");
+    // One row is ≈ 0.025 m at 4 m, a fifth of a cell: no shrink, the row two in front of
+    // the strip stays unsafe ...
+    let (bad, _, all) = row_in_front(&rows, 2);
+    assert!(all >= 4 && bad == all, "rows: {bad}/{all} unsafe");
+    // ... while s ≈ 3 rows take the far row off its patch: unknown.
+    let (bad, unknown, all) = row_in_front(&scaled, 2);
+    assert_eq!((bad, unknown), (0, all), "scaled: two rows in front");
+    // The strip and the row next to it stay unsafe either way.
+    for r in 0..=1 {
+        let (bad, _, all) = row_in_front(&scaled, r);
+        assert_eq!(bad, all, "scaled: row {r} in front");
+    }
+}

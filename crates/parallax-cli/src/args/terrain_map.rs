@@ -90,8 +90,20 @@ pub struct TerrainMapArgs {
     /// front of it (rows·ρ²/(f·(H − z)) m nearer). An unsafe cell stays unsafe only if it
     /// is also unsafe over its patch with the far side shrunk by that length; otherwise
     /// it is unknown. Stereo input only; 0 is off.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = TerrainParams::default().edge_smear_px)]
     pub edge_smear_px: f32,
+    /// Scale --edge-smear-px by the frame's measured noise scale s (≥ 1, how much more
+    /// the cells scatter than the stereo model predicts): a noisier image lets the
+    /// matcher spread a nearer surface's disparity farther. `--edge-smear-scaled false`
+    /// keeps the given rows whatever the noise.
+    #[arg(
+        long,
+        num_args = 0..=1,
+        default_value_t = TerrainParams::default().edge_smear_scaled,
+        default_missing_value = "true",
+        action = clap::ArgAction::Set
+    )]
+    pub edge_smear_scaled: bool,
     /// What the patch plane (slope and roughness) is fitted to: `points` (every point:
     /// the roughness counts each cell's own scatter, e.g. a rock's edge pixels placed on
     /// the ground in front of it; the default) or `means` (one sample per known cell,
@@ -176,6 +188,7 @@ impl TerrainMapArgs {
                 PlaneFromArg::Means => PlaneFrom::CellMeans,
             },
             edge_smear_px: self.edge_smear_px,
+            edge_smear_scaled: self.edge_smear_scaled,
         }
     }
 
