@@ -9,6 +9,9 @@
 //! PARALLAX_DRIVES="drive31 drive32" \
 //!   cargo test --release -p parallax-cli --test terrain_drive_score -- --ignored --nocapture
 //! ```
+//!
+//! `PARALLAX_DRIVE_MARGINS="K,UNDECIDED"` sets the fused map's uncertainty margin
+//! (`FusionParams::uncertainty_sigmas`, `undecided_fraction`; default k 2, 0.75).
 
 use parallax_geometry::{ground_from_ground, read_tum_poses_for_frames};
 use parallax_lab::fidelity::{
@@ -49,8 +52,17 @@ fn score_fused_drives() -> anyhow::Result<()> {
         let last = ground_from_ground(&poses[0], &poses[poses.len() - 1]).translation_m();
         let rows = ((f64::from(params.depth_m) + last[1]) / f64::from(params.cell_m)).ceil();
         let geometry = GridGeometry::new(params.cell_m, 64, rows as usize, -4.0, 0.0)?;
-        let mut fused =
-            FusedTerrainMap::with_geometry(params.clone(), geometry, FusionParams::default())?;
+        // PARALLAX_DRIVE_MARGINS="K,UNDECIDED" sets the fused map's uncertainty margin
+        let mut fusion = FusionParams::default();
+        if let Some((k, u)) = std::env::var("PARALLAX_DRIVE_MARGINS").ok().and_then(|v| {
+            Some((
+                v.split_once(',')?.0.parse().ok()?,
+                v.split_once(',')?.1.parse().ok()?,
+            ))
+        }) {
+            (fusion.uncertainty_sigmas, fusion.undecided_fraction) = (k, u);
+        }
+        let mut fused = FusedTerrainMap::with_geometry(params.clone(), geometry, fusion)?;
         let mut seen = TerrainMapper::with_geometry(
             TerrainParams {
                 min_points: 1,

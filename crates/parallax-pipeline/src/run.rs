@@ -31,6 +31,8 @@ pub struct RunOptions {
     /// The engine; its `ground` pose (the camera mount) is required for the maps.
     pub engine: EngineConfig,
     pub terrain: TerrainParams,
+    /// The fused map's options (gate, window, its uncertainty margin), when one is made.
+    pub fusion: FusionParams,
     pub render: RenderOptions,
     /// The matcher's sub-pixel noise for the maps' height variance, px.
     pub disparity_sigma_px: f64,
@@ -206,7 +208,7 @@ pub fn run_source_with(
             let map = FusedTerrainMap::with_geometry(
                 options.terrain.clone(),
                 grid,
-                FusionParams::default(),
+                options.fusion.clone(),
             )
             .map_err(settings_err)?;
             // the drive's first pose when known ahead, else the first frame's

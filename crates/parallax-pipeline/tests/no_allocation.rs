@@ -97,6 +97,7 @@ fn options(out_bag: Option<&Path>) -> RunOptions {
             ..EngineConfig::default()
         },
         terrain: TerrainParams::default(),
+        fusion: parallax_terrain::FusionParams::default(),
         render: RenderOptions::default(),
         disparity_sigma_px: 0.2,
         realtime: false,

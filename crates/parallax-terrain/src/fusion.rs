@@ -85,6 +85,12 @@ impl FusedTerrainMap {
         fusion: FusionParams,
     ) -> Result<Self, TerrainError> {
         fusion.validate()?;
+        // the fused map's own uncertainty margin (FusionParams::uncertainty_sigmas)
+        let params = TerrainParams {
+            uncertainty_sigmas: fusion.uncertainty_sigmas,
+            undecided_fraction: fusion.undecided_fraction,
+            ..params
+        };
         let (params, geometry) = checked_grid(params, geometry)?;
         let n = geometry.len();
         Ok(Self {
@@ -238,7 +244,8 @@ impl FusedTerrainMap {
         self.totals = FusionStats::default();
     }
 
-    /// The map options.
+    /// The map options (their uncertainty margin the fusion's,
+    /// [`FusionParams::uncertainty_sigmas`] and [`FusionParams::undecided_fraction`]).
     pub fn params(&self) -> &TerrainParams {
         &self.eval.params
     }

@@ -282,7 +282,11 @@ mod tests {
 
     #[test]
     fn a_margin_makes_a_noisy_step_safe_and_a_huge_one_unknown() {
-        let p = TerrainParams::default();
+        // undecided at a margin of 0.75 of the critical value (the default is 0.4)
+        let p = TerrainParams {
+            undecided_fraction: 0.75,
+            ..TerrainParams::default()
+        };
         let flat = Some(PlaneFit {
             slope_deg: 1.0,
             roughness_m: 0.01,

@@ -37,7 +37,10 @@ mod uncertainty;
 
 pub use error::TerrainError;
 pub use fusion::{FusedMapFiles, FusedTerrainMap};
-pub use fusion_params::{FusionParams, FusionStats, DEFAULT_GATE_SIGMA, DEFAULT_MIN_VARIANCE_M2};
+pub use fusion_params::{
+    FusionParams, FusionStats, DEFAULT_FUSED_UNCERTAINTY_SIGMAS, DEFAULT_FUSED_UNDECIDED_FRACTION,
+    DEFAULT_GATE_SIGMA, DEFAULT_MIN_VARIANCE_M2,
+};
 pub use geometry::{GridGeometry, MAX_CELLS};
 pub use goodness::{
     goodness, goodness_with_margins, hazard, Margins, PlaneFit, MIN_PLANE_POINTS, PLANE_DEGENERACY,

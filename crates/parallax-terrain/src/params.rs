@@ -22,16 +22,23 @@ pub const DEFAULT_MAX_ROUGHNESS_M: f32 = 0.08;
 pub const DEFAULT_SAFE_ABOVE: f32 = 0.5;
 /// Default: goodness < this is unsafe.
 pub const DEFAULT_UNSAFE_BELOW: f32 = 0.2;
+// The single-frame defaults below (k, undecided fraction, k_pos, the cell scatter, the
+// sparse-cell fraction and the noise-scaled edge smear) were chosen together on rendered
+// rock fields at σ 1.5, 6 and 12 grey levels (terrain README, *Robust defaults*, round 7;
+// the earlier defaults were k 2, undecided 0.75 and every other option off).
+
 /// Default k of the uncertainty margin: each statistic enters its hazard as
 /// `value − k·σ` (σ its own standard deviation from the cells' height variance).
-pub const DEFAULT_UNCERTAINTY_SIGMAS: f32 = 2.0;
+pub const DEFAULT_UNCERTAINTY_SIGMAS: f32 = 1.25;
 /// Default: a statistic whose margin k·σ is at least this fraction of its critical
 /// value, and which could be unsafe within that margin, leaves its cell unknown.
-pub const DEFAULT_UNDECIDED_FRACTION: f32 = 0.75;
-/// Default k_pos of the position margin (0: off): see [`TerrainParams::position_sigmas`].
-pub const DEFAULT_POSITION_SIGMAS: f32 = 0.0;
-/// Default of [`TerrainParams::min_count_fraction`] (0: off).
-pub const DEFAULT_MIN_COUNT_FRACTION: f32 = 0.0;
+pub const DEFAULT_UNDECIDED_FRACTION: f32 = 0.4;
+/// Default k_pos of the position margin (0 is off): see [`TerrainParams::position_sigmas`].
+pub const DEFAULT_POSITION_SIGMAS: f32 = 1.0;
+/// Default of [`TerrainParams::min_count_fraction`] (0 is off).
+pub const DEFAULT_MIN_COUNT_FRACTION: f32 = 0.25;
+/// Default of [`TerrainParams::edge_smear_px`] (0 is off): SGM's census half-height.
+pub const DEFAULT_EDGE_SMEAR_PX: f32 = 3.0;
 
 /// Which per-cell heights the step (largest height difference in the patch) is taken over.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -117,13 +124,14 @@ pub struct TerrainParams {
     /// belong up to k_pos·σ_pos away along the ray (a rock's surface seen in the ground
     /// cell in front of it). An unsafe cell stays unsafe only if it is also unsafe over
     /// its patch shrunk by k_pos·σ_pos along the ray (rounded to cells, per axis);
-    /// otherwise it is unknown. 0 is off (see
+    /// otherwise it is unknown. Default 1; 0 is off (see
     /// [`TerrainMapper::map_with_variance`](crate::TerrainMapper::map_with_variance)).
     #[serde(default)]
     pub position_sigmas: f32,
     /// With per-point variances: add each cell's own scatter over its count
     /// (spread/n, the standard error of independent errors such as a few mismatched
     /// points) to its σ², on top of the sensor part (taken as correlated within the cell).
+    /// On by default.
     #[serde(default)]
     pub cell_scatter: bool,
     /// Single frame, stereo error model: a cell holding fewer points than this fraction
@@ -133,7 +141,7 @@ pub struct TerrainParams {
     /// in a rock's occlusion shadow: its own surface is hidden and the few points it
     /// holds are strays of a depth edge (rock pixels given the background's disparity,
     /// or background pixels the rock's), 0.2-1 m from their true place (terrain README,
-    /// *Robust defaults*, round 5). 0 is off.
+    /// *Robust defaults*, round 5). Default 0.25; 0 is off.
     #[serde(default)]
     pub min_count_fraction: f32,
     /// Single frame, stereo error model: the **edge smear** of the matcher, in image
@@ -144,7 +152,8 @@ pub struct TerrainParams {
     /// An unsafe cell stays unsafe only if it is also unsafe over its patch with the
     /// **far** side (away from the camera) shrunk by that length (rounded to cells, per
     /// axis), on top of the position margin's symmetric shrink; otherwise it is unknown
-    /// (terrain README, *Robust defaults*, round 6). 0 is off.
+    /// (terrain README, *Robust defaults*, round 6). Default 3 (SGM's census half-height,
+    /// scaled by [`Self::edge_smear_scaled`]); 0 is off.
     #[serde(default)]
     pub edge_smear_px: f32,
     /// With [`Self::edge_smear_px`] E > 0: the smear is E·s rows, s the frame's measured
@@ -154,7 +163,7 @@ pub struct TerrainParams {
     /// term, so a nearer surface's disparity spreads farther past its silhouette: at σ 12
     /// grey levels (s ≈ 3) the two-surface cells lie a cell or more in front of a rock
     /// even at 2-4 m, where E rows alone round to no shrink (terrain README, *Robust
-    /// defaults*, round 7). Off: E rows whatever the noise.
+    /// defaults*, round 7). On by default; off: E rows whatever the noise.
     #[serde(default)]
     pub edge_smear_scaled: bool,
     /// What the patch plane (slope, roughness) is fitted to (see [`PlaneFrom`]).
@@ -181,11 +190,11 @@ impl Default for TerrainParams {
             undecided_fraction: DEFAULT_UNDECIDED_FRACTION,
             slope_range_error: false,
             position_sigmas: DEFAULT_POSITION_SIGMAS,
-            cell_scatter: false,
+            cell_scatter: true,
             min_count_fraction: DEFAULT_MIN_COUNT_FRACTION,
             plane_from: PlaneFrom::Points,
-            edge_smear_px: 0.0,
-            edge_smear_scaled: false,
+            edge_smear_px: DEFAULT_EDGE_SMEAR_PX,
+            edge_smear_scaled: true,
         }
     }
 }

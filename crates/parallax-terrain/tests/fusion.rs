@@ -171,7 +171,11 @@ fn one_frame_fused_is_the_single_frame_map() {
     };
     let mut mapper = TerrainMapper::new(exact.clone()).unwrap();
     let single = mapper.map(&cloud).clone();
-    let mut fused = FusedTerrainMap::new(exact, FusionParams::default()).unwrap();
+    let no_margin = FusionParams {
+        uncertainty_sigmas: 0.0,
+        ..FusionParams::default()
+    };
+    let mut fused = FusedTerrainMap::new(exact, no_margin).unwrap();
     let id = RigidTransform::IDENTITY;
     fused
         .integrate(&cloud, HeightVariance::Constant(1e-4), &id)
@@ -187,9 +191,16 @@ fn one_frame_fused_is_the_single_frame_map() {
             );
         }
     }
-    // With it on, the two σ differ only by the fused variance's spread/n term and the
-    // single frame's noise scale: the classes agree on nearly every cell.
-    let mut mapper = TerrainMapper::new(TerrainParams::default()).unwrap();
+    // With it on (the fused map's margin on both), the two σ differ only by the fused
+    // variance's spread/n term and the single frame's noise scale: the classes agree on
+    // nearly every cell.
+    let fusion = FusionParams::default();
+    let mut mapper = TerrainMapper::new(TerrainParams {
+        uncertainty_sigmas: fusion.uncertainty_sigmas,
+        undecided_fraction: fusion.undecided_fraction,
+        ..TerrainParams::default()
+    })
+    .unwrap();
     let single = mapper
         .map_with_variance(&cloud, HeightVariance::Constant(1e-4))
         .unwrap()

@@ -132,3 +132,49 @@ fn bad_options_and_mismatched_variances_are_errors() {
         "{e}"
     );
 }
+
+#[test]
+fn the_fused_map_takes_its_uncertainty_margin_from_the_fusion_options() {
+    // The single frame's k and undecided fraction are not the fused map's (terrain
+    // README, *Robust defaults*, round 7): the fusion options' win.
+    let single = TerrainParams {
+        uncertainty_sigmas: 1.25,
+        undecided_fraction: 0.4,
+        ..TerrainParams::default()
+    };
+    let fused = FusedTerrainMap::new(single.clone(), FusionParams::default()).unwrap();
+    assert_eq!(
+        (
+            fused.params().uncertainty_sigmas,
+            fused.params().undecided_fraction
+        ),
+        (
+            DEFAULT_FUSED_UNCERTAINTY_SIGMAS,
+            DEFAULT_FUSED_UNDECIDED_FRACTION
+        )
+    );
+    let own = FusionParams {
+        uncertainty_sigmas: 3.0,
+        undecided_fraction: 0.5,
+        ..FusionParams::default()
+    };
+    let fused = FusedTerrainMap::new(single.clone(), own).unwrap();
+    assert_eq!(fused.params().uncertainty_sigmas, 3.0);
+    assert_eq!(fused.params().undecided_fraction, 0.5);
+    for (k, u) in [(-1.0, 0.5), (f32::NAN, 0.5), (2.0, 0.0)] {
+        let bad = FusionParams {
+            uncertainty_sigmas: k,
+            undecided_fraction: u,
+            ..FusionParams::default()
+        };
+        let e = FusedTerrainMap::new(single.clone(), bad).err();
+        assert!(
+            e.as_ref().is_some_and(|e| matches!(
+                e,
+                TerrainError::InvalidParam { name, .. }
+                    if *name == "uncertainty_sigmas" || *name == "undecided_fraction"
+            )),
+            "{k} {u}: {e:?}"
+        );
+    }
+}

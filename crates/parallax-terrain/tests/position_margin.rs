@@ -30,6 +30,10 @@ fn cloud(h: impl Fn(f32, f32) -> f32) -> Vec<[f32; 3]> {
 fn mapped(pts: &[[f32; 3]], position_sigmas: f32) -> TerrainMap {
     let params = TerrainParams {
         position_sigmas,
+        // this option alone: the round-7 defaults' other single-frame options off
+        cell_scatter: false,
+        min_count_fraction: 0.0,
+        edge_smear_px: 0.0,
         ..TerrainParams::default()
     };
     stereo_map(pts, params, &noise())

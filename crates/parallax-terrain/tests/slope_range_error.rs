@@ -55,6 +55,11 @@ fn mapped(pts: &[[f32; 3]]) -> TerrainMap {
         slope_range_error: true,
         uncertainty_sigmas: 1.25,
         undecided_fraction: 0.4,
+        // this option alone: the round-7 defaults' other single-frame options off
+        position_sigmas: 0.0,
+        cell_scatter: false,
+        min_count_fraction: 0.0,
+        edge_smear_px: 0.0,
         ..TerrainParams::default()
     };
     stereo_map(pts, params, &noise())
@@ -129,6 +134,11 @@ fn a_rock_front_seen_a_cell_nearer_is_not_an_obstacle_in_front_of_it() {
     let plain = TerrainMapper::new(TerrainParams {
         uncertainty_sigmas: 1.25,
         undecided_fraction: 0.4,
+        // this option alone: the round-7 defaults' other single-frame options off
+        position_sigmas: 0.0,
+        cell_scatter: false,
+        min_count_fraction: 0.0,
+        edge_smear_px: 0.0,
         ..TerrainParams::default()
     })
     .unwrap()

@@ -3,7 +3,7 @@
 
 use anyhow::bail;
 use parallax_terrain::{
-    PlaneFrom, RenderOptions, StepFrom, TerrainError, TerrainMapper, TerrainParams,
+    FusionParams, PlaneFrom, RenderOptions, StepFrom, TerrainError, TerrainMapper, TerrainParams,
 };
 
 /// Grid, hazard and class options of the terrain map.
@@ -52,14 +52,16 @@ pub struct TerrainMapArgs {
     /// cells' height variance (stereo error model, σ_Z = Z²·σ_d/(f·b) along each ray,
     /// scaled up when a frame scatters more than the model): the step with each extreme
     /// cell's own σ, the slope with the patch's gradient error, the roughness in
-    /// quadrature. 0 ignores the uncertainty.
-    #[arg(long, default_value_t = parallax_terrain::DEFAULT_UNCERTAINTY_SIGMAS)]
-    pub uncertainty_sigmas: f32,
+    /// quadrature. 0 ignores the uncertainty. [default: 1.25 for a single frame, chosen
+    /// with the position margin, sparse cells and edge smear; 2 for a fused map
+    /// (--sequence, or a run's fused map), which applies none of those]
+    #[arg(long)]
+    pub uncertainty_sigmas: Option<f32>,
     /// A cell is unknown (too uncertain to decide) when a statistic could be unsafe
     /// within its margin k·σ and that margin is at least this fraction of its critical
-    /// value.
-    #[arg(long, default_value_t = parallax_terrain::DEFAULT_UNDECIDED_FRACTION)]
-    pub undecided_fraction: f32,
+    /// value. [default: 0.4 for a single frame, 0.75 for a fused map]
+    #[arg(long)]
+    pub undecided_fraction: Option<f32>,
     /// Widen each cell's σ by the height error its range error makes where the ground
     /// slopes along the ray (a disparity error moves points along their rays, mostly
     /// horizontally at range, so a rock's flank shifted towards the camera raises the
@@ -72,30 +74,37 @@ pub struct TerrainMapArgs {
     /// σ_h·d/(H − z) horizontally, so a rock's surface can show in the ground cell in
     /// front of it. An unsafe cell stays unsafe only if it is also unsafe over its patch
     /// shrunk by k_pos of that σ along the ray; otherwise it is unknown. Stereo input
-    /// only; 0 is off.
+    /// only; 0 is off (default 1).
     #[arg(long, default_value_t = parallax_terrain::DEFAULT_POSITION_SIGMAS)]
     pub position_sigmas: f32,
     /// Add each cell's own scatter over its point count (the standard error of
     /// independent errors, such as a few mismatched points in a sparse cell) to its σ².
-    /// Stereo input only; off by default.
-    #[arg(long)]
+    /// Stereo input only; on by default (`--cell-scatter false` turns it off).
+    #[arg(
+        long,
+        num_args = 0..=1,
+        default_value_t = TerrainParams::default().cell_scatter,
+        default_missing_value = "true",
+        action = clap::ArgAction::Set
+    )]
     pub cell_scatter: bool,
     /// A cell holding fewer points than this fraction of what the camera sees of level
     /// ground there (f²·(H − z)/Z³ pixels per m²) is unknown: mostly occluded, its few
-    /// points strays of a depth edge. Stereo input only; 0 is off.
+    /// points strays of a depth edge. Stereo input only; 0 is off (default 0.25).
     #[arg(long, default_value_t = parallax_terrain::DEFAULT_MIN_COUNT_FRACTION)]
     pub min_count_fraction: f32,
     /// Edge smear of the matcher, image rows: a nearer surface's disparity spreads over up
     /// to this many rows past its silhouette, putting a rock's surface on the ground in
     /// front of it (rows·ρ²/(f·(H − z)) m nearer). An unsafe cell stays unsafe only if it
     /// is also unsafe over its patch with the far side shrunk by that length; otherwise
-    /// it is unknown. Stereo input only; 0 is off.
+    /// it is unknown. Stereo input only; 0 is off (default 3, SGM's census half-height,
+    /// times the frame's noise scale: see --edge-smear-scaled).
     #[arg(long, default_value_t = TerrainParams::default().edge_smear_px)]
     pub edge_smear_px: f32,
     /// Scale --edge-smear-px by the frame's measured noise scale s (≥ 1, how much more
     /// the cells scatter than the stereo model predicts): a noisier image lets the
-    /// matcher spread a nearer surface's disparity farther. `--edge-smear-scaled false`
-    /// keeps the given rows whatever the noise.
+    /// matcher spread a nearer surface's disparity farther. On by default;
+    /// `--edge-smear-scaled false` keeps the given rows whatever the noise.
     #[arg(
         long,
         num_args = 0..=1,
@@ -177,8 +186,12 @@ impl TerrainMapArgs {
             max_height_m: self.max_height_m.unwrap_or(f32::INFINITY),
             safe_above: self.safe_above,
             unsafe_below: self.unsafe_below,
-            uncertainty_sigmas: self.uncertainty_sigmas,
-            undecided_fraction: self.undecided_fraction,
+            uncertainty_sigmas: self
+                .uncertainty_sigmas
+                .unwrap_or(parallax_terrain::DEFAULT_UNCERTAINTY_SIGMAS),
+            undecided_fraction: self
+                .undecided_fraction
+                .unwrap_or(parallax_terrain::DEFAULT_UNDECIDED_FRACTION),
             slope_range_error: self.slope_range_error,
             position_sigmas: self.position_sigmas,
             cell_scatter: self.cell_scatter,
@@ -189,6 +202,17 @@ impl TerrainMapArgs {
             },
             edge_smear_px: self.edge_smear_px,
             edge_smear_scaled: self.edge_smear_scaled,
+        }
+    }
+
+    /// The fused map's options: the library's, with --uncertainty-sigmas and
+    /// --undecided-fraction when given (else the fused map's own defaults, k 2 and 0.75).
+    pub fn fusion_params(&self) -> FusionParams {
+        let d = FusionParams::default();
+        FusionParams {
+            uncertainty_sigmas: self.uncertainty_sigmas.unwrap_or(d.uncertainty_sigmas),
+            undecided_fraction: self.undecided_fraction.unwrap_or(d.undecided_fraction),
+            ..d
         }
     }
 

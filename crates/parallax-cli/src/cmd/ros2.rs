@@ -217,6 +217,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
             max_range_m: None,
         },
         terrain: args.map.params(),
+        fusion: args.map.fusion_params(),
         render: RenderOptions {
             caption: None,
             ..args.map.render_options()?

@@ -182,6 +182,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
             max_range_m: None,
         },
         terrain: args.map.params(),
+        fusion: args.map.fusion_params(),
         render: RenderOptions {
             caption: Some(format!(
                 "Parallax terrain map of one frame of {}: Parallax {} disparity",

@@ -64,6 +64,7 @@ pub fn run(args: &Args, dir: &Path) -> anyhow::Result<()> {
             max_range_m: None,
         },
         terrain: args.map.params(),
+        fusion: args.map.fusion_params(),
         render: render.clone(),
         disparity_sigma_px: args.map.matcher_sigma_px(),
         realtime: false,
