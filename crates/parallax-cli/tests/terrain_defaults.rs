@@ -37,7 +37,11 @@
 //! The scenes of the README: `parallax render --seed S --tilt-deg 15 --noise-sigma N --out
 //! scenes/sS_nN` (choosing seeds 11-18, validation seeds 21-25 and 41-45; round 5's fresh
 //! sets 101-105 and 111-115; round 6 chose on all of those and evaluated on 121-125 and
-//! 131-135).
+//! 131-135; round 7 chose on those six and evaluated on 141-145 and 151-155).
+//! A candidate's fields left out take `TerrainParams::default()`'s values, which since
+//! round 7 are its pick: the previous defaults are
+//! `means,2,0.21,0.2,0.75,vertical,0,plain,0,planepoints,0,rows`, the pick
+//! `means,1.25,0.21,0.2,0.4,vertical,1,scatter,0.25,planepoints,3,scaled`.
 
 use parallax_lab::fidelity::{
     camera_points, disparity_noise, ground_points, ground_pose, height_noise, height_points,
