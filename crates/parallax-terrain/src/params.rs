@@ -79,6 +79,10 @@ pub enum PlaneFrom {
 }
 
 /// Options of the Stereo Mapper. Lengths in metres, angles in degrees.
+///
+/// The options added after the first release read as *off* when a file lacks them
+/// (`#[serde(default)]`): that is how the maps of older files were made, whatever the
+/// defaults are now.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TerrainParams {
     /// Cell side.
