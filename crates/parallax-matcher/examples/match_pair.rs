@@ -5,6 +5,7 @@
 //! threads, prefilter, prefilter_size, prefilter_cap, texture_threshold,
 //! uniqueness_ratio, speckle_size, speckle_range, lr_max_diff, lr_check, subpixel, refine_edges, simd;
 //! `--algorithm sgm` with p1, p2, p2_gamma, mode (paths8|paths5), census (WxH), band_overlap,
+//! gradient_weight, median, reject_cut_range, edge_cleanup_radius, edge_cleanup_step,
 //! and OpenCV's names disp12_max_diff, speckle_window_size).
 //! With --runs N it prints the median time of N `compute` calls as JSON.
 
@@ -104,6 +105,8 @@ fn main() -> Res<()> {
             "gradient_weight" => p.sgm.gradient_weight = parse(&key, v)?,
             "median" => p.sgm.median_filter = parse(&key, v)?,
             "reject_cut_range" => p.sgm.reject_cut_range = parse(&key, v)?,
+            "edge_cleanup_radius" => p.sgm.edge_cleanup_radius = parse(&key, v)?,
+            "edge_cleanup_step" => p.sgm.edge_cleanup_step = parse(&key, v)?,
             "band_overlap" => p.sgm.band_overlap_rows = parse(&key, v)?,
             "disp12_max_diff" => p.lr_max_diff = parse(&key, v)?,
             "speckle_window_size" => p.speckle_size = parse(&key, v)?,

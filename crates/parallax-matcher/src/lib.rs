@@ -48,7 +48,7 @@ pub use params::{
     WINDOW_MAX, WINDOW_MIN,
 };
 pub use post::subpixel_offset_eighths;
-pub use sgm::params::{CENSUS_BITS_MAX, P2_MAX};
+pub use sgm::params::{CENSUS_BITS_MAX, EDGE_CLEANUP_RADIUS_MAX, P2_MAX};
 pub use sgm::SemiGlobalMatcher;
 pub use simd::Simd;
 pub use speckle::{filter_speckles, filter_speckles_seams, filter_speckles_with, SpeckleScratch};

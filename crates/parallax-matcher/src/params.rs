@@ -137,8 +137,9 @@ impl Default for MatcherParams {
 
 impl MatcherParams {
     /// Semi-global matching with its own defaults (chosen on the ground truth of
-    /// `../shared/data`, see `docs/sgm.md`): uniqueness 10 %, left-right 1 px, speckle
-    /// 100 px / 2 px as OpenCV StereoSGBM's usual settings.
+    /// `../shared/data` and the rendered rock fields, see `docs/sgm.md`): uniqueness 4 %
+    /// (StereoSGBM's usual 10 % left a third fewer pixels at sensor noise σ 12), left-right
+    /// 1 px, speckle 100 px / 2 px as OpenCV StereoSGBM's usual settings.
     pub fn sgm() -> Self {
         Self {
             algorithm: Algorithm::Sgm,
@@ -149,7 +150,7 @@ impl MatcherParams {
 }
 
 /// Default uniqueness ratio of semi-global matching (percent).
-pub const SGM_UNIQUENESS_RATIO: u32 = 10;
+pub const SGM_UNIQUENESS_RATIO: u32 = 4;
 
 fn param_err(name: &'static str, value: impl ToString, allowed: &str) -> MatchError {
     MatchError::Param {

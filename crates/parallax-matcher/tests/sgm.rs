@@ -74,7 +74,8 @@ fn every_kernel_gives_the_scalar_bits() {
 #[test]
 fn every_kernel_gives_the_scalar_bits_with_other_census_windows_and_gradient_weights() {
     // the AVX-512 census fills one to eight byte planes; the cost's gradient table covers
-    // every weight and cap; the decision sees other uniqueness ratios
+    // every weight and cap; the decision sees other uniqueness ratios; constant and
+    // adapted P2, edge cleanup on and off
     let cases = [
         (70, 14, 24, 0, (5, 5), 0, 31, 10),
         (131, 12, 40, -6, (7, 7), 8, 63, 0),
@@ -90,6 +91,10 @@ fn every_kernel_gives_the_scalar_bits_with_other_census_windows_and_gradient_wei
             p.sgm.gradient_weight = gw;
             p.prefilter_cap = cap;
             p.uniqueness_ratio = uniq;
+            // the constant P2 (no image read in the passes) beside the default adapted one,
+            // and the edge cleanup after the decision
+            p.sgm.p2_gamma = if k % 2 == 0 { 0 } else { 8 };
+            p.sgm.edge_cleanup_radius = if k < 2 { 4 } else { 0 };
             let truth = SemiGlobalMatcher::with_simd(p.clone(), Simd::Scalar)
                 .unwrap()
                 .compute_fixed(&l, &r)

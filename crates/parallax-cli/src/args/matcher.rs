@@ -96,7 +96,7 @@ pub struct MatcherArgs {
     /// Uniqueness ratio in percent: a pixel is invalid when some disparity other than
     /// the winner and its two neighbours costs at most (1 + ratio/100) x the winner
     /// (OpenCV semantics; 0 = only exact ties are rejected). Typical 5..=15.
-    /// Default 15 for bm, 10 for sgm.
+    /// Default 15 for bm, 4 for sgm.
     #[arg(long)]
     pub uniqueness_ratio: Option<u32>,
     /// Speckle filter: connected regions of similar disparity of at most this many
@@ -244,9 +244,23 @@ mod tests {
         let p = cli.matcher.params(Algorithm::Sgm);
         assert_eq!(
             (p.sgm.p2, p.sgm.census_width, p.uniqueness_ratio),
-            (200, 7, 10)
+            (200, 7, parallax_matcher::SGM_UNIQUENESS_RATIO)
         );
         assert!(Cli::try_parse_from(["parallax", "--census", "9by7"]).is_err());
+        let cli = Cli::try_parse_from([
+            "parallax",
+            "--edge-cleanup-radius",
+            "4",
+            "--edge-cleanup-step",
+            "16",
+        ])
+        .unwrap();
+        let p = cli.matcher.params(Algorithm::Sgm);
+        assert_eq!(
+            (p.sgm.edge_cleanup_radius, p.sgm.edge_cleanup_step),
+            (4, 16)
+        );
+        assert!(Cli::try_parse_from(["parallax", "--edge-cleanup-radius", "17"]).is_err());
     }
 
     #[test]

@@ -36,8 +36,8 @@ pub struct SgmArgs {
     pub p2: u16,
     /// SGM P2 adapted to the image: along each path P2 falls with the grey-level step from
     /// the pixel's predecessor (3x3 box mean), P2(ΔI) = P1 + (P2 − P1)·γ/(γ + ΔI); this is γ,
-    /// 0 = constant P2. 16 is better on the ground-truth pairs (44 of 53 no worse than
-    /// StereoSGBM, against 42) but 2.5 points less dense at sensor noise σ 12 (docs/sgm.md).
+    /// 0 = constant P2 (as StereoSGBM). Default 8: with P1 24 / P2 120 and uniqueness 4, 50 of
+    /// the 53 ground-truth pairs no worse than StereoSGBM, against 46 with 0 (docs/sgm.md).
     #[arg(long, value_name = "GREY", default_value_t = DEFAULTS.p2_gamma)]
     pub p2_gamma: u16,
     /// SGM path set (`--sgm-mode` too; on `distributed`, whose `--mode` is Zenoh's, only
@@ -53,6 +53,15 @@ pub struct SgmArgs {
     /// SGM 3x3 median of the map before the speckle filter (as StereoSGBM).
     #[arg(long, default_value_t = DEFAULTS.median_filter, action = clap::ArgAction::Set)]
     pub median_filter: bool,
+    /// SGM depth edges aligned to intensity edges: at a disparity jump of more than 2 px,
+    /// foreground pixels up to this many pixels from the jump that lie beyond a clearly
+    /// stronger grey-level step (the true edge) become invalid; 0 = off (docs/sgm.md).
+    #[arg(long, value_name = "PX", default_value_t = DEFAULTS.edge_cleanup_radius,
+          value_parser = clap::value_parser!(u8).range(0..=i64::from(parallax_matcher::EDGE_CLEANUP_RADIUS_MAX)))]
+    pub edge_cleanup_radius: u8,
+    /// SGM smallest grey-level step that `--edge-cleanup-radius` takes as an intensity edge.
+    #[arg(long, value_name = "GREY", default_value_t = DEFAULTS.edge_cleanup_step)]
+    pub edge_cleanup_step: u8,
 }
 
 fn parse_census(s: &str) -> Result<(usize, usize), String> {
@@ -78,6 +87,8 @@ impl SgmArgs {
             census_height: self.census.1,
             band_overlap_rows: self.band_overlap_rows,
             median_filter: self.median_filter,
+            edge_cleanup_radius: self.edge_cleanup_radius,
+            edge_cleanup_step: self.edge_cleanup_step,
             ..SgmParams::default()
         }
     }

@@ -67,6 +67,8 @@ pub(crate) struct SgmBand {
     pub(crate) median_scratch: Vec<i16>,
     /// The band's rows and one more on each side, before the median.
     pub(crate) decided: Vec<i16>,
+    /// The edge cleanup's copy of a row.
+    pub(crate) edge_scratch: Vec<i16>,
     shape: Option<(usize, usize)>,
 }
 
@@ -91,7 +93,9 @@ impl SgmBand {
             + self.lr.bytes()
             + self.zero.bytes()
             + 4 * self.right_best.capacity()
-            + 2 * (self.median_scratch.capacity() + self.decided.capacity())
+            + 2 * (self.median_scratch.capacity()
+                + self.decided.capacity()
+                + self.edge_scratch.capacity())
     }
 
     fn prepare(&mut self, width: usize, dp: usize) {

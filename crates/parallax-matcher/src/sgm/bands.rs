@@ -8,6 +8,7 @@ use parallax_image::GrayImage;
 use rayon::prelude::*;
 
 use super::band::{BandSpec, SgmBand};
+use super::edge_cleanup::{cleanup_row, EdgeCleanup};
 use super::median;
 use super::params::{self, padded_lanes};
 use super::wta::WtaParams;
@@ -82,6 +83,10 @@ impl SemiGlobalMatcher {
         let n_bands = self.band_count(w, rows.len());
         let overlap = p.sgm.band_overlap_rows;
         let median = p.sgm.median_filter;
+        let edges = EdgeCleanup {
+            radius: usize::from(p.sgm.edge_cleanup_radius),
+            min_step: p.sgm.edge_cleanup_step,
+        };
         let speckle_size = if speckle { p.speckle_size } else { 0 };
         let thr = speckle::fixed_threshold(p.speckle_range_px);
         let workers = self.workers;
@@ -120,6 +125,13 @@ impl SemiGlobalMatcher {
             } else {
                 let context = own.start.saturating_sub(overlap)..(own.end + overlap).min(h);
                 band.run(&spec, left, right, context, own.clone(), chunk);
+            }
+            if edges.radius > 0 {
+                // after the median (which would refill single pixels), before the speckle
+                // filter (which then drops what the cleanup cut off)
+                for (k, row) in chunk.chunks_exact_mut(w).enumerate() {
+                    cleanup_row(&edges, row, left.row(own.start + k), &mut band.edge_scratch);
+                }
             }
             let open = OpenEdges {
                 top: own.start > 0,

@@ -11,6 +11,7 @@ mod bands;
 mod buffers;
 mod census;
 mod cost;
+mod edge_cleanup;
 mod kernels;
 mod lanes;
 #[cfg(target_arch = "x86_64")]

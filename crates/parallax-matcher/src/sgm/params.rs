@@ -55,6 +55,8 @@ pub const CENSUS_BITS_MAX: usize = 64;
 /// Largest P2: a valid path cost is at most `census bits + P2 <= 64 + 190 = 254`, so path
 /// costs fit u8 (half the memory traffic of u16, twice the lanes) below the saturated 255.
 pub const P2_MAX: u16 = 190;
+/// Largest [`SgmParams::edge_cleanup_radius`] (pixels).
+pub const EDGE_CLEANUP_RADIUS_MAX: u8 = 16;
 /// Matching cost of a disparity whose right pixel lies outside the image: the saturated
 /// u8, above any valid path cost, so it never wins.
 pub(crate) const COST_INVALID: u8 = 255;
@@ -94,6 +96,15 @@ pub struct SgmParams {
     /// (Rejecting every cut pixel, as StereoSGBM does, lost more right pixels than wrong
     /// ones on the ground truth.)
     pub reject_cut_range: bool,
+    /// Depth edges aligned to intensity edges (see `docs/sgm.md`): at a disparity jump of
+    /// more than 2 px between row neighbours, the strongest grey-level step within this
+    /// many foreground pixels of the jump is taken as the true edge when it is stronger
+    /// than `edge_cleanup_step` and than the step at the jump; the foreground pixels
+    /// between it and the jump (leaked by the census window) become invalid. 0 = off.
+    pub edge_cleanup_radius: u8,
+    /// Smallest grey-level step that counts as an intensity edge for
+    /// `edge_cleanup_radius`.
+    pub edge_cleanup_step: u8,
     /// Upper bound of the cost volume per band in bytes (8 paths: 3 bytes per pixel and
     /// disparity, overlap rows included); taller images are cut into more bands (0 = no
     /// bound). A bound below the overlap's own rows gives one-row bands.
@@ -103,9 +114,9 @@ pub struct SgmParams {
 impl Default for SgmParams {
     fn default() -> Self {
         Self {
-            p1: 12,
-            p2: 100,
-            p2_gamma: 0,
+            p1: 24,
+            p2: 120,
+            p2_gamma: 8,
             paths: SgmPaths::Paths8,
             census_width: 9,
             census_height: 7,
@@ -113,6 +124,8 @@ impl Default for SgmParams {
             gradient_weight: 4,
             median_filter: true,
             reject_cut_range: true,
+            edge_cleanup_radius: 0,
+            edge_cleanup_step: 8,
             max_volume_bytes: 256 << 20,
         }
     }
@@ -139,6 +152,13 @@ impl SgmParams {
                 "census window",
                 format!("{cw}x{ch}"),
                 "odd width and height >= 3 with width*height - 1 <= 64 (e.g. 9x7, 7x7, 5x5)",
+            ));
+        }
+        if self.edge_cleanup_radius > EDGE_CLEANUP_RADIUS_MAX {
+            return Err(err(
+                "edge_cleanup_radius",
+                self.edge_cleanup_radius.to_string(),
+                "0..=16 pixels (0 = off)",
             ));
         }
         if self.band_overlap_rows > 4096 {
