@@ -3,7 +3,7 @@
 //! `shared/tools/eval_disparity.py` exactly as the project is judged: bad-2.0 over all
 //! ground-truth pixels and over estimated pixels must each be no worse, on every pair.
 //! The four pairs (Middlebury 2003 and 2006, ETH3D, KITTI 2015) are a regression guard: on
-//! 11 of the 53 ground-truth pairs StereoSGBM is still better on one figure (docs/sgm.md).
+//! 3 of the 53 ground-truth pairs StereoSGBM is still better on one figure (docs/sgm.md).
 //! Needs python3 with numpy and opencv-python-headless (.ci/run installs them); without
 //! them the test skips, except under CI=true.
 
