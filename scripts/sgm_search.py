@@ -6,8 +6,12 @@ ground-truth pairs of shared/data and on the rendered rock fields at sensor nois
 12 (seeds 1-3), exactly as compare_sgbm.py does (same grey images, same disparity ranges,
 shared/tools/eval_disparity.py's scoring, KITTI D1 as compare_sgbm.d1), but keeps the grey
 copies, the renders and the StereoSGBM scores in a cache folder so that each configuration
-costs only the Parallax runs. Prints one summary line per configuration and appends it as
-JSON to --out.
+costs only the Parallax runs (delete the cache folder after changing the data, the renderer or
+OpenCV). Prints one summary line per configuration (pairs no worse on both bad-2 figures, mean
+bad-2 all / est, KITTI D1-all, sigma 6 and 12 density / bad-2 est, whether every accuracy and
+density item holds, the pairs that fail) and appends it with the per-pair figures as JSON to
+--out. Options are match_pair's (see crates/parallax-matcher/examples/match_pair.rs), over the
+SGM defaults.
 
   scripts/sgm_search.py [--cache DIR] [--out results.jsonl] [--bin match_pair] "CONFIG" ...
   e.g. scripts/sgm_search.py "" "--uniqueness_ratio 5" "--uniqueness_ratio 5 --p2 120"
