@@ -84,7 +84,8 @@ pub struct SgmParams {
     /// Census window height (odd).
     pub census_height: usize,
     /// Rows of context above and below each band (threads, memory strips, distributed
-    /// hosts), so that the vertical paths start settled; see `docs/sgm.md`.
+    /// hosts), so that the vertical paths start settled: 64 keeps under 0.32 % of pixels
+    /// more than 1 px from the one-band map up to 8 bands (48 gave 0.63 %); `docs/sgm.md`.
     pub band_overlap_rows: usize,
     /// Weight of the x-Sobel gradient difference (capped at the shared `prefilter_cap`)
     /// added to the census cost, in sixteenths (0 = census only).
@@ -120,7 +121,7 @@ impl Default for SgmParams {
             paths: SgmPaths::Paths8,
             census_width: 9,
             census_height: 7,
-            band_overlap_rows: 48,
+            band_overlap_rows: 64,
             gradient_weight: 4,
             median_filter: true,
             reject_cut_range: true,
