@@ -70,3 +70,16 @@ pub fn warn_if_ground_fit_implausible(camera_height_m: f64, tilt_deg: f64) -> Op
     eprintln!("{text}");
     Some(text)
 }
+
+/// Warns when a sparse pair matches much more with its images exchanged.
+pub fn warn_if_swapped(check: &parallax_lab::terrain_input::SwapCheck) -> Option<String> {
+    if !check.looks_swapped() {
+        return None;
+    }
+    let text = format!(
+        "warning: only {} points matched, and {} with --left and --right exchanged; likely cause: left and right swapped (--left is the left camera's image)",
+        check.points_as_given, check.points_swapped
+    );
+    eprintln!("{text}");
+    Some(text)
+}

@@ -121,7 +121,7 @@ fn bad_camera_choices_are_clear_errors() {
 }
 
 /// #19 item 6: a KITTI P-file (no image size) on other images, a raw pair without its
-/// calibration, and a swapped pair whose fitted ground is implausible are warned about
+/// calibration, and a swapped pair (matched once more the other way round) are warned about
 /// with the likely cause.
 #[test]
 fn a_foreign_calibration_and_an_implausible_ground_fit_are_warned_about() {
@@ -189,8 +189,10 @@ fn a_foreign_calibration_and_an_implausible_ground_fit_are_warned_about() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
+    // the garbage ground fit of a swapped pair may or may not look implausible (it did
+    // with the first SGM defaults); matching it the other way round shows the swap
     assert!(
-        err.contains("look up at its own ground") && err.contains("swapped"),
+        err.contains("with --left and --right exchanged") && err.contains("swapped"),
         "{err}"
     );
     let o = parallax(&[
@@ -206,7 +208,9 @@ fn a_foreign_calibration_and_an_implausible_ground_fit_are_warned_about() {
         &map,
     ]);
     assert!(
-        o.status.success() && !stderr(&o).contains("fitted ground"),
+        o.status.success()
+            && !stderr(&o).contains("fitted ground")
+            && !stderr(&o).contains("exchanged"),
         "{}",
         stderr(&o)
     );

@@ -81,3 +81,72 @@ pub fn camera_cloud_from_pair(
         geometry,
     })
 }
+
+/// Below this share of its pixels matched, a pair is worth matching the other way round
+/// (a correctly ordered pair of real ground matches 50-100 % with SGM; the MYNT EYE pair
+/// swapped matches 8 %).
+pub const SPARSE_MATCH_FRACTION: f64 = 0.25;
+/// The other order must match at least this many times more pixels to call a pair swapped.
+pub const SWAPPED_MATCH_RATIO: f64 = 2.0;
+
+/// Points matched with the pair as given and with its images swapped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwapCheck {
+    pub points_as_given: usize,
+    pub points_swapped: usize,
+}
+
+impl SwapCheck {
+    /// Whether the swapped order matches [`SWAPPED_MATCH_RATIO`] times more.
+    pub fn looks_swapped(&self) -> bool {
+        self.points_swapped as f64 >= SWAPPED_MATCH_RATIO * self.points_as_given.max(1) as f64
+    }
+}
+
+/// A pair whose cloud (`points_as_given` points) covers under [`SPARSE_MATCH_FRACTION`] of
+/// its pixels is matched once more with its left and right images exchanged (same
+/// calibration and settings); `None` when the cloud is dense enough not to ask. A swapped
+/// pair's true disparities are negative, outside the matcher's range, so it matches
+/// little as given and much the other way round; a pair that is merely hard to match
+/// (texture, exposure) matches little both ways.
+pub fn check_swapped(
+    pair: &StereoPair,
+    config: EngineConfig,
+    points_as_given: usize,
+) -> Result<Option<SwapCheck>, LabError> {
+    let pixels = pair.left.width() * pair.left.height();
+    if points_as_given as f64 >= SPARSE_MATCH_FRACTION * pixels as f64 {
+        return Ok(None);
+    }
+    let swapped = StereoPair {
+        name: pair.name.clone(),
+        left: pair.right.clone(),
+        right: pair.left.clone(),
+        calibration: pair.calibration.clone(),
+        left_path: pair.right_path.clone(),
+        right_path: pair.left_path.clone(),
+    };
+    let cloud = camera_cloud_from_pair(&swapped, config)?;
+    Ok(Some(SwapCheck {
+        points_as_given,
+        points_swapped: cloud.points.len(),
+    }))
+}
+
+#[cfg(test)]
+mod swap_tests {
+    use super::SwapCheck;
+
+    #[test]
+    fn a_swap_needs_twice_the_points_the_other_way_round() {
+        let c = |a, b| SwapCheck {
+            points_as_given: a,
+            points_swapped: b,
+        };
+        assert!(c(30_000, 200_000).looks_swapped());
+        assert!(c(30_000, 60_000).looks_swapped());
+        assert!(!c(30_000, 59_999).looks_swapped());
+        assert!(!c(30_000, 20_000).looks_swapped());
+        assert!(c(0, 5).looks_swapped() && !c(0, 1).looks_swapped());
+    }
+}

@@ -10,7 +10,7 @@ use anyhow::{bail, Context};
 use parallax_geometry::GroundFromCamera;
 use parallax_image::{save_rgb_png, write_pfm};
 use parallax_lab::terrain_input::{
-    camera_cloud_from_disparity, camera_cloud_from_pair, CameraCloud,
+    camera_cloud_from_disparity, camera_cloud_from_pair, check_swapped, CameraCloud,
 };
 use parallax_stereo::cloud::CloudFrame;
 use parallax_stereo::{read_ply_in_frame, source::load_pair, EngineConfig};
@@ -133,7 +133,11 @@ fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
         cloud_intensity: false,
         ..EngineConfig::default()
     };
-    Ok(camera_cloud_from_pair(&pair, config)?)
+    let cloud = camera_cloud_from_pair(&pair, config.clone())?;
+    if let Some(check) = check_swapped(&pair, config, cloud.points.len())? {
+        crate::diagnose::warn_if_swapped(&check);
+    }
+    Ok(cloud)
 }
 
 fn camera_pose(args: &Args, points: &[[f32; 3]]) -> anyhow::Result<GroundFromCamera> {
