@@ -20,7 +20,8 @@
 //! (`TerrainParams::min_count_fraction`) and a 10th `planemeans` the plane over cell means
 //! (`TerrainParams::plane_from`, `PlaneFrom::CellMeans`; `planepoints` the points), an 11th the edge smear in image rows
 //! (`TerrainParams::edge_smear_px`) and a 12th `scaled` that smear times the frame's
-//! noise scale (`TerrainParams::edge_smear_scaled`; `rows` without);
+//! noise scale (`TerrainParams::edge_smear_scaled`; `rows` without), a 13th the spread
+//! cap of the plane fit (`TerrainParams::spread_cap`, 0 off);
 //! `PARALLAX_SWEEP_CALIBRATE=1` also prints how the
 //! first candidate's cell σ compares with their real error; `PARALLAX_SWEEP_FA_DETAIL=1`
 //! where the false alarms lie (distance to the truth's hazards, range, which statistic);
@@ -37,11 +38,15 @@
 //! The scenes of the README: `parallax render --seed S --tilt-deg 15 --noise-sigma N --out
 //! scenes/sS_nN` (choosing seeds 11-18, validation seeds 21-25 and 41-45; round 5's fresh
 //! sets 101-105 and 111-115; round 6 chose on all of those and evaluated on 121-125 and
-//! 131-135; round 7 chose on those six and evaluated on 141-145 and 151-155).
+//! 131-135; round 7 chose on those six and evaluated on 141-145 and 151-155; round 8 chose
+//! on those eight and evaluated on 161-165 and 171-175).
 //! A candidate's fields left out take `TerrainParams::default()`'s values, which since
-//! round 7 are its pick: the previous defaults are
-//! `means,2,0.21,0.2,0.75,vertical,0,plain,0,planepoints,0,rows`, the pick
-//! `means,1.25,0.21,0.2,0.4,vertical,1,scatter,0.25,planepoints,3,scaled`.
+//! round 8 are its pick: the first round's defaults are
+//! `means,2,0.21,0.2,0.75,vertical,0,plain,0,planepoints,0,rows,0`, round 7's
+//! `means,1.25,0.21,0.2,0.4,vertical,1,scatter,0.25,planepoints,3,scaled,0`, round 8's
+//! (the defaults) the same with a 13th field `1.5`.
+//! `PARALLAX_SWEEP_PATCH=1` with `PARALLAX_SWEEP_DUMP` also prints each false alarm's
+//! 5 × 5 patch (per cell: mean / spread / count / true mean).
 
 use parallax_lab::fidelity::{
     camera_points, disparity_noise, ground_points, ground_pose, height_noise, height_points,
@@ -86,6 +91,7 @@ fn candidates() -> Vec<Candidate> {
         PlaneFrom,
         f32,
         bool,
+        f32,
     )> = std::env::var("PARALLAX_SWEEP_GRID")
         .ok()
         .map(|g| {
@@ -130,6 +136,9 @@ fn candidates() -> Vec<Candidate> {
                             Some("rows") => false,
                             _ => base.edge_smear_scaled,
                         },
+                        f.get(12)
+                            .and_then(|v| v.parse().ok())
+                            .unwrap_or(base.spread_cap),
                     ))
                 })
                 .collect()
@@ -150,6 +159,7 @@ fn candidates() -> Vec<Candidate> {
                     PlaneFrom::Points,
                     0.0,
                     false,
+                    0.0,
                 ),
                 (
                     "extremes",
@@ -165,6 +175,7 @@ fn candidates() -> Vec<Candidate> {
                     PlaneFrom::Points,
                     0.0,
                     false,
+                    0.0,
                 ),
                 (
                     "means",
@@ -180,6 +191,7 @@ fn candidates() -> Vec<Candidate> {
                     PlaneFrom::Points,
                     0.0,
                     false,
+                    0.0,
                 ),
                 (
                     "means",
@@ -195,6 +207,7 @@ fn candidates() -> Vec<Candidate> {
                     PlaneFrom::Points,
                     0.0,
                     false,
+                    0.0,
                 ),
                 (
                     "means",
@@ -210,6 +223,7 @@ fn candidates() -> Vec<Candidate> {
                     PlaneFrom::Points,
                     0.0,
                     false,
+                    0.0,
                 ),
                 (
                     "means",
@@ -225,6 +239,7 @@ fn candidates() -> Vec<Candidate> {
                     PlaneFrom::Points,
                     0.0,
                     false,
+                    0.0,
                 ),
                 (
                     "means",
@@ -240,6 +255,7 @@ fn candidates() -> Vec<Candidate> {
                     PlaneFrom::Points,
                     0.0,
                     false,
+                    0.0,
                 ),
                 (
                     "means",
@@ -255,6 +271,7 @@ fn candidates() -> Vec<Candidate> {
                     PlaneFrom::Points,
                     0.0,
                     false,
+                    0.0,
                 ),
             ]
         });
@@ -272,6 +289,7 @@ fn candidates() -> Vec<Candidate> {
         plane_from,
         smear,
         scaled,
+        spread_cap,
     ) in grid
     {
         let error = if ray { "ray" } else { "vertical" };
@@ -286,6 +304,11 @@ fn candidates() -> Vec<Candidate> {
         } else {
             String::new()
         };
+        let cap_name = if spread_cap > 0.0 {
+            format!(" c{spread_cap}")
+        } else {
+            String::new()
+        };
         let sparse_name = if sparse > 0.0 {
             format!(" f{sparse}")
         } else {
@@ -293,7 +316,7 @@ fn candidates() -> Vec<Candidate> {
         };
         out.push(Candidate {
             name: format!(
-                "{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided} {error} p{k_pos}{scatter_name}{sparse_name}{plane_name}{smear_name}"
+                "{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided} {error} p{k_pos}{scatter_name}{sparse_name}{plane_name}{smear_name}{cap_name}"
             ),
             params: TerrainParams {
                 step_from,
@@ -307,6 +330,7 @@ fn candidates() -> Vec<Candidate> {
                 plane_from,
                 edge_smear_px: smear,
                 edge_smear_scaled: scaled,
+                spread_cap,
                 ..base.clone()
             },
             sigma_px,
@@ -644,6 +668,21 @@ fn dump_fa(
                 at(hi),
                 at(lo)
             );
+            if std::env::var("PARALLAX_SWEEP_PATCH").is_ok() {
+                for rr in row.saturating_sub(2)..=(row + 2).min(g.rows - 1) {
+                    let mut line = String::new();
+                    for cc in col.saturating_sub(2)..=(col + 2).min(g.cols - 1) {
+                        line += &format!(
+                            " {:6.3}/{:5.3}/{:3}/{:6.3}",
+                            map.value(Layer::MeanHeight, cc, rr),
+                            map.value(Layer::Variance, cc, rr).sqrt(),
+                            map.value(Layer::Count, cc, rr),
+                            truth.value(Layer::MeanHeight, cc, rr)
+                        );
+                    }
+                    println!("       {line}");
+                }
+            }
             let hi_cell = ((col as i32 + hi.0) as usize, (row as i32 + hi.1) as usize);
             println!(
                 "      hi pixels {}",

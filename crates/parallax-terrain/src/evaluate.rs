@@ -34,8 +34,38 @@ pub(crate) struct Evaluator {
     /// towards the camera (`TerrainParams::edge_smear_px`); filled by the mapper for
     /// single stereo frames, empty otherwise.
     pub smear_m: Vec<f32>,
+    /// Per cell, the factor (≤ 1) its points' deviations from its mean are shrunk by in
+    /// the plane fit (`TerrainParams::spread_cap`); filled by the mapper for single
+    /// stereo frames, empty otherwise (no shrink).
+    pub spread_shrink: Vec<f32>,
     sliding: SlidingBuffers,
     pub map: TerrainMap,
+}
+
+/// `cell` with its points' height deviations from their mean scaled by `f`: the mean,
+/// count and in-cell positions are kept; the variance becomes f² times, the height's
+/// covariances with u and v f times.
+fn shrunk(cell: &CellAccum, f: f64) -> CellAccum {
+    let n = f64::from(cell.n);
+    let [su, sv, sz, suu, suv, svv, suz, svz, szz] = cell.sums;
+    let mz = sz / n;
+    let var = (szz / n - mz * mz).max(0.0);
+    let cov_u = suz / n - (su / n) * mz;
+    let cov_v = svz / n - (sv / n) * mz;
+    CellAccum {
+        sums: [
+            su,
+            sv,
+            sz,
+            suu,
+            suv,
+            svv,
+            n * ((su / n) * mz + f * cov_u),
+            n * ((sv / n) * mz + f * cov_v),
+            n * (mz * mz + f * f * var),
+        ],
+        ..*cell
+    }
 }
 
 impl Evaluator {
@@ -57,6 +87,7 @@ impl Evaluator {
             reference: PatchReference::default(),
             excluded: vec![false; n],
             smear_m: Vec::new(),
+            spread_shrink: Vec::new(),
             sliding: SlidingBuffers::default(),
             map: TerrainMap::new(geometry),
         }
@@ -169,7 +200,12 @@ impl Evaluator {
                     self.moments[i] = if plane_means {
                         mean_moments(cell.sums[2] / f64::from(n), col, row_from_near)
                     } else {
-                        cell_moments(cell, col, row_from_near)
+                        match self.spread_shrink.get(i).filter(|f| **f < 1.0) {
+                            Some(&f) => {
+                                cell_moments(&shrunk(cell, f64::from(f)), col, row_from_near)
+                            }
+                            None => cell_moments(cell, col, row_from_near),
+                        }
                     };
                     if means {
                         let mean = (cell.sums[2] / f64::from(n)) as f32;

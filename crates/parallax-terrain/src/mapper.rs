@@ -41,6 +41,8 @@ pub struct TerrainMapper {
     noise_scale: f64,
     /// Scratch of the slope range-error widening.
     widen: Vec<f32>,
+    /// Scratch of the spread cap: per cell its mean and whether it is one surface.
+    levels: Vec<(f64, bool)>,
     eval: Evaluator,
 }
 
@@ -69,6 +71,7 @@ impl TerrainMapper {
             ratios: Vec::new(),
             noise_scale: 1.0,
             widen: Vec::new(),
+            levels: Vec::new(),
             eval: Evaluator::new(params, geometry),
         })
     }
@@ -124,6 +127,9 @@ impl TerrainMapper {
     /// ([`StereoHeightNoise::ground_pixels_per_m2`](crate::StereoHeightNoise::ground_pixels_per_m2)
     /// × the cell's area) is unknown and left out of every patch (mostly occluded; its
     /// points strays of a depth edge).
+    /// With the stereo model and `TerrainParams::spread_cap` > 0, a cell that scatters
+    /// more than one surface and lies below every single-surface neighbour has its spread
+    /// shrunk before the plane fit (see [`TerrainParams::spread_cap`](crate::TerrainParams::spread_cap)).
     /// Errors only when per-point variances do not match the points in number.
     pub fn map_with_variance(
         &mut self,
@@ -240,6 +246,10 @@ impl TerrainMapper {
             }
             self.with_sparse = true;
         }
+        let cap = self.eval.params.spread_cap;
+        if let (HeightVariance::Stereo(_), true) = (variance, cap > 0.0) {
+            self.spread_shrink(cap, scale);
+        }
         if let (HeightVariance::Stereo(noise), true) =
             (variance, self.eval.params.slope_range_error)
         {
@@ -254,6 +264,78 @@ impl TerrainMapper {
         }
         self.with_variance = true;
         Ok(self.evaluate())
+    }
+
+    /// `TerrainParams::spread_cap` c: per cell, the factor its height deviations are
+    /// shrunk by so that its variance is at most (model point variance × `scale`) +
+    /// (c·R/2)² (the largest spread a mix of two levels R apart can have, times c), for
+    /// a cell that scatters more than one surface does and lies below every
+    /// single-surface cell of its 3 × 3 neighbourhood, R from its mean to the highest of
+    /// them; 1 elsewhere.
+    fn spread_shrink(&mut self, cap: f32, scale: f64) {
+        let g = self.eval.geometry;
+        let min_points = self.eval.params.min_points;
+        let sparse = self.with_sparse;
+        // per known cell: its mean, and whether its points scatter as one surface does
+        // (variance within 2² times the model's point variance, scaled)
+        let mut levels = std::mem::take(&mut self.levels);
+        levels.clear();
+        levels.extend(
+            self.cells
+                .iter()
+                .zip(&self.variance_sums)
+                .enumerate()
+                .map(|(i, (c, v))| {
+                    if c.n >= min_points && !(sparse && self.sparse[i]) {
+                        let n = f64::from(c.n);
+                        let mean = c.sums[2] / n;
+                        let var = (c.sums[8] / n - mean * mean).max(0.0);
+                        (mean, var <= 4.0 * scale * v / n)
+                    } else {
+                        (f64::NAN, false)
+                    }
+                }),
+        );
+        let cells = &levels;
+        let shrink = &mut self.eval.spread_shrink;
+        shrink.clear();
+        shrink.resize(g.len(), 1.0);
+        for row in 0..g.rows {
+            for col in 0..g.cols {
+                let i = row * g.cols + col;
+                let (mean, one_surface) = cells[i];
+                if !mean.is_finite() || one_surface {
+                    continue;
+                }
+                // the lowest and highest level of the single-surface neighbours
+                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                for rr in row.saturating_sub(1)..=(row + 1).min(g.rows - 1) {
+                    for cc in col.saturating_sub(1)..=(col + 1).min(g.cols - 1) {
+                        let (m, clean) = cells[rr * g.cols + cc];
+                        if clean {
+                            lo = lo.min(m);
+                            hi = hi.max(m);
+                        }
+                    }
+                }
+                // only a cell below every single-surface level around it: a raised
+                // surface whose cell holds strays from under it (its pixels given the
+                // background's disparity, placed farther and lower)
+                // (none clean around it: nothing to compare with)
+                if !lo.is_finite() || mean >= lo {
+                    continue;
+                }
+                let c = &self.cells[i];
+                let n = f64::from(c.n);
+                let var = (c.sums[8] / n - mean * mean).max(0.0);
+                let half = f64::from(cap) * (hi - mean) / 2.0;
+                let most = scale * self.variance_sums[i] / n + half * half;
+                if var > most && var > 0.0 {
+                    shrink[i] = (most / var).sqrt() as f32;
+                }
+            }
+        }
+        self.levels = levels;
     }
 
     /// Step 1: clears the cells and bins the points in one pass; returns how many fell
@@ -272,6 +354,7 @@ impl TerrainMapper {
         self.with_variance = false;
         self.with_position = false;
         self.eval.smear_m.clear();
+        self.eval.spread_shrink.clear();
         self.with_sparse = false;
         let n = bin_points(
             &self.eval.geometry,

@@ -25,7 +25,8 @@ pub const DEFAULT_UNSAFE_BELOW: f32 = 0.2;
 // The single-frame defaults below (k, undecided fraction, k_pos, the cell scatter, the
 // sparse-cell fraction and the noise-scaled edge smear) were chosen together on rendered
 // rock fields at σ 1.5, 6 and 12 grey levels (terrain README, *Robust defaults*, round 7;
-// the earlier defaults were k 2, undecided 0.75 and every other option off).
+// the earlier defaults were k 2, undecided 0.75 and every other option off); the spread
+// cap was added in round 8.
 
 /// Default k of the uncertainty margin: each statistic enters its hazard as
 /// `value − k·σ` (σ its own standard deviation from the cells' height variance).
@@ -39,6 +40,8 @@ pub const DEFAULT_POSITION_SIGMAS: f32 = 1.0;
 pub const DEFAULT_MIN_COUNT_FRACTION: f32 = 0.25;
 /// Default of [`TerrainParams::edge_smear_px`] (0 is off): SGM's census half-height.
 pub const DEFAULT_EDGE_SMEAR_PX: f32 = 3.0;
+/// Default of [`TerrainParams::spread_cap`] (0 is off): round 8's pick.
+pub const DEFAULT_SPREAD_CAP: f32 = 1.5;
 
 /// Which per-cell heights the step (largest height difference in the patch) is taken over.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -169,6 +172,22 @@ pub struct TerrainParams {
     /// What the patch plane (slope, roughness) is fitted to (see [`PlaneFrom`]).
     #[serde(default)]
     pub plane_from: PlaneFrom,
+    /// Single frame, stereo error model: the **spread cap** c of the plane fit. The
+    /// roughness is the points' RMS residual about the patch plane, so a cell's own
+    /// spread of heights counts in it. A cell can hold two surfaces only as far apart as
+    /// the levels around it, and the largest spread of a mix of two levels R apart is
+    /// R/2. A cell whose points scatter more than one surface does (variance above 2²
+    /// times the model's point variance, scaled by the frame's noise scale) and whose mean
+    /// lies **below every single-surface cell** of its 3 × 3 neighbourhood holds strays
+    /// from under the surface around it (the top of a rock whose pixels the matcher gave
+    /// the background's disparity, placed farther and lower; terrain README, *Robust
+    /// defaults*, round 8): with c > 0 its points' deviations from its mean are shrunk
+    /// before the plane fit so that its variance is at most the scaled model's +
+    /// (c·R/2)², R from its mean to the highest of those neighbours. A ground cell
+    /// holding a nearer rock's pixels lies above the clean ground beside it and is never
+    /// capped. Cell means (the step) are unchanged. Default 1.5; 0 is off.
+    #[serde(default)]
+    pub spread_cap: f32,
 }
 
 impl Default for TerrainParams {
@@ -195,6 +214,7 @@ impl Default for TerrainParams {
             plane_from: PlaneFrom::Points,
             edge_smear_px: DEFAULT_EDGE_SMEAR_PX,
             edge_smear_scaled: true,
+            spread_cap: DEFAULT_SPREAD_CAP,
         }
     }
 }
@@ -270,6 +290,13 @@ impl TerrainParams {
                 name: "edge_smear_px",
                 value: f64::from(self.edge_smear_px),
                 expected: "a finite number of image rows >= 0 (0: off)",
+            });
+        }
+        if !(self.spread_cap.is_finite() && self.spread_cap >= 0.0) {
+            return Err(TerrainError::InvalidParam {
+                name: "spread_cap",
+                value: f64::from(self.spread_cap),
+                expected: "a finite factor >= 0 of half the neighbourhood's relief (0: off)",
             });
         }
         if !(self.min_count_fraction.is_finite() && (0.0..=1.0).contains(&self.min_count_fraction))

@@ -113,6 +113,13 @@ pub struct TerrainMapArgs {
         action = clap::ArgAction::Set
     )]
     pub edge_smear_scaled: bool,
+    /// Spread cap of the plane fit, c: a cell whose points spread more than a mix of the
+    /// levels around it can (half the range R of its 3 × 3 neighbourhood's cell means)
+    /// holds strays from elsewhere; its height deviations are shrunk about its mean to
+    /// at most the noise model's + (c·R/2)² in variance before the slope and roughness
+    /// fit. Cell means (the step) are unchanged. Stereo input only; 0 is off.
+    #[arg(long, default_value_t = TerrainParams::default().spread_cap)]
+    pub spread_cap: f32,
     /// What the patch plane (slope and roughness) is fitted to: `points` (every point:
     /// the roughness counts each cell's own scatter, e.g. a rock's edge pixels placed on
     /// the ground in front of it; the default) or `means` (one sample per known cell,
@@ -202,6 +209,7 @@ impl TerrainMapArgs {
             },
             edge_smear_px: self.edge_smear_px,
             edge_smear_scaled: self.edge_smear_scaled,
+            spread_cap: self.spread_cap,
         }
     }
 
@@ -263,6 +271,7 @@ fn flag_of(field: &str) -> &'static str {
         "position_sigmas" => "--position-sigmas",
         "min_count_fraction" => "--min-count-fraction",
         "edge_smear_px" => "--edge-smear-px",
+        "spread_cap" => "--spread-cap",
         "disparity_sigma_px" => "--disparity-sigma-px",
         _ => "terrain options",
     }
