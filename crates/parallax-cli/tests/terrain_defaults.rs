@@ -339,10 +339,11 @@ fn candidates() -> Vec<Candidate> {
     out
 }
 
-/// The matcher of the sweep: SGM's defaults, with `PARALLAX_SWEEP_MATCHER="key=value …"`
-/// overrides (uniqueness, p1, p2, speckle, speckle_range, lr) to study the matcher's part.
+/// The matcher of the sweep: SGM's mapping defaults (`MatcherParams::sgm_for_maps`), with `PARALLAX_SWEEP_MATCHER="key=value …"`
+/// overrides (uniqueness, p1, p2, p2_gamma, overlap, speckle, speckle_range, lr) to study the
+/// matcher's part (`uniqueness=10 p1=12 p2=100 p2_gamma=0 overlap=48`: SGM's first defaults).
 fn sweep_matcher() -> MatcherParams {
-    let mut m = MatcherParams::sgm();
+    let mut m = MatcherParams::sgm_for_maps();
     for kv in std::env::var("PARALLAX_SWEEP_MATCHER")
         .unwrap_or_default()
         .split_whitespace()
@@ -355,6 +356,8 @@ fn sweep_matcher() -> MatcherParams {
             "uniqueness" => m.uniqueness_ratio = x as u32,
             "p1" => m.sgm.p1 = x as _,
             "p2" => m.sgm.p2 = x as _,
+            "p2_gamma" => m.sgm.p2_gamma = x as _,
+            "overlap" => m.sgm.band_overlap_rows = x as usize,
             "speckle" => m.speckle_size = x as usize,
             "speckle_range" => m.speckle_range_px = x as f32,
             "lr" => m.lr_max_diff = x as i32,

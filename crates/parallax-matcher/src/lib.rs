@@ -44,7 +44,7 @@ pub use error::MatchError;
 pub use matcher::BlockMatcher;
 pub use params::{
     Algorithm, LrCheck, MatcherParams, Prefilter, SgmParams, SgmPaths, Subpixel, DISPARITY_ABS_MAX,
-    PREFILTER_CAP_MAX, PREFILTER_SIZE_MAX, PREFILTER_SIZE_MIN, SGM_UNIQUENESS_RATIO, THREADS_MAX,
+    PREFILTER_CAP_MAX, PREFILTER_SIZE_MAX, PREFILTER_SIZE_MIN, SGM_MAPPING_UNIQUENESS_RATIO, SGM_UNIQUENESS_RATIO, THREADS_MAX,
     WINDOW_MAX, WINDOW_MIN,
 };
 pub use post::subpixel_offset_eighths;

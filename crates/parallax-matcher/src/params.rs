@@ -147,7 +147,23 @@ impl MatcherParams {
             ..Self::default()
         }
     }
+
+    /// Semi-global matching for terrain maps: [`Self::sgm`] with uniqueness 7 %
+    /// ([`SGM_MAPPING_UNIQUENESS_RATIO`]). A map turns each wrongly matched pixel into a point
+    /// that can raise a phantom obstacle, where a disparity map's score only counts it: on 14
+    /// sets of rendered rock fields the terrain defaults met every single-frame target on 12
+    /// sets with 7 % and its two held-out sets, with 4 % on 10 (false alarms over the limit on
+    /// three scenes), with 10 % on 9 (terrain README, *Robust defaults*, round 8).
+    pub fn sgm_for_maps() -> Self {
+        Self {
+            uniqueness_ratio: SGM_MAPPING_UNIQUENESS_RATIO,
+            ..Self::sgm()
+        }
+    }
 }
+
+/// Default uniqueness ratio of semi-global matching for terrain maps (percent).
+pub const SGM_MAPPING_UNIQUENESS_RATIO: u32 = 7;
 
 /// Default uniqueness ratio of semi-global matching (percent).
 pub const SGM_UNIQUENESS_RATIO: u32 = 4;

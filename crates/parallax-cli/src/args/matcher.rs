@@ -168,10 +168,20 @@ impl MatcherArgs {
 
     /// The parameters, with `default` the command's algorithm when `--algorithm` is not given.
     pub fn params(&self, default: Algorithm) -> MatcherParams {
+        self.params_from(default, MatcherParams::sgm())
+    }
+
+    /// The parameters of a command that makes terrain maps: SGM's mapping defaults
+    /// ([`MatcherParams::sgm_for_maps`]) where a flag is not given.
+    pub fn params_for_maps(&self, default: Algorithm) -> MatcherParams {
+        self.params_from(default, MatcherParams::sgm_for_maps())
+    }
+
+    fn params_from(&self, default: Algorithm, sgm: MatcherParams) -> MatcherParams {
         let algorithm = self.algorithm(default);
         let base = match algorithm {
             Algorithm::Bm => MatcherParams::default(),
-            Algorithm::Sgm => MatcherParams::sgm(),
+            Algorithm::Sgm => sgm,
         };
         MatcherParams {
             algorithm,
@@ -226,6 +236,11 @@ mod tests {
         let got = serde_json::to_value(cli.matcher.params(Algorithm::Sgm)).unwrap();
         let want = serde_json::to_value(MatcherParams::sgm()).unwrap();
         assert_eq!(got, want);
+        let got = serde_json::to_value(cli.matcher.params_for_maps(Algorithm::Sgm)).unwrap();
+        let want = serde_json::to_value(MatcherParams::sgm_for_maps()).unwrap();
+        assert_eq!(got, want);
+        let p = Cli::try_parse_from(["parallax", "--uniqueness-ratio", "12"]).unwrap();
+        assert_eq!(p.matcher.params_for_maps(Algorithm::Sgm).uniqueness_ratio, 12);
     }
 
     #[test]

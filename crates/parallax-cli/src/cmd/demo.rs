@@ -103,7 +103,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .context("the built-in scene has no tilt")?,
     };
     let mut engine = StereoEngine::new(EngineConfig {
-        matcher: args.matcher.params(Algorithm::Sgm),
+        matcher: args.matcher.params_for_maps(Algorithm::Sgm),
         ground: Some(pose),
         ..Default::default()
     })?;

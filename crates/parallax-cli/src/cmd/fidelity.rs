@@ -149,7 +149,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ..FidelityConfig::default()
     };
     if args.algorithm == AlgorithmArg::Sgm {
-        cfg.matcher = MatcherParams::sgm();
+        cfg.matcher = MatcherParams::sgm_for_maps();
     }
     cfg.matcher.correlation_window_size = args.window;
     if let Some(dir) = &args.out {

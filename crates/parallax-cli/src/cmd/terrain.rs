@@ -128,7 +128,7 @@ fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
     let pair = load_pair(left, right, Some(&calib), args.preprocess.decimate)?;
     crate::diagnose::warn_if_calibration_misfits(&pair);
     let config = EngineConfig {
-        matcher: args.matcher.params(Algorithm::Sgm),
+        matcher: args.matcher.params_for_maps(Algorithm::Sgm),
         alpha: args.preprocess.alpha(),
         cloud_intensity: false,
         ..EngineConfig::default()
