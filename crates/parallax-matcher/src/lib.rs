@@ -44,8 +44,8 @@ pub use error::MatchError;
 pub use matcher::BlockMatcher;
 pub use params::{
     Algorithm, LrCheck, MatcherParams, Prefilter, SgmParams, SgmPaths, Subpixel, DISPARITY_ABS_MAX,
-    PREFILTER_CAP_MAX, PREFILTER_SIZE_MAX, PREFILTER_SIZE_MIN, SGM_MAPPING_UNIQUENESS_RATIO, SGM_UNIQUENESS_RATIO, THREADS_MAX,
-    WINDOW_MAX, WINDOW_MIN,
+    PREFILTER_CAP_MAX, PREFILTER_SIZE_MAX, PREFILTER_SIZE_MIN, SGM_MAPPING_UNIQUENESS_RATIO,
+    SGM_UNIQUENESS_RATIO, THREADS_MAX, WINDOW_MAX, WINDOW_MIN,
 };
 pub use post::subpixel_offset_eighths;
 pub use sgm::params::{CENSUS_BITS_MAX, EDGE_CLEANUP_RADIUS_MAX, P2_MAX};

@@ -241,7 +241,10 @@ mod tests {
         let want = serde_json::to_value(MatcherParams::sgm_for_maps()).unwrap();
         assert_eq!(got, want);
         let p = Cli::try_parse_from(["parallax", "--uniqueness-ratio", "12"]).unwrap();
-        assert_eq!(p.matcher.params_for_maps(Algorithm::Sgm).uniqueness_ratio, 12);
+        assert_eq!(
+            p.matcher.params_for_maps(Algorithm::Sgm).uniqueness_ratio,
+            12
+        );
     }
 
     #[test]
