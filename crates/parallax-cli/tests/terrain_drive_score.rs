@@ -85,7 +85,7 @@ fn score_fused_drives() -> anyhow::Result<()> {
                 &scene.right,
                 Some(&gt),
                 &scene.calib,
-                &MatcherParams::sgm_for_maps(),
+                &MatcherParams::sgm(),
             )?;
             let pts = ground_points(&camera_points(&m.disparity, &scene.calib)?, &pose);
             let noise = height_noise(&scene.calib, &pose, DEFAULT_DISPARITY_SIGMA_PX)?

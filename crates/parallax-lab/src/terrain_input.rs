@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use parallax_image::{gray_to_rgb, load_rgb, read_disparity, RgbImage};
+use parallax_matcher::Algorithm;
 use parallax_stereo::{
     disparity_to_points_camera, EngineConfig, RectifiedGeometry, StereoCalibration, StereoEngine,
     StereoPair,
@@ -88,24 +89,37 @@ pub fn camera_cloud_from_pair(
 pub const SPARSE_MATCH_FRACTION: f64 = 0.25;
 /// The other order must match at least this many times more pixels to call a pair swapped.
 pub const SWAPPED_MATCH_RATIO: f64 = 2.0;
+/// ... and at least this share of the pixels: a blank or dark pair that matches almost
+/// nothing either way is not called swapped.
+pub const SWAPPED_MATCH_FRACTION: f64 = 0.125;
 
-/// Points matched with the pair as given and with its images swapped.
+/// Points matched with the pair as given and with its images swapped, of `pixels`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SwapCheck {
     pub points_as_given: usize,
     pub points_swapped: usize,
+    pub pixels: usize,
 }
 
 impl SwapCheck {
-    /// Whether the swapped order matches [`SWAPPED_MATCH_RATIO`] times more.
+    /// Whether the swapped order matches [`SWAPPED_MATCH_RATIO`] times more, and at least
+    /// [`SWAPPED_MATCH_FRACTION`] of the pixels.
     pub fn looks_swapped(&self) -> bool {
-        self.points_swapped as f64 >= SWAPPED_MATCH_RATIO * self.points_as_given.max(1) as f64
+        let swapped = self.points_swapped as f64;
+        swapped >= SWAPPED_MATCH_RATIO * self.points_as_given.max(1) as f64
+            && swapped >= SWAPPED_MATCH_FRACTION * self.pixels as f64
     }
 }
 
-/// A pair whose cloud (`points_as_given` points) covers under [`SPARSE_MATCH_FRACTION`] of
-/// its pixels is matched once more with its left and right images exchanged (same
-/// calibration and settings); `None` when the cloud is dense enough not to ask. A swapped
+/// The points of an organised cloud that were matched (finite; the others are NaN).
+pub fn matched_points(points: &[[f32; 3]]) -> usize {
+    points.iter().filter(|p| p[2].is_finite()).count()
+}
+
+/// A pair whose semi-global cloud (`points_as_given` matched points) covers under
+/// [`SPARSE_MATCH_FRACTION`] of its pixels is matched once more with its left and right
+/// images exchanged (same calibration and settings); `None` when the cloud is dense enough
+/// not to ask, or for block matching (sparse by design on weak texture). A swapped
 /// pair's true disparities are negative, outside the matcher's range, so it matches
 /// little as given and much the other way round; a pair that is merely hard to match
 /// (texture, exposure) matches little both ways.
@@ -115,7 +129,9 @@ pub fn check_swapped(
     points_as_given: usize,
 ) -> Result<Option<SwapCheck>, LabError> {
     let pixels = pair.left.width() * pair.left.height();
-    if points_as_given as f64 >= SPARSE_MATCH_FRACTION * pixels as f64 {
+    if config.matcher.algorithm != Algorithm::Sgm
+        || points_as_given as f64 >= SPARSE_MATCH_FRACTION * pixels as f64
+    {
         return Ok(None);
     }
     let swapped = StereoPair {
@@ -129,7 +145,8 @@ pub fn check_swapped(
     let cloud = camera_cloud_from_pair(&swapped, config)?;
     Ok(Some(SwapCheck {
         points_as_given,
-        points_swapped: cloud.points.len(),
+        points_swapped: matched_points(&cloud.points),
+        pixels,
     }))
 }
 
@@ -139,14 +156,18 @@ mod swap_tests {
 
     #[test]
     fn a_swap_needs_twice_the_points_the_other_way_round() {
+        // the MYNT EYE pair swapped: 19 840 points as given, 189 250 the other way round
         let c = |a, b| SwapCheck {
             points_as_given: a,
             points_swapped: b,
+            pixels: 360_960,
         };
         assert!(c(30_000, 200_000).looks_swapped());
         assert!(c(30_000, 60_000).looks_swapped());
         assert!(!c(30_000, 59_999).looks_swapped());
         assert!(!c(30_000, 20_000).looks_swapped());
-        assert!(c(0, 5).looks_swapped() && !c(0, 1).looks_swapped());
+        // a blank pair: next to nothing either way
+        assert!(!c(0, 5).looks_swapped() && !c(100, 40_000).looks_swapped());
+        assert!(c(100, 45_120).looks_swapped());
     }
 }

@@ -148,12 +148,13 @@ impl MatcherParams {
         }
     }
 
-    /// Semi-global matching for terrain maps: [`Self::sgm`] with uniqueness 7 %
+    /// Semi-global matching for single-frame terrain maps: [`Self::sgm`] with uniqueness 7 %
     /// ([`SGM_MAPPING_UNIQUENESS_RATIO`]). A map turns each wrongly matched pixel into a point
-    /// that can raise a phantom obstacle, where a disparity map's score only counts it: on 14
-    /// sets of rendered rock fields the terrain defaults met every single-frame target on 12
-    /// sets with 7 % and its two held-out sets, with 4 % on 10 (false alarms over the limit on
-    /// three scenes), with 10 % on 9 (terrain README, *Robust defaults*, round 8).
+    /// that can raise a phantom obstacle, where a disparity map's score only counts it: on
+    /// 12 sets of rendered rock fields the terrain defaults met every single-frame target
+    /// on 10 sets with 7 % (no false alarm over its limit) and then on both of two fresh
+    /// sets, with 4 % on 10 (false alarms over the limit on two scenes), with 10 % on 9
+    /// (terrain README, *Robust defaults*, round 9).
     pub fn sgm_for_maps() -> Self {
         Self {
             uniqueness_ratio: SGM_MAPPING_UNIQUENESS_RATIO,

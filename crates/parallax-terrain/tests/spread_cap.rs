@@ -11,8 +11,10 @@ use common::{level_ground_pixels, stereo_map, stereo_noise};
 use parallax_terrain::{CellClass, Layer, TerrainMap, TerrainParams};
 
 const F_PX: f64 = 500.0;
-/// The block: y ∈ [4, 5) m, |x| < 1 m, 0.4 m high.
+/// The block: y ∈ [NEAR_EDGE_M, 5) m, |x| < 1 m, 0.4 m high; its near edge runs through
+/// the middle of the cells of y ∈ [4, 4.125) m, so they mix the top and the ground.
 const TOP_M: f32 = 0.4;
+const NEAR_EDGE_M: f32 = 4.06;
 /// The stray row: y ∈ [4.5, 4.625) m, x ∈ [−0.125, 0.25) m (three cells).
 const STRAY_Y: (f32, f32) = (4.5, 4.625);
 const STRAY_X: (f32, f32) = (-0.125, 0.25);
@@ -21,7 +23,7 @@ fn field() -> Vec<[f32; 3]> {
     level_ground_pixels(F_PX)
         .into_iter()
         .map(|((u, v), mut p)| {
-            if (4.0..5.0).contains(&p[1]) && p[0].abs() < 1.0 {
+            if (NEAR_EDGE_M..5.0).contains(&p[1]) && p[0].abs() < 1.0 {
                 let stray = (STRAY_Y.0..STRAY_Y.1).contains(&p[1])
                     && (STRAY_X.0..STRAY_X.1).contains(&p[0])
                     && (u + 3 * v) % 10 < 3;
@@ -105,6 +107,11 @@ fn a_rock_edge_within_the_levels_around_it_is_not_capped() {
         for col in 0..g.cols {
             let (x, y) = g.cell_centre(col, row);
             if x.abs() < 0.75 && (y - 4.0625).abs() < 0.01 {
+                let mean = on.value(Layer::MeanHeight, col, row);
+                assert!(
+                    (0.05..0.35).contains(&mean),
+                    "the edge cell's mean {mean} mixes the top and the ground"
+                );
                 assert_eq!(
                     on.value(Layer::Roughness, col, row),
                     off.value(Layer::Roughness, col, row)

@@ -96,8 +96,8 @@ pub struct MatcherArgs {
     /// Uniqueness ratio in percent: a pixel is invalid when some disparity other than
     /// the winner and its two neighbours costs at most (1 + ratio/100) x the winner
     /// (OpenCV semantics; 0 = only exact ties are rejected). Typical 5..=15.
-    /// Default 15 for bm; 4 for sgm, 7 where the command makes terrain maps (terrain, run,
-    /// ros2, demo, fidelity: a wrong match there is a phantom obstacle).
+    /// Default 15 for bm; 4 for sgm, 7 where the command makes single-frame terrain maps
+    /// (terrain, demo: a wrong match there is a phantom obstacle).
     #[arg(long)]
     pub uniqueness_ratio: Option<u32>,
     /// Speckle filter: connected regions of similar disparity of at most this many

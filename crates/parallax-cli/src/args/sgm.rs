@@ -31,7 +31,7 @@ pub struct SgmArgs {
     /// SGM penalty of a 1-px disparity step between neighbours, in census bits.
     #[arg(long, default_value_t = DEFAULTS.p1)]
     pub p1: u16,
-    /// SGM penalty of a larger disparity jump, in census bits (p1 < p2 <= 1000).
+    /// SGM penalty of a larger disparity jump, in census bits (p1 < p2 <= 190).
     #[arg(long, default_value_t = DEFAULTS.p2)]
     pub p2: u16,
     /// SGM P2 adapted to the image: along each path P2 falls with the grey-level step from

@@ -113,11 +113,12 @@ pub struct TerrainMapArgs {
         action = clap::ArgAction::Set
     )]
     pub edge_smear_scaled: bool,
-    /// Spread cap of the plane fit, c: a cell whose points spread more than a mix of the
-    /// levels around it can (half the range R of its 3 × 3 neighbourhood's cell means)
-    /// holds strays from elsewhere; its height deviations are shrunk about its mean to
-    /// at most the noise model's + (c·R/2)² in variance before the slope and roughness
-    /// fit. Cell means (the step) are unchanged. Stereo input only; 0 is off.
+    /// Spread cap of the plane fit, c: a cell whose points scatter more than one surface
+    /// does and whose mean lies below every single-surface cell of its 3 × 3
+    /// neighbourhood (a raised top holding strays from under it) has its height
+    /// deviations shrunk about its mean to at most the noise model's + (c·R/2)² in
+    /// variance before the slope and roughness fit, R from its mean to the highest of
+    /// those neighbours. Cell means (the step) are unchanged. Stereo input only; 0 is off.
     #[arg(long, default_value_t = TerrainParams::default().spread_cap)]
     pub spread_cap: f32,
     /// What the patch plane (slope and roughness) is fitted to: `points` (every point:

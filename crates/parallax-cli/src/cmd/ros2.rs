@@ -157,7 +157,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
             t
         }
     })?;
-    let matcher = args.matcher.params_for_maps(Algorithm::Sgm);
+    let matcher = args.matcher.params(Algorithm::Sgm);
     let node_options = Ros2NodeOptions {
         domain_id,
         node_name: args.node_name.clone(),

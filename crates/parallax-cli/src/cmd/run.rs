@@ -174,7 +174,7 @@ pub fn run_command(args: Args) -> anyhow::Result<()> {
     };
     let options = RunOptions {
         engine: EngineConfig {
-            matcher: args.matcher.params_for_maps(Algorithm::Sgm),
+            matcher: args.matcher.params(Algorithm::Sgm),
             alpha: args.rectification.alpha,
             cloud: true,
             ground: Some(ground),

@@ -56,7 +56,7 @@ pub fn run(args: &Args, dir: &Path) -> anyhow::Result<()> {
         .with_context(|| format!("--px-per-cell {}", args.map.px_per_cell))?;
     let options = RunOptions {
         engine: EngineConfig {
-            matcher: args.matcher.params_for_maps(Algorithm::Sgm),
+            matcher: args.matcher.params(Algorithm::Sgm),
             alpha: args.preprocess.alpha(),
             cloud: true,
             ground: Some(pose),
