@@ -67,8 +67,17 @@ struct Candidate {
     sigma_px: f64,
 }
 
+/// The grid without `PARALLAX_SWEEP_GRID`: round 1's step statistics and margins.
+const DEFAULT_GRID: &str = "extremes,0,0,0.2,0.5,vertical,0,plain,0,planepoints,0,rows,0 \
+    extremes,2,0.21,0.2,0.5,vertical,0,plain,0,planepoints,0,rows,0 \
+    means,0,0,0.2,0.5,vertical,0,plain,0,planepoints,0,rows,0 \
+    means,1,0.21,0.2,0.5,vertical,0,plain,0,planepoints,0,rows,0 \
+    means,2,0.21,0.2,0.5,vertical,0,plain,0,planepoints,0,rows,0 \
+    means,3,0.21,0.2,0.5,vertical,0,plain,0,planepoints,0,rows,0 \
+    means,2,0.21,0.18,0.5,vertical,0,plain,0,planepoints,0,rows,0 \
+    means,3,0.21,0.18,0.5,vertical,0,plain,0,planepoints,0,rows,0";
+
 fn candidates() -> Vec<Candidate> {
-    let mut out = Vec::new();
     let base = TerrainParams {
         min_points: std::env::var("PARALLAX_SWEEP_MIN_POINTS")
             .ok()
@@ -76,267 +85,89 @@ fn candidates() -> Vec<Candidate> {
             .unwrap_or(TerrainParams::default().min_points),
         ..TerrainParams::default()
     };
-    #[allow(clippy::type_complexity)]
-    let grid: Vec<(
-        &str,
-        StepFrom,
-        f32,
-        f64,
-        f32,
-        f32,
-        bool,
-        f32,
-        bool,
-        f32,
-        PlaneFrom,
-        f32,
-        bool,
-        f32,
-    )> = std::env::var("PARALLAX_SWEEP_GRID")
-        .ok()
-        .map(|g| {
-            g.split_whitespace()
-                .filter_map(|c| {
-                    let f: Vec<&str> = c.split(',').collect();
-                    let step = match *f.first()? {
-                        "extremes" => ("extremes", StepFrom::PointExtremes),
-                        "median" => ("median", StepFrom::MedianReference),
-                        _ => ("means", StepFrom::CellMeans),
-                    };
-                    let ray = match f.get(5).copied() {
-                        Some("vertical") => false,
-                        Some("ray") => true,
-                        _ => base.slope_range_error,
-                    };
-                    Some((
-                        step.0,
-                        step.1,
-                        f.get(1)?.parse().ok()?,
-                        f.get(2)?.parse().ok()?,
-                        f.get(3)?.parse().ok()?,
-                        f.get(4)?.parse().ok()?,
-                        ray,
-                        f.get(6)
-                            .and_then(|v| v.parse().ok())
-                            .unwrap_or(base.position_sigmas),
-                        f.get(7).map_or(base.cell_scatter, |v| *v == "scatter"),
-                        f.get(8)
-                            .and_then(|v| v.parse().ok())
-                            .unwrap_or(base.min_count_fraction),
-                        match f.get(9).copied() {
-                            Some("planemeans") => PlaneFrom::CellMeans,
-                            Some("planepoints") => PlaneFrom::Points,
-                            _ => base.plane_from,
-                        },
-                        f.get(10)
-                            .and_then(|v| v.parse().ok())
-                            .unwrap_or(base.edge_smear_px),
-                        match f.get(11).copied() {
-                            Some("scaled") => true,
-                            Some("rows") => false,
-                            _ => base.edge_smear_scaled,
-                        },
-                        f.get(12)
-                            .and_then(|v| v.parse().ok())
-                            .unwrap_or(base.spread_cap),
-                    ))
-                })
-                .collect()
-        })
-        .unwrap_or_else(|| {
-            vec![
-                (
-                    "extremes",
-                    StepFrom::PointExtremes,
-                    0.0,
-                    0.0,
-                    0.2,
-                    0.5,
-                    false,
-                    0.0,
-                    false,
-                    0.0,
-                    PlaneFrom::Points,
-                    0.0,
-                    false,
-                    0.0,
-                ),
-                (
-                    "extremes",
-                    StepFrom::PointExtremes,
-                    2.0,
-                    0.21,
-                    0.2,
-                    0.5,
-                    false,
-                    0.0,
-                    false,
-                    0.0,
-                    PlaneFrom::Points,
-                    0.0,
-                    false,
-                    0.0,
-                ),
-                (
-                    "means",
-                    StepFrom::CellMeans,
-                    0.0,
-                    0.0,
-                    0.2,
-                    0.5,
-                    false,
-                    0.0,
-                    false,
-                    0.0,
-                    PlaneFrom::Points,
-                    0.0,
-                    false,
-                    0.0,
-                ),
-                (
-                    "means",
-                    StepFrom::CellMeans,
-                    1.0,
-                    0.21,
-                    0.2,
-                    0.5,
-                    false,
-                    0.0,
-                    false,
-                    0.0,
-                    PlaneFrom::Points,
-                    0.0,
-                    false,
-                    0.0,
-                ),
-                (
-                    "means",
-                    StepFrom::CellMeans,
-                    2.0,
-                    0.21,
-                    0.2,
-                    0.5,
-                    false,
-                    0.0,
-                    false,
-                    0.0,
-                    PlaneFrom::Points,
-                    0.0,
-                    false,
-                    0.0,
-                ),
-                (
-                    "means",
-                    StepFrom::CellMeans,
-                    3.0,
-                    0.21,
-                    0.2,
-                    0.5,
-                    false,
-                    0.0,
-                    false,
-                    0.0,
-                    PlaneFrom::Points,
-                    0.0,
-                    false,
-                    0.0,
-                ),
-                (
-                    "means",
-                    StepFrom::CellMeans,
-                    2.0,
-                    0.21,
-                    0.18,
-                    0.5,
-                    false,
-                    0.0,
-                    false,
-                    0.0,
-                    PlaneFrom::Points,
-                    0.0,
-                    false,
-                    0.0,
-                ),
-                (
-                    "means",
-                    StepFrom::CellMeans,
-                    3.0,
-                    0.21,
-                    0.18,
-                    0.5,
-                    false,
-                    0.0,
-                    false,
-                    0.0,
-                    PlaneFrom::Points,
-                    0.0,
-                    false,
-                    0.0,
-                ),
-            ]
-        });
-    for (
-        step_name,
-        step_from,
-        k,
+    let grid = std::env::var("PARALLAX_SWEEP_GRID").unwrap_or_else(|_| DEFAULT_GRID.into());
+    grid.split_whitespace()
+        .filter_map(|spec| candidate(spec, &base))
+        .collect()
+}
+
+/// One candidate of the grid (the fields of the module docs; a field left out takes
+/// `base`'s value), or `None` when a required field does not parse.
+fn candidate(spec: &str, base: &TerrainParams) -> Option<Candidate> {
+    let f: Vec<&str> = spec.split(',').collect();
+    let (step_name, step_from) = match *f.first()? {
+        "extremes" => ("extremes", StepFrom::PointExtremes),
+        "median" => ("median", StepFrom::MedianReference),
+        _ => ("means", StepFrom::CellMeans),
+    };
+    let k: f32 = f.get(1)?.parse().ok()?;
+    let sigma_px: f64 = f.get(2)?.parse().ok()?;
+    let max_step_m: f32 = f.get(3)?.parse().ok()?;
+    let undecided: f32 = f.get(4)?.parse().ok()?;
+    let ray = match f.get(5).copied() {
+        Some("vertical") => false,
+        Some("ray") => true,
+        _ => base.slope_range_error,
+    };
+    let number = |i: usize, default: f32| f.get(i).and_then(|v| v.parse().ok()).unwrap_or(default);
+    let k_pos = number(6, base.position_sigmas);
+    let scatter = f.get(7).map_or(base.cell_scatter, |v| *v == "scatter");
+    let sparse = number(8, base.min_count_fraction);
+    let plane_from = match f.get(9).copied() {
+        Some("planemeans") => PlaneFrom::CellMeans,
+        Some("planepoints") => PlaneFrom::Points,
+        _ => base.plane_from,
+    };
+    let smear = number(10, base.edge_smear_px);
+    let scaled = match f.get(11).copied() {
+        Some("scaled") => true,
+        Some("rows") => false,
+        _ => base.edge_smear_scaled,
+    };
+    let spread_cap = number(12, base.spread_cap);
+    let error = if ray { "ray" } else { "vertical" };
+    let scatter_name = if scatter { " scatter" } else { "" };
+    let plane_name = if plane_from == PlaneFrom::CellMeans {
+        " planemeans"
+    } else {
+        ""
+    };
+    let smear_name = if smear > 0.0 {
+        format!(" e{smear}{}", if scaled { "s" } else { "" })
+    } else {
+        String::new()
+    };
+    let cap_name = if spread_cap > 0.0 {
+        format!(" c{spread_cap}")
+    } else {
+        String::new()
+    };
+    let sparse_name = if sparse > 0.0 {
+        format!(" f{sparse}")
+    } else {
+        String::new()
+    };
+    Some(Candidate {
+        name: format!(
+            "{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided} {error} p{k_pos}{scatter_name}{sparse_name}{plane_name}{smear_name}{cap_name}"
+        ),
+        params: TerrainParams {
+            step_from,
+            uncertainty_sigmas: k,
+            max_step_m,
+            undecided_fraction: undecided,
+            slope_range_error: ray,
+            position_sigmas: k_pos,
+            cell_scatter: scatter,
+            min_count_fraction: sparse,
+            plane_from,
+            edge_smear_px: smear,
+            edge_smear_scaled: scaled,
+            spread_cap,
+            ..base.clone()
+        },
         sigma_px,
-        max_step_m,
-        undecided,
-        ray,
-        k_pos,
-        scatter,
-        sparse,
-        plane_from,
-        smear,
-        scaled,
-        spread_cap,
-    ) in grid
-    {
-        let error = if ray { "ray" } else { "vertical" };
-        let scatter_name = if scatter { " scatter" } else { "" };
-        let plane_name = if plane_from == PlaneFrom::CellMeans {
-            " planemeans"
-        } else {
-            ""
-        };
-        let smear_name = if smear > 0.0 {
-            format!(" e{smear}{}", if scaled { "s" } else { "" })
-        } else {
-            String::new()
-        };
-        let cap_name = if spread_cap > 0.0 {
-            format!(" c{spread_cap}")
-        } else {
-            String::new()
-        };
-        let sparse_name = if sparse > 0.0 {
-            format!(" f{sparse}")
-        } else {
-            String::new()
-        };
-        out.push(Candidate {
-            name: format!(
-                "{step_name} k{k} sd{sigma_px} step{max_step_m} u{undecided} {error} p{k_pos}{scatter_name}{sparse_name}{plane_name}{smear_name}{cap_name}"
-            ),
-            params: TerrainParams {
-                step_from,
-                uncertainty_sigmas: k,
-                max_step_m,
-                undecided_fraction: undecided,
-                slope_range_error: ray,
-                position_sigmas: k_pos,
-                cell_scatter: scatter,
-                min_count_fraction: sparse,
-                plane_from,
-                edge_smear_px: smear,
-                edge_smear_scaled: scaled,
-                spread_cap,
-                ..base.clone()
-            },
-            sigma_px,
-        });
-    }
-    out
+    })
 }
 
 /// The matcher of the sweep: SGM's mapping defaults (`MatcherParams::sgm_for_maps`), with `PARALLAX_SWEEP_MATCHER="key=value …"`
