@@ -112,11 +112,11 @@ impl SwapCheck {
 }
 
 /// The points of an organised cloud that were matched (finite; the others are NaN).
-pub fn matched_points(points: &[[f32; 3]]) -> usize {
+fn matched_points(points: &[[f32; 3]]) -> usize {
     points.iter().filter(|p| p[2].is_finite()).count()
 }
 
-/// A pair whose semi-global cloud (`points_as_given` matched points) covers under
+/// A pair whose semi-global organised cloud `as_given` has matched points covering under
 /// [`SPARSE_MATCH_FRACTION`] of its pixels is matched once more with its left and right
 /// images exchanged (same calibration and settings); `None` when the cloud is dense enough
 /// not to ask, or for block matching (sparse by design on weak texture). A swapped
@@ -126,12 +126,14 @@ pub fn matched_points(points: &[[f32; 3]]) -> usize {
 pub fn check_swapped(
     pair: &StereoPair,
     config: EngineConfig,
-    points_as_given: usize,
+    as_given: &[[f32; 3]],
 ) -> Result<Option<SwapCheck>, LabError> {
+    if config.matcher.algorithm != Algorithm::Sgm {
+        return Ok(None);
+    }
+    let points_as_given = matched_points(as_given);
     let pixels = pair.left.width() * pair.left.height();
-    if config.matcher.algorithm != Algorithm::Sgm
-        || points_as_given as f64 >= SPARSE_MATCH_FRACTION * pixels as f64
-    {
+    if points_as_given as f64 >= SPARSE_MATCH_FRACTION * pixels as f64 {
         return Ok(None);
     }
     let swapped = StereoPair {

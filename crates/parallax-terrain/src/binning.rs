@@ -26,6 +26,15 @@ impl CellAccum {
         sums: [0.0; 9],
     };
 
+    /// The mean height of the cell's points and their spread (population variance of
+    /// the heights, never negative), m and m²; for a cell holding at least one point.
+    #[inline]
+    pub fn mean_and_spread(&self) -> (f64, f64) {
+        let n = f64::from(self.n);
+        let mean = self.sums[2] / n;
+        (mean, (self.sums[8] / n - mean * mean).max(0.0))
+    }
+
     /// Adds one point at offset (u, v) from the cell centre (cell units), height `z` (m).
     #[inline(always)]
     pub fn add(&mut self, u: f64, v: f64, z: f32) {

@@ -188,9 +188,7 @@ impl Evaluator {
                         layers[l.slot()][i] = f32::NAN;
                     }
                 } else {
-                    let nf = f64::from(n);
-                    let mean = cell.sums[2] / nf;
-                    let var = (cell.sums[8] / nf - mean * mean).max(0.0);
+                    let (mean, var) = cell.mean_and_spread();
                     layers[Layer::MinHeight.slot()][i] = cell.z_min;
                     layers[Layer::MaxHeight.slot()][i] = cell.z_max;
                     layers[Layer::MeanHeight.slot()][i] = mean as f32;

@@ -94,10 +94,8 @@ impl FrameBins {
         for &i in &self.touched {
             let Some(c) = self.cells.get(i) else { continue };
             if c.acc.n >= min_points && c.variance_sum_m2 > 0.0 {
-                let n = f64::from(c.acc.n);
-                let mean = c.acc.sums[2] / n;
-                let spread = (c.acc.sums[8] / n - mean * mean).max(0.0);
-                ratios.push(spread / (c.variance_sum_m2 / n));
+                let (_, spread) = c.acc.mean_and_spread();
+                ratios.push(spread / (c.variance_sum_m2 / f64::from(c.acc.n)));
             }
         }
         if ratios.is_empty() {

@@ -153,10 +153,8 @@ impl TerrainMapper {
         self.ratios.clear();
         for (c, v) in self.cells.iter().zip(&self.variance_sums) {
             if c.n >= self.eval.params.min_points && *v > 0.0 {
-                let n = f64::from(c.n);
-                let mean = c.sums[2] / n;
-                let spread = (c.sums[8] / n - mean * mean).max(0.0);
-                self.ratios.push(spread / (v / n));
+                let (_, spread) = c.mean_and_spread();
+                self.ratios.push(spread / (v / f64::from(c.n)));
             }
         }
         let scale = if self.ratios.is_empty() {
@@ -178,8 +176,7 @@ impl TerrainMapper {
             } else {
                 let n = f64::from(c.n);
                 let scatter = if self.eval.params.cell_scatter {
-                    let mean = c.sums[2] / n;
-                    (c.sums[8] / n - mean * mean).max(0.0) / n
+                    c.mean_and_spread().1 / n
                 } else {
                     0.0
                 };
@@ -287,10 +284,8 @@ impl TerrainMapper {
                 .enumerate()
                 .map(|(i, (c, v))| {
                     if c.n >= min_points && !(sparse && self.sparse[i]) {
-                        let n = f64::from(c.n);
-                        let mean = c.sums[2] / n;
-                        let var = (c.sums[8] / n - mean * mean).max(0.0);
-                        (mean, var <= 4.0 * scale * v / n)
+                        let (mean, var) = c.mean_and_spread();
+                        (mean, var <= 4.0 * scale * v / f64::from(c.n))
                     } else {
                         (f64::NAN, false)
                     }
@@ -327,7 +322,7 @@ impl TerrainMapper {
                 }
                 let c = &self.cells[i];
                 let n = f64::from(c.n);
-                let var = (c.sums[8] / n - mean * mean).max(0.0);
+                let (_, var) = c.mean_and_spread();
                 let half = f64::from(cap) * (hi - mean) / 2.0;
                 let most = scale * self.variance_sums[i] / n + half * half;
                 if var > most && var > 0.0 {

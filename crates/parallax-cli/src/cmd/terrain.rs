@@ -10,7 +10,7 @@ use anyhow::{bail, Context};
 use parallax_geometry::GroundFromCamera;
 use parallax_image::{save_rgb_png, write_pfm};
 use parallax_lab::terrain_input::{
-    camera_cloud_from_disparity, camera_cloud_from_pair, check_swapped, matched_points, CameraCloud,
+    camera_cloud_from_disparity, camera_cloud_from_pair, check_swapped, CameraCloud,
 };
 use parallax_stereo::cloud::CloudFrame;
 use parallax_stereo::{read_ply_in_frame, source::load_pair, EngineConfig};
@@ -134,7 +134,7 @@ fn pair_cloud(args: &Args, left: &Path) -> anyhow::Result<CameraCloud> {
         ..EngineConfig::default()
     };
     let cloud = camera_cloud_from_pair(&pair, config.clone())?;
-    if let Some(check) = check_swapped(&pair, config, matched_points(&cloud.points))? {
+    if let Some(check) = check_swapped(&pair, config, &cloud.points)? {
         crate::diagnose::warn_if_swapped(&check);
     }
     Ok(cloud)
