@@ -103,7 +103,11 @@ pub(crate) fn row_pass(
         },
         // AVX-512 machines have AVX2: a range padded to 32 lanes runs in its registers
         #[cfg(target_arch = "x86_64")]
-        Simd::Avx2 | Simd::Avx512 => unsafe {
+        Simd::Avx512 => unsafe {
+            super::x86::row_pass_avx2_vl(ctx, prev, cur, lr, s_in, s_out, horizontal)
+        },
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2 => unsafe {
             super::x86::row_pass_avx2(ctx, prev, cur, lr, s_in, s_out, horizontal)
         },
         Simd::Scalar => unsafe {

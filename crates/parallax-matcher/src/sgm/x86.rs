@@ -297,6 +297,23 @@ macro_rules! per_isa {
     )*};
 }
 
+/// The AVX2-lane pass compiled with AVX-512 VL on machines that have it: the same 32-lane
+/// code with 32 vector registers instead of 16 (no spills of the per-path constants).
+#[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn row_pass_avx2_vl(
+    ctx: &RowCtx<'_>,
+    prev: Option<[&PathRow; 3]>,
+    cur: [&mut PathRow; 3],
+    lr: &mut [u8],
+    s_in: Option<&[u16]>,
+    s_out: &mut [u16],
+    horizontal: Horizontal,
+) {
+    // SAFETY: forwarded contract of `row_pass`.
+    unsafe { row_pass::<Avx2>(ctx, prev, cur, lr, s_in, s_out, horizontal) }
+}
+
 per_isa! {
     /// One row of the path passes on the set's lanes.
     #[allow(clippy::too_many_arguments)]
