@@ -36,19 +36,6 @@ pub(crate) fn band_chunks_mut<T>(
         .chain(b.chunks_mut((base * row_len).max(1)))
 }
 
-/// [`band_chunks_mut`] as a parallel iterator.
-pub(crate) fn par_band_chunks_mut<T: Send>(
-    data: &mut [T],
-    row_len: usize,
-    n: usize,
-) -> impl rayon::iter::IndexedParallelIterator<Item = &mut [T]> {
-    use rayon::prelude::*;
-    let (long, base) = band_parts(data.len() / row_len, row_len, n);
-    let (a, b) = data.split_at_mut(long);
-    a.par_chunks_mut((base + 1) * row_len)
-        .chain(b.par_chunks_mut((base * row_len).max(1)))
-}
-
 /// For `rows` rows of `row_len` items in `n` bands: the items of the first bands, those one
 /// row longer than the rest, and the rows of the rest (0: they are empty, and so is the
 /// data after the first bands, which then gives no chunk).
@@ -61,7 +48,6 @@ fn band_parts(rows: usize, row_len: usize, n: usize) -> (usize, usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rayon::prelude::*;
 
     #[test]
     fn bands_cover_rows_exactly_once() {
@@ -95,10 +81,6 @@ mod tests {
                         .map(|c| c.to_vec())
                         .collect();
                     assert_eq!(got, want, "{rows} rows, {n} bands");
-                    let par: Vec<Vec<usize>> = par_band_chunks_mut(&mut data, row_len, n)
-                        .map(|c| c.to_vec())
-                        .collect();
-                    assert_eq!(par, want, "{rows} rows, {n} bands (parallel)");
                 }
             }
         }

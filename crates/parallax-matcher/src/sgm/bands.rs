@@ -5,7 +5,6 @@
 use std::ops::Range;
 
 use parallax_image::GrayImage;
-use rayon::prelude::*;
 
 use super::band::{BandSpec, SgmBand};
 use super::edge_cleanup::{cleanup_row, EdgeCleanup};
@@ -16,7 +15,7 @@ use super::SemiGlobalMatcher;
 use crate::codes::INVALID_CODE;
 use crate::error::MatchError;
 use crate::speckle::{self, OpenEdges, SpeckleScratch};
-use crate::split::{band_chunks_mut, par_band_chunks_mut, row_band};
+use crate::split::row_band;
 
 impl SemiGlobalMatcher {
     /// Bands of `rows`: at least one per worker, more when one band's cost volume would
@@ -99,15 +98,14 @@ impl SemiGlobalMatcher {
             pool,
             bands,
             band_speckle,
+            band_bounds,
             speckle: seam_scratch,
             fixed,
             ..
         } = self;
         let out = &mut fixed[..rows.len() * w];
-        let band_rows = |i: usize| {
-            let r = row_band(rows.len(), n_bands, i);
-            rows.start + r.start..rows.start + r.end
-        };
+        balanced_bands(&rows, n_bands, overlap, p.sgm.paths, band_bounds);
+        let band_rows = |i: usize| band_bounds[i].clone();
         let job = |i: usize, chunk: &mut [i16], band: &mut SgmBand, sp: &mut SpeckleScratch| {
             let own = band_rows(i);
             if median {
@@ -149,48 +147,29 @@ impl SemiGlobalMatcher {
                 sp,
             );
         };
-        if n_bands <= workers {
-            // one band per worker (the usual case): the chunks straight from the split,
-            // nothing allocated
+        // bands in groups of `workers` (one group unless memory asked for strips), each
+        // group on the pool with one scratch per worker
+        let mut chunks = split_by_bands(out, w, band_bounds).enumerate().peekable();
+        while chunks.peek().is_some() {
+            let group = chunks
+                .by_ref()
+                .take(workers)
+                .zip(bands.iter_mut().zip(band_speckle.iter_mut()));
             match pool {
                 Some(pool) => pool.install(|| {
-                    par_band_chunks_mut(out, w, n_bands)
-                        .zip(bands.par_iter_mut().zip(band_speckle.par_iter_mut()))
-                        .enumerate()
-                        .for_each(|(i, (chunk, (band, sp)))| job(i, chunk, band, sp))
+                    rayon::scope(|scope| {
+                        for ((i, chunk), (band, sp)) in group {
+                            let job = &job;
+                            scope.spawn(move |_| job(i, chunk, band, sp));
+                        }
+                    })
                 }),
-                None => band_chunks_mut(out, w, n_bands)
-                    .zip(bands.iter_mut().zip(band_speckle.iter_mut()))
-                    .enumerate()
-                    .for_each(|(i, (chunk, (band, sp)))| job(i, chunk, band, sp)),
-            }
-        } else {
-            // memory strips: bands in groups of `workers`, each group on the pool with one
-            // scratch per worker
-            let mut chunks: Vec<&mut [i16]> = band_chunks_mut(out, w, n_bands).collect();
-            for (g, group) in chunks.chunks_mut(workers).enumerate() {
-                let run_group = |(k, (chunk, (band, sp))): (
-                    usize,
-                    (&mut &mut [i16], (&mut SgmBand, &mut SpeckleScratch)),
-                )| { job(g * workers + k, chunk, band, sp) };
-                match pool {
-                    Some(pool) => pool.install(|| {
-                        group
-                            .par_iter_mut()
-                            .zip(bands.par_iter_mut().zip(band_speckle.par_iter_mut()))
-                            .enumerate()
-                            .for_each(run_group)
-                    }),
-                    None => group
-                        .iter_mut()
-                        .zip(bands.iter_mut().zip(band_speckle.iter_mut()))
-                        .enumerate()
-                        .for_each(run_group),
-                }
+                None => group.for_each(|((i, chunk), (band, sp))| job(i, chunk, band, sp)),
             }
         }
+        drop(chunks);
         if speckle_size > 0 && n_bands > 1 {
-            let seams = (1..n_bands).map(|i| row_band(rows.len(), n_bands, i).start);
+            let seams = band_bounds[1..].iter().map(|b| b.start - rows.start);
             let open = OpenEdges {
                 top: rows.start > 0,
                 bottom: rows.end < h,
@@ -209,5 +188,138 @@ impl SemiGlobalMatcher {
             );
         }
         Ok(())
+    }
+}
+
+/// Share of a row's time that a context row costs: it is censused, costed and aggregated,
+/// but not decided, median-filtered or speckle-filtered (about a quarter of a row).
+const CONTEXT_ROW_WEIGHT_QUARTERS: usize = 3;
+
+/// The image rows of each of `n` bands of `rows` into
+/// `bounds`. Eight paths: the even split ([`row_band`]), as the distributed engine's hosts
+/// use. Five paths read context only above a band, so the first band of a frame has none:
+/// it gets more rows, so that every band matches about as many rows, context included
+/// (two threads: the top band about `overlap / 2` rows longer).
+fn balanced_bands(
+    rows: &Range<usize>,
+    n: usize,
+    overlap: usize,
+    paths: params::SgmPaths,
+    bounds: &mut Vec<Range<usize>>,
+) {
+    let even = |i: usize| {
+        let r = row_band(rows.len(), n, i);
+        rows.start + r.start..rows.start + r.end
+    };
+    bounds.clear();
+    bounds.extend((0..n).map(even));
+    if paths != params::SgmPaths::Paths5 || n < 2 {
+        return;
+    }
+    // cost of rows s..e in quarter rows: the rows, and the context above (the median's
+    // extra row included)
+    let cost = |s: usize, e: usize| {
+        4 * (e - s) + CONTEXT_ROW_WEIGHT_QUARTERS * s.saturating_sub(1).min(overlap)
+    };
+    // the greedy cut into bands no costlier than `t`: whether it covers the rows in at
+    // most n bands
+    let cut = |t: usize, bounds: &mut Vec<Range<usize>>| -> bool {
+        bounds.clear();
+        let mut s = rows.start;
+        for _ in 0..n {
+            if s == rows.end {
+                break;
+            }
+            // cost grows by 4 per row: the longest band from s within t (at least one row)
+            let fixed = cost(s, s);
+            let len = (t.saturating_sub(fixed) / 4).clamp(1, rows.end - s);
+            bounds.push(s..s + len);
+            s += len;
+        }
+        s == rows.end
+    };
+    let (mut lo, mut hi) = (0, cost(rows.start, rows.end) + 4 * overlap);
+    if !cut(hi, bounds) {
+        bounds.clear();
+        bounds.extend((0..n).map(even));
+        return;
+    }
+    // the least t whose cut covers the rows
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if cut(mid, bounds) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    // the least t uses every band (else a band could take rows from a costlier one)
+    if !cut(hi, bounds) || bounds.len() != n {
+        bounds.clear();
+        bounds.extend((0..n).map(even));
+    }
+}
+
+/// `data` (rows of `row_len` items) cut into the bands' rows, in order (no allocation).
+fn split_by_bands<'a>(
+    mut data: &'a mut [i16],
+    row_len: usize,
+    bounds: &'a [Range<usize>],
+) -> impl Iterator<Item = &'a mut [i16]> {
+    bounds.iter().map(move |b| {
+        let (band, rest) = std::mem::take(&mut data).split_at_mut(b.len() * row_len);
+        data = rest;
+        band
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use params::SgmPaths;
+
+    fn check(rows: Range<usize>, n: usize, overlap: usize, paths: SgmPaths) -> Vec<Range<usize>> {
+        let mut b = Vec::new();
+        balanced_bands(&rows, n, overlap, paths, &mut b);
+        assert_eq!(b.len(), n);
+        assert_eq!(b[0].start, rows.start);
+        assert_eq!(b[n - 1].end, rows.end);
+        for p in b.windows(2) {
+            assert_eq!(p[0].end, p[1].start);
+        }
+        assert!(b.iter().all(|r| !r.is_empty()), "{b:?}");
+        b
+    }
+
+    #[test]
+    fn five_paths_give_the_top_band_the_rows_of_its_missing_context() {
+        let b = check(0..370, 2, 64, SgmPaths::Paths5);
+        // 4 a = 4 (370 − a) + 3 · 64 (the second band's context above)
+        assert!((b[0].len() as i64 - 209).abs() <= 1, "{b:?}");
+        let b = check(0..480, 4, 64, SgmPaths::Paths5);
+        let quarters: Vec<usize> = b
+            .iter()
+            .map(|r| 4 * r.len() + 3 * r.start.saturating_sub(1).min(64))
+            .collect();
+        let (lo, hi) = (quarters.iter().min(), quarters.iter().max());
+        assert!(
+            hi.zip(lo).is_some_and(|(h, l)| h - l <= 8),
+            "{b:?} {quarters:?}"
+        );
+        // eight paths and one band keep the even split
+        assert_eq!(
+            check(0..370, 2, 64, SgmPaths::Paths8),
+            vec![0..185, 185..370]
+        );
+        assert_eq!(check(0..370, 1, 64, SgmPaths::Paths5), vec![0..370]);
+    }
+
+    #[test]
+    fn every_band_keeps_a_row() {
+        for (rows, n) in [(0..2, 2), (0..5, 5), (100..103, 3), (0..97, 8)] {
+            for overlap in [0, 1, 16, 64, 4096] {
+                check(rows.clone(), n, overlap, SgmPaths::Paths5);
+            }
+        }
     }
 }

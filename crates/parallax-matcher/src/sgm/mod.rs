@@ -47,6 +47,8 @@ pub struct SemiGlobalMatcher {
     pool: Option<rayon::ThreadPool>,
     bands: Vec<SgmBand>,
     band_speckle: Vec<SpeckleScratch>,
+    /// Each band's image rows (reused between frames).
+    band_bounds: Vec<Range<usize>>,
     speckle: SpeckleScratch,
     fixed: Vec<i16>,
 }
@@ -89,6 +91,7 @@ impl SemiGlobalMatcher {
             pool,
             bands: Vec::new(),
             band_speckle: Vec::new(),
+            band_bounds: Vec::new(),
             speckle: SpeckleScratch::default(),
             fixed: Vec::new(),
         })
