@@ -99,13 +99,11 @@ unsafe fn steps<L: Lanes, const NP: usize, const SETTLED: usize>(
 pub(crate) enum Horizontal {
     /// Left→right fused with the vertical paths (x ascending), and right→left (x
     /// descending) in the same loop, each adding to the sum the other started: the
-    /// five-path pass.
+    /// five-path pass, and the eight-path top-down pass (two serial chains that overlap).
     BothDirections,
-    /// Left→right fused, x ascending: the eight-path top-down pass.
-    LeftToRight,
-    /// Right→left fused, x descending: the eight-path bottom-up pass (each pass has one
-    /// horizontal dependency chain for the vertical work to overlap).
-    RightToLeft,
+    /// None: the vertical paths only, the eight-path bottom-up pass (its horizontal paths
+    /// ran top-down; with no serial chain the pixels of a row are independent work).
+    Vertical,
 }
 
 /// One row of a pass: the three paths from the previous row of the pass (straight, from
@@ -144,7 +142,6 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
     // both chains write the sum themselves: there is no earlier sum to add to
     debug_assert!(!both || s_in.is_none(), "BothDirections takes no s_in");
     let s_base = s_in.map_or(std::ptr::null(), <[u16]>::as_ptr);
-    let descending = horizontal == Horizontal::RightToLeft;
     // raw row pointers, offset by x * dp in the loop (the contract sizes every row); the
     // loop's bookkeeping stays in a few registers
     let zero = ctx.zero.as_ptr();
@@ -169,7 +166,7 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
     });
     let p2_constant = [ctx.p2_by_step[0]; 4];
     for i in 0..w {
-        let x = if descending { w - 1 - i } else { i };
+        let x = i;
         let off = x * dp;
         // SAFETY (loop body): x < w, so every slot offset below is inside its row, and the
         // lr slots inside its four; the pointers are the contract's buffers.
@@ -204,6 +201,31 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
             } else {
                 s_base.add(off)
             };
+            if !both {
+                let p2 = if ctx.p2_constant {
+                    [p2_constant[0]; 3]
+                } else {
+                    [
+                        p2_to(x, above(Some(x))),
+                        p2_to(x, above(x.checked_sub(1))),
+                        p2_to(x, above((x + 1 < w).then_some(x + 1))),
+                    ]
+                };
+                let m = steps::<L, 3, 3>(
+                    c,
+                    [straight.0, from_left.0, from_right.0],
+                    [straight.1, from_left.1, from_right.1],
+                    [outs_p[0].add(off), outs_p[1].add(off), outs_p[2].add(off)],
+                    s_in_x,
+                    s_out_x,
+                    dp,
+                    (p1, p2),
+                );
+                *mins_p[0].add(x) = m[0];
+                *mins_p[1].add(x) = m[1];
+                *mins_p[2].add(x) = m[2];
+                continue;
+            }
             // the horizontal predecessor is the pixel visited just before
             let (prev_h, h_pmin) = if i == 0 {
                 (zero, 0)
@@ -214,13 +236,7 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
             let p2 = if ctx.p2_constant {
                 p2_constant
             } else {
-                let x_h = if i == 0 {
-                    None
-                } else if descending {
-                    Some(x + 1)
-                } else {
-                    Some(x - 1)
-                };
+                let x_h = x.checked_sub(1);
                 [
                     p2_to(x, above(Some(x))),
                     p2_to(x, above(x.checked_sub(1))),
@@ -247,7 +263,7 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
             *mins_p[1].add(x) = m[1];
             *mins_p[2].add(x) = m[2];
             lr_min = m[3];
-            if both {
+            {
                 // right → left from the other end, a second horizontal chain in the same
                 // loop (each chain is serial; together they overlap): pixel xr = w − 1 − i
                 let xr = w - 1 - i;

@@ -250,12 +250,12 @@ impl SgmBand {
             Sums::IntoVolume(k) => (
                 None,
                 &mut volume[k * row_len..(k + 1) * row_len],
-                Horizontal::LeftToRight,
+                Horizontal::BothDirections,
             ),
             Sums::FromVolume(k) => (
                 Some(&volume[k * row_len..(k + 1) * row_len]),
                 row_sums,
-                Horizontal::RightToLeft,
+                Horizontal::Vertical,
             ),
         };
         let [a, b, c] = &*prev;
