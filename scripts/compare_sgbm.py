@@ -22,7 +22,7 @@ per matcher, the 1-thread blocks all pinned to one core (--pin-cpu); the table g
 median block time and the verdict is the median over repeats of the ratio of adjacent blocks
 (as in compare_opencv.py). G pd/s = width * height * N / time. Prints markdown tables.
 
-  scripts/compare_sgbm.py [--bin target/release/examples/match_pair] [--runs 7] [--repeats 5]
+  scripts/compare_sgbm.py [--bin target/release/examples/match_pair] [--baseline-bin OLD] [--runs 7] [--repeats 5]
         [--p1 N] [--p2 N] [--mode paths8|paths5] [--uniqueness N] [--disp12 N]
         [--speckle-size N] [--speckle-range PX] [--extra "--key value ..."]
         [--only SUBSTRING] [--no-time] [--opencv-only] [--json OUT.json]
@@ -67,8 +67,8 @@ def sgm_overrides(a):
     return out + shlex.split(a.extra)
 
 
-def parallax_sgm(a, left, right, out, nd, threads, runs=0):
-    cmd = [a.bin, left, right, out, "--algorithm", "sgm", "--disparity_range", str(nd), "--min_disparity", "0",
+def parallax_sgm(a, left, right, out, nd, threads, runs=0, binary=None):
+    cmd = [binary or a.bin, left, right, out, "--algorithm", "sgm", "--disparity_range", str(nd), "--min_disparity", "0",
            "--threads", str(threads)] + sgm_overrides(a)
     if runs:
         cmd += ["--runs", str(runs)]
@@ -107,12 +107,14 @@ def time_pair(a, row, gl, gr, pl, pr, nd, tmp):
     par = os.path.join(tmp, "timing.pfm")
     three, ref = sgbm_pair.create(nd, "3way"), sgbm_pair.create(nd, "sgbm")
     for t in (1, 2):
-        px, c3, cs = [], [], []
+        px, c3, cs, base = [], [], [], []
         cpus = {a.pin_cpu} if t == 1 and a.pin_cpu in os.sched_getaffinity(0) else None
         for _ in range(max(a.repeats, 1)):
             with pinned(cpus):
                 if not a.opencv_only:
                     px.append(parallax_sgm(a, pl, pr, par, nd, t, a.runs)["median_ms"])
+                    if a.baseline_bin:
+                        base.append(parallax_sgm(a, pl, pr, par, nd, t, a.runs, a.baseline_bin)["median_ms"])
                 c3.append(time_opencv(three, gl, gr, t, a.runs))
                 if t == 1:  # MODE_SGBM does not use threads
                     cs.append(time_opencv(ref, gl, gr, 1, a.runs))
@@ -124,6 +126,10 @@ def time_pair(a, row, gl, gr, pl, pr, nd, tmp):
             row[f"ratio_{t}"] = statistics.median(p / c for p, c in zip(px, c3))
             if t == 1:
                 row["ratio_sgbm_1"] = statistics.median(p / c for p, c in zip(px, cs))
+        if base:
+            row[f"base_ms_{t}"] = statistics.median(base)
+            row[f"base_ratio_{t}"] = statistics.median(b / c for b, c in zip(base, c3))
+            row[f"vs_base_{t}"] = statistics.median(p / b for p, b in zip(px, base))
     cv2.setNumThreads(1)
 
 
@@ -132,6 +138,7 @@ def main():
     ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "examples", "match_pair"))
     ap.add_argument("--cli", default=os.path.join(ROOT, "target", "release", "parallax"),
                     help="parallax binary (for --noise-study's render)")
+    ap.add_argument("--baseline-bin", help="an older match_pair, timed in the same blocks (A/B: its ratio to 3WAY, and Parallax / baseline per pair)")
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--repeats", type=int, default=5,
                     help="alternating blocks of --runs calls per matcher; the median of the block medians is reported")
@@ -264,6 +271,19 @@ def print_tables(a, results):
               f"worst {worst[f'ratio_{t}']:.2f} on {worst['name']}); Parallax {tot(f'px_ms_{t}'):.3f} G pd/s over all pairs.")
     ratios = [r["ratio_sgbm_1"] for r in results]
     print(f"1 thread vs MODE_SGBM: median ratio {statistics.median(ratios):.2f} (worst {max(ratios):.2f}).")
+    if "vs_base_1" not in results[0]:
+        return
+    print(f"\nBaseline {a.baseline_bin} in the same blocks:\n")
+    print("| pair | baseline / 3WAY 1 thr | Parallax / baseline 1 thr | baseline / 3WAY 2 thr | Parallax / baseline 2 thr |")
+    print("|---|---|---|---|---|")
+    for r in results:
+        print(f"| {r['name']} | {r['base_ratio_1']:.2f} | {r['vs_base_1']:.3f} | {r['base_ratio_2']:.2f} | {r['vs_base_2']:.3f} |")
+    for t in (1, 2):
+        b = [r[f"base_ratio_{t}"] for r in results]
+        v = [r[f"vs_base_{t}"] for r in results]
+        print(f"{t} thread(s): baseline / 3WAY median {statistics.median(b):.2f} (min {min(b):.2f}, worst {max(b):.2f}); "
+              f"Parallax / baseline median {statistics.median(v):.3f} (min {min(v):.3f}, max {max(v):.3f}); "
+              f"baseline {tot(f'base_ms_{t}'):.3f} G pd/s.")
 
 
 def noise_study(a, tmp):

@@ -25,9 +25,10 @@ use crate::binning::CellAccum;
 use crate::evaluate::Evaluator;
 use crate::fusion_grid::{FrameBins, FrameCell, FusedCell, Measurement, Outcome};
 use crate::mapper::checked_grid;
+use crate::output::write_map_files_with;
 use crate::{
-    write_map_files, FusionParams, FusionStats, GridGeometry, HeightVariance, MapFiles,
-    RenderOptions, TerrainError, TerrainMap, TerrainParams,
+    FusionParams, FusionStats, GridGeometry, HeightVariance, MapFiles, RenderOptions, TerrainError,
+    TerrainMap, TerrainParams,
 };
 
 /// Where [`FusedTerrainMap::write_files`] wrote.
@@ -223,7 +224,10 @@ impl FusedTerrainMap {
         FloatImage::from_fn(g.cols, g.rows, |c, r| self.height_variance_m2(c, r))
     }
 
-    /// Evaluates, then writes the single-frame files and `variance.pfm` into `dir`.
+    /// Evaluates, then writes the single-frame files and `variance.pfm` into `dir`;
+    /// `map.json` also says how the map was fused (`fusion`: the frames and the
+    /// [`FusionParams`], whose margin replaced the map options' `uncertainty_sigmas` and
+    /// `undecided_fraction`).
     pub fn write_files(
         &mut self,
         dir: &Path,
@@ -231,7 +235,17 @@ impl FusedTerrainMap {
     ) -> Result<FusedMapFiles, TerrainError> {
         self.evaluate();
         let patch_cells = 2 * self.eval.radius + 1;
-        let map = write_map_files(dir, &self.eval.map, &self.eval.params, patch_cells, render)?;
+        let mut fusion =
+            serde_json::to_value(&self.fusion).map_err(|source| TerrainError::Json {
+                path: dir.join("map.json"),
+                source,
+            })?;
+        if let Some(object) = fusion.as_object_mut() {
+            object.insert("frames".into(), self.frames.into());
+        }
+        let (map, params) = (&self.eval.map, &self.eval.params);
+        let extra = Some(("fusion", fusion));
+        let map = write_map_files_with(dir, map, params, patch_cells, render, extra)?;
         let variance_pfm = dir.join("variance.pfm");
         write_pfm(&variance_pfm, &self.height_variance_image())?;
         Ok(FusedMapFiles { map, variance_pfm })

@@ -65,6 +65,18 @@ pub fn write_map_files(
     patch_cells: usize,
     render: &RenderOptions,
 ) -> Result<MapFiles, TerrainError> {
+    write_map_files_with(dir, map, params, patch_cells, render, None)
+}
+
+/// [`write_map_files`] with one more `map.json` key (a fused map's `fusion`).
+pub(crate) fn write_map_files_with(
+    dir: &Path,
+    map: &TerrainMap,
+    params: &TerrainParams,
+    patch_cells: usize,
+    render: &RenderOptions,
+    extra: Option<(&str, serde_json::Value)>,
+) -> Result<MapFiles, TerrainError> {
     render.image_size(map.geometry())?;
     std::fs::create_dir_all(dir).map_err(|source| TerrainError::Io {
         path: dir.to_path_buf(),
@@ -82,13 +94,14 @@ pub fn write_map_files(
     write_pfm(&files.goodness_pfm, &map.layer_image(Layer::Goodness))?;
     write_pfm(&files.elevation_pfm, &map.layer_image(Layer::MeanHeight))?;
     write_pfm(&files.count_pfm, &map.layer_image(Layer::Count))?;
-    let text =
-        serde_json::to_string_pretty(&map_json(map, params, patch_cells)).map_err(|source| {
-            TerrainError::Json {
-                path: files.json.clone(),
-                source,
-            }
-        })?;
+    let mut json = map_json(map, params, patch_cells);
+    if let (Some((key, value)), Some(object)) = (extra, json.as_object_mut()) {
+        object.insert(key.to_string(), value);
+    }
+    let text = serde_json::to_string_pretty(&json).map_err(|source| TerrainError::Json {
+        path: files.json.clone(),
+        source,
+    })?;
     let text = text + "\n";
     parallax_image::atomic::write_file_atomically(&files.json, text.as_bytes()).map_err(
         |source| TerrainError::Io {

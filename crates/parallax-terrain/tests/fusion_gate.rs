@@ -95,6 +95,16 @@ fn files_are_the_single_frame_ones_plus_variance() {
     ] {
         assert!(dir.path().join(f).is_file(), "{f}");
     }
+    // map.json says how the map was fused
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("map.json")).unwrap())
+            .unwrap();
+    let fusion = &json["fusion"];
+    assert_eq!(fusion["frames"], 1);
+    assert_eq!(fusion["uncertainty_sigmas"], 2.0);
+    assert_eq!(fusion["undecided_fraction"], 0.75);
+    assert_eq!(fusion["gate_sigma"], 3.0);
+    assert!(json["counts"].is_object());
     let var = read_pfm(&files.variance_pfm).unwrap();
     assert_eq!((var.width(), var.height()), (64, 80));
     assert_eq!(var.get(32, 60), 4e-4);
