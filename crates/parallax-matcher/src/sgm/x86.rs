@@ -271,17 +271,28 @@ pub(super) unsafe fn census_avx512(
     }
 }
 
-/// Declares one `#[target_feature]` entry point per instruction set (AVX2, AVX-512 BW) around
-/// the same body, so the generic kernels it calls are compiled and inlined with that set's
-/// features; inside the body `$lanes` names the set's [`super::lanes::Lanes`] type.
+/// Declares one `#[target_feature]` entry point per instruction set around the same body, so
+/// the generic kernels it calls are compiled and inlined with that set's features; inside
+/// the body `$lanes` names the set's [`super::lanes::Lanes`] type. Three sets: AVX2, the
+/// AVX2 lanes with AVX-512 VL (32 vector registers instead of 16: no spills of the per-path
+/// constants, for ranges padded to 32 but not 64 lanes on AVX-512 machines) and AVX-512 BW.
 macro_rules! per_isa {
     ($(
         $(#[$attr:meta])*
-        fn $avx2:ident / $avx512:ident <$lanes:ident> ($($arg:ident: $ty:ty),* $(,)?) $body:block
+        fn $avx2:ident / $avx2_vl:ident / $avx512:ident <$lanes:ident>
+            ($($arg:ident: $ty:ty),* $(,)?) $body:block
     )*) => {$(
         $(#[$attr])*
         #[target_feature(enable = "avx2")]
         pub(super) unsafe fn $avx2($($arg: $ty),*) {
+            #[allow(dead_code)]
+            type $lanes = Avx2;
+            $body
+        }
+
+        $(#[$attr])*
+        #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
+        pub(super) unsafe fn $avx2_vl($($arg: $ty),*) {
             #[allow(dead_code)]
             type $lanes = Avx2;
             $body
@@ -297,27 +308,10 @@ macro_rules! per_isa {
     )*};
 }
 
-/// The AVX2-lane pass compiled with AVX-512 VL on machines that have it: the same 32-lane
-/// code with 32 vector registers instead of 16 (no spills of the per-path constants).
-#[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2")]
-#[allow(clippy::too_many_arguments)]
-pub(super) unsafe fn row_pass_avx2_vl(
-    ctx: &RowCtx<'_>,
-    prev: Option<[&PathRow; 3]>,
-    cur: [&mut PathRow; 3],
-    lr: &mut [u8],
-    s_in: Option<&[u16]>,
-    s_out: &mut [u16],
-    horizontal: Horizontal,
-) {
-    // SAFETY: forwarded contract of `row_pass`.
-    unsafe { row_pass::<Avx2>(ctx, prev, cur, lr, s_in, s_out, horizontal) }
-}
-
 per_isa! {
     /// One row of the path passes on the set's lanes.
     #[allow(clippy::too_many_arguments)]
-    fn row_pass_avx2 / row_pass_avx512<L>(
+    fn row_pass_avx2 / row_pass_avx2_vl / row_pass_avx512<L>(
         ctx: &RowCtx<'_>,
         prev: Option<[&PathRow; 3]>,
         cur: [&mut PathRow; 3],
