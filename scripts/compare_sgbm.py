@@ -109,11 +109,14 @@ def time_pair(a, row, gl, gr, pl, pr, nd, tmp):
     for t in (1, 2):
         px, c3, cs, base = [], [], [], []
         cpus = {a.pin_cpu} if t == 1 and a.pin_cpu in os.sched_getaffinity(0) else None
-        for _ in range(max(a.repeats, 1)):
+        for rep in range(max(a.repeats, 1)):
             with pinned(cpus):
                 if not a.opencv_only:
+                    # the baseline first on every other repeat: no fixed-order bias
+                    if a.baseline_bin and rep % 2 == 1:
+                        base.append(parallax_sgm(a, pl, pr, par, nd, t, a.runs, a.baseline_bin)["median_ms"])
                     px.append(parallax_sgm(a, pl, pr, par, nd, t, a.runs)["median_ms"])
-                    if a.baseline_bin:
+                    if a.baseline_bin and rep % 2 == 0:
                         base.append(parallax_sgm(a, pl, pr, par, nd, t, a.runs, a.baseline_bin)["median_ms"])
                 c3.append(time_opencv(three, gl, gr, t, a.runs))
                 if t == 1:  # MODE_SGBM does not use threads

@@ -11,7 +11,8 @@
 //! before the region-global [`filter_speckles`]), `compute_rows_speckled` (with the speckle
 //! regions inside the rows filtered; [`filter_speckles_seams`] finishes a map pasted from such
 //! bands), `compute_fixed` (i16, 1/8 px: the [`codes`]); [`MatcherParams::input_rows`],
-//! [`split_rows`] (the row bands of the threads and of the distributed engine),
+//! [`split_rows`] (the row bands of the threads, five-path SGM's aside, and of the
+//! distributed engine),
 //! [`MatchError`]. Output: disparity of the left image in pixels, invalid = `+inf`.
 //!
 //! Files import downwards only: `algorithm` → `api`; `matcher` → `band` → {`kernel` → `kernel::{x86, portable}`

@@ -2,7 +2,8 @@
 //! the distributed engine gives one band to each host. Every output row depends only on
 //! the rows near it, so any split gives the same disparities (after
 //! [`crate::filter_speckles_seams`] at the band starts, for the speckle regions that cross
-//! them); this is the one split both use.
+//! them); this is the one split both use (the threads of five-path semi-global matching
+//! cut their bands by work instead: the first band has no context rows above it).
 
 use std::ops::Range;
 

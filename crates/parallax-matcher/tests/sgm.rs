@@ -181,19 +181,58 @@ fn bands_of_a_split_merge_to_the_same_split_on_threads() {
 }
 
 #[test]
-fn bands_differ_from_one_band_in_few_pixels() {
-    let (l, r) = pair(200, 150, 10, 4, 5);
-    let p = params(32, 0, SgmPaths::Paths8);
+fn five_path_bands_with_the_whole_frame_as_context_are_one_band() {
+    // five paths read context above a band only; with all of it the vertical paths arrive
+    // as in one band, so the balanced cut must give the one-band map bit for bit
+    let (l, r) = pair(150, 97, 9, 3, 7);
+    let mut p = params(32, 0, SgmPaths::Paths5);
+    p.sgm.band_overlap_rows = 200;
     let one = SemiGlobalMatcher::new(p.clone())
         .unwrap()
         .compute(&l, &r)
+        .unwrap();
+    for threads in [2, 3, 4] {
+        let mut q = p.clone();
+        q.threads = threads;
+        let d = SemiGlobalMatcher::new(q).unwrap().compute(&l, &r).unwrap();
+        let same = one
+            .data()
+            .iter()
+            .zip(d.data())
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+        let diff: Vec<(usize, usize, f32, f32)> = one
+            .data()
+            .iter()
+            .zip(d.data())
+            .enumerate()
+            .filter(|(_, (a, b))| a.to_bits() != b.to_bits())
+            .map(|(i, (a, b))| (i % l.width(), i / l.width(), *a, *b))
+            .take(12)
+            .collect();
+        assert!(same, "{threads} threads: {diff:?}");
+    }
+}
+
+#[test]
+fn bands_differ_from_one_band_in_few_pixels() {
+    let (l, r) = pair(200, 150, 10, 4, 5);
+    for paths in [SgmPaths::Paths8, SgmPaths::Paths5] {
+        bands_differ_in_few_pixels(&l, &r, paths);
+    }
+}
+
+fn bands_differ_in_few_pixels(l: &GrayImage, r: &GrayImage, paths: SgmPaths) {
+    let p = params(32, 0, paths);
+    let one = SemiGlobalMatcher::new(p.clone())
+        .unwrap()
+        .compute(l, r)
         .unwrap();
     for (threads, max_volume_bytes) in [(4, 0), (1, 200 * 64 * 2 * 60)] {
         let mut q = p.clone();
         q.threads = threads;
         q.sgm.max_volume_bytes = max_volume_bytes;
         let mut m = SemiGlobalMatcher::new(q).unwrap();
-        let d = m.compute(&l, &r).unwrap();
+        let d = m.compute(l, r).unwrap();
         let differ = one
             .data()
             .iter()
@@ -204,7 +243,7 @@ fn bands_differ_from_one_band_in_few_pixels() {
             .count();
         assert!(
             (differ as f64) < 0.005 * one.data().len() as f64,
-            "{differ} pixels differ"
+            "{paths:?}, {threads} threads: {differ} pixels differ"
         );
     }
 }
@@ -216,7 +255,8 @@ fn a_memory_bound_shrinks_the_buffers() {
     let mut whole = SemiGlobalMatcher::new(p.clone()).unwrap();
     whole.compute(&l, &r).unwrap();
     let mut q = p;
-    // 200 context rows of 200 x 64 lanes (AVX-512 pads 32 to 64) x 3 bytes
+    // 200 context rows of 200 x 64 lanes x 3 bytes (twice what 32 disparities need: half
+    // the rows fit)
     q.sgm.max_volume_bytes = 200 * 200 * 64 * 3;
     let mut strips = SemiGlobalMatcher::new(q).unwrap();
     let d = strips.compute(&l, &r).unwrap();

@@ -25,7 +25,7 @@ use crate::binning::CellAccum;
 use crate::evaluate::Evaluator;
 use crate::fusion_grid::{FrameBins, FrameCell, FusedCell, Measurement, Outcome};
 use crate::mapper::checked_grid;
-use crate::output::write_map_files_with;
+use crate::output::{tidy, write_map_files_with};
 use crate::{
     FusionParams, FusionStats, GridGeometry, HeightVariance, MapFiles, RenderOptions, TerrainError,
     TerrainMap, TerrainParams,
@@ -235,14 +235,15 @@ impl FusedTerrainMap {
     ) -> Result<FusedMapFiles, TerrainError> {
         self.evaluate();
         let patch_cells = 2 * self.eval.radius + 1;
-        let mut fusion =
-            serde_json::to_value(&self.fusion).map_err(|source| TerrainError::Json {
-                path: dir.join("map.json"),
-                source,
-            })?;
-        if let Some(object) = fusion.as_object_mut() {
-            object.insert("frames".into(), self.frames.into());
-        }
+        let f = &self.fusion;
+        let fusion = serde_json::json!({
+            "frames": self.frames,
+            "gate_sigma": tidy(f.gate_sigma),
+            "min_variance_m2": tidy(f.min_variance_m2),
+            "window_m": f.window_m.map(tidy),
+            "uncertainty_sigmas": tidy(f.uncertainty_sigmas),
+            "undecided_fraction": tidy(f.undecided_fraction),
+        });
         let (map, params) = (&self.eval.map, &self.eval.params);
         let extra = Some(("fusion", fusion));
         let map = write_map_files_with(dir, map, params, patch_cells, render, extra)?;

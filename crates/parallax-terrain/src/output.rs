@@ -10,7 +10,7 @@ use serde_json::json;
 use crate::{render_map_picture, Layer, RenderOptions, TerrainError, TerrainMap, TerrainParams};
 
 /// An f32 as the f64 with the same shortest decimal form (0.2, not 0.200000003).
-fn tidy(v: f32) -> f64 {
+pub(crate) fn tidy(v: f32) -> f64 {
     format!("{v}").parse().unwrap_or(f64::from(v))
 }
 

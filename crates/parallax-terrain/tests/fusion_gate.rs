@@ -104,6 +104,8 @@ fn files_are_the_single_frame_ones_plus_variance() {
     assert_eq!(fusion["uncertainty_sigmas"], 2.0);
     assert_eq!(fusion["undecided_fraction"], 0.75);
     assert_eq!(fusion["gate_sigma"], 3.0);
+    // written as the f32 reads (1e-6), not widened (9.99999997e-7)
+    assert_eq!(fusion["min_variance_m2"], 1e-6);
     assert!(json["counts"].is_object());
     let var = read_pfm(&files.variance_pfm).unwrap();
     assert_eq!((var.width(), var.height()), (64, 80));

@@ -1,7 +1,7 @@
 //! Splitting a frame into row bands and finishing a merged map.
 //!
 //! The split is the matcher's own ([`parallax_matcher::split_rows`], re-exported here), the
-//! one its threads use. The matcher guarantees that `BlockMatcher::compute_rows_speckled`
+//! one its threads use (but for five-path semi-global matching, whose threads cut by work). The matcher guarantees that `BlockMatcher::compute_rows_speckled`
 //! over any rows is bit-identical to the same rows of a full-frame run except for the speckle
 //! regions that reach the band's edges: host 1 merges the bands and then runs
 //! [`finish_merged`], which settles those regions across the seams, so the merged map equals

@@ -166,6 +166,7 @@ pub(crate) unsafe fn row_pass<L: Lanes>(
     });
     let p2_constant = [ctx.p2_by_step[0]; 4];
     for i in 0..w {
+        // step i: the left→right (and vertical) pixel x = i, the right→left one w − 1 − i
         let x = i;
         let off = x * dp;
         // SAFETY (loop body): x < w, so every slot offset below is inside its row, and the

@@ -41,7 +41,7 @@ enum Sums {
 }
 
 /// A band's inputs to the passes: the census, gradients and smoothed image of its context
-/// rows (read by both threads of a split band).
+/// rows.
 #[derive(Default)]
 struct BandInputs {
     census_l: Vec<u64>,
@@ -62,7 +62,7 @@ struct BandInputs {
 struct PassScratch {
     /// One row's costs.
     cost: Aligned,
-    /// Every context row's costs (eight paths on one thread: the bottom-up pass reads them).
+    /// Every context row's costs (eight paths: the bottom-up pass reads them).
     cost_volume: Aligned,
     cost_scratch: CostScratch,
     sums: Vec<u16>,
@@ -258,26 +258,24 @@ impl PassScratch {
     ) {
         let (w, dp) = (inputs.width, spec.wta.dp);
         let row_len = w * dp;
+        // eight paths keep every row's costs and sums for the bottom-up pass
         let eight = spec.paths == SgmPaths::Paths8;
-        let keep_costs = eight;
         if eight {
             self.volume.resize(n * row_len, 0);
-        }
-        if keep_costs {
             self.cost_volume.ensure(n * row_len);
         } else {
             self.cost.ensure(row_len);
         }
         for k in 0..n {
-            self.fill_cost(spec, inputs, k, dp, keep_costs);
+            self.fill_cost(spec, inputs, k, dp, eight);
             let (image, above) = (inputs.image(k), inputs.image(k.saturating_sub(1)));
-            let costs = keep_costs.then_some(k);
+            let costs = eight.then_some(k);
             self.pass_row(spec, w, costs, k > 0, Sums::Fresh, image, above);
             if eight {
-                // the sums wait for the bottom-up pass: streamed out of the cache (the
-                // passes' rows stay; measured about 10 % faster than plain stores)
+                // streamed out of the cache, so the passes' rows stay (Art: 4 % faster than
+                // plain stores)
                 let rows = k * row_len..(k + 1) * row_len;
-                stream_copy(&self.sums, &mut self.volume[rows]);
+                stream_copy(spec.simd, &self.sums, &mut self.volume[rows]);
             } else {
                 decide(self, k);
             }
@@ -449,19 +447,20 @@ fn box_rows(img: &GrayImage, rows: Range<usize>, r: usize, out: &mut Vec<u8>, co
     }
 }
 
-/// Copies `src` into `dst` (same length) with non-temporal stores where AVX-512 runs: a
-/// volume row is read back only after the whole pass, so its stores need no read for
-/// ownership and should not evict the rows the pass is working on.
-fn stream_copy<T: Copy>(src: &[T], dst: &mut [T]) {
+/// Copies `src` into `dst` (same length), with non-temporal stores when the matcher runs
+/// AVX-512: a volume row is read back only after the whole pass, so its stores need no read
+/// for ownership and should not evict the rows the pass is working on.
+fn stream_copy(simd: Simd, src: &[u16], dst: &mut [u16]) {
     assert_eq!(src.len(), dst.len());
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
+    if simd == Simd::Avx512 {
         let n = std::mem::size_of_val(dst);
-        // SAFETY: AVX-512 F was just detected; both slices hold n bytes of plain data
-        // (T: Copy, integers here), and the ranges do not overlap (&mut).
+        // SAFETY: the matcher checked that this CPU runs AVX-512; both slices hold n bytes
+        // of u16, and they do not overlap (one is borrowed mutably).
         unsafe { stream_copy_avx512(src.as_ptr().cast(), dst.as_mut_ptr().cast(), n) };
         return;
     }
+    let _ = simd;
     dst.copy_from_slice(src);
 }
 
@@ -490,19 +489,23 @@ unsafe fn stream_copy_avx512(src: *const u8, dst: *mut u8, n: usize) {
 #[cfg(test)]
 mod tests {
     use super::stream_copy;
+    use crate::simd::Simd;
 
     #[test]
     fn a_streamed_copy_is_a_copy_at_any_offset_and_length() {
         let src: Vec<u16> = (0..3000u16).map(|i| i.wrapping_mul(7919)).collect();
         for offset in [0, 1, 5, 31, 32, 33] {
             for len in [0, 1, 31, 32, 33, 64, 999, 2900] {
-                let mut dst = vec![0u16; offset + len + 40];
-                stream_copy(&src[..len], &mut dst[offset..offset + len]);
-                assert_eq!(&dst[offset..offset + len], &src[..len], "{offset} {len}");
-                assert!(dst[..offset]
-                    .iter()
-                    .chain(&dst[offset + len..])
-                    .all(|&v| v == 0));
+                for simd in [Simd::Scalar, Simd::Avx2, Simd::Avx512] {
+                    if !simd.is_supported() {
+                        continue;
+                    }
+                    let mut dst = vec![0u16; offset + len + 40];
+                    stream_copy(simd, &src[..len], &mut dst[offset..offset + len]);
+                    assert_eq!(&dst[offset..offset + len], &src[..len], "{offset} {len}");
+                    let rest = dst[..offset].iter().chain(&dst[offset + len..]);
+                    assert!(rest.into_iter().all(|&v| v == 0));
+                }
             }
         }
     }

@@ -90,6 +90,9 @@ impl SemiGlobalMatcher {
         let thr = speckle::fixed_threshold(p.speckle_range_px);
         let workers = self.workers;
         self.fixed.resize(w * h.max(rows.len()), INVALID_CODE);
+        if rows.is_empty() {
+            return Ok(());
+        }
         self.bands
             .resize_with(workers.min(n_bands), SgmBand::default);
         self.band_speckle
@@ -149,25 +152,19 @@ impl SemiGlobalMatcher {
         };
         // bands in groups of `workers` (one group unless memory asked for strips), each
         // group on the pool with one scratch per worker
-        let mut chunks = split_by_bands(out, w, band_bounds).enumerate().peekable();
-        while chunks.peek().is_some() {
-            let group = chunks
-                .by_ref()
-                .take(workers)
-                .zip(bands.iter_mut().zip(band_speckle.iter_mut()));
+        let mut rest = out;
+        for first in (0..n_bands).step_by(workers.max(1)) {
+            let group = &band_bounds[first..(first + workers.max(1)).min(n_bands)];
+            let rows_in_group: usize = group.iter().map(ExactSizeIterator::len).sum();
+            let (chunk, tail) = std::mem::take(&mut rest).split_at_mut(rows_in_group * w);
+            rest = tail;
+            let k = group.len();
+            let (bands, sps) = (&mut bands[..k], &mut band_speckle[..k]);
             match pool {
-                Some(pool) => pool.install(|| {
-                    rayon::scope(|scope| {
-                        for ((i, chunk), (band, sp)) in group {
-                            let job = &job;
-                            scope.spawn(move |_| job(i, chunk, band, sp));
-                        }
-                    })
-                }),
-                None => group.for_each(|((i, chunk), (band, sp))| job(i, chunk, band, sp)),
+                Some(pool) => pool.install(|| run_group(first, group, w, chunk, bands, sps, &job)),
+                None => run_group(first, group, w, chunk, bands, sps, &job),
             }
         }
-        drop(chunks);
         if speckle_size > 0 && n_bands > 1 {
             let seams = band_bounds[1..].iter().map(|b| b.start - rows.start);
             let open = OpenEdges {
@@ -191,15 +188,16 @@ impl SemiGlobalMatcher {
     }
 }
 
-/// Share of a row's time that a context row costs: it is censused, costed and aggregated,
-/// but not decided, median-filtered or speckle-filtered (about a quarter of a row).
+/// A context row's time in quarters of a band row's: it is censused, costed and
+/// aggregated, but not decided, median-filtered or speckle-filtered (about a quarter of a
+/// row's time).
 const CONTEXT_ROW_WEIGHT_QUARTERS: usize = 3;
 
 /// The image rows of each of `n` bands of `rows` into
 /// `bounds`. Eight paths: the even split ([`row_band`]), as the distributed engine's hosts
 /// use. Five paths read context only above a band, so the first band of a frame has none:
 /// it gets more rows, so that every band matches about as many rows, context included
-/// (two threads: the top band about `overlap / 2` rows longer).
+/// (two threads: the top band 3·(overlap + 1)/8 rows longer than an even split's).
 fn balanced_bands(
     rows: &Range<usize>,
     n: usize,
@@ -216,11 +214,9 @@ fn balanced_bands(
     if paths != params::SgmPaths::Paths5 || n < 2 {
         return;
     }
-    // cost of rows s..e in quarter rows: the rows, and the context above (the median's
-    // extra row included)
-    let cost = |s: usize, e: usize| {
-        4 * (e - s) + CONTEXT_ROW_WEIGHT_QUARTERS * s.saturating_sub(1).min(overlap)
-    };
+    // cost of rows s..e in quarter rows: the rows, and the context above (the overlap and
+    // the median's extra row)
+    let cost = |s: usize, e: usize| 4 * (e - s) + CONTEXT_ROW_WEIGHT_QUARTERS * s.min(overlap + 1);
     // the greedy cut into bands no costlier than `t`: whether it covers the rows in at
     // most n bands
     let cut = |t: usize, bounds: &mut Vec<Range<usize>>| -> bool {
@@ -238,13 +234,8 @@ fn balanced_bands(
         }
         s == rows.end
     };
-    let (mut lo, mut hi) = (0, cost(rows.start, rows.end) + 4 * overlap);
-    if !cut(hi, bounds) {
-        bounds.clear();
-        bounds.extend((0..n).map(even));
-        return;
-    }
-    // the least t whose cut covers the rows
+    // one band of every row fits in `hi`: the least t whose cut covers the rows
+    let (mut lo, mut hi) = (0, cost(rows.start, rows.end));
     while lo < hi {
         let mid = (lo + hi) / 2;
         if cut(mid, bounds) {
@@ -260,17 +251,41 @@ fn balanced_bands(
     }
 }
 
-/// `data` (rows of `row_len` items) cut into the bands' rows, in order (no allocation).
-fn split_by_bands<'a>(
-    mut data: &'a mut [i16],
-    row_len: usize,
-    bounds: &'a [Range<usize>],
-) -> impl Iterator<Item = &'a mut [i16]> {
-    bounds.iter().map(move |b| {
-        let (band, rest) = std::mem::take(&mut data).split_at_mut(b.len() * row_len);
-        data = rest;
-        band
-    })
+/// Runs `job(i, rows, band, scratch)` for the bands `first..` whose rows are `bounds`
+/// (`out`: their rows of `w` items), halving with `rayon::join` inside a pool (its jobs live
+/// on the stack: nothing is allocated per frame, unlike a scope's boxed spawns), in order
+/// outside one.
+fn run_group<F>(
+    first: usize,
+    bounds: &[Range<usize>],
+    w: usize,
+    out: &mut [i16],
+    bands: &mut [SgmBand],
+    speckle: &mut [SpeckleScratch],
+    job: &F,
+) where
+    F: Fn(usize, &mut [i16], &mut SgmBand, &mut SpeckleScratch) + Sync,
+{
+    match (bounds, bands, speckle) {
+        ([], ..) => {}
+        ([_], [band, ..], [sp, ..]) => job(first, out, band, sp),
+        (_, bands, speckle) => {
+            let mid = bounds.len() / 2;
+            let rows: usize = bounds[..mid].iter().map(ExactSizeIterator::len).sum();
+            let (o1, o2) = out.split_at_mut(rows * w);
+            let (b1, b2) = bands.split_at_mut(mid);
+            let (s1, s2) = speckle.split_at_mut(mid);
+            let (r1, r2) = bounds.split_at(mid);
+            let mut left = move || run_group(first, r1, w, o1, b1, s1, job);
+            let mut right = move || run_group(first + mid, r2, w, o2, b2, s2, job);
+            if rayon::current_thread_index().is_some() {
+                rayon::join(left, right);
+            } else {
+                left();
+                right();
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -294,12 +309,12 @@ mod tests {
     #[test]
     fn five_paths_give_the_top_band_the_rows_of_its_missing_context() {
         let b = check(0..370, 2, 64, SgmPaths::Paths5);
-        // 4 a = 4 (370 − a) + 3 · 64 (the second band's context above)
+        // 4 a = 4 (370 − a) + 3 · 65 (the second band's context above: overlap and median row)
         assert!((b[0].len() as i64 - 209).abs() <= 1, "{b:?}");
         let b = check(0..480, 4, 64, SgmPaths::Paths5);
         let quarters: Vec<usize> = b
             .iter()
-            .map(|r| 4 * r.len() + 3 * r.start.saturating_sub(1).min(64))
+            .map(|r| 4 * r.len() + 3 * r.start.min(65))
             .collect();
         let (lo, hi) = (quarters.iter().min(), quarters.iter().max());
         assert!(

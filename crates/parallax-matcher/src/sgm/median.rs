@@ -5,7 +5,9 @@
 /// Filters `codes` (`width x rows`) in place; edge rows and columns use their nearest
 /// neighbours (replication). `scratch` holds a copy.
 pub(crate) fn median_3x3(codes: &mut [i16], width: usize, rows: usize, scratch: &mut Vec<i16>) {
-    if width < 3 || rows < 3 {
+    // one or two rows are filtered too (their neighbours replicated, as at the image's
+    // edges): a band of one row and its extra row must see what one band sees
+    if width < 3 || rows == 0 {
         return;
     }
     scratch.clear();
