@@ -127,7 +127,13 @@ fn a_rendered_drive_fuses_into_the_single_frame_files_plus_variance() {
         k.sort();
         k
     };
-    assert_eq!(keys(&a), keys(&b));
+    // the fused map.json: the single frame's keys and how it was fused
+    let mut want = keys(&b);
+    want.push("fusion".into());
+    want.sort();
+    assert_eq!(keys(&a), want);
+    assert_eq!(a["fusion"]["frames"], 3);
+    assert_eq!(a["fusion"]["uncertainty_sigmas"], 2.0);
     assert_eq!(a["rows"].as_u64().unwrap(), b["rows"].as_u64().unwrap() + 8);
 }
 
