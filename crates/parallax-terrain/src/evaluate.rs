@@ -47,9 +47,8 @@ pub(crate) struct Evaluator {
 /// covariances with u and v f times.
 fn shrunk(cell: &CellAccum, f: f64) -> CellAccum {
     let n = f64::from(cell.n);
-    let [su, sv, sz, suu, suv, svv, suz, svz, szz] = cell.sums;
-    let mz = sz / n;
-    let var = (szz / n - mz * mz).max(0.0);
+    let [su, sv, sz, suu, suv, svv, suz, svz, _] = cell.sums;
+    let (mz, var) = cell.mean_and_spread();
     let cov_u = suz / n - (su / n) * mz;
     let cov_v = svz / n - (sv / n) * mz;
     CellAccum {
